@@ -1,0 +1,92 @@
+cmake_minimum_required(VERSION 3.25)
+project(hrcplan VERSION 0.1.0 DESCRIPTION "Formally checked task scheduling for human-robot collaboration"
+        LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(HRCPLAN_BUILD_TESTS "Build the tests" ${PROJECT_IS_TOP_LEVEL})
+option(HRCPLAN_BUILD_BENCHMARKS "Build the benchmarks" ${PROJECT_IS_TOP_LEVEL})
+option(HRCPLAN_BUILD_TOOLS "Build the hrcplan command line" ON)
+option(HRCPLAN_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(HRCPLAN_WERROR "Treat compiler warnings as errors" OFF)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+find_package(Boost 1.74 REQUIRED)
+
+set(HRCPLAN_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+if(HRCPLAN_WERROR)
+  list(APPEND HRCPLAN_WARNINGS -Werror)
+endif()
+if(HRCPLAN_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# ---------------------------------------------------------------- hrcplan::core
+# The job value, parser, printer and (later) the scheduler core: Boost headers only,
+# no solver, no I/O. A production cell links just this.
+add_library(hrcplan_core
+  lib/core/diagnostics.cpp
+  lib/core/job.cpp
+  lib/core/build.cpp
+  lib/core/print.cpp
+  lib/core/scenario.cpp
+  lib/parse/grammar.cpp)
+add_library(hrcplan::core ALIAS hrcplan_core)
+set_target_properties(hrcplan_core PROPERTIES EXPORT_NAME core OUTPUT_NAME hrcplan_core)
+target_include_directories(hrcplan_core PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(hrcplan_core PRIVATE Boost::headers)
+target_compile_features(hrcplan_core PUBLIC cxx_std_20)
+target_compile_options(hrcplan_core PRIVATE ${HRCPLAN_WARNINGS})
+
+# -------------------------------------------------------------- hrcplan::verify
+# Everything that proves: static checks (Boost.Graph) now; Z3 and SPIN later.
+add_library(hrcplan_verify
+  verify/checks.cpp
+  verify/feasibility.cpp)
+add_library(hrcplan::verify ALIAS hrcplan_verify)
+set_target_properties(hrcplan_verify PROPERTIES EXPORT_NAME verify OUTPUT_NAME hrcplan_verify)
+target_include_directories(hrcplan_verify PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(hrcplan_verify PUBLIC hrcplan_core PRIVATE Boost::headers)
+target_compile_options(hrcplan_verify PRIVATE ${HRCPLAN_WARNINGS})
+
+# ---------------------------------------------------------------- command line
+if(HRCPLAN_BUILD_TOOLS)
+  find_package(CLI11 CONFIG REQUIRED)
+  find_package(nlohmann_json 3 CONFIG REQUIRED)
+  add_library(hrcplan_cli STATIC tools/cli/commands.cpp tools/cli/check.cpp tools/cli/fmt.cpp)
+  target_include_directories(hrcplan_cli PUBLIC ${PROJECT_SOURCE_DIR}/tools)
+  target_link_libraries(hrcplan_cli PUBLIC hrcplan_verify CLI11::CLI11 nlohmann_json::nlohmann_json)
+  target_compile_options(hrcplan_cli PRIVATE ${HRCPLAN_WARNINGS})
+  add_executable(hrcplan tools/hrcplan/main.cpp)
+  target_link_libraries(hrcplan PRIVATE hrcplan_cli)
+  install(TARGETS hrcplan RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
+
+# -------------------------------------------------------------------- install
+install(TARGETS hrcplan_core hrcplan_verify EXPORT hrcplanTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/hrcplan DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT hrcplanTargets NAMESPACE hrcplan:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hrcplan)
+configure_package_config_file(cmake/hrcplanConfig.cmake.in ${PROJECT_BINARY_DIR}/hrcplanConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hrcplan)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/hrcplanConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/hrcplanConfig.cmake ${PROJECT_BINARY_DIR}/hrcplanConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hrcplan)
+
+if(HRCPLAN_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(HRCPLAN_BUILD_BENCHMARKS)
+  add_subdirectory(tests/bench)
+endif()

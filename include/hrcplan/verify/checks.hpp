@@ -1,0 +1,47 @@
+// Static checks of a job definition that need no solver (SEMANTICS.md section 7):
+// reachability of tasks from the final task, feasibility of every scenario of the
+// declared space by an exact fixpoint, and admissibility of recovery paths.
+#pragma once
+
+#include <hrcplan/diagnostics.hpp>
+#include <hrcplan/job.hpp>
+#include <hrcplan/scenario.hpp>
+
+#include <string>
+#include <vector>
+
+namespace hrcplan::verify {
+
+/// Tasks achievable in s (SEMANTICS.md 6, choices ignored), indexed by TaskId over
+/// the top-level tasks: admissible and with an achievable precedence. The least
+/// fixpoint, computed in one pass in topological order: O(tasks + formula nodes).
+[[nodiscard]] std::vector<bool> achievable_tasks(const Job& job, const Scenario& s);
+
+/// A scenario has a feasible plan iff the final task is achievable in it.
+[[nodiscard]] bool feasible(const Job& job, const Scenario& s);
+
+/// Why the final task cannot be reached in s: the inadmissible tasks that block
+/// every way to it, deduplicated, in definition order (`B needs R (absent)`).
+[[nodiscard]] std::vector<std::string> blocking_reasons(const Job& job, const Scenario& s,
+                                                        const std::vector<bool>& achievable);
+
+struct InfeasibleClass {
+    Scenario scenario;            ///< a maximal infeasible scenario
+    bool has_lower = false;       ///< other scenarios below it (all infeasible too)
+    std::vector<std::string> why; ///< blocking_reasons
+};
+
+/// Every maximal infeasible scenario of the declared space: each names a class
+/// (it and every scenario with fewer actors or lower levels). Richest first.
+[[nodiscard]] std::vector<InfeasibleClass> infeasible_scenarios(const Job& job);
+
+/// Tasks that no route from the final task reaches (nothing the final task needs
+/// depends on them), top-level, in definition order. O(n + e), Boost.Graph BFS.
+[[nodiscard]] std::vector<TaskId> unreachable_tasks(const Job& job);
+
+/// All of the above as diagnostics: unreachable tasks (warning), infeasible
+/// scenarios (error), recovery paths not admissible where their task can run
+/// (error), and a warning when the scenario space is too large to enumerate.
+[[nodiscard]] Diagnostics check_job(const Job& job);
+
+} // namespace hrcplan::verify

@@ -1,0 +1,298 @@
+// The one translation unit that instantiates the grammar, and the driver around
+// it: encoding checks, declaration-by-declaration parsing, error recovery at the
+// next top-level `task` or `actor`, and conversion of X3's errors to diagnostics.
+#include "grammar_def.hpp"
+
+#include <hrcplan/parse.hpp>
+
+namespace hrcplan::parse {
+
+const char* skip_blank(const char* it, const char* end) noexcept {
+    while (it != end) {
+        if (*it == ' ' || *it == '\t' || *it == '\r' || *it == '\n') {
+            ++it;
+        } else if (*it == '#') {
+            while (it != end && *it != '\n')
+                ++it;
+        } else {
+            break;
+        }
+    }
+    return it;
+}
+
+SourcePos ParseState::pos(const char* it) const {
+    return lines->position(static_cast<std::size_t>(skip_blank(it, end) - begin));
+}
+
+namespace {
+
+auto const skipper = x3::char_(" \t\r\n") | x3::lexeme['#' >> *(x3::char_ - x3::char_('\n'))];
+
+bool ident_byte(char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_';
+}
+
+// What stands at `it`, for "expected X, found Y".
+std::string describe_token(const char* it, const char* end) {
+    it = skip_blank(it, end);
+    if (it == end)
+        return "end of file";
+    if (*it == '"')
+        return "a string";
+    if (ident_byte(*it)) {
+        const char* e = it;
+        while (e != end && ident_byte(*e) && e - it < 40)
+            ++e;
+        return "'" + std::string(it, e) + "'";
+    }
+    auto c = static_cast<unsigned char>(*it);
+    if (c >= 0x80) {
+        std::size_t n = c >= 0xF0 ? 4 : c >= 0xE0 ? 3 : 2;
+        return "'" + std::string(it, std::min<std::size_t>(n, static_cast<std::size_t>(end - it))) + "'";
+    }
+    return "'" + std::string(1, *it) + "'";
+}
+
+// First offending byte of invalid UTF-8, or nullptr.
+const char* invalid_utf8(const char* it, const char* end) {
+    while (it != end) {
+        auto c = static_cast<unsigned char>(*it);
+        if (c < 0x80) {
+            ++it;
+            continue;
+        }
+        std::size_t n = 0;
+        std::uint32_t cp = 0;
+        if ((c & 0xE0u) == 0xC0u) {
+            n = 1;
+            cp = c & 0x1Fu;
+        } else if ((c & 0xF0u) == 0xE0u) {
+            n = 2;
+            cp = c & 0x0Fu;
+        } else if ((c & 0xF8u) == 0xF0u) {
+            n = 3;
+            cp = c & 0x07u;
+        } else {
+            return it;
+        }
+        if (static_cast<std::size_t>(end - it) <= n)
+            return it;
+        for (std::size_t k = 1; k <= n; ++k) {
+            auto cc = static_cast<unsigned char>(it[k]);
+            if ((cc & 0xC0u) != 0x80u)
+                return it;
+            cp = (cp << 6) | (cc & 0x3Fu);
+        }
+        bool overlong = (n == 1 && cp < 0x80) || (n == 2 && cp < 0x800) || (n == 3 && cp < 0x10000);
+        if (overlong || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF))
+            return it;
+        it += n + 1;
+    }
+    return nullptr;
+}
+
+// Recovery: from the start of the declaration that failed, the next `task` or
+// `actor` keyword outside any block, at or after `error`. Strings end at the end
+// of their line; comments are skipped.
+const char* resume_point(const char* decl, const char* error, const char* end) {
+    int depth = 0;
+    const char* it = decl;
+    bool first = true;
+    while (it != end) {
+        char c = *it;
+        if (c == '#') {
+            while (it != end && *it != '\n')
+                ++it;
+            continue;
+        }
+        if (c == '"') {
+            ++it;
+            while (it != end && *it != '"' && *it != '\n') {
+                if (*it == '\\' && it + 1 != end && it[1] != '\n')
+                    ++it;
+                ++it;
+            }
+            if (it != end && *it == '"')
+                ++it;
+            continue;
+        }
+        if (c == '{') {
+            ++depth;
+        } else if (c == '}') {
+            depth = depth > 0 ? depth - 1 : 0;
+        } else if (ident_byte(c)) {
+            const char* e = it;
+            while (e != end && ident_byte(*e))
+                ++e;
+            std::string_view word(it, static_cast<std::size_t>(e - it));
+            if (!first && depth == 0 && it >= error && (word == "task" || word == "actor"))
+                return it;
+            first = false;
+            it = e;
+            continue;
+        }
+        first = false;
+        ++it;
+    }
+    return end;
+}
+
+template <class Parser, class Attr>
+bool parse_with_state(const char*& it, const char* end, const Parser& p, ParseState& st, Attr& attr) {
+    auto const parser = x3::with<state_tag>(std::ref(st))[p];
+    return x3::phrase_parse(it, end, parser, skipper, attr);
+}
+
+class Driver {
+public:
+    Driver(std::string_view text, Diagnostics& diag)
+        : text_(text), lines_(text), diag_(diag),
+          state_{text.data(), text.data() + text.size(), &lines_, &diag, 0} {}
+
+    std::optional<JobSpec> run() {
+        const char* begin = text_.data();
+        const char* end = begin + text_.size();
+        if (auto nul = std::find(begin, end, '\0'); nul != end) {
+            error(nul, "the file contains a NUL byte: this is not a job file");
+            return std::nullopt;
+        }
+        if (const char* bad = invalid_utf8(begin, end)) {
+            char buf[8];
+            std::snprintf(buf, sizeof buf, "0x%02X", static_cast<unsigned>(static_cast<unsigned char>(*bad)));
+            error(bad, std::string("invalid UTF-8 (byte ") + buf + "): job files are UTF-8 text");
+            return std::nullopt;
+        }
+        std::size_t errors_before = diag_.error_count();
+        JobSpec spec;
+        const char* it = skip_blank(begin, end);
+        if (it == end) {
+            error(it, "empty file: a job file starts with job \"name\"");
+            return std::nullopt;
+        }
+        spec.pos = state_.pos(it);
+        const char* probe = it;
+        if (x3::phrase_parse(probe, end, kw_job, skipper)) {
+            attempt(it, end, [&](const char*& i) {
+                std::string name;
+                if (parse_with_state(i, end, header, state_, name))
+                    spec.name = std::move(name);
+            });
+        } else {
+            error(it, "a job file starts with job \"name\", found " + describe_token(it, end));
+        }
+        while (!stopped_) {
+            it = skip_blank(it, end);
+            if (it == end)
+                break;
+            const char* before = it;
+            attempt(it, end, [&](const char*& i) {
+                state_.block_depth = 0;
+                const char* start = i;
+                if (x3::phrase_parse(start, end, kw_task, skipper)) {
+                    TaskSpec t;
+                    if (parse_with_state(i, end, task, state_, t))
+                        spec.tasks.push_back(std::move(t));
+                    return;
+                }
+                if (x3::phrase_parse(start, end, kw_actor, skipper)) {
+                    ActorSpec a;
+                    if (parse_with_state(i, end, actor, state_, a))
+                        spec.actors.push_back(std::move(a));
+                    return;
+                }
+                throw SyntaxError{i, "expected 'task' or 'actor', found " + describe_token(i, end)};
+            });
+            if (it == before) { // a parse that neither advanced nor threw: never loop
+                error(it, "expected 'task' or 'actor', found " + describe_token(it, end));
+                it = resume_point(it, it + 1, end);
+            }
+        }
+        if (diag_.error_count() != errors_before)
+            return std::nullopt;
+        return spec;
+    }
+
+    std::optional<FormulaSpec> formula() {
+        const char* begin = text_.data();
+        const char* end = begin + text_.size();
+        if (std::find(begin, end, '\0') != end || invalid_utf8(begin, end)) {
+            error(begin, "invalid bytes in formula");
+            return std::nullopt;
+        }
+        FormulaSpec f;
+        const char* it = begin;
+        attempt(it, end, [&](const char*& i) {
+            if (!parse_with_state(i, end, depth_guard > expr > x3::eoi, state_, f))
+                throw SyntaxError{i, "expected a formula, found " + describe_token(i, end)};
+        });
+        if (diag_.has_errors())
+            return std::nullopt;
+        return f;
+    }
+
+private:
+    // Runs one declaration's parse; on an error reports it and moves `it` to where
+    // parsing can resume.
+    template <class F> void attempt(const char*& it, const char* end, F&& body) {
+        const char* start = it;
+        const char* where = nullptr;
+        std::string message;
+        try {
+            body(it);
+            return;
+        } catch (const x3::expectation_failure<const char*>& e) {
+            where = e.where();
+            message = "expected " + e.which() + ", found " + describe_token(where, end);
+        } catch (const SyntaxError& e) {
+            where = e.where;
+            message = e.message;
+        }
+        error(where, message);
+        it = resume_point(start, where, end);
+    }
+
+    void error(const char* where, std::string message) {
+        if (++syntax_errors_ > max_syntax_errors) {
+            if (!stopped_)
+                diag_.add({Severity::note, "too-many-errors",
+                           "too many syntax errors; stopping after " + std::to_string(max_syntax_errors), {}});
+            stopped_ = true;
+            return;
+        }
+        diag_.error("syntax", std::move(message),
+                    lines_.position(static_cast<std::size_t>(where - text_.data())));
+    }
+
+    std::string_view text_;
+    LineIndex lines_;
+    Diagnostics& diag_;
+    ParseState state_;
+    std::size_t syntax_errors_ = 0;
+    bool stopped_ = false;
+};
+
+} // namespace
+} // namespace hrcplan::parse
+
+namespace hrcplan {
+
+std::optional<JobSpec> parse_job_spec(std::string_view text, Diagnostics& diagnostics) {
+    return parse::Driver(text, diagnostics).run();
+}
+
+std::optional<FormulaSpec> parse_formula(std::string_view text, Diagnostics& diagnostics) {
+    return parse::Driver(text, diagnostics).formula();
+}
+
+ParseResult parse_job(std::string_view text) {
+    ParseResult result;
+    if (auto spec = parse_job_spec(text, result.diagnostics)) {
+        auto job = build_job(*spec, result.diagnostics);
+        if (!result.diagnostics.has_errors())
+            result.job = std::move(job);
+    }
+    return result;
+}
+
+} // namespace hrcplan

@@ -1,0 +1,347 @@
+// The job language in Spirit X3 (JOB-LANGUAGE.md). Include only from grammar.cpp.
+//
+// Rules build the JobSpec directly through semantic actions; positions come from
+// each action's matched range. Expectation points (`>`) make every error carry the
+// position of the token that broke the rule.
+#pragma once
+
+#include "grammar.hpp"
+
+#include <boost/fusion/include/at_c.hpp>
+#include <boost/spirit/home/x3.hpp>
+
+#include <charconv>
+
+namespace hrcplan::parse {
+
+namespace x3 = boost::spirit::x3;
+
+struct state_tag;
+
+template <class Ctx> ParseState& state(Ctx const& ctx) { return x3::get<state_tag>(ctx).get(); }
+
+/// Consumes nothing; its attribute is the position of the next token. Put it in
+/// front of whatever needs a position: X3's `_where` is not the matched range.
+struct position_parser : x3::parser<position_parser> {
+    using attribute_type = SourcePos;
+    static bool const has_attribute = true;
+
+    template <class It, class Ctx, class RCtx, class Attr>
+    bool parse(It& first, It const& last, Ctx const& ctx, RCtx&, Attr& attr) const {
+        x3::skip_over(first, last, ctx);
+        x3::traits::move_to(state(ctx).pos(&*first), attr);
+        return true;
+    }
+};
+position_parser const pos{};
+
+template <class Ctx> decltype(auto) at(Ctx& ctx, auto index) {
+    return boost::fusion::at_c<decltype(index)::value>(x3::_attr(ctx));
+}
+using _0 = std::integral_constant<int, 0>;
+using _1 = std::integral_constant<int, 1>;
+using _2 = std::integral_constant<int, 2>;
+
+// ------------------------------------------------------------ lexical parsers
+
+/// `"..."` with `\"` and `\\`; a string ends on its line.
+struct string_parser : x3::parser<string_parser> {
+    using attribute_type = std::string;
+    static bool const has_attribute = true;
+
+    template <class It, class Ctx, class RCtx, class Attr>
+    bool parse(It& first, It const& last, Ctx const& ctx, RCtx&, Attr& attr) const {
+        x3::skip_over(first, last, ctx);
+        if (first == last || *first != '"')
+            return false;
+        It open = first;
+        It i = first;
+        ++i;
+        std::string out;
+        for (;;) {
+            if (i == last || *i == '\n' || *i == '\r')
+                throw SyntaxError{&*open, "unterminated string: the closing '\"' is missing on this line"};
+            char c = *i;
+            if (c == '"') {
+                ++i;
+                break;
+            }
+            if (c == '\\') {
+                It esc = i;
+                ++i;
+                if (i == last || (*i != '"' && *i != '\\'))
+                    throw SyntaxError{&*esc, "unknown escape in string: only \\\" and \\\\ are allowed"};
+                out += *i;
+                ++i;
+                continue;
+            }
+            if (static_cast<unsigned char>(c) < 0x20 && c != '\t')
+                throw SyntaxError{&*i, "control character in string"};
+            out += c;
+            ++i;
+        }
+        first = i;
+        x3::traits::move_to(out, attr);
+        return true;
+    }
+};
+
+inline bool formula_char(char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
+           c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '&' || c == '|' || c == '(' || c == ')';
+}
+
+/// Looks ahead over the formula that follows and refuses brackets nested deeper
+/// than max_formula_depth before the recursive rules see them. Consumes nothing.
+struct depth_guard_parser : x3::parser<depth_guard_parser> {
+    using attribute_type = x3::unused_type;
+    static bool const has_attribute = false;
+
+    template <class It, class Ctx, class RCtx, class Attr>
+    bool parse(It& first, It const& last, Ctx const&, RCtx&, Attr&) const {
+        int depth = 0;
+        for (It i = first; i != last;) {
+            char c = *i;
+            if (c == '#') { // comment
+                while (i != last && *i != '\n')
+                    ++i;
+                continue;
+            }
+            if (static_cast<unsigned char>(c) == 0xE2 && last - i >= 3 && static_cast<unsigned char>(i[1]) == 0x88 &&
+                (static_cast<unsigned char>(i[2]) == 0xA7 || static_cast<unsigned char>(i[2]) == 0xA8)) {
+                i += 3; // ∧ ∨
+                continue;
+            }
+            if (!formula_char(c))
+                break;
+            if (c == '(' && ++depth > 64)
+                throw SyntaxError{&*i, "brackets nested deeper than 64 levels in a precedence formula"};
+            if (c == ')')
+                --depth;
+            ++i;
+        }
+        return true;
+    }
+};
+
+string_parser const string_lit{};
+depth_guard_parser const depth_guard{};
+
+auto const ident_char = x3::char_("a-zA-Z0-9_");
+
+#define HRCPLAN_KEYWORD(word)                                                                                          \
+    x3::rule<class kw_##word##_r> const kw_##word = "'" #word "'";                                                     \
+    auto const kw_##word##_def = x3::lexeme[x3::lit(#word) >> !ident_char];                                           \
+    BOOST_SPIRIT_DEFINE(kw_##word)
+
+HRCPLAN_KEYWORD(job)
+HRCPLAN_KEYWORD(actor)
+HRCPLAN_KEYWORD(human)
+HRCPLAN_KEYWORD(robot)
+HRCPLAN_KEYWORD(levels)
+HRCPLAN_KEYWORD(optional)
+HRCPLAN_KEYWORD(task)
+HRCPLAN_KEYWORD(by)
+HRCPLAN_KEYWORD(any)
+HRCPLAN_KEYWORD(after)
+HRCPLAN_KEYWORD(level)
+HRCPLAN_KEYWORD(duration)
+HRCPLAN_KEYWORD(uses)
+HRCPLAN_KEYWORD(retries)
+HRCPLAN_KEYWORD(final)
+HRCPLAN_KEYWORD(restore)
+HRCPLAN_KEYWORD(correct)
+HRCPLAN_KEYWORD(true)
+
+#undef HRCPLAN_KEYWORD
+
+inline bool is_keyword(std::string_view s) {
+    static constexpr std::string_view words[] = {"job",     "actor", "human", "robot",    "levels", "optional",
+                                                 "task",    "by",    "any",   "after",    "level",  "duration",
+                                                 "uses",    "retries", "final", "restore", "correct", "true"};
+    for (auto w : words)
+        if (w == s)
+            return true;
+    return false;
+}
+
+// ------------------------------------------------------------------- rules
+
+x3::rule<class ident_r, std::string> const ident = "identifier";
+x3::rule<class integer_r, unsigned> const integer = "integer";
+x3::rule<class number_r, double> const number = "number";
+x3::rule<class description_r, std::string> const description = "description string";
+x3::rule<class factor_r, FormulaSpec> const factor = "task id, 'true' or '('";
+x3::rule<class term_r, FormulaSpec> const term = "formula";
+x3::rule<class expr_r, FormulaSpec> const expr = "formula";
+x3::rule<class who_r, WhoSpec> const who = "actor name, 'any human' or 'any robot'";
+x3::rule<class kind_r, ActorKind> const kind = "'human' or 'robot'";
+x3::rule<class actor_r, ActorSpec> const actor = "actor declaration";
+x3::rule<class task_r, TaskSpec> const task = "task";
+x3::rule<class block_r, std::vector<TaskSpec>, true> const block = "'{'";
+x3::rule<class header_r, std::string> const header = "job header";
+
+auto const ident_def = x3::raw[x3::lexeme[x3::char_("a-zA-Z_") >> *ident_char]][([](auto& ctx) {
+    auto& r = x3::_attr(ctx);
+    std::string s(r.begin(), r.end());
+    x3::_pass(ctx) = !is_keyword(s);
+    x3::_val(ctx) = std::move(s);
+})];
+
+auto const integer_def = x3::uint_parser<unsigned, 10, 1, 6>{};
+
+auto const number_def =
+    x3::raw[x3::lexeme[+x3::char_("0-9") >> -(x3::char_('.') >> +x3::char_("0-9"))]][([](auto& ctx) {
+        auto& r = x3::_attr(ctx);
+        std::string s(r.begin(), r.end());
+        double d = 0;
+        auto res = std::from_chars(s.data(), s.data() + s.size(), d);
+        x3::_pass(ctx) = res.ec == std::errc{};
+        x3::_val(ctx) = d;
+    })];
+
+auto const description_def = string_lit;
+
+auto const and_op = x3::lit('&') | x3::lit("\xE2\x88\xA7");
+auto const or_op = x3::lit('|') | x3::lit("\xE2\x88\xA8");
+
+auto const set_val = [](auto& ctx) { x3::_val(ctx) = std::move(x3::_attr(ctx)); };
+
+template <FormulaSpec::Kind K> struct append_operand {
+    template <class Ctx> void operator()(Ctx& ctx) const {
+        FormulaSpec& v = x3::_val(ctx);
+        if (v.kind != K) {
+            FormulaSpec wrapped;
+            wrapped.kind = K;
+            wrapped.pos = v.pos;
+            wrapped.operands.push_back(std::move(v));
+            v = std::move(wrapped);
+        }
+        FormulaSpec op = std::move(x3::_attr(ctx));
+        if (op.kind == K)
+            for (auto& inner : op.operands)
+                v.operands.push_back(std::move(inner));
+        else
+            v.operands.push_back(std::move(op));
+    }
+};
+
+auto const factor_def = (pos >> ident)[([](auto& ctx) {
+                            x3::_val(ctx) = FormulaSpec::ref(std::move(at(ctx, _1{})), at(ctx, _0{}));
+                        })] |
+                        (pos >> kw_true)[([](auto& ctx) { x3::_val(ctx) = FormulaSpec::truth(x3::_attr(ctx)); })] |
+                        (x3::lit('(') > expr > x3::lit(')'))[set_val];
+
+auto const term_def = factor[set_val] >> *(and_op > factor[append_operand<FormulaSpec::Kind::all>{}]);
+auto const expr_def = term[set_val] >> *(or_op > term[append_operand<FormulaSpec::Kind::any>{}]);
+
+auto const kind_def = kw_human[([](auto& ctx) { x3::_val(ctx) = ActorKind::human; })] |
+                      kw_robot[([](auto& ctx) { x3::_val(ctx) = ActorKind::robot; })];
+
+auto const who_def = (pos >> kw_any > kind)[([](auto& ctx) {
+                         WhoSpec w;
+                         w.any = true;
+                         w.kind = at(ctx, _1{});
+                         w.pos = at(ctx, _0{});
+                         x3::_val(ctx) = w;
+                     })] |
+                     (pos >> ident)[([](auto& ctx) {
+                         WhoSpec w;
+                         w.actor = at(ctx, _1{});
+                         w.pos = at(ctx, _0{});
+                         x3::_val(ctx) = w;
+                     })];
+
+template <class Ctx> void duplicate(Ctx& ctx, std::string_view what, SourcePos p) {
+    state(ctx).diagnostics->error("duplicate-attribute", "'" + std::string(what) + "' is given twice", p);
+}
+
+auto const actor_def =
+    kw_actor > (pos >> ident)[([](auto& ctx) {
+        x3::_val(ctx).name = at(ctx, _1{});
+        x3::_val(ctx).pos = at(ctx, _0{});
+    })] > kind[([](auto& ctx) { x3::_val(ctx).kind = x3::_attr(ctx); })] >
+    *((pos >> kw_levels > integer > x3::lit("..") > integer)[([](auto& ctx) {
+          auto& a = x3::_val(ctx);
+          if (a.levels)
+              return duplicate(ctx, "levels", at(ctx, _0{}));
+          a.levels = std::pair{static_cast<int>(at(ctx, _1{})), static_cast<int>(at(ctx, _2{}))};
+          a.levels_pos = at(ctx, _0{});
+      })] |
+      (pos >> kw_optional)[([](auto& ctx) {
+          auto& a = x3::_val(ctx);
+          if (a.optional)
+              duplicate(ctx, "optional", x3::_attr(ctx));
+          a.optional = true;
+      })]);
+
+auto const task_attribute =
+    (pos >> kw_after > depth_guard > expr)[([](auto& ctx) {
+        auto& t = x3::_val(ctx);
+        if (t.after)
+            return duplicate(ctx, "after", at(ctx, _0{}));
+        t.after = std::move(at(ctx, _1{}));
+    })] |
+    (pos >> kw_level > integer)[([](auto& ctx) {
+        auto& t = x3::_val(ctx);
+        if (t.level)
+            return duplicate(ctx, "level", at(ctx, _0{}));
+        t.level = static_cast<int>(at(ctx, _1{}));
+        t.level_pos = at(ctx, _0{});
+    })] |
+    (pos >> kw_duration > number)[([](auto& ctx) {
+        auto& t = x3::_val(ctx);
+        if (t.duration)
+            return duplicate(ctx, "duration", at(ctx, _0{}));
+        t.duration = at(ctx, _1{});
+        t.duration_pos = at(ctx, _0{});
+    })] |
+    (pos >> kw_uses > (ident % ','))[([](auto& ctx) {
+        auto& t = x3::_val(ctx);
+        if (t.uses_pos.known())
+            return duplicate(ctx, "uses", at(ctx, _0{}));
+        t.uses = std::move(at(ctx, _1{}));
+        t.uses_pos = at(ctx, _0{});
+    })] |
+    (pos >> kw_retries > integer)[([](auto& ctx) {
+        auto& t = x3::_val(ctx);
+        if (t.retries)
+            return duplicate(ctx, "retries", at(ctx, _0{}));
+        t.retries = static_cast<int>(at(ctx, _1{}));
+        t.retries_pos = at(ctx, _0{});
+    })] |
+    (pos >> kw_final)[([](auto& ctx) {
+        auto& t = x3::_val(ctx);
+        if (t.final_pos.known())
+            return duplicate(ctx, "final", x3::_attr(ctx));
+        t.final = true;
+        t.final_pos = x3::_attr(ctx);
+    })];
+
+auto const recovery = x3::lit('{')[([](auto& ctx) { x3::_val(ctx).has_recovery = true; })] >
+                      -(kw_restore > block)[([](auto& ctx) { x3::_val(ctx).restore = std::move(x3::_attr(ctx)); })] >
+                      -(kw_correct > block)[([](auto& ctx) { x3::_val(ctx).correct = std::move(x3::_attr(ctx)); })] >
+                      x3::lit('}');
+
+auto const task_def = kw_task > (pos >> ident)[([](auto& ctx) {
+                          x3::_val(ctx).id = at(ctx, _1{});
+                          x3::_val(ctx).pos = at(ctx, _0{});
+                      })] > description[([](auto& ctx) { x3::_val(ctx).description = std::move(x3::_attr(ctx)); })] >
+                      kw_by > who[([](auto& ctx) { x3::_val(ctx).who = std::move(x3::_attr(ctx)); })] >
+                      *task_attribute > -recovery;
+
+auto const enter_block = [](auto& ctx) {
+    if (++state(ctx).block_depth > max_block_depth) {
+        SourcePos p = x3::_attr(ctx);
+        throw SyntaxError{state(ctx).begin + p.offset, "recovery blocks nested deeper than 8 levels"};
+    }
+};
+auto const leave_block = [](auto& ctx) { --state(ctx).block_depth; };
+
+auto const block_def = x3::omit[(pos >> x3::lit('{'))[enter_block]] > *task > x3::lit('}')[leave_block];
+
+auto const header_def = kw_job > description;
+
+BOOST_SPIRIT_DEFINE(ident, integer, number, description, factor, term, expr, kind, who, actor, task, block, header)
+
+} // namespace hrcplan::parse

@@ -1,0 +1,33 @@
+// The hrcplan command line as a library, so that tests run it in-process.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <iosfwd>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace hrcplan::cli {
+
+/// Exit codes of every command.
+enum Exit : int { ok = 0, failed = 1, usage = 2 };
+
+/// Runs `hrcplan ARGS...`; writes to out/err, returns the exit code. Never throws.
+int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+
+/// Reads a whole file; nullopt (and `error` set) when it cannot be read.
+std::optional<std::string> read_file(const std::string& path, std::string& error);
+
+// Subcommands register themselves on the app and run after parsing.
+struct Command {
+    CLI::App* app = nullptr; ///< the subcommand, set by its factory
+    virtual ~Command() = default;
+    virtual int run(std::ostream& out, std::ostream& err) = 0;
+};
+
+std::unique_ptr<Command> add_check(CLI::App& app);
+std::unique_ptr<Command> add_fmt(CLI::App& app);
+
+} // namespace hrcplan::cli

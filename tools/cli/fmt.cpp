@@ -1,0 +1,65 @@
+// hrcplan fmt FILE: the canonical text of a job.
+#include "cli/commands.hpp"
+
+#include <hrcplan/parse.hpp>
+#include <hrcplan/print.hpp>
+
+#include <fstream>
+#include <ostream>
+
+namespace hrcplan::cli {
+
+namespace {
+
+struct Fmt : Command {
+    std::string file;
+    bool check = false;
+    bool in_place = false;
+
+    int run(std::ostream& out, std::ostream& err) override {
+        std::string why;
+        auto text = read_file(file, why);
+        if (!text) {
+            err << "hrcplan: cannot read " << file << ": " << why << "\n";
+            return usage;
+        }
+        ParseResult parsed = parse_job(*text);
+        if (!parsed.job) {
+            err << render(parsed.diagnostics, file, *text);
+            return failed;
+        }
+        std::string canonical = print(*parsed.job);
+        if (check) {
+            if (canonical == *text)
+                return ok;
+            err << file << ": not in canonical form (run 'hrcplan fmt " << file << "' to see it)\n";
+            return failed;
+        }
+        if (in_place) {
+            if (canonical != *text) {
+                std::ofstream o(file, std::ios::binary | std::ios::trunc);
+                o << canonical;
+                if (!o) {
+                    err << "hrcplan: cannot write " << file << "\n";
+                    return usage;
+                }
+            }
+            return ok;
+        }
+        out << canonical;
+        return ok;
+    }
+};
+
+} // namespace
+
+std::unique_ptr<Command> add_fmt(CLI::App& app) {
+    auto cmd = std::make_unique<Fmt>();
+    cmd->app = app.add_subcommand("fmt", "Print a job file in canonical form");
+    cmd->app->add_option("file", cmd->file, "job file")->required();
+    auto* c = cmd->app->add_flag("--check", cmd->check, "exit 1 when the file is not in canonical form");
+    cmd->app->add_flag("-i,--in-place", cmd->in_place, "rewrite the file in canonical form")->excludes(c);
+    return cmd;
+}
+
+} // namespace hrcplan::cli

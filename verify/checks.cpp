@@ -1,0 +1,154 @@
+#include <hrcplan/verify/checks.hpp>
+
+#include <boost/graph/adjacency_list.hpp>
+#include <boost/graph/breadth_first_search.hpp>
+
+#include <map>
+
+namespace hrcplan::verify {
+
+namespace {
+constexpr std::size_t enumeration_limit = 4096;
+
+Scenario poorest_scenario(const Job& job) {
+    Scenario s = full_scenario(job);
+    for (ActorId a = 0; a < job.actor_count(); ++a) {
+        s.present[a] = !job.actor(a).optional;
+        s.level[a] = job.actor(a).min_level;
+    }
+    return s;
+}
+
+std::string join(const std::vector<std::string>& parts, std::string_view sep) {
+    std::string out;
+    for (std::size_t i = 0; i < parts.size(); ++i)
+        out += (i ? std::string(sep) : std::string()) + parts[i];
+    return out;
+}
+} // namespace
+
+std::vector<TaskId> unreachable_tasks(const Job& job) {
+    using Graph = boost::adjacency_list<boost::vecS, boost::vecS, boost::directedS>;
+    const std::size_t n = job.top_level_count();
+    if (n == 0 || job.final_task() == no_task)
+        return {};
+    Graph g(n);
+    for (TaskId t = 0; t < n; ++t)
+        for_each_ref(job.precedence(t), [&](TaskId u) { boost::add_edge(t, u, g); });
+    std::vector<boost::default_color_type> color(n, boost::white_color);
+    boost::breadth_first_search(g, job.final_task(),
+                                boost::color_map(boost::make_iterator_property_map(
+                                    color.begin(), boost::get(boost::vertex_index, g))));
+    std::vector<TaskId> out;
+    for (TaskId t = 0; t < n; ++t)
+        if (color[t] == boost::white_color)
+            out.push_back(t);
+    return out;
+}
+
+namespace {
+
+void check_scenarios(const Job& job, Diagnostics& d) {
+    // Feasibility is monotone in actors and levels: when the poorest scenario of
+    // the space is feasible, every scenario is.
+    if (feasible(job, poorest_scenario(job)))
+        return;
+    const std::size_t size = scenario_space_size(job);
+    std::string final_id(job.id(job.final_task()));
+    auto report = [&](const InfeasibleClass& c) {
+        std::string msg = "scenario " + describe(job, c.scenario);
+        if (c.has_lower)
+            msg += " (and any with fewer actors or lower levels)";
+        msg += ": final task " + final_id + " cannot be reached";
+        if (!c.why.empty())
+            msg += ": " + join(c.why, "; ");
+        d.error("infeasible-scenario", msg, job.pos(job.final_task()));
+    };
+    if (size > enumeration_limit) {
+        Scenario s = poorest_scenario(job);
+        d.warning("scenario-space", "the scenario space has " + std::to_string(size) +
+                                        " scenarios, more than the " + std::to_string(enumeration_limit) +
+                                        " enumerated; only the poorest one is reported",
+                  job.pos());
+        report({s, false, blocking_reasons(job, s, achievable_tasks(job, s))});
+        return;
+    }
+    for (const auto& c : infeasible_scenarios(job))
+        report(c);
+}
+
+TaskId root_owner(const Job& job, TaskId t) {
+    while (!job.is_top_level(t))
+        t = job.block(job.block_of(t)).owner;
+    return t;
+}
+
+void check_recovery(const Job& job, Diagnostics& d) {
+    if (job.block_count() == 0)
+        return;
+    std::vector<Scenario> space = scenario_space(job, enumeration_limit);
+    if (space.empty())
+        return; // too large; reported by check_scenarios when it matters
+    std::vector<std::vector<bool>> achievable;
+    achievable.reserve(space.size());
+    for (const auto& s : space)
+        achievable.push_back(achievable_tasks(job, s));
+    for (BlockId b = 0; b < job.block_count(); ++b) {
+        const Block& blk = job.block(b);
+        TaskId root = root_owner(job, blk.owner);
+        std::vector<std::size_t> failing;
+        for (std::size_t i = 0; i < space.size(); ++i) {
+            if (!achievable[i][root])
+                continue;
+            for (TaskId x = blk.first; x < blk.first + blk.count; ++x)
+                if (!admissible(job, x, space[i])) {
+                    failing.push_back(i);
+                    break;
+                }
+        }
+        for (std::size_t i : failing) {
+            bool maximal = true;
+            for (std::size_t j : failing)
+                if (j != i && dominated_by(job, space[i], space[j]))
+                    maximal = false;
+            if (!maximal)
+                continue;
+            std::vector<std::string> why;
+            SourcePos pos = job.pos(blk.first);
+            bool first = true;
+            for (TaskId x = blk.first; x < blk.first + blk.count; ++x) {
+                std::string r = inadmissible_reason(job, x, space[i]);
+                if (r.empty())
+                    continue;
+                if (first)
+                    pos = job.pos(x);
+                first = false;
+                why.push_back(r);
+            }
+            std::string owner = job.qualified_id(blk.owner);
+            d.error("recovery-inadmissible",
+                    "scenario " + describe(job, space[i]) + ": the " + std::string(to_string(blk.kind)) +
+                        " path of " + owner + " cannot run where " + owner + " can: " + join(why, "; "),
+                    pos);
+        }
+    }
+}
+
+} // namespace
+
+Diagnostics check_job(const Job& job) {
+    Diagnostics d;
+    if (job.final_task() == no_task)
+        return d;
+    std::string final_id(job.id(job.final_task()));
+    for (TaskId t : unreachable_tasks(job))
+        d.warning("unreachable",
+                  "no route from the final task " + final_id + " reaches " + std::string(job.id(t)) +
+                      ": it can never be needed",
+                  job.pos(t));
+    check_scenarios(job, d);
+    check_recovery(job, d);
+    return d;
+}
+
+} // namespace hrcplan::verify
