@@ -44,6 +44,8 @@ struct ActorSpec {
     std::optional<std::pair<int, int>> levels; ///< humans only; default 1..1
     bool optional = false;
     SourcePos pos, levels_pos;
+    std::vector<std::string> comments; ///< `#` lines just before it (kept by fmt)
+    std::string trailing_comment;      ///< a `#` comment after it on its last line
 };
 
 /// Who does a task: a named actor, or the first free admissible actor of a kind.
@@ -68,6 +70,8 @@ struct TaskSpec {
     std::optional<std::vector<TaskSpec>> restore;
     std::optional<std::vector<TaskSpec>> correct;
     SourcePos pos, level_pos, duration_pos, uses_pos, retries_pos, final_pos;
+    std::vector<std::string> comments; ///< top-level tasks only
+    std::string trailing_comment;
 };
 
 struct JobSpec {
@@ -75,6 +79,9 @@ struct JobSpec {
     std::vector<ActorSpec> actors;
     std::vector<TaskSpec> tasks;
     SourcePos pos;
+    std::vector<std::string> comments;     ///< before `job`
+    std::string trailing_comment;          ///< on the `job` line
+    std::vector<std::string> end_comments; ///< after the last declaration
 };
 
 } // namespace hrcplan

@@ -42,6 +42,8 @@ public:
     std::optional<Job> run() {
         data_.name = spec_.name;
         data_.pos = spec_.pos;
+        data_.header_comments = {0, spec_.comments, spec_.trailing_comment};
+        data_.end_comments = spec_.end_comments;
         data_.formulas.push_back(FormulaNode{}); // node 0: the shared `true`
         collect_actors();
         collect_tasks();
@@ -93,6 +95,9 @@ private:
                     actor.max_level = hi;
                 }
             }
+            if (!a.comments.empty() || !a.trailing_comment.empty())
+                data_.actor_comments.push_back(
+                    {static_cast<std::uint32_t>(data_.actors.size()), a.comments, a.trailing_comment});
             actor_ids_.emplace(a.name, static_cast<ActorId>(data_.actors.size()));
             data_.actors.push_back(std::move(actor));
         }
@@ -192,6 +197,8 @@ private:
         r.desc_off = intern(s.description);
         r.desc_len = static_cast<std::uint32_t>(s.description.size());
         data_.task_pos.push_back(s.pos);
+        if (pending.block == no_block && (!s.comments.empty() || !s.trailing_comment.empty()))
+            data_.task_comments.push_back({t, s.comments, s.trailing_comment});
         resolve_who(t, s, r);
         resolve_level(t, s, r);
         if (s.duration) {

@@ -1,6 +1,7 @@
 #include <hrcplan/detail/job_data.hpp>
 #include <hrcplan/print.hpp>
 
+#include <algorithm>
 #include <charconv>
 
 namespace hrcplan {
@@ -137,23 +138,63 @@ std::string print_formula(const FormulaSpec& f) {
     return out;
 }
 
+namespace {
+
+const detail::Comments* comments_of(const std::vector<detail::Comments>& sparse, std::uint32_t index) {
+    auto it = std::lower_bound(sparse.begin(), sparse.end(), index,
+                               [](const detail::Comments& c, std::uint32_t i) { return c.index < i; });
+    return it != sparse.end() && it->index == index ? &*it : nullptr;
+}
+
+void lines(const std::vector<std::string>& comments, std::string& out) {
+    for (const auto& c : comments)
+        out += c + "\n";
+}
+
+// Appends `text` (ending in a newline) with the trailing comment on its last line.
+void with_trailing(std::string text, const std::string& trailing, std::string& out) {
+    if (!trailing.empty()) {
+        text.pop_back();
+        text += "  " + trailing + "\n";
+    }
+    out += text;
+}
+
+} // namespace
+
 std::string print(const Job& job) {
-    std::string out = "job " + quote(job.name()) + "\n";
+    const auto& d = job.data();
+    std::string out;
+    lines(d.header_comments.leading, out);
+    with_trailing("job " + quote(job.name()) + "\n", d.header_comments.trailing, out);
     if (job.actor_count())
         out += '\n';
     for (ActorId a = 0; a < job.actor_count(); ++a) {
         const Actor& actor = job.actor(a);
-        out += "actor " + actor.name + " " + std::string(to_string(actor.kind));
+        const auto* c = comments_of(d.actor_comments, a);
+        if (c)
+            lines(c->leading, out);
+        std::string line = "actor " + actor.name + " " + std::string(to_string(actor.kind));
         if (actor.kind == ActorKind::human && (actor.min_level != 1 || actor.max_level != 1))
-            out += " levels " + std::to_string(actor.min_level) + ".." + std::to_string(actor.max_level);
+            line += " levels " + std::to_string(actor.min_level) + ".." + std::to_string(actor.max_level);
         if (actor.optional)
-            out += " optional";
-        out += '\n';
+            line += " optional";
+        with_trailing(line + "\n", c ? c->trailing : std::string(), out);
     }
-    if (job.top_level_count())
+    for (TaskId t = 0; t < job.top_level_count(); ++t) {
+        const auto* c = comments_of(d.task_comments, t);
+        if (t == 0 || (c && !c->leading.empty()))
+            out += '\n'; // a commented task opens a section
+        if (c)
+            lines(c->leading, out);
+        std::string text;
+        task(job, t, "", text);
+        with_trailing(std::move(text), c ? c->trailing : std::string(), out);
+    }
+    if (!d.end_comments.empty()) {
         out += '\n';
-    for (TaskId t = 0; t < job.top_level_count(); ++t)
-        task(job, t, "", out);
+        lines(d.end_comments, out);
+    }
     return out;
 }
 

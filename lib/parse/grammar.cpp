@@ -138,10 +138,40 @@ const char* resume_point(const char* decl, const char* error, const char* end) {
     return end;
 }
 
+struct CommentGap {
+    std::string trailing;            ///< on the line where the gap starts
+    std::vector<std::string> lines;  ///< on lines of their own
+};
+
+// The comments between two declarations: one on the first line belongs to the
+// declaration before, the others to the one after.
+CommentGap comments_between(const char* from, const char* to, bool first_line_trails) {
+    CommentGap gap;
+    bool first_line = first_line_trails;
+    for (const char* it = from; it < to;) {
+        if (*it == '\n') {
+            first_line = false;
+            ++it;
+        } else if (*it == '#') {
+            const char* e = it;
+            while (e < to && *e != '\n')
+                ++e;
+            std::string text(it, e);
+            while (!text.empty() && (text.back() == '\r' || text.back() == ' ' || text.back() == '\t'))
+                text.pop_back();
+            (first_line ? gap.trailing : gap.lines.emplace_back()) = std::move(text);
+            it = e;
+        } else {
+            ++it;
+        }
+    }
+    return gap;
+}
+
 template <class Parser, class Attr>
 bool parse_with_state(const char*& it, const char* end, const Parser& p, ParseState& st, Attr& attr) {
     auto const parser = x3::with<state_tag>(std::ref(st))[p];
-    return x3::phrase_parse(it, end, parser, skipper, attr);
+    return x3::phrase_parse(it, end, parser, skipper, attr, x3::skip_flag::dont_post_skip);
 }
 
 class Driver {
@@ -171,12 +201,19 @@ public:
             return std::nullopt;
         }
         spec.pos = state_.pos(it);
+        spec.comments = comments_between(begin, it, false).lines;
+        // The declaration whose trailing comment the next gap may hold.
+        std::string* last_trailing = nullptr;
+        const char* last_end = it;
         const char* probe = it;
         if (x3::phrase_parse(probe, end, kw_job, skipper)) {
             attempt(it, end, [&](const char*& i) {
                 std::string name;
-                if (parse_with_state(i, end, header, state_, name))
+                if (parse_with_state(i, end, header, state_, name)) {
                     spec.name = std::move(name);
+                    last_trailing = &spec.trailing_comment;
+                    last_end = i;
+                }
             });
         } else {
             error(it, "a job file starts with job \"name\", found " + describe_token(it, end));
@@ -186,19 +223,31 @@ public:
             if (it == end)
                 break;
             const char* before = it;
+            CommentGap gap = comments_between(last_end, it, last_trailing != nullptr);
+            if (last_trailing)
+                *last_trailing = std::move(gap.trailing);
+            last_trailing = nullptr;
             attempt(it, end, [&](const char*& i) {
                 state_.block_depth = 0;
                 const char* start = i;
                 if (x3::phrase_parse(start, end, kw_task, skipper)) {
                     TaskSpec t;
-                    if (parse_with_state(i, end, task, state_, t))
+                    if (parse_with_state(i, end, task, state_, t)) {
+                        t.comments = std::move(gap.lines);
                         spec.tasks.push_back(std::move(t));
+                        last_trailing = &spec.tasks.back().trailing_comment;
+                        last_end = i;
+                    }
                     return;
                 }
                 if (x3::phrase_parse(start, end, kw_actor, skipper)) {
                     ActorSpec a;
-                    if (parse_with_state(i, end, actor, state_, a))
+                    if (parse_with_state(i, end, actor, state_, a)) {
+                        a.comments = std::move(gap.lines);
                         spec.actors.push_back(std::move(a));
+                        last_trailing = &spec.actors.back().trailing_comment;
+                        last_end = i;
+                    }
                     return;
                 }
                 throw SyntaxError{i, "expected 'task' or 'actor', found " + describe_token(i, end)};
@@ -210,6 +259,10 @@ public:
         }
         if (diag_.error_count() != errors_before)
             return std::nullopt;
+        CommentGap gap = comments_between(last_end, end, last_trailing != nullptr);
+        if (last_trailing)
+            *last_trailing = std::move(gap.trailing);
+        spec.end_comments = std::move(gap.lines);
         return spec;
     }
 

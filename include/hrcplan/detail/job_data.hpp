@@ -23,6 +23,13 @@ struct TaskRecord {
     double duration = 1.0;
 };
 
+/// Comments kept from the text for the printer; not part of a job's meaning.
+struct Comments {
+    std::uint32_t index = 0; ///< actor or top-level task
+    std::vector<std::string> leading;
+    std::string trailing;
+};
+
 struct JobData {
     std::string name;
     SourcePos pos;
@@ -38,6 +45,10 @@ struct JobData {
     std::vector<TaskId> topo;  ///< top-level tasks, dependencies first
     std::vector<std::uint32_t> dependents_off; ///< CSR over top-level tasks
     std::vector<TaskId> dependents;
+    Comments header_comments;
+    std::vector<std::string> end_comments;
+    std::vector<Comments> actor_comments; ///< sparse, by index
+    std::vector<Comments> task_comments;  ///< sparse, by index
     std::uint32_t top_level = 0;
     TaskId final = no_task;
 
