@@ -107,7 +107,20 @@ std::pair<std::string, std::size_t> echo_line(std::string_view line, std::size_t
         if (i == caret_byte)
             caret = out.size();
         auto c = static_cast<unsigned char>(line[i]);
-        if (c == '\t') {
+        if (c >= 0x80) { // copy a well-formed UTF-8 sequence whole, escape anything else
+            std::size_t n = (c & 0xE0u) == 0xC0u ? 2 : (c & 0xF0u) == 0xE0u ? 3 : (c & 0xF8u) == 0xF0u ? 4 : 0;
+            bool valid = n != 0 && i + n <= line.size();
+            for (std::size_t k = 1; valid && k < n; ++k)
+                valid = (static_cast<unsigned char>(line[i + k]) & 0xC0u) == 0x80u;
+            if (valid) {
+                out.append(line.substr(i, n));
+                i += n - 1;
+            } else {
+                char buf[8];
+                std::snprintf(buf, sizeof buf, "\\x%02X", c);
+                out += buf;
+            }
+        } else if (c == '\t') {
             out += ' ';
         } else if (c < 0x20 || c == 0x7F) {
             char buf[8];

@@ -295,7 +295,7 @@ private:
             body(it);
             return;
         } catch (const x3::expectation_failure<const char*>& e) {
-            where = e.where();
+            where = skip_blank(e.where(), end);
             message = "expected " + e.which() + ", found " + describe_token(where, end);
         } catch (const SyntaxError& e) {
             where = e.where;

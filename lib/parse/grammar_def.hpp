@@ -180,6 +180,10 @@ x3::rule<class actor_r, ActorSpec> const actor = "actor declaration";
 x3::rule<class task_r, TaskSpec> const task = "task";
 x3::rule<class block_r, std::vector<TaskSpec>, true> const block = "'{'";
 x3::rule<class header_r, std::string> const header = "job header";
+x3::rule<class close_recovery_r> const close_recovery = "'}' to end the recovery section";
+x3::rule<class close_block_r> const close_block = "'}' to end the block";
+auto const close_recovery_def = x3::lit('}');
+auto const close_block_def = x3::lit('}');
 
 auto const ident_def = x3::raw[x3::lexeme[x3::char_("a-zA-Z_") >> *ident_char]][([](auto& ctx) {
     auto& r = x3::_attr(ctx);
@@ -321,7 +325,7 @@ auto const task_attribute =
 auto const recovery = x3::lit('{')[([](auto& ctx) { x3::_val(ctx).has_recovery = true; })] >
                       -(kw_restore > block)[([](auto& ctx) { x3::_val(ctx).restore = std::move(x3::_attr(ctx)); })] >
                       -(kw_correct > block)[([](auto& ctx) { x3::_val(ctx).correct = std::move(x3::_attr(ctx)); })] >
-                      x3::lit('}');
+                      close_recovery;
 
 auto const task_def = kw_task > (pos >> ident)[([](auto& ctx) {
                           x3::_val(ctx).id = at(ctx, _1{});
@@ -338,10 +342,11 @@ auto const enter_block = [](auto& ctx) {
 };
 auto const leave_block = [](auto& ctx) { --state(ctx).block_depth; };
 
-auto const block_def = x3::omit[(pos >> x3::lit('{'))[enter_block]] > *task > x3::lit('}')[leave_block];
+auto const block_def = x3::omit[(pos >> x3::lit('{'))[enter_block]] > *task > close_block[leave_block];
 
 auto const header_def = kw_job > description;
 
-BOOST_SPIRIT_DEFINE(ident, integer, number, description, factor, term, expr, kind, who, actor, task, block, header)
+BOOST_SPIRIT_DEFINE(ident, integer, number, description, factor, term, expr, kind, who, actor, task, block, header,
+                    close_recovery, close_block)
 
 } // namespace hrcplan::parse
