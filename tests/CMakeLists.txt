@@ -1,1 +1,40 @@
-# placeholder until tests are written
+find_package(GTest REQUIRED)
+find_package(rapidcheck CONFIG REQUIRED)
+include(GoogleTest)
+
+set(HRCPLAN_TEST_DEFS HRCPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}" HRCPLAN_BINARY="$<TARGET_FILE:hrcplan>")
+
+function(hrcplan_test name label)
+  add_executable(${name} ${ARGN})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+  target_link_libraries(${name} PRIVATE hrcplan_cli hrcplan::verify GTest::gtest GTest::gtest_main rapidcheck)
+  target_compile_definitions(${name} PRIVATE ${HRCPLAN_TEST_DEFS})
+  gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+hrcplan_test(unit_tests unit
+  unit/parse_test.cpp
+  unit/hostile_test.cpp
+  unit/job_test.cpp
+  unit/print_test.cpp
+  unit/checks_test.cpp
+  unit/golden_test.cpp
+  unit/cli_test.cpp)
+
+hrcplan_test(property_tests property
+  property/job_properties.cpp)
+
+# The hrcplan binary itself, as a user runs it: exit codes.
+add_test(NAME cli.check_models COMMAND hrcplan check
+  ${PROJECT_SOURCE_DIR}/models/figure-1.job ${PROJECT_SOURCE_DIR}/models/casing-assembly.job
+  ${PROJECT_SOURCE_DIR}/models/casing-assembly-parallel.job ${PROJECT_SOURCE_DIR}/models/gearbox-assembly.job)
+add_test(NAME cli.check_broken_fails COMMAND hrcplan check ${PROJECT_SOURCE_DIR}/models/broken/cycle.job)
+set_tests_properties(cli.check_broken_fails PROPERTIES WILL_FAIL TRUE)
+add_test(NAME cli.fmt_models_canonical COMMAND hrcplan fmt --check ${PROJECT_SOURCE_DIR}/models/casing-assembly.job)
+set_tests_properties(cli.check_models cli.check_broken_fails cli.fmt_models_canonical PROPERTIES LABELS cli)
+
+# A consumer project outside the tree, built against the installed package.
+add_test(NAME install.consumer
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${PROJECT_BINARY_DIR}
+          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer-work -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
+set_tests_properties(install.consumer PROPERTIES LABELS install TIMEOUT 600)

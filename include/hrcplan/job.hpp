@@ -14,7 +14,9 @@
 #include <hrcplan/diagnostics.hpp>
 #include <hrcplan/spec.hpp>
 
+#include <cstddef>
 #include <cstdint>
+#include <iterator>
 #include <memory>
 #include <optional>
 #include <span>
@@ -83,16 +85,27 @@ public:
 
     class iterator {
     public:
+        using iterator_category = std::forward_iterator_tag;
+        using value_type = FormulaView;
+        using difference_type = std::ptrdiff_t;
+        using pointer = void;
+        using reference = FormulaView;
+        iterator() = default;
         explicit iterator(const FormulaNode* n) noexcept : n_(n) {}
         FormulaView operator*() const noexcept { return FormulaView(n_); }
         iterator& operator++() noexcept {
             n_ += FormulaView(n_).size();
             return *this;
         }
+        iterator operator++(int) noexcept {
+            iterator old = *this;
+            ++*this;
+            return old;
+        }
         bool operator==(const iterator&) const = default;
 
     private:
-        const FormulaNode* n_;
+        const FormulaNode* n_ = nullptr;
     };
     /// Operands of all/any (empty range otherwise).
     [[nodiscard]] iterator begin() const noexcept {

@@ -205,6 +205,7 @@ public:
         // The declaration whose trailing comment the next gap may hold.
         std::string* last_trailing = nullptr;
         const char* last_end = it;
+        bool last_was_task = false;
         const char* probe = it;
         if (x3::phrase_parse(probe, end, kw_job, skipper)) {
             attempt(it, end, [&](const char*& i) {
@@ -237,6 +238,7 @@ public:
                         spec.tasks.push_back(std::move(t));
                         last_trailing = &spec.tasks.back().trailing_comment;
                         last_end = i;
+                        last_was_task = true;
                     }
                     return;
                 }
@@ -247,9 +249,14 @@ public:
                         spec.actors.push_back(std::move(a));
                         last_trailing = &spec.actors.back().trailing_comment;
                         last_end = i;
+                        last_was_task = false;
                     }
                     return;
                 }
+                if (last_was_task && ident_byte(*i) &&
+                    std::find(last_end, static_cast<const char*>(i), '\n') == i)
+                    throw SyntaxError{i, "unknown task attribute " + describe_token(i, end) +
+                                             " (expected after, level, duration, uses, retries, final or '{')"};
                 throw SyntaxError{i, "expected 'task' or 'actor', found " + describe_token(i, end)};
             });
             if (it == before) { // a parse that neither advanced nor threw: never loop

@@ -13,6 +13,25 @@
 #include <charconv>
 
 namespace hrcplan::parse {
+struct position_parser;
+} // namespace hrcplan::parse
+
+// What an expectation failure says it expected: a semantic action or a leading
+// position marker must not hide the name of the rule it wraps.
+namespace boost::spirit::x3 {
+template <class Subject, class Action> struct get_info<action<Subject, Action>> {
+    using result_type = std::string;
+    std::string operator()(action<Subject, Action> const& p) const { return what(p.subject); }
+};
+template <class Right> struct get_info<sequence<hrcplan::parse::position_parser, Right>> {
+    using result_type = std::string;
+    std::string operator()(sequence<hrcplan::parse::position_parser, Right> const& p) const {
+        return what(p.right);
+    }
+};
+} // namespace boost::spirit::x3
+
+namespace hrcplan::parse {
 
 namespace x3 = boost::spirit::x3;
 
@@ -192,7 +211,16 @@ auto const ident_def = x3::raw[x3::lexeme[x3::char_("a-zA-Z_") >> *ident_char]][
     x3::_val(ctx) = std::move(s);
 })];
 
-auto const integer_def = x3::uint_parser<unsigned, 10, 1, 6>{};
+// All the digits, then a range check: `99999999999` is one clear error, not a
+// number followed by stray digits.
+auto const integer_def = x3::raw[x3::lexeme[+x3::char_("0-9")]][([](auto& ctx) {
+    auto& r = x3::_attr(ctx);
+    unsigned value = 0;
+    auto res = std::from_chars(&*r.begin(), &*r.begin() + (r.end() - r.begin()), value);
+    if (res.ec != std::errc{} || value > 999999)
+        throw SyntaxError{&*r.begin(), "number too large (at most 999999)"};
+    x3::_val(ctx) = value;
+})];
 
 auto const number_def =
     x3::raw[x3::lexeme[+x3::char_("0-9") >> -(x3::char_('.') >> +x3::char_("0-9"))]][([](auto& ctx) {

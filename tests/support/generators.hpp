@@ -1,0 +1,211 @@
+// Generators of well-formed jobs for the property tests (RapidCheck).
+//
+// A generated job is acyclic by construction (a task's precedence names only
+// earlier tasks), its levels lie in the declared ranges, its recovery blocks chain
+// their own tasks. With `feasible` set, every scenario of its space has a plan: the
+// final task always has an alternative that the mandatory level-1 operator H0 and
+// the mandatory robot R0 can reach, and recovery paths use only those two.
+#pragma once
+
+#include <hrcplan/job.hpp>
+#include <hrcplan/print.hpp>
+
+#include <rapidcheck.h>
+
+#include <algorithm>
+#include <ostream>
+#include <string>
+#include <vector>
+
+namespace hrcplan::testing {
+
+struct GenOptions {
+    int min_tasks = 1;
+    int max_tasks = 40;
+    bool feasible = false;
+    bool recovery = true;
+};
+
+/// A generated job spec and the job built from it.
+struct GeneratedJob {
+    JobSpec spec;
+    Job job;
+};
+
+namespace detail {
+
+struct ActorInfo {
+    std::string name;
+    ActorKind kind;
+    int min_level, max_level;
+    bool optional;
+};
+
+inline FormulaSpec gen_formula(const std::vector<std::string>& earlier, int depth) {
+    int choice = *rc::gen::inRange(0, depth > 0 ? 10 : 7);
+    if (earlier.empty() || choice == 0)
+        return FormulaSpec::truth();
+    if (choice < 7) {
+        auto i = *rc::gen::inRange<std::size_t>(0, earlier.size());
+        return FormulaSpec::ref(earlier[i]);
+    }
+    int n = *rc::gen::inRange(2, 4);
+    std::vector<FormulaSpec> ops;
+    for (int k = 0; k < n; ++k)
+        ops.push_back(gen_formula(earlier, depth - 1));
+    return choice < 9 ? FormulaSpec::all(std::move(ops)) : FormulaSpec::any(std::move(ops));
+}
+
+inline TaskSpec gen_task(const std::string& id, const std::vector<ActorInfo>& actors,
+                         const std::vector<std::string>& earlier, bool safe_only) {
+    TaskSpec t;
+    t.id = id;
+    t.description = "Task " + id;
+    std::vector<std::size_t> candidates;
+    for (std::size_t a = 0; a < actors.size(); ++a)
+        if (!safe_only || !actors[a].optional)
+            candidates.push_back(a);
+    int who = *rc::gen::inRange(0, 6);
+    int max_level = 1;
+    if (who == 0) {
+        t.who.any = true;
+        t.who.kind = ActorKind::human;
+        for (const auto& a : actors)
+            if (a.kind == ActorKind::human && (!safe_only || !a.optional))
+                max_level = std::max(max_level, a.max_level);
+    } else if (who == 1) {
+        t.who.any = true;
+        t.who.kind = ActorKind::robot;
+    } else {
+        const ActorInfo& a = actors[candidates[*rc::gen::inRange<std::size_t>(0, candidates.size())]];
+        t.who.actor = a.name;
+        if (a.kind == ActorKind::human)
+            max_level = a.max_level;
+        else
+            max_level = 0;
+    }
+    if (safe_only)
+        max_level = max_level > 0 ? 1 : 0;
+    if (max_level > 0 && *rc::gen::inRange(0, 3) == 0)
+        t.level = *rc::gen::inRange(1, max_level + 1);
+    if (*rc::gen::inRange(0, 3) == 0)
+        t.duration = *rc::gen::inRange(0, 20) / 2.0;
+    if (*rc::gen::inRange(0, 4) == 0) {
+        static const char* names[] = {"fixture", "press", "station"};
+        int k = *rc::gen::inRange(1, 3);
+        for (int r = 0; r < k; ++r)
+            t.uses.push_back(names[(r + *rc::gen::inRange(0, 3)) % 3]);
+        std::sort(t.uses.begin(), t.uses.end());
+        t.uses.erase(std::unique(t.uses.begin(), t.uses.end()), t.uses.end());
+    }
+    if (!earlier.empty())
+        t.after = gen_formula(earlier, 2);
+    return t;
+}
+
+} // namespace detail
+
+/// Actors H0 (human, mandatory, min level 1) and R0 (robot, mandatory) always;
+/// possibly H1 (human) and R1 (robot), optional or not.
+inline std::vector<detail::ActorInfo> gen_actors() {
+    std::vector<detail::ActorInfo> actors;
+    actors.push_back({"H0", ActorKind::human, 1, *rc::gen::inRange(1, 4), false});
+    actors.push_back({"R0", ActorKind::robot, 1, 1, false});
+    if (*rc::gen::inRange(0, 2))
+        actors.push_back({"H1", ActorKind::human, *rc::gen::inRange(1, 3), 3, *rc::gen::arbitrary<bool>()});
+    if (*rc::gen::inRange(0, 2))
+        actors.push_back({"R1", ActorKind::robot, 1, 1, *rc::gen::arbitrary<bool>()});
+    return actors;
+}
+
+inline JobSpec gen_job_spec(const GenOptions& o) {
+    JobSpec spec;
+    spec.name = "generated";
+    auto actors = gen_actors();
+    for (const auto& a : actors) {
+        ActorSpec s;
+        s.name = a.name;
+        s.kind = a.kind;
+        if (a.kind == ActorKind::human && (a.min_level != 1 || a.max_level != 1))
+            s.levels = std::pair{a.min_level, a.max_level};
+        s.optional = a.optional;
+        spec.actors.push_back(s);
+    }
+    int n = *rc::gen::inRange(o.min_tasks, o.max_tasks + 1);
+    std::vector<std::string> earlier;
+    for (int i = 0; i < n; ++i) {
+        std::string id = "T" + std::to_string(i + 1);
+        TaskSpec t = detail::gen_task(id, actors, earlier, false);
+        bool last = i == n - 1;
+        if (o.recovery && !last && *rc::gen::inRange(0, 6) == 0) {
+            t.has_recovery = true;
+            t.retries = *rc::gen::inRange(0, 3);
+            auto block = [&](const char* prefix) {
+                std::vector<TaskSpec> b;
+                std::vector<std::string> local;
+                int k = *rc::gen::inRange(1, 3);
+                for (int j = 0; j < k; ++j) {
+                    std::string lid = std::string(prefix) + std::to_string(j);
+                    TaskSpec r = detail::gen_task(lid, actors, {}, o.feasible);
+                    if (!local.empty())
+                        r.after = FormulaSpec::ref(local.back());
+                    local.push_back(lid);
+                    b.push_back(std::move(r));
+                }
+                return b;
+            };
+            int which = *rc::gen::inRange(0, 3);
+            if (which != 1)
+                t.restore = block("r");
+            if (which != 0)
+                t.correct = block("c");
+        }
+        if (last) {
+            t.final = true;
+            if (o.feasible) { // an alternative that the poorest scenario can always take
+                t.who = WhoSpec{};
+                t.who.actor = "H0";
+                t.level.reset();
+                TaskSpec safe = detail::gen_task("S" + std::to_string(i + 1), actors, {}, true);
+                std::vector<FormulaSpec> ops;
+                if (t.after)
+                    ops.push_back(*t.after);
+                ops.push_back(FormulaSpec::ref(safe.id));
+                spec.tasks.push_back(std::move(safe));
+                t.after = FormulaSpec::any(std::move(ops));
+            }
+        }
+        earlier.push_back(id);
+        spec.tasks.push_back(std::move(t));
+    }
+    return spec;
+}
+
+/// A generated, valid job (the generator never produces an invalid spec; a
+/// failure to build is a bug in the generator or the builder, and fails loudly).
+/// RapidCheck's inRange scales with the size, which at small sizes would make
+/// every choice its first option; jobs are generated at full size instead (their
+/// number of tasks is drawn from the options' range) and shrink as usual.
+inline rc::Gen<GeneratedJob> gen_job(GenOptions o = {}) {
+    return rc::gen::resize(rc::kNominalSize, rc::gen::exec([o] {
+        JobSpec spec = gen_job_spec(o);
+        Diagnostics d;
+        auto job = build_job(spec, d);
+        RC_ASSERT(!d.has_errors());
+        RC_ASSERT(job.has_value());
+        return GeneratedJob{std::move(spec), std::move(*job)};
+    }));
+}
+
+} // namespace hrcplan::testing
+
+namespace rc {
+template <> struct Arbitrary<hrcplan::testing::GeneratedJob> {
+    static Gen<hrcplan::testing::GeneratedJob> arbitrary() { return hrcplan::testing::gen_job(); }
+};
+} // namespace rc
+
+namespace hrcplan::testing {
+/// Counterexamples print as job text.
+inline void showValue(const GeneratedJob& g, std::ostream& os) { os << "\n" << print(g.job); }
+} // namespace hrcplan::testing

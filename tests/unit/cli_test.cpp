@@ -1,0 +1,99 @@
+#include "test_util.hpp"
+
+#include "cli/commands.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+
+using namespace hrcplan;
+using namespace hrcplan::testing;
+
+namespace {
+
+struct Run {
+    int code;
+    std::string out, err;
+};
+
+Run hrcplan_cli(std::vector<std::string> args) {
+    std::ostringstream out, err;
+    int code = cli::run(args, out, err);
+    return {code, out.str(), err.str()};
+}
+
+std::string temp_file(const std::string& name, const std::string& text) {
+    auto p = std::filesystem::temp_directory_path() / ("hrcplan-cli-" + std::to_string(::getpid()) + "-" + name);
+    std::ofstream(p, std::ios::binary) << text;
+    return p.string();
+}
+
+TEST(Cli, CheckCleanModelsExitsZeroWithASummary) {
+    auto r = hrcplan_cli({"check", source_path("models/casing-assembly.job"), source_path("models/gearbox-assembly.job")});
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find("casing-assembly.job: ok: 15 tasks, 2 actors, 4 scenarios, every scenario feasible"),
+              std::string::npos)
+        << r.out;
+    EXPECT_NE(r.out.find("gearbox-assembly.job: ok: 42 tasks"), std::string::npos);
+}
+
+TEST(Cli, CheckErrorsExitOne) {
+    auto r = hrcplan_cli({"check", source_path("models/casing-assembly.job"), source_path("models/broken/cycle.job")});
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.out.find("error: precedence cycle"), std::string::npos);
+}
+
+TEST(Cli, UnreadableFileExitsTwo) {
+    auto r = hrcplan_cli({"check", "/nonexistent/x.job"});
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("cannot read /nonexistent/x.job"), std::string::npos);
+}
+
+TEST(Cli, UsageErrorsExitTwo) {
+    EXPECT_EQ(hrcplan_cli({}).code, 2);
+    EXPECT_EQ(hrcplan_cli({"frobnicate"}).code, 2);
+    EXPECT_EQ(hrcplan_cli({"check"}).code, 2);
+    EXPECT_EQ(hrcplan_cli({"check", "--bogus", "x"}).code, 2);
+    EXPECT_EQ(hrcplan_cli({"--help"}).code, 0);
+}
+
+TEST(Cli, JsonDiagnostics) {
+    auto r = hrcplan_cli({"check", "--json", source_path("models/broken/several-finals.job")});
+    EXPECT_EQ(r.code, 1);
+    auto j = nlohmann::json::parse(r.out);
+    ASSERT_TRUE(j.is_array());
+    ASSERT_EQ(j.size(), 1u);
+    EXPECT_EQ(j[0]["file"], source_path("models/broken/several-finals.job"));
+    EXPECT_EQ(j[0]["line"], 4);
+    EXPECT_EQ(j[0]["column"], 32);
+    EXPECT_EQ(j[0]["severity"], "error");
+    EXPECT_EQ(j[0]["code"], "several-finals");
+    EXPECT_EQ(j[0]["message"], "T2 is marked final, but T1 already is: exactly one task is final");
+}
+
+TEST(Cli, WerrorTurnsWarningsIntoErrors) {
+    std::string f = temp_file("warn.job", "job \"x\"\nactor R robot\ntask A \"a\" by R level 2 final\n");
+    EXPECT_EQ(hrcplan_cli({"check", f}).code, 0);
+    auto r = hrcplan_cli({"check", "--werror", f});
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.out.find("error: level 2 on robot task A"), std::string::npos) << r.out;
+}
+
+TEST(Cli, FmtPrintsCanonicalTextAndCheckTellsWhetherItIs) {
+    std::string f = temp_file("fmt.job", "job \"x\"\nactor H   human\ntask A \"a\"   by H final\n");
+    auto r = hrcplan_cli({"fmt", f});
+    EXPECT_EQ(r.code, 0);
+    EXPECT_EQ(r.out, "job \"x\"\n\nactor H human\n\ntask A \"a\" by H final\n");
+    EXPECT_EQ(hrcplan_cli({"fmt", "--check", f}).code, 1);
+    EXPECT_EQ(hrcplan_cli({"fmt", "-i", f}).code, 0);
+    EXPECT_EQ(hrcplan_cli({"fmt", "--check", f}).code, 0);
+    EXPECT_EQ(slurp(f), r.out);
+}
+
+TEST(Cli, FmtOfABrokenFileExitsOneWithDiagnostics) {
+    auto r = hrcplan_cli({"fmt", source_path("models/broken/syntax.job")});
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.err.find("syntax.job:4:17: error: expected 'by'"), std::string::npos) << r.err;
+}
+
+} // namespace
