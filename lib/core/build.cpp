@@ -45,6 +45,14 @@ public:
         data_.header_comments = {0, spec_.comments, spec_.trailing_comment};
         data_.end_comments = spec_.end_comments;
         data_.formulas.push_back(FormulaNode{}); // node 0: the shared `true`
+        data_.tasks.reserve(spec_.tasks.size());
+        data_.task_pos.reserve(spec_.tasks.size());
+        data_.formulas.reserve(spec_.tasks.size() * 3);
+        refs_.reserve(spec_.tasks.size() * 2);
+        std::size_t chars = 0;
+        for (const auto& t : spec_.tasks)
+            chars += t.id.size() + t.description.size();
+        data_.strings.reserve(chars);
         collect_actors();
         collect_tasks();
         for (TaskId t = 0; t < tasks_.size(); ++t)
@@ -112,10 +120,13 @@ private:
     // Adds the tasks of one scope; returns the scope's index.
     void add_scope(const std::vector<TaskSpec>& specs, BlockId block, const std::string& prefix) {
         Scope scope;
+        scope.ids.reserve(specs.size());
+        tasks_.reserve(tasks_.size() + specs.size());
         scope.first = static_cast<TaskId>(tasks_.size());
         scope.block = block;
         for (const auto& ts : specs) {
-            if (auto it = scope.ids.find(ts.id); it != scope.ids.end()) {
+            auto [it, fresh] = scope.ids.try_emplace(ts.id, static_cast<TaskId>(tasks_.size()));
+            if (!fresh) {
                 const char* where_text = block == no_block ? "" : " in this block";
                 diag_.error("duplicate-id",
                             "task id '" + ts.id + "' is defined twice" + where_text +
@@ -123,8 +134,6 @@ private:
                             ts.pos);
                 continue;
             }
-            auto id = static_cast<TaskId>(tasks_.size());
-            scope.ids.emplace(ts.id, id);
             tasks_.push_back({&ts, block, prefix + ts.id});
         }
         scope.count = static_cast<std::uint32_t>(tasks_.size() - scope.first);
@@ -517,13 +526,13 @@ private:
         for (auto [u, t] : edges)
             data_.dependents[fill[u]++] = t;
         // sorted index by id
+        std::vector<std::pair<std::string_view, TaskId>> keyed(n);
+        for (TaskId t = 0; t < n; ++t)
+            keyed[t] = {data_.str(data_.tasks[t].id_off, data_.tasks[t].id_len), t};
+        std::sort(keyed.begin(), keyed.end());
         data_.by_id.resize(n);
         for (TaskId t = 0; t < n; ++t)
-            data_.by_id[t] = t;
-        std::sort(data_.by_id.begin(), data_.by_id.end(), [&](TaskId a, TaskId b) {
-            return data_.str(data_.tasks[a].id_off, data_.tasks[a].id_len) <
-                   data_.str(data_.tasks[b].id_off, data_.tasks[b].id_len);
-        });
+            data_.by_id[t] = keyed[t].second;
         data_.strings.shrink_to_fit();
         data_.formulas.shrink_to_fit();
         data_.tasks.shrink_to_fit();

@@ -138,6 +138,24 @@ const char* resume_point(const char* decl, const char* error, const char* end) {
     return end;
 }
 
+// An upper bound for reserving: lines whose first word is `word`.
+std::size_t count_lines_starting_with(const char* it, const char* end, std::string_view word) {
+    std::size_t n = 0;
+    std::string_view text(it, static_cast<std::size_t>(end - it));
+    for (std::size_t at = 0; at < text.size();) {
+        std::size_t first = text.find_first_not_of(" \t", at);
+        if (first == std::string_view::npos)
+            break;
+        if (text.compare(first, word.size(), word) == 0)
+            ++n;
+        std::size_t next = text.find('\n', first);
+        if (next == std::string_view::npos)
+            break;
+        at = next + 1;
+    }
+    return n;
+}
+
 struct CommentGap {
     std::string trailing;            ///< on the line where the gap starts
     std::vector<std::string> lines;  ///< on lines of their own
@@ -201,6 +219,7 @@ public:
             return std::nullopt;
         }
         spec.pos = state_.pos(it);
+        spec.tasks.reserve(count_lines_starting_with(begin, end, "task "));
         spec.comments = comments_between(begin, it, false).lines;
         // The declaration whose trailing comment the next gap may hold.
         std::string* last_trailing = nullptr;

@@ -39,24 +39,35 @@ struct state_tag;
 
 template <class Ctx> ParseState& state(Ctx const& ctx) { return x3::get<state_tag>(ctx).get(); }
 
-/// Consumes nothing; its attribute is the position of the next token. Put it in
-/// front of whatever needs a position: X3's `_where` is not the matched range.
+/// Where a token starts; turned into a line and column only by the action that
+/// keeps it (alternatives that fail never pay for the line lookup).
+struct Mark {
+    const char* at = nullptr;
+};
+
+/// Consumes nothing; its attribute is a Mark at the next token. Put it in front
+/// of whatever needs a position: X3's `_where` is not the matched range.
 struct position_parser : x3::parser<position_parser> {
-    using attribute_type = SourcePos;
+    using attribute_type = Mark;
     static bool const has_attribute = true;
 
     template <class It, class Ctx, class RCtx, class Attr>
     bool parse(It& first, It const& last, Ctx const& ctx, RCtx&, Attr& attr) const {
         x3::skip_over(first, last, ctx);
-        x3::traits::move_to(state(ctx).pos(&*first), attr);
+        x3::traits::move_to(Mark{&*first}, attr);
         return true;
     }
 };
 position_parser const pos{};
 
+template <class Ctx> SourcePos to_pos(Ctx& ctx, Mark m) { return state(ctx).pos(m.at); }
+
 template <class Ctx> decltype(auto) at(Ctx& ctx, auto index) {
     return boost::fusion::at_c<decltype(index)::value>(x3::_attr(ctx));
 }
+
+/// The position in element 0 of the action's attribute.
+template <class Ctx> SourcePos pos_at(Ctx& ctx) { return to_pos(ctx, boost::fusion::at_c<0>(x3::_attr(ctx))); }
 using _0 = std::integral_constant<int, 0>;
 using _1 = std::integral_constant<int, 1>;
 using _2 = std::integral_constant<int, 2>;
@@ -259,9 +270,9 @@ template <FormulaSpec::Kind K> struct append_operand {
 };
 
 auto const factor_def = (pos >> ident)[([](auto& ctx) {
-                            x3::_val(ctx) = FormulaSpec::ref(std::move(at(ctx, _1{})), at(ctx, _0{}));
+                            x3::_val(ctx) = FormulaSpec::ref(std::move(at(ctx, _1{})), pos_at(ctx));
                         })] |
-                        (pos >> kw_true)[([](auto& ctx) { x3::_val(ctx) = FormulaSpec::truth(x3::_attr(ctx)); })] |
+                        (pos >> kw_true)[([](auto& ctx) { x3::_val(ctx) = FormulaSpec::truth(to_pos(ctx, x3::_attr(ctx))); })] |
                         (x3::lit('(') > expr > x3::lit(')'))[set_val];
 
 auto const term_def = factor[set_val] >> *(and_op > factor[append_operand<FormulaSpec::Kind::all>{}]);
@@ -270,17 +281,17 @@ auto const expr_def = term[set_val] >> *(or_op > term[append_operand<FormulaSpec
 auto const kind_def = kw_human[([](auto& ctx) { x3::_val(ctx) = ActorKind::human; })] |
                       kw_robot[([](auto& ctx) { x3::_val(ctx) = ActorKind::robot; })];
 
-auto const who_def = (pos >> kw_any > kind)[([](auto& ctx) {
+auto const who_def = ((pos >> kw_any) > kind)[([](auto& ctx) {
                          WhoSpec w;
                          w.any = true;
                          w.kind = at(ctx, _1{});
-                         w.pos = at(ctx, _0{});
+                         w.pos = pos_at(ctx);
                          x3::_val(ctx) = w;
                      })] |
                      (pos >> ident)[([](auto& ctx) {
                          WhoSpec w;
                          w.actor = at(ctx, _1{});
-                         w.pos = at(ctx, _0{});
+                         w.pos = pos_at(ctx);
                          x3::_val(ctx) = w;
                      })];
 
@@ -291,63 +302,63 @@ template <class Ctx> void duplicate(Ctx& ctx, std::string_view what, SourcePos p
 auto const actor_def =
     kw_actor > (pos >> ident)[([](auto& ctx) {
         x3::_val(ctx).name = at(ctx, _1{});
-        x3::_val(ctx).pos = at(ctx, _0{});
+        x3::_val(ctx).pos = pos_at(ctx);
     })] > kind[([](auto& ctx) { x3::_val(ctx).kind = x3::_attr(ctx); })] >
-    *((pos >> kw_levels > integer > x3::lit("..") > integer)[([](auto& ctx) {
+    *(((pos >> kw_levels) > integer > x3::lit("..") > integer)[([](auto& ctx) {
           auto& a = x3::_val(ctx);
           if (a.levels)
-              return duplicate(ctx, "levels", at(ctx, _0{}));
+              return duplicate(ctx, "levels", pos_at(ctx));
           a.levels = std::pair{static_cast<int>(at(ctx, _1{})), static_cast<int>(at(ctx, _2{}))};
-          a.levels_pos = at(ctx, _0{});
+          a.levels_pos = pos_at(ctx);
       })] |
       (pos >> kw_optional)[([](auto& ctx) {
           auto& a = x3::_val(ctx);
           if (a.optional)
-              duplicate(ctx, "optional", x3::_attr(ctx));
+              duplicate(ctx, "optional", to_pos(ctx, x3::_attr(ctx)));
           a.optional = true;
       })]);
 
 auto const task_attribute =
-    (pos >> kw_after > depth_guard > expr)[([](auto& ctx) {
+    ((pos >> kw_after) > depth_guard > expr)[([](auto& ctx) {
         auto& t = x3::_val(ctx);
         if (t.after)
-            return duplicate(ctx, "after", at(ctx, _0{}));
+            return duplicate(ctx, "after", pos_at(ctx));
         t.after = std::move(at(ctx, _1{}));
     })] |
-    (pos >> kw_level > integer)[([](auto& ctx) {
+    ((pos >> kw_level) > integer)[([](auto& ctx) {
         auto& t = x3::_val(ctx);
         if (t.level)
-            return duplicate(ctx, "level", at(ctx, _0{}));
+            return duplicate(ctx, "level", pos_at(ctx));
         t.level = static_cast<int>(at(ctx, _1{}));
-        t.level_pos = at(ctx, _0{});
+        t.level_pos = pos_at(ctx);
     })] |
-    (pos >> kw_duration > number)[([](auto& ctx) {
+    ((pos >> kw_duration) > number)[([](auto& ctx) {
         auto& t = x3::_val(ctx);
         if (t.duration)
-            return duplicate(ctx, "duration", at(ctx, _0{}));
+            return duplicate(ctx, "duration", pos_at(ctx));
         t.duration = at(ctx, _1{});
-        t.duration_pos = at(ctx, _0{});
+        t.duration_pos = pos_at(ctx);
     })] |
-    (pos >> kw_uses > (ident % ','))[([](auto& ctx) {
+    ((pos >> kw_uses) > (ident % ','))[([](auto& ctx) {
         auto& t = x3::_val(ctx);
         if (t.uses_pos.known())
-            return duplicate(ctx, "uses", at(ctx, _0{}));
+            return duplicate(ctx, "uses", pos_at(ctx));
         t.uses = std::move(at(ctx, _1{}));
-        t.uses_pos = at(ctx, _0{});
+        t.uses_pos = pos_at(ctx);
     })] |
-    (pos >> kw_retries > integer)[([](auto& ctx) {
+    ((pos >> kw_retries) > integer)[([](auto& ctx) {
         auto& t = x3::_val(ctx);
         if (t.retries)
-            return duplicate(ctx, "retries", at(ctx, _0{}));
+            return duplicate(ctx, "retries", pos_at(ctx));
         t.retries = static_cast<int>(at(ctx, _1{}));
-        t.retries_pos = at(ctx, _0{});
+        t.retries_pos = pos_at(ctx);
     })] |
     (pos >> kw_final)[([](auto& ctx) {
         auto& t = x3::_val(ctx);
         if (t.final_pos.known())
-            return duplicate(ctx, "final", x3::_attr(ctx));
+            return duplicate(ctx, "final", to_pos(ctx, x3::_attr(ctx)));
         t.final = true;
-        t.final_pos = x3::_attr(ctx);
+        t.final_pos = to_pos(ctx, x3::_attr(ctx));
     })];
 
 auto const recovery = x3::lit('{')[([](auto& ctx) { x3::_val(ctx).has_recovery = true; })] >
@@ -357,15 +368,14 @@ auto const recovery = x3::lit('{')[([](auto& ctx) { x3::_val(ctx).has_recovery =
 
 auto const task_def = kw_task > (pos >> ident)[([](auto& ctx) {
                           x3::_val(ctx).id = at(ctx, _1{});
-                          x3::_val(ctx).pos = at(ctx, _0{});
+                          x3::_val(ctx).pos = pos_at(ctx);
                       })] > description[([](auto& ctx) { x3::_val(ctx).description = std::move(x3::_attr(ctx)); })] >
                       kw_by > who[([](auto& ctx) { x3::_val(ctx).who = std::move(x3::_attr(ctx)); })] >
                       *task_attribute > -recovery;
 
 auto const enter_block = [](auto& ctx) {
     if (++state(ctx).block_depth > max_block_depth) {
-        SourcePos p = x3::_attr(ctx);
-        throw SyntaxError{state(ctx).begin + p.offset, "recovery blocks nested deeper than 8 levels"};
+        throw SyntaxError{x3::_attr(ctx).at, "recovery blocks nested deeper than 8 levels"};
     }
 };
 auto const leave_block = [](auto& ctx) { --state(ctx).block_depth; };
