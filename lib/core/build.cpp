@@ -3,7 +3,7 @@
 #include <hrcplan/job.hpp>
 #include <hrcplan/parse.hpp>
 
-#include <boost/graph/adjacency_list.hpp>
+#include <boost/graph/compressed_sparse_row_graph.hpp>
 #include <boost/graph/strong_components.hpp>
 #include <boost/graph/topological_sort.hpp>
 
@@ -19,7 +19,7 @@ constexpr int max_level_value = 100;
 constexpr int max_retries = 100;
 constexpr double max_duration = 1e9;
 
-using Graph = boost::adjacency_list<boost::vecS, boost::vecS, boost::directedS>;
+using Graph = boost::compressed_sparse_row_graph<boost::directedS>;
 
 struct PendingTask {
     const TaskSpec* spec = nullptr;
@@ -424,85 +424,89 @@ private:
         }
     }
 
+    // The dependency graph of one scope (edge: task -> a task its precedence
+    // names), local vertex numbers, as one compressed sparse row graph.
+    Graph scope_graph(const Scope& scope) const {
+        std::vector<std::pair<std::uint32_t, std::uint32_t>> edges;
+        for (const auto& [from, to, pos] : refs_)
+            if (from >= scope.first && from < scope.first + scope.count)
+                edges.emplace_back(from - scope.first, to - scope.first);
+        return Graph(boost::edges_are_unsorted_multi_pass, edges.begin(), edges.end(), scope.count);
+    }
+
+    SourcePos ref_pos(TaskId from, TaskId to) const {
+        for (const auto& [f, t, pos] : refs_)
+            if (f == from && t == to)
+                return pos;
+        return tasks_[from].spec->pos;
+    }
+
     // One error per strongly connected component with a cycle, naming the shortest
     // cycle through its first task in definition order.
     void check_cycles(const Scope& scope) {
         if (scope.count == 0)
             return;
-        Graph g(scope.count);
-        std::vector<std::vector<std::pair<TaskId, SourcePos>>> out(scope.count);
-        for (const auto& [from, to, pos] : refs_) {
-            if (from < scope.first || from >= scope.first + scope.count)
-                continue;
-            TaskId a = from - scope.first, b = to - scope.first;
-            boost::add_edge(a, b, g);
-            out[a].emplace_back(b, pos);
-        }
+        Graph g = scope_graph(scope);
         std::vector<int> component(scope.count);
-        int n = boost::strong_components(g, component.data());
+        int n = boost::strong_components(g, boost::make_iterator_property_map(component.begin(),
+                                                                               boost::get(boost::vertex_index, g)));
         std::vector<int> size(static_cast<std::size_t>(n), 0);
         for (int c : component)
             ++size[static_cast<std::size_t>(c)];
         std::vector<bool> reported(static_cast<std::size_t>(n), false);
-        for (TaskId v = 0; v < scope.count; ++v) {
+        for (std::uint32_t v = 0; v < scope.count; ++v) {
             auto c = static_cast<std::size_t>(component[v]);
-            bool self = std::any_of(out[v].begin(), out[v].end(), [&](auto& e) { return e.first == v; });
-            if (reported[c] || (size[c] < 2 && !self))
+            if (reported[c])
+                continue;
+            bool self = false;
+            for (auto [w, e] = boost::adjacent_vertices(Graph::vertex_descriptor{v}, g); w != e; ++w)
+                self = self || *w == v;
+            if (size[c] < 2 && !self)
                 continue;
             reported[c] = true;
-            report_cycle(scope, v, out, component);
+            report_cycle(scope, v, g, component);
         }
     }
 
-    void report_cycle(const Scope& scope, TaskId start,
-                      const std::vector<std::vector<std::pair<TaskId, SourcePos>>>& out,
-                      const std::vector<int>& component) {
+    void report_cycle(const Scope& scope, std::uint32_t start, const Graph& g, const std::vector<int>& component) {
         // BFS from start back to start inside its component.
-        std::vector<TaskId> parent(scope.count, no_task);
-        std::deque<TaskId> queue{start};
-        TaskId last = no_task;
+        std::vector<std::uint32_t> parent(scope.count, no_task);
+        std::deque<std::uint32_t> queue{start};
+        std::uint32_t last = no_task;
         while (!queue.empty() && last == no_task) {
-            TaskId v = queue.front();
+            std::uint32_t v = queue.front();
             queue.pop_front();
-            for (auto [w, pos] : out[v]) {
+            for (auto [it, e] = boost::adjacent_vertices(Graph::vertex_descriptor{v}, g); it != e; ++it) {
+                auto w = static_cast<std::uint32_t>(*it);
                 if (component[w] != component[start])
                     continue;
                 if (w == start) {
                     last = v;
                     break;
                 }
-                if (parent[w] == no_task && w != start) {
+                if (parent[w] == no_task) {
                     parent[w] = v;
                     queue.push_back(w);
                 }
             }
         }
-        std::vector<TaskId> path; // start ... last
-        for (TaskId v = last; v != start; v = parent[v])
+        std::vector<std::uint32_t> path; // start ... last
+        for (std::uint32_t v = last; v != start; v = parent[v])
             path.push_back(v);
         path.push_back(start);
         std::reverse(path.begin(), path.end());
         std::string text;
-        for (TaskId v : path)
+        for (auto v : path)
             text += tasks_[scope.first + v].spec->id + " after ";
         text += tasks_[scope.first + start].spec->id;
-        TaskId next = path.size() > 1 ? path[1] : start;
-        SourcePos pos = tasks_[scope.first + start].spec->pos;
-        for (auto [w, p] : out[start])
-            if (w == next) {
-                pos = p;
-                break;
-            }
-        diag_.error("cycle", "precedence cycle: " + text, pos);
+        std::uint32_t next = path.size() > 1 ? path[1] : start;
+        diag_.error("cycle", "precedence cycle: " + text, ref_pos(scope.first + start, scope.first + next));
     }
 
     void finish() {
         const auto n = data_.top_level;
         // topological order of the top level (dependencies first)
-        Graph g(n);
-        for (const auto& [from, to, pos] : refs_)
-            if (from < n)
-                boost::add_edge(from, to, g);
+        Graph g = scope_graph(scopes_.front());
         data_.topo.reserve(n);
         boost::topological_sort(g, std::back_inserter(data_.topo));
         // dependents, CSR, each once, in definition order
