@@ -38,6 +38,10 @@ add_library(hrcplan_core
   lib/core/build.cpp
   lib/core/print.cpp
   lib/core/scenario.cpp
+  lib/core/graph.cpp
+  lib/core/scheduler.cpp
+  lib/core/explain.cpp
+  lib/core/simulate.cpp
   lib/parse/grammar.cpp)
 add_library(hrcplan::core ALIAS hrcplan_core)
 set_target_properties(hrcplan_core PROPERTIES EXPORT_NAME core OUTPUT_NAME hrcplan_core)
@@ -63,7 +67,8 @@ target_compile_options(hrcplan_verify PRIVATE ${HRCPLAN_WARNINGS})
 if(HRCPLAN_BUILD_TOOLS)
   find_package(CLI11 CONFIG REQUIRED)
   find_package(nlohmann_json 3 CONFIG REQUIRED)
-  add_library(hrcplan_cli STATIC tools/cli/commands.cpp tools/cli/check.cpp tools/cli/fmt.cpp)
+  add_library(hrcplan_cli STATIC tools/cli/commands.cpp tools/cli/check.cpp tools/cli/fmt.cpp
+    tools/cli/scenario_options.cpp tools/cli/simulate.cpp)
   target_include_directories(hrcplan_cli PUBLIC ${PROJECT_SOURCE_DIR}/tools)
   target_link_libraries(hrcplan_cli PUBLIC hrcplan_verify CLI11::CLI11 nlohmann_json::nlohmann_json)
   target_compile_options(hrcplan_cli PRIVATE ${HRCPLAN_WARNINGS})

@@ -1,0 +1,78 @@
+// The adapted AND/OR graph behind a State: the job's tasks plus the recovery
+// copies inserted after failures, with their (possibly rewritten) precedence, the
+// choice points and their exclusive sets. Shared by every state until a recovery
+// makes a new one. Not a stable API: use scheduler.hpp.
+#pragma once
+
+#include <hrcplan/job.hpp>
+#include <hrcplan/state.hpp>
+
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+namespace hrcplan::detail {
+
+struct GraphNode {
+    TaskId origin = 0;           ///< the job task (top-level or template) it copies
+    std::string name;            ///< `T4`, `T4.restore1.ask`
+    std::uint32_t formula = 0;   ///< root in Graph::formulas; refs are NodeIds
+    NodeId serves = no_node;     ///< for a recovery copy: the task it recovers
+    BlockKind kind = BlockKind::restore;
+};
+
+struct ChoicePoint {
+    NodeId owner = no_node;
+    std::uint32_t at = 0;                        ///< the `|` node in Graph::formulas
+    std::vector<std::uint32_t> alternatives;     ///< their roots in Graph::formulas
+    std::vector<std::vector<NodeId>> exclusive;  ///< E(o,i)
+    std::vector<std::vector<NodeId>> entries;    ///< entry tasks of E(o,i)
+    NodeId corrects = no_node;                   ///< made by the correct path of this task
+};
+
+struct Graph {
+    std::vector<GraphNode> nodes;
+    std::vector<FormulaNode> formulas;
+    /// For each `|` node of `formulas`, its choice point id (others: unused).
+    std::vector<std::uint32_t> choice_at;
+    std::vector<ChoicePoint> choices;
+    std::vector<NodeId> order;                 ///< scan order (the tie-break)
+    std::vector<NodeId> topo;                  ///< dependencies first
+    std::vector<std::uint32_t> dependents_off; ///< CSR
+    std::vector<NodeId> dependents;
+    /// Per node: (choice, alternative) of every exclusive set it belongs to.
+    std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>> exclusive_in;
+    /// Per node: its equivalent tasks (entries of the other alternatives).
+    std::vector<std::vector<NodeId>> equivalents;
+    std::unordered_map<std::string, NodeId> by_name;
+    NodeId final = no_node;
+
+    [[nodiscard]] FormulaView formula(NodeId n) const { return FormulaView(&formulas[nodes[n].formula]); }
+    [[nodiscard]] std::uint32_t offset(FormulaView f) const {
+        return static_cast<std::uint32_t>(f.data() - formulas.data());
+    }
+    [[nodiscard]] std::span<const NodeId> dependents_of(NodeId n) const {
+        return std::span<const NodeId>(dependents).subspan(dependents_off[n], dependents_off[n + 1] - dependents_off[n]);
+    }
+};
+
+/// The graph of a job before any failure. O(n + formula nodes + exclusive regions).
+[[nodiscard]] Graph initial_graph(const Job& job);
+
+/// Recomputes order, topological order, dependents, choice points (keeping the
+/// ids of existing ones) and exclusive sets after the graph changed.
+void analyse(const Job& job, Graph& g);
+
+/// Appends a copy of block `b`'s tasks for `served`, named
+/// `<served>.<kind><k>.<local id>`; the block's tasks chain as written, a task
+/// with no precedence gets `first_formula` (a root in g.formulas, or 0 = true).
+/// Returns the ids of the copies, in block order.
+std::vector<NodeId> insert_block(const Job& job, Graph& g, BlockId b, NodeId served, int k,
+                                 std::uint32_t first_formula);
+
+/// Appends `f` (a subtree of g.formulas) to the pool with its refs remapped by
+/// `map` (identity where map is empty); `|` nodes get fresh choice ids unless
+/// `keep_choices`. Returns the new root.
+std::uint32_t copy_formula(Graph& g, std::uint32_t root, bool keep_choices);
+
+} // namespace hrcplan::detail

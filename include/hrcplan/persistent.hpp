@@ -1,0 +1,127 @@
+// A persistent (immutable, structurally shared) vector: a trie of 32-way nodes.
+// `set` copies only the path to one leaf (O(log32 n) nodes) and shares the rest,
+// so keeping every intermediate state of a run costs little.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <memory>
+#include <vector>
+
+namespace hrcplan {
+
+template <class T> class PersistentVector {
+    static constexpr unsigned bits = 5;
+    static constexpr std::size_t width = std::size_t{1} << bits;
+    static constexpr std::size_t mask = width - 1;
+
+    struct Node {
+        virtual ~Node() = default;
+    };
+    struct Inner final : Node {
+        std::array<std::shared_ptr<const Node>, width> kids{};
+    };
+    struct Leaf final : Node {
+        std::array<T, width> values{};
+    };
+
+public:
+    PersistentVector() = default;
+
+    /// O(n).
+    explicit PersistentVector(const std::vector<T>& values) : size_(values.size()) {
+        while (capacity() < size_)
+            ++depth_;
+        root_ = build(values, 0, depth_);
+    }
+
+    [[nodiscard]] std::size_t size() const noexcept { return size_; }
+
+    /// O(log32 n).
+    [[nodiscard]] const T& operator[](std::size_t i) const {
+        const Node* n = root_.get();
+        for (unsigned level = depth_; level > 0; --level)
+            n = static_cast<const Inner*>(n)->kids[(i >> (level * bits)) & mask].get();
+        return static_cast<const Leaf*>(n)->values[i & mask];
+    }
+
+    /// A new vector with element i replaced; this one is unchanged. O(log32 n).
+    [[nodiscard]] PersistentVector set(std::size_t i, T value) const {
+        PersistentVector out = *this;
+        out.root_ = set_in(root_.get(), depth_, i, std::move(value));
+        return out;
+    }
+
+    [[nodiscard]] std::vector<T> to_vector() const {
+        std::vector<T> out;
+        out.reserve(size_);
+        for (std::size_t i = 0; i < size_; ++i)
+            out.push_back((*this)[i]);
+        return out;
+    }
+
+    /// The root's identity: equal roots mean equal contents (for cheap hashing of
+    /// unchanged parts).
+    [[nodiscard]] const void* identity() const noexcept { return root_.get(); }
+
+    /// Bytes of the nodes reachable from this vector that `seen` does not hold yet;
+    /// adds them to `seen`. For measuring structural sharing.
+    template <class Set> std::size_t unshared_bytes(Set& seen) const { return bytes(root_.get(), depth_, seen); }
+
+    friend bool operator==(const PersistentVector& a, const PersistentVector& b) {
+        if (a.size_ != b.size_)
+            return false;
+        if (a.root_ == b.root_)
+            return true;
+        for (std::size_t i = 0; i < a.size_; ++i)
+            if (!(a[i] == b[i]))
+                return false;
+        return true;
+    }
+
+private:
+    [[nodiscard]] std::size_t capacity() const noexcept { return width << (depth_ * bits); }
+
+    static std::shared_ptr<const Node> build(const std::vector<T>& values, std::size_t first, unsigned level) {
+        if (level == 0) {
+            auto leaf = std::make_shared<Leaf>();
+            for (std::size_t k = 0; k < width && first + k < values.size(); ++k)
+                leaf->values[k] = values[first + k];
+            return leaf;
+        }
+        auto inner = std::make_shared<Inner>();
+        std::size_t span = width << ((level - 1) * bits);
+        for (std::size_t k = 0; k < width && first + k * span < values.size(); ++k)
+            inner->kids[k] = build(values, first + k * span, level - 1);
+        return inner;
+    }
+
+    static std::shared_ptr<const Node> set_in(const Node* n, unsigned level, std::size_t i, T value) {
+        if (level == 0) {
+            auto leaf = std::make_shared<Leaf>(*static_cast<const Leaf*>(n));
+            leaf->values[i & mask] = std::move(value);
+            return leaf;
+        }
+        auto inner = std::make_shared<Inner>(*static_cast<const Inner*>(n));
+        std::size_t k = (i >> (level * bits)) & mask;
+        inner->kids[k] = set_in(inner->kids[k].get(), level - 1, i, std::move(value));
+        return inner;
+    }
+
+    template <class Set> static std::size_t bytes(const Node* n, unsigned level, Set& seen) {
+        if (!n || !seen.insert(n).second)
+            return 0;
+        if (level == 0)
+            return sizeof(Leaf);
+        std::size_t total = sizeof(Inner);
+        for (const auto& kid : static_cast<const Inner*>(n)->kids)
+            total += bytes(kid.get(), level - 1, seen);
+        return total;
+    }
+
+    std::shared_ptr<const Node> root_ = std::make_shared<Leaf>();
+    std::size_t size_ = 0;
+    unsigned depth_ = 0;
+};
+
+} // namespace hrcplan

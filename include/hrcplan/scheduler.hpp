@@ -1,0 +1,91 @@
+// The online scheduler (SEMANTICS.md sections 3-6) as pure functions of an
+// immutable State: start, schedule, observe, finished, explain. None of them
+// mutates its argument; an event that does not fit the state is an error value
+// and leaves nothing changed. Same job, scenario and events give the same
+// decisions.
+#pragma once
+
+#include <hrcplan/state.hpp>
+
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+namespace hrcplan {
+
+/// Why an input does not fit (an event, a scenario): in the job's words.
+struct InputError {
+    std::string message;
+};
+
+/// A value or an InputError.
+template <class T> class Result {
+public:
+    Result(T value) : v_(std::move(value)) {}
+    Result(InputError e) : v_(std::move(e)) {}
+    [[nodiscard]] bool ok() const noexcept { return v_.index() == 0; }
+    [[nodiscard]] const T& value() const& { return std::get<0>(v_); }
+    [[nodiscard]] T&& value() && { return std::get<0>(std::move(v_)); }
+    [[nodiscard]] const InputError& error() const { return std::get<1>(v_); }
+
+private:
+    std::variant<T, InputError> v_;
+};
+
+/// The state before anything ran. The scenario must fit the job's actors: only
+/// optional actors absent, present humans' levels in their ranges. O(n + the
+/// exclusive regions of the choice points).
+[[nodiscard]] Result<State> start(const Job& job, const Scenario& scenario, StartOptions options = {});
+
+struct Scheduled {
+    State state;
+    std::vector<Assignment> assignments; ///< in the order they were made
+};
+
+/// Starts every startable task, scanning in definition order (recovery copies
+/// just before the task they serve) and re-deriving choices and Needed after each
+/// start (paper Algorithm 1, lines 8-16). O(n) per start.
+[[nodiscard]] Scheduled schedule(const State& state);
+
+/// Applies one monitor event. An unknown task or actor, a task that is not
+/// running, a join of a present actor, a level outside the declared range: an
+/// error naming why. O(n), plus the graph copy of a recovery.
+[[nodiscard]] Result<State> observe(const State& state, const Event& event);
+
+/// The final task is done.
+[[nodiscard]] bool finished(const State& state);
+
+/// Why the job cannot go on, when it cannot: the final task is not achievable
+/// (with the tasks and rules that block it), or nothing runs and nothing can start.
+[[nodiscard]] std::optional<std::string> blocked(const State& state);
+
+/// Why a task is done, running, failed, discarded, waiting or startable, naming
+/// the choice point, the rule and the tasks involved.
+[[nodiscard]] std::string explain(const State& state, NodeId task);
+
+/// `the choice T6 | T9 of T10 is decided for T6 when T3 started` (or `is undecided`).
+[[nodiscard]] std::string describe_choice(const State& state, std::size_t choice);
+
+/// Number of choice points of the state's graph.
+[[nodiscard]] std::size_t choice_count(const State& state);
+
+// ------------------------------------------------------------- derived views
+
+/// SEMANTICS.md 4, derived from the state: per node, needed.
+[[nodiscard]] std::vector<bool> needed_tasks(const State& state);
+/// SEMANTICS.md 6: per node, achievable (choices ignored).
+[[nodiscard]] std::vector<bool> achievable_tasks(const State& state);
+/// Pending and not needed.
+[[nodiscard]] bool discarded(const State& state, NodeId task);
+/// Would `schedule` start it now (with some actor)? The actor it would take.
+[[nodiscard]] std::optional<ActorId> startable(const State& state, NodeId task);
+
+[[nodiscard]] std::string_view node_name(const State& state, NodeId task);
+[[nodiscard]] std::optional<NodeId> find_node(const State& state, std::string_view name);
+/// The job task a node is (or copies).
+[[nodiscard]] TaskId origin(const State& state, NodeId task);
+/// The nodes in scan order.
+[[nodiscard]] const std::vector<NodeId>& scan_order(const State& state);
+
+} // namespace hrcplan

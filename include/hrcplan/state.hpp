@@ -1,0 +1,124 @@
+// The schedule state: an immutable value. Every transition (scheduler.hpp) takes
+// a state by const reference and returns a new one; per-task data lives in
+// persistent vectors, so a new state shares all but O(log n) of the old one.
+#pragma once
+
+#include <hrcplan/job.hpp>
+#include <hrcplan/persistent.hpp>
+#include <hrcplan/scenario.hpp>
+
+#include <memory>
+#include <string>
+#include <variant>
+#include <vector>
+
+namespace hrcplan {
+
+/// A task of the adapted graph: the job's top-level tasks keep their TaskId;
+/// recovery copies inserted after failures get the next ids.
+using NodeId = std::uint32_t;
+inline constexpr NodeId no_node = 0xFFFFFFFFu;
+inline constexpr ActorId no_actor = 0xFFFFFFFFu;
+
+enum class Status : std::uint8_t { pending, running, done, failed };
+[[nodiscard]] std::string_view to_string(Status s) noexcept;
+
+enum class FailureKind : std::uint8_t { restorable, non_restorable };
+[[nodiscard]] std::string_view to_string(FailureKind k) noexcept;
+
+namespace detail {
+struct Graph;
+} // namespace detail
+
+/// Per task: status, who runs it, how often it failed and was recovered.
+struct TaskRun {
+    Status status = Status::pending;
+    std::uint8_t restores = 0;     ///< restore paths inserted for it
+    std::uint8_t corrections = 0;  ///< correct paths inserted for it
+    std::uint8_t failures = 0;     ///< restorable failures so far
+    ActorId actor = no_actor;      ///< while running
+    friend bool operator==(const TaskRun&, const TaskRun&) = default;
+};
+
+/// How a choice point was decided (for explanations).
+enum class DecidedBy : std::uint8_t { none, start, satisfied, reopened, correction };
+
+struct Decision {
+    std::int32_t alternative = -1; ///< -1: undecided
+    DecidedBy by = DecidedBy::none;
+    NodeId cause = no_node; ///< the task whose start or failure decided it
+    friend bool operator==(const Decision&, const Decision&) = default;
+};
+
+struct StartOptions {
+    /// The job's failure bound: past it, no recovery path is inserted any more and
+    /// a failed task stays failed, so that every run is finite.
+    int max_failures = 16;
+};
+
+class State {
+public:
+    [[nodiscard]] const Job& job() const noexcept { return job_; }
+    [[nodiscard]] const detail::Graph& graph() const noexcept { return *graph_; }
+    [[nodiscard]] const Scenario& scenario() const noexcept { return scenario_; }
+    [[nodiscard]] std::size_t node_count() const noexcept;
+    [[nodiscard]] const TaskRun& run(NodeId n) const { return tasks_[n]; }
+    [[nodiscard]] Status status(NodeId n) const { return tasks_[n].status; }
+    [[nodiscard]] NodeId busy_with(ActorId a) const { return actor_task_.at(a); }
+    [[nodiscard]] NodeId holder(ResourceId r) const { return resource_holder_[r]; }
+    [[nodiscard]] const Decision& decision(std::size_t choice) const { return decisions_[choice]; }
+    [[nodiscard]] int failures() const noexcept { return failures_; }
+    [[nodiscard]] const StartOptions& options() const noexcept { return options_; }
+    [[nodiscard]] std::uint64_t step() const noexcept { return step_; }
+
+    /// Same job, graph, scenario and per-task, per-actor, per-resource and choice data.
+    friend bool operator==(const State& a, const State& b);
+
+private:
+    friend struct StateAccess;
+    Job job_;
+    std::shared_ptr<const detail::Graph> graph_;
+    Scenario scenario_;
+    PersistentVector<TaskRun> tasks_;
+    std::vector<NodeId> actor_task_;
+    PersistentVector<NodeId> resource_holder_;
+    PersistentVector<Decision> decisions_;
+    int failures_ = 0;
+    StartOptions options_;
+    std::uint64_t step_ = 0;
+};
+
+// ------------------------------------------------------------------- events
+
+struct Succeeded {
+    std::string task;
+};
+struct Failed {
+    std::string task;
+    FailureKind kind = FailureKind::restorable;
+};
+struct ActorLost {
+    std::string actor;
+};
+struct ActorJoined {
+    std::string actor;
+};
+struct LevelChanged {
+    std::string human;
+    int level = 1;
+};
+
+/// What the task monitor reports. Tasks and actors are named as in the job
+/// (`T4`, `T4.restore1.ask`), so that events can come from outside the process.
+using Event = std::variant<Succeeded, Failed, ActorLost, ActorJoined, LevelChanged>;
+
+[[nodiscard]] std::string describe(const Event& e);
+
+/// A task started on an actor by `schedule`.
+struct Assignment {
+    NodeId task = no_node;
+    ActorId actor = no_actor;
+    friend bool operator==(const Assignment&, const Assignment&) = default;
+};
+
+} // namespace hrcplan

@@ -1,0 +1,222 @@
+// Explanations in the job's words, and the blocked verdict.
+#include <hrcplan/detail/graph.hpp>
+#include <hrcplan/scheduler.hpp>
+
+#include <set>
+
+namespace hrcplan {
+
+namespace {
+
+void print_node_formula(const detail::Graph& g, FormulaView f, bool inner, std::string& out) {
+    switch (f.kind()) {
+    case FormulaView::Kind::truth:
+        out += "true";
+        return;
+    case FormulaView::Kind::ref:
+        out += g.nodes[f.task()].name;
+        return;
+    case FormulaView::Kind::all:
+    case FormulaView::Kind::any: {
+        if (inner)
+            out += '(';
+        bool first = true;
+        for (FormulaView op : f) {
+            if (!first)
+                out += f.kind() == FormulaView::Kind::all ? " & " : " | ";
+            first = false;
+            print_node_formula(g, op, true, out);
+        }
+        if (inner)
+            out += ')';
+        return;
+    }
+    }
+}
+
+std::string formula_text(const detail::Graph& g, FormulaView f, bool inner = false) {
+    std::string out;
+    print_node_formula(g, f, inner, out);
+    return out;
+}
+
+std::string reason_for(const State& s, NodeId x) {
+    const auto& g = s.graph();
+    std::string r = inadmissible_reason(s.job(), g.nodes[x].origin, s.scenario());
+    std::string qualified = s.job().qualified_id(g.nodes[x].origin);
+    if (r.compare(0, qualified.size(), qualified) == 0)
+        r = g.nodes[x].name + r.substr(qualified.size());
+    return r;
+}
+
+struct Blockers {
+    const State& s;
+    const std::vector<bool>& ach;
+    std::vector<bool> visited;
+    std::set<NodeId> failed, inadmissible;
+
+    void task(NodeId x) {
+        if (visited[x])
+            return;
+        visited[x] = true;
+        if (s.status(x) == Status::failed) {
+            failed.insert(x);
+            return;
+        }
+        if (!admissible(s.job(), s.graph().nodes[x].origin, s.scenario())) {
+            inadmissible.insert(x);
+            return;
+        }
+        formula(s.graph().formula(x));
+    }
+    void formula(FormulaView f) {
+        auto ok = [&](FormulaView op) { return evaluate(op, [&](TaskId u) { return bool(ach[u]); }); };
+        switch (f.kind()) {
+        case FormulaView::Kind::truth:
+            return;
+        case FormulaView::Kind::ref:
+            if (!ach[f.task()])
+                task(f.task());
+            return;
+        case FormulaView::Kind::all:
+        case FormulaView::Kind::any:
+            for (FormulaView op : f)
+                if (!ok(op))
+                    formula(op);
+            return;
+        }
+    }
+};
+
+std::string cause_text(const State& s, const Decision& d, const std::string& chosen) {
+    const auto& g = s.graph();
+    switch (d.by) {
+    case DecidedBy::start:
+        return " when " + g.nodes[d.cause].name + " started";
+    case DecidedBy::satisfied:
+        return " when " + chosen + " was done";
+    case DecidedBy::reopened:
+        return " when it was re-opened: the alternative it had could no longer be achieved";
+    case DecidedBy::correction:
+        return " to correct the failure of " + g.nodes[d.cause].name;
+    case DecidedBy::none:
+        break;
+    }
+    return "";
+}
+
+} // namespace
+
+std::size_t choice_count(const State& s) { return s.graph().choices.size(); }
+
+std::string describe_choice(const State& s, std::size_t c) {
+    const auto& g = s.graph();
+    const detail::ChoicePoint& cp = g.choices.at(c);
+    if (cp.owner == no_node)
+        return "a choice point that recovery rewrote";
+    std::string text = "the choice " + formula_text(g, FormulaView(&g.formulas[cp.at])) + " of " + g.nodes[cp.owner].name;
+    const Decision& d = s.decision(c);
+    if (d.alternative < 0)
+        return text + " is undecided";
+    std::string chosen = formula_text(g, FormulaView(&g.formulas[cp.alternatives[d.alternative]]), true);
+    return text + " is decided for " + chosen + cause_text(s, d, chosen);
+}
+
+std::optional<std::string> blocked(const State& s) {
+    if (finished(s))
+        return std::nullopt;
+    const auto& g = s.graph();
+    std::vector<bool> ach = achievable_tasks(s);
+    if (!ach[g.final]) {
+        Blockers b{s, ach, std::vector<bool>(g.nodes.size(), false), {}, {}};
+        b.task(g.final);
+        std::string why;
+        for (NodeId x : b.failed)
+            why += (why.empty() ? "" : "; ") + g.nodes[x].name + " failed";
+        for (NodeId x : b.inadmissible)
+            why += (why.empty() ? "" : "; ") + reason_for(s, x);
+        return "final task " + g.nodes[g.final].name + " cannot be reached" + (why.empty() ? "" : ": " + why);
+    }
+    for (NodeId x = 0; x < g.nodes.size(); ++x)
+        if (s.status(x) == Status::running || startable(s, x))
+            return std::nullopt;
+    return std::string("nothing runs and nothing can start although the final task is achievable (deadlock)");
+}
+
+std::string explain(const State& s, NodeId x) {
+    const auto& g = s.graph();
+    const Job& job = s.job();
+    const std::string& name = g.nodes.at(x).name;
+    TaskId o = g.nodes[x].origin;
+    switch (s.status(x)) {
+    case Status::done:
+        return name + " is done";
+    case Status::running:
+        return name + " is running on " + job.actor(s.run(x).actor).name;
+    case Status::failed: {
+        NodeId fix = no_node;
+        for (NodeId y = 0; y < g.nodes.size(); ++y)
+            if (g.nodes[y].serves == x && g.nodes[y].kind == BlockKind::correct)
+                fix = y;
+        if (fix != no_node)
+            return name + " failed; the correct path ending in " + g.nodes[fix].name + " goes around it";
+        return name + " failed and has no correct path";
+    }
+    case Status::pending:
+        break;
+    }
+    std::vector<bool> need = needed_tasks(s);
+    if (!need[x]) {
+        for (auto [c, i] : g.exclusive_in[x]) {
+            const Decision& d = s.decision(c);
+            if (d.alternative < 0 || static_cast<std::uint32_t>(d.alternative) == i)
+                continue;
+            const detail::ChoicePoint& cp = g.choices[c];
+            std::string chosen = formula_text(g, FormulaView(&g.formulas[cp.alternatives[d.alternative]]), true);
+            return name + " is discarded: the choice " + formula_text(g, FormulaView(&g.formulas[cp.at])) + " of " +
+                   g.nodes[cp.owner].name + " was decided for " + chosen + cause_text(s, d, chosen);
+        }
+        std::string users;
+        for (NodeId d : g.dependents_of(x))
+            if (s.status(d) != Status::pending)
+                users += (users.empty() ? "" : ", ") + g.nodes[d].name + " (" + std::string(to_string(s.status(d))) + ")";
+        return name + " is discarded: no task still waiting needs it" + (users.empty() ? "" : "; its users: " + users);
+    }
+    if (auto a = startable(s, x))
+        return name + " is startable on " + job.actor(*a).name;
+    std::string waiting;
+    for_each_ref(g.formula(x), [&](TaskId u) {
+        if (s.status(u) != Status::done)
+            waiting += (waiting.empty() ? "" : ", ") + g.nodes[u].name + " " + std::string(to_string(s.status(u)));
+    });
+    if (!evaluate(g.formula(x), [&](TaskId u) { return s.status(u) == Status::done; }))
+        return name + " waits for " + formula_text(g, g.formula(x)) + " (" + waiting + ")";
+    for (ResourceId r : job.resources(o))
+        if (NodeId h = s.holder(r); h != no_node)
+            return name + " waits: " + std::string(job.resource_name(r)) + " is held by " + g.nodes[h].name;
+    if (!admissible(job, o, s.scenario()))
+        return name + " waits: " + reason_for(s, x);
+    std::vector<bool> ach = achievable_tasks(s);
+    std::string busy;
+    for (ActorId a = 0; a < job.actor_count(); ++a) {
+        if (!can_take(job, o, a, s.scenario()))
+            continue;
+        if (NodeId b = s.busy_with(a); b != no_node) {
+            busy += (busy.empty() ? "" : ", ") + job.actor(a).name + " is busy with " + g.nodes[b].name;
+            continue;
+        }
+        // free and able: the level rule holds it back
+        int level = s.scenario().level[a];
+        for (NodeId e : g.equivalents[x]) {
+            TaskId eo = g.nodes[e].origin;
+            if (job.is_human_task(eo) && need[e] && ach[e] && job.level(o) < job.level(eo) && job.level(eo) <= level)
+                return name + " waits: " + g.nodes[e].name + " (level " + std::to_string(job.level(eo)) +
+                       ") suits operator " + job.actor(a).name + " at level " + std::to_string(level) + " better";
+        }
+    }
+    if (!busy.empty())
+        return name + " waits: " + busy;
+    return name + " waits";
+}
+
+} // namespace hrcplan

@@ -1,0 +1,261 @@
+// The adapted graph: choice points, exclusive sets and equivalent tasks
+// (SEMANTICS.md section 3), and the graph surgery of recovery (section 5).
+#include <hrcplan/detail/graph.hpp>
+#include <hrcplan/detail/job_data.hpp>
+
+#include <algorithm>
+#include <bit>
+#include <queue>
+#include <unordered_map>
+
+namespace hrcplan::detail {
+
+namespace {
+
+constexpr std::uint32_t no_choice = 0xFFFFFFFFu;
+
+void assign_choice_ids(Graph& g, std::uint32_t root) {
+    FormulaView f(&g.formulas[root]);
+    for (std::uint32_t i = 0; i < f.size(); ++i) {
+        std::uint32_t at = root + i;
+        if (g.formulas[at].kind() == FormulaNode::Kind::any && g.choice_at[at] == no_choice) {
+            g.choice_at[at] = static_cast<std::uint32_t>(g.choices.size());
+            g.choices.emplace_back();
+        }
+    }
+}
+
+// E(o,i) for one choice point: a backward walk from the alternatives' tasks in
+// decreasing topological rank, labelling each task with the alternatives whose
+// cone holds it. It stops as soon as only shared tasks are left to visit: the
+// ancestors of a shared task are shared too, so the cost is the size of the
+// exclusive regions plus their frontier, not of the cones.
+void exclusive_sets(const Graph& g, ChoicePoint& c, const std::vector<std::uint32_t>& rank) {
+    const std::size_t k = c.alternatives.size();
+    c.exclusive.assign(k, {});
+    c.entries.assign(k, {});
+    if (k > 64) // wider choices than a label holds: treat every task as shared
+        return;
+    std::unordered_map<NodeId, std::uint64_t> label;
+    std::unordered_map<NodeId, bool> queued;
+    std::priority_queue<std::pair<std::uint32_t, NodeId>> queue;
+    std::size_t single_in_queue = 0;
+    auto single = [](std::uint64_t l) { return std::popcount(l) == 1; };
+    auto reach = [&](NodeId w, std::uint64_t bits) {
+        std::uint64_t& l = label[w];
+        std::uint64_t old = l;
+        l |= bits;
+        bool& q = queued[w];
+        if (!q) {
+            q = true;
+            queue.emplace(rank[w], w);
+            if (single(l))
+                ++single_in_queue;
+        } else if (single(old) && !single(l)) {
+            --single_in_queue;
+        }
+    };
+    for (std::size_t i = 0; i < k; ++i)
+        for_each_ref(FormulaView(&g.formulas[c.alternatives[i]]), [&](TaskId u) { reach(u, std::uint64_t{1} << i); });
+    while (!queue.empty() && single_in_queue > 0) {
+        NodeId u = queue.top().second;
+        queue.pop();
+        std::uint64_t l = label[u];
+        queued[u] = true; // stays marked: a task is visited once
+        if (single(l)) {
+            --single_in_queue;
+            c.exclusive[static_cast<std::size_t>(std::countr_zero(l))].push_back(u);
+        }
+        for_each_ref(g.formula(u), [&](TaskId w) { reach(w, l); });
+    }
+    for (std::size_t i = 0; i < k; ++i) {
+        std::uint64_t bit = std::uint64_t{1} << i;
+        std::sort(c.exclusive[i].begin(), c.exclusive[i].end());
+        for (NodeId x : c.exclusive[i]) {
+            bool entry = true;
+            for_each_ref(g.formula(x), [&](TaskId w) {
+                auto it = label.find(w);
+                if (it != label.end() && it->second == bit)
+                    entry = false;
+            });
+            if (entry)
+                c.entries[i].push_back(x);
+        }
+    }
+}
+
+void emit_order(const Graph& g, NodeId n, const std::vector<std::vector<NodeId>>& copies, std::vector<NodeId>& out) {
+    for (NodeId c : copies[n])
+        emit_order(g, c, copies, out);
+    out.push_back(n);
+}
+
+} // namespace
+
+Graph initial_graph(const Job& job) {
+    Graph g;
+    const auto& d = job.data();
+    g.formulas = d.formulas;
+    g.choice_at.assign(g.formulas.size(), no_choice);
+    g.nodes.resize(job.top_level_count());
+    for (TaskId t = 0; t < job.top_level_count(); ++t) {
+        g.nodes[t].origin = t;
+        g.nodes[t].name = std::string(job.id(t));
+        g.nodes[t].formula = d.tasks[t].formula;
+        assign_choice_ids(g, g.nodes[t].formula);
+    }
+    g.final = job.final_task();
+    analyse(job, g);
+    return g;
+}
+
+void analyse(const Job& job, Graph& g) {
+    (void)job;
+    const std::size_t n = g.nodes.size();
+    // scan order: recovery copies just before the task they serve
+    std::vector<std::vector<NodeId>> copies(n);
+    for (NodeId x = 0; x < n; ++x)
+        if (g.nodes[x].serves != no_node)
+            copies[g.nodes[x].serves].push_back(x);
+    g.order.clear();
+    g.order.reserve(n);
+    for (NodeId x = 0; x < n; ++x)
+        if (g.nodes[x].serves == no_node)
+            emit_order(g, x, copies, g.order);
+    // dependents (CSR) and a topological order (Kahn, smallest id first)
+    std::vector<std::uint32_t> indegree(n, 0), count(n + 1, 0);
+    std::vector<NodeId> last(n, no_node);
+    std::vector<std::pair<NodeId, NodeId>> edges; // (dependency, dependent)
+    for (NodeId x = 0; x < n; ++x)
+        for_each_ref(g.formula(x), [&](TaskId u) {
+            if (last[u] == x)
+                return;
+            last[u] = x;
+            edges.emplace_back(u, x);
+        });
+    for (auto [u, x] : edges) {
+        ++count[u + 1];
+        ++indegree[x];
+    }
+    for (std::size_t i = 1; i <= n; ++i)
+        count[i] += count[i - 1];
+    g.dependents_off = count;
+    g.dependents.assign(edges.size(), 0);
+    std::vector<std::uint32_t> fill(count.begin(), count.end() - 1);
+    for (auto [u, x] : edges) // edges are in increasing dependent order
+        g.dependents[fill[u]++] = x;
+    g.topo.clear();
+    g.topo.reserve(n);
+    std::vector<NodeId> ready;
+    for (NodeId x = 0; x < n; ++x)
+        if (indegree[x] == 0)
+            ready.push_back(x);
+    for (std::size_t i = 0; i < ready.size(); ++i) {
+        NodeId u = ready[i];
+        g.topo.push_back(u);
+        for (NodeId x : g.dependents_of(u))
+            if (--indegree[x] == 0)
+                ready.push_back(x);
+    }
+    std::vector<std::uint32_t> rank(n);
+    for (std::size_t i = 0; i < g.topo.size(); ++i)
+        rank[g.topo[i]] = static_cast<std::uint32_t>(i);
+    // choice points: owners and alternatives from the live formulas
+    for (auto& c : g.choices) {
+        c.owner = no_node;
+        c.alternatives.clear();
+    }
+    for (NodeId x = 0; x < n; ++x) {
+        std::uint32_t root = g.nodes[x].formula;
+        FormulaView f(&g.formulas[root]);
+        for (std::uint32_t i = 0; i < f.size(); ++i) {
+            std::uint32_t at = root + i;
+            if (g.formulas[at].kind() != FormulaNode::Kind::any)
+                continue;
+            ChoicePoint& c = g.choices[g.choice_at[at]];
+            c.owner = x;
+            c.at = at;
+            for (FormulaView op : FormulaView(&g.formulas[at]))
+                c.alternatives.push_back(g.offset(op));
+        }
+    }
+    g.exclusive_in.assign(n, {});
+    g.equivalents.assign(n, {});
+    for (std::uint32_t id = 0; id < g.choices.size(); ++id) {
+        ChoicePoint& c = g.choices[id];
+        if (c.owner == no_node) {
+            c.exclusive.clear();
+            c.entries.clear();
+            continue;
+        }
+        exclusive_sets(g, c, rank);
+        for (std::uint32_t i = 0; i < c.exclusive.size(); ++i)
+            for (NodeId x : c.exclusive[i]) {
+                g.exclusive_in[x].emplace_back(id, i);
+                for (std::uint32_t j = 0; j < c.entries.size(); ++j)
+                    if (j != i)
+                        for (NodeId e : c.entries[j])
+                            g.equivalents[x].push_back(e);
+            }
+    }
+    for (auto& eq : g.equivalents) {
+        std::sort(eq.begin(), eq.end());
+        eq.erase(std::unique(eq.begin(), eq.end()), eq.end());
+    }
+    g.by_name.clear();
+    g.by_name.reserve(n);
+    for (NodeId x = 0; x < n; ++x)
+        g.by_name.emplace(g.nodes[x].name, x);
+}
+
+std::uint32_t copy_formula(Graph& g, std::uint32_t root, bool keep_choices) {
+    auto at = static_cast<std::uint32_t>(g.formulas.size());
+    std::uint32_t size = FormulaView(&g.formulas[root]).size();
+    for (std::uint32_t i = 0; i < size; ++i) {
+        g.formulas.push_back(g.formulas[root + i]);
+        g.choice_at.push_back(keep_choices ? g.choice_at[root + i] : no_choice);
+    }
+    if (!keep_choices)
+        assign_choice_ids(g, at);
+    return at;
+}
+
+std::vector<NodeId> insert_block(const Job& job, Graph& g, BlockId b, NodeId served, int k,
+                                 std::uint32_t first_formula) {
+    const Block& blk = job.block(b);
+    std::vector<NodeId> ids;
+    std::unordered_map<TaskId, NodeId> map;
+    std::string prefix = g.nodes[served].name + "." + std::string(to_string(blk.kind)) + std::to_string(k) + ".";
+    for (TaskId x = blk.first; x < blk.first + blk.count; ++x) {
+        auto id = static_cast<NodeId>(g.nodes.size());
+        map[x] = id;
+        GraphNode node;
+        node.origin = x;
+        node.name = prefix + std::string(job.id(x));
+        node.serves = served;
+        node.kind = blk.kind;
+        g.nodes.push_back(std::move(node));
+        ids.push_back(id);
+    }
+    for (TaskId x = blk.first; x < blk.first + blk.count; ++x) {
+        FormulaView f = job.precedence(x);
+        std::uint32_t root;
+        if (f.kind() == FormulaView::Kind::truth) {
+            root = first_formula == 0 ? 0 : copy_formula(g, first_formula, false);
+        } else {
+            root = static_cast<std::uint32_t>(g.formulas.size());
+            for (std::uint32_t i = 0; i < f.size(); ++i) {
+                FormulaNode node = f.data()[i];
+                if (node.kind() == FormulaNode::Kind::ref)
+                    node = FormulaNode::make(FormulaNode::Kind::ref, map.at(node.value()));
+                g.formulas.push_back(node);
+                g.choice_at.push_back(no_choice);
+            }
+            assign_choice_ids(g, root);
+        }
+        g.nodes[map[x]].formula = root;
+    }
+    return ids;
+}
+
+} // namespace hrcplan::detail

@@ -1,0 +1,530 @@
+// The transitions of the online scheduler: start, schedule, observe.
+#include <hrcplan/detail/graph.hpp>
+#include <hrcplan/scheduler.hpp>
+
+#include <algorithm>
+
+namespace hrcplan {
+
+// Write access to a State for the transitions in this file: they build a new
+// state from a copy of the old one, never touching the argument.
+struct StateAccess {
+    static Job& job(State& s) { return s.job_; }
+    static std::shared_ptr<const detail::Graph>& graph(State& s) { return s.graph_; }
+    static Scenario& scenario(State& s) { return s.scenario_; }
+    static PersistentVector<TaskRun>& tasks(State& s) { return s.tasks_; }
+    static std::vector<NodeId>& actor_task(State& s) { return s.actor_task_; }
+    static PersistentVector<NodeId>& holders(State& s) { return s.resource_holder_; }
+    static PersistentVector<Decision>& decisions(State& s) { return s.decisions_; }
+    static int& failures(State& s) { return s.failures_; }
+    static StartOptions& options(State& s) { return s.options_; }
+    static std::uint64_t& step(State& s) { return s.step_; }
+};
+
+using A = StateAccess;
+
+std::string_view to_string(Status s) noexcept {
+    switch (s) {
+    case Status::pending:
+        return "pending";
+    case Status::running:
+        return "running";
+    case Status::done:
+        return "done";
+    case Status::failed:
+        return "failed";
+    }
+    return "pending";
+}
+
+std::string_view to_string(FailureKind k) noexcept {
+    return k == FailureKind::restorable ? "restorable" : "non_restorable";
+}
+
+std::string describe(const Event& e) {
+    struct {
+        std::string operator()(const Succeeded& x) const { return "succeeded(" + x.task + ")"; }
+        std::string operator()(const Failed& x) const {
+            return "failed(" + x.task + ", " + std::string(to_string(x.kind)) + ")";
+        }
+        std::string operator()(const ActorLost& x) const { return "actor_lost(" + x.actor + ")"; }
+        std::string operator()(const ActorJoined& x) const { return "actor_joined(" + x.actor + ")"; }
+        std::string operator()(const LevelChanged& x) const {
+            return "level_changed(" + x.human + ", " + std::to_string(x.level) + ")";
+        }
+    } v;
+    return std::visit(v, e);
+}
+
+std::size_t State::node_count() const noexcept { return graph_->nodes.size(); }
+
+namespace {
+bool same_graph(const detail::Graph& a, const detail::Graph& b) {
+    if (&a == &b)
+        return true;
+    if (a.nodes.size() != b.nodes.size() || a.choices.size() != b.choices.size() || a.order != b.order)
+        return false;
+    for (NodeId x = 0; x < a.nodes.size(); ++x) {
+        FormulaView fa = a.formula(x), fb = b.formula(x);
+        if (a.nodes[x].name != b.nodes[x].name || a.nodes[x].origin != b.nodes[x].origin || fa.size() != fb.size() ||
+            !std::equal(fa.data(), fa.data() + fa.size(), fb.data()))
+            return false;
+    }
+    return true;
+}
+} // namespace
+
+bool operator==(const State& a, const State& b) {
+    return a.job_ == b.job_ && same_graph(*a.graph_, *b.graph_) &&
+           a.scenario_ == b.scenario_ && a.tasks_ == b.tasks_ && a.actor_task_ == b.actor_task_ &&
+           a.resource_holder_ == b.resource_holder_ && a.decisions_ == b.decisions_ && a.failures_ == b.failures_;
+}
+
+namespace {
+
+const detail::Graph& graph_of(const State& s) { return s.graph(); }
+
+bool done(const State& s, NodeId n) { return s.status(n) == Status::done; }
+
+bool holds_on_done(const State& s, FormulaView f) {
+    return evaluate(f, [&](TaskId u) { return done(s, u); });
+}
+
+std::vector<bool> compute_achievable(const State& s) {
+    const auto& g = graph_of(s);
+    std::vector<bool> ok(g.nodes.size(), false);
+    for (NodeId x : g.topo) {
+        Status st = s.status(x);
+        if (st == Status::done)
+            ok[x] = true;
+        else if (st == Status::failed)
+            ok[x] = false;
+        else
+            ok[x] = admissible(s.job(), g.nodes[x].origin, s.scenario()) &&
+                    evaluate(g.formula(x), [&](TaskId u) { return bool(ok[u]); });
+    }
+    return ok;
+}
+
+void mark_needed(const State& s, FormulaView f, std::vector<bool>& need, std::vector<NodeId>& stack) {
+    const auto& g = graph_of(s);
+    switch (f.kind()) {
+    case FormulaView::Kind::truth:
+        return;
+    case FormulaView::Kind::ref:
+        if (s.status(f.task()) == Status::pending && !need[f.task()]) {
+            need[f.task()] = true;
+            stack.push_back(f.task());
+        }
+        return;
+    case FormulaView::Kind::all:
+        for (FormulaView op : f)
+            mark_needed(s, op, need, stack);
+        return;
+    case FormulaView::Kind::any: {
+        const Decision& d = s.decision(g.choice_at[g.offset(f)]);
+        std::int32_t i = 0;
+        for (FormulaView op : f) {
+            if (d.alternative < 0 || d.alternative == i)
+                mark_needed(s, op, need, stack);
+            ++i;
+        }
+        return;
+    }
+    }
+}
+
+std::vector<bool> compute_needed(const State& s) {
+    const auto& g = graph_of(s);
+    std::vector<bool> need(g.nodes.size(), false);
+    std::vector<NodeId> stack;
+    if (s.status(g.final) == Status::pending) {
+        need[g.final] = true;
+        stack.push_back(g.final);
+    }
+    while (!stack.empty()) {
+        NodeId d = stack.back();
+        stack.pop_back();
+        mark_needed(s, g.formula(d), need, stack);
+    }
+    return need;
+}
+
+// The level rule (paper Algorithm 2, with SEMANTICS.md's departure): no needed,
+// achievable human equivalent e with T.level < e.level <= L.
+bool level_rule(const State& s, NodeId x, int level, const std::vector<bool>& need, const std::vector<bool>& ach) {
+    const auto& g = graph_of(s);
+    const Job& job = s.job();
+    int own = job.level(g.nodes[x].origin);
+    for (NodeId e : g.equivalents[x]) {
+        TaskId eo = g.nodes[e].origin;
+        if (!job.is_human_task(eo) || !need[e] || !ach[e])
+            continue;
+        int el = job.level(eo);
+        if (own < el && el <= level)
+            return false;
+    }
+    return true;
+}
+
+std::optional<ActorId> pick_actor(const State& s, NodeId x, const std::vector<bool>& need,
+                                  const std::vector<bool>& ach) {
+    const auto& g = graph_of(s);
+    const Job& job = s.job();
+    if (s.status(x) != Status::pending || !need[x] || !holds_on_done(s, g.formula(x)))
+        return std::nullopt;
+    TaskId o = g.nodes[x].origin;
+    for (ResourceId r : job.resources(o))
+        if (s.holder(r) != no_node)
+            return std::nullopt;
+    for (ActorId a = 0; a < job.actor_count(); ++a) {
+        if (s.busy_with(a) != no_node || !can_take(job, o, a, s.scenario()))
+            continue;
+        if (job.actor(a).kind == ActorKind::human && !level_rule(s, x, s.scenario().level[a], need, ach))
+            continue;
+        return a;
+    }
+    return std::nullopt;
+}
+
+void release(State& s, NodeId x) {
+    const Job& job = s.job();
+    TaskRun run = s.run(x);
+    if (run.actor != no_actor)
+        A::actor_task(s)[run.actor] = no_node;
+    for (ResourceId r : job.resources(graph_of(s).nodes[x].origin))
+        if (s.holder(r) == x)
+            A::holders(s) = A::holders(s).set(r, no_node);
+}
+
+// After the graph grew: per-node and per-choice vectors follow it.
+void install_graph(State& s, detail::Graph g, const std::vector<std::pair<std::uint32_t, Decision>>& preset) {
+    auto tasks = A::tasks(s).to_vector();
+    tasks.resize(g.nodes.size());
+    auto decisions = A::decisions(s).to_vector();
+    decisions.resize(g.choices.size());
+    for (const auto& [id, d] : preset)
+        decisions[id] = d;
+    A::tasks(s) = PersistentVector<TaskRun>(tasks);
+    A::decisions(s) = PersistentVector<Decision>(decisions);
+    A::graph(s) = std::make_shared<const detail::Graph>(std::move(g));
+}
+
+// φ & last, as a new formula (existing choice points keep their ids).
+std::uint32_t and_with(detail::Graph& g, std::uint32_t root, NodeId last) {
+    FormulaNode top = g.formulas[root];
+    auto at = static_cast<std::uint32_t>(g.formulas.size());
+    auto ref = FormulaNode::make(FormulaNode::Kind::ref, last);
+    if (top.kind() == FormulaNode::Kind::truth) {
+        g.formulas.push_back(ref);
+        g.choice_at.push_back(0xFFFFFFFFu);
+        return at;
+    }
+    std::uint32_t size = FormulaView(&g.formulas[root]).size();
+    bool flatten = top.kind() == FormulaNode::Kind::all;
+    g.formulas.push_back(FormulaNode::make(FormulaNode::Kind::all, flatten ? size + 1 : size + 2));
+    g.choice_at.push_back(0xFFFFFFFFu);
+    for (std::uint32_t i = flatten ? 1 : 0; i < size; ++i) {
+        g.formulas.push_back(g.formulas[root + i]);
+        g.choice_at.push_back(g.choice_at[root + i]);
+    }
+    g.formulas.push_back(ref);
+    g.choice_at.push_back(0xFFFFFFFFu);
+    return at;
+}
+
+// A copy of the formula at `old` with every ref to t replaced by (t | last), each
+// a new choice point whose id is appended to `made`.
+std::uint32_t replace_ref(detail::Graph& g, std::uint32_t old, NodeId t, NodeId last,
+                          std::vector<std::uint32_t>& made) {
+    FormulaNode node = g.formulas[old];
+    auto at = static_cast<std::uint32_t>(g.formulas.size());
+    switch (node.kind()) {
+    case FormulaNode::Kind::truth:
+        g.formulas.push_back(node);
+        g.choice_at.push_back(0xFFFFFFFFu);
+        return at;
+    case FormulaNode::Kind::ref:
+        if (node.value() != t) {
+            g.formulas.push_back(node);
+            g.choice_at.push_back(0xFFFFFFFFu);
+            return at;
+        }
+        g.formulas.push_back(FormulaNode::make(FormulaNode::Kind::any, 3));
+        g.choice_at.push_back(static_cast<std::uint32_t>(g.choices.size()));
+        made.push_back(static_cast<std::uint32_t>(g.choices.size()));
+        g.choices.emplace_back();
+        g.choices.back().corrects = t;
+        g.formulas.push_back(FormulaNode::make(FormulaNode::Kind::ref, t));
+        g.choice_at.push_back(0xFFFFFFFFu);
+        g.formulas.push_back(FormulaNode::make(FormulaNode::Kind::ref, last));
+        g.choice_at.push_back(0xFFFFFFFFu);
+        return at;
+    case FormulaNode::Kind::all:
+    case FormulaNode::Kind::any: {
+        std::vector<std::uint32_t> children;
+        for (FormulaView op : FormulaView(&g.formulas[old]))
+            children.push_back(g.offset(op));
+        g.formulas.push_back(node);
+        g.choice_at.push_back(g.choice_at[old]);
+        for (std::uint32_t c : children)
+            replace_ref(g, c, t, last, made);
+        auto size = static_cast<std::uint32_t>(g.formulas.size() - at);
+        g.formulas[at] = FormulaNode::make(node.kind(), size);
+        return at;
+    }
+    }
+    return at;
+}
+
+// SEMANTICS.md 5: restore and retry, correct around, or fail.
+void fail(State& s, NodeId x, FailureKind kind) {
+    const Job& job = s.job();
+    release(s, x);
+    int& failures = A::failures(s);
+    ++failures;
+    TaskRun run = s.run(x);
+    run.actor = no_actor;
+    TaskId o = graph_of(s).nodes[x].origin;
+    bool within = failures <= s.options().max_failures;
+    if (within && kind == FailureKind::restorable && run.failures < job.retries(o)) {
+        ++run.failures;
+        run.status = Status::pending;
+        BlockId b = job.restore_block(o);
+        if (b != no_block) {
+            ++run.restores;
+            detail::Graph g = graph_of(s);
+            auto ids = detail::insert_block(job, g, b, x, run.restores, 0);
+            g.nodes[x].formula = and_with(g, g.nodes[x].formula, ids.back());
+            detail::analyse(job, g);
+            install_graph(s, std::move(g), {});
+        }
+        A::tasks(s) = A::tasks(s).set(x, run);
+        return;
+    }
+    run.status = Status::failed;
+    BlockId b = job.correct_block(o);
+    if (within && b != no_block) {
+        ++run.corrections;
+        detail::Graph g = graph_of(s);
+        auto ids = detail::insert_block(job, g, b, x, run.corrections, g.nodes[x].formula);
+        NodeId last = ids.back();
+        std::vector<std::uint32_t> made;
+        std::vector<NodeId> users(g.dependents_of(x).begin(), g.dependents_of(x).end());
+        for (NodeId user : users)
+            g.nodes[user].formula = replace_ref(g, g.nodes[user].formula, x, last, made);
+        detail::analyse(job, g);
+        std::vector<std::pair<std::uint32_t, Decision>> preset;
+        for (std::uint32_t c : made)
+            preset.emplace_back(c, Decision{1, DecidedBy::correction, x});
+        install_graph(s, std::move(g), preset);
+    }
+    A::tasks(s) = A::tasks(s).set(x, run);
+}
+
+bool formula_achievable(FormulaView f, const std::vector<bool>& ach) {
+    return evaluate(f, [&](TaskId u) { return bool(ach[u]); });
+}
+
+// Choices decided by satisfaction, and re-opened when their alternative can no
+// longer be achieved while another can (SEMANTICS.md 3), until nothing changes.
+void normalize(State& s) {
+    const auto& g = graph_of(s);
+    for (std::size_t round = 0; round <= g.choices.size(); ++round) {
+        bool changed = false;
+        std::vector<bool> ach = compute_achievable(s);
+        for (std::uint32_t c = 0; c < g.choices.size(); ++c) {
+            const detail::ChoicePoint& cp = g.choices[c];
+            if (cp.owner == no_node || s.status(cp.owner) != Status::pending)
+                continue;
+            Decision d = s.decision(c);
+            Decision next = d;
+            if (d.alternative < 0) {
+                for (std::size_t i = 0; i < cp.alternatives.size(); ++i)
+                    if (holds_on_done(s, FormulaView(&g.formulas[cp.alternatives[i]]))) {
+                        next = Decision{static_cast<std::int32_t>(i), DecidedBy::satisfied, no_node};
+                        break;
+                    }
+            } else if (!formula_achievable(FormulaView(&g.formulas[cp.alternatives[d.alternative]]), ach)) {
+                for (std::size_t i = 0; i < cp.alternatives.size(); ++i)
+                    if (formula_achievable(FormulaView(&g.formulas[cp.alternatives[i]]), ach)) {
+                        next = Decision{static_cast<std::int32_t>(i), DecidedBy::reopened, no_node};
+                        break;
+                    }
+            }
+            if (!(next == d)) {
+                A::decisions(s) = A::decisions(s).set(c, next);
+                changed = true;
+            }
+        }
+        if (!changed)
+            return;
+    }
+}
+
+Result<NodeId> running_task(const State& s, const std::string& name) {
+    auto it = graph_of(s).by_name.find(name);
+    if (it == graph_of(s).by_name.end())
+        return InputError{"unknown task '" + name + "'"};
+    Status st = s.status(it->second);
+    if (st != Status::running)
+        return InputError{name + " is not running: it is " + std::string(to_string(st))};
+    return it->second;
+}
+
+Result<ActorId> actor_named(const State& s, const std::string& name) {
+    auto a = s.job().find_actor(name);
+    if (!a)
+        return InputError{"unknown actor '" + name + "'"};
+    return *a;
+}
+
+} // namespace
+
+Result<State> start(const Job& job, const Scenario& scenario, StartOptions options) {
+    if (job.final_task() == no_task)
+        return InputError{"the job has no final task"};
+    if (scenario.present.size() != job.actor_count() || scenario.level.size() != job.actor_count())
+        return InputError{"the scenario does not list the job's " + std::to_string(job.actor_count()) + " actors"};
+    for (ActorId a = 0; a < job.actor_count(); ++a) {
+        const Actor& actor = job.actor(a);
+        if (!scenario.present[a] && !actor.optional)
+            return InputError{actor.name + " is not optional: every scenario has it"};
+        if (scenario.present[a] && actor.kind == ActorKind::human &&
+            (scenario.level[a] < actor.min_level || scenario.level[a] > actor.max_level))
+            return InputError{"level " + std::to_string(scenario.level[a]) + " is outside " + actor.name +
+                              "'s levels " + std::to_string(actor.min_level) + ".." +
+                              std::to_string(actor.max_level)};
+    }
+    State s;
+    A::job(s) = job;
+    auto g = std::make_shared<const detail::Graph>(detail::initial_graph(job));
+    A::tasks(s) = PersistentVector<TaskRun>(std::vector<TaskRun>(g->nodes.size()));
+    A::decisions(s) = PersistentVector<Decision>(std::vector<Decision>(g->choices.size()));
+    A::graph(s) = std::move(g);
+    A::scenario(s) = scenario;
+    A::actor_task(s).assign(job.actor_count(), no_node);
+    A::holders(s) = PersistentVector<NodeId>(std::vector<NodeId>(job.resource_count(), no_node));
+    A::options(s) = options;
+    normalize(s);
+    return s;
+}
+
+Scheduled schedule(const State& in) {
+    Scheduled out{in, {}};
+    State& s = out.state;
+    if (finished(s))
+        return out;
+    const auto& g = graph_of(s);
+    std::vector<bool> need = compute_needed(s);
+    const std::vector<bool> ach = compute_achievable(s); // a start changes no achievability
+    for (NodeId x : g.order) {
+        auto actor = pick_actor(s, x, need, ach);
+        if (!actor)
+            continue;
+        TaskRun run = s.run(x);
+        run.status = Status::running;
+        run.actor = *actor;
+        A::tasks(s) = A::tasks(s).set(x, run);
+        A::actor_task(s)[*actor] = x;
+        for (ResourceId r : s.job().resources(g.nodes[x].origin))
+            A::holders(s) = A::holders(s).set(r, x);
+        for (auto [c, i] : g.exclusive_in[x])
+            if (s.decision(c).alternative < 0)
+                A::decisions(s) = A::decisions(s).set(c, Decision{static_cast<std::int32_t>(i), DecidedBy::start, x});
+        out.assignments.push_back({x, *actor});
+        need = compute_needed(s);
+    }
+    if (!out.assignments.empty())
+        ++A::step(s);
+    return out;
+}
+
+Result<State> observe(const State& in, const Event& event) {
+    State s = in;
+    struct Visitor {
+        State& s;
+        std::optional<InputError> operator()(const Succeeded& e) {
+            auto x = running_task(s, e.task);
+            if (!x.ok())
+                return x.error();
+            release(s, x.value());
+            TaskRun run = s.run(x.value());
+            run.status = Status::done;
+            run.actor = no_actor;
+            A::tasks(s) = A::tasks(s).set(x.value(), run);
+            return std::nullopt;
+        }
+        std::optional<InputError> operator()(const Failed& e) {
+            auto x = running_task(s, e.task);
+            if (!x.ok())
+                return x.error();
+            fail(s, x.value(), e.kind);
+            return std::nullopt;
+        }
+        std::optional<InputError> operator()(const ActorLost& e) {
+            auto a = actor_named(s, e.actor);
+            if (!a.ok())
+                return a.error();
+            if (!s.scenario().present[a.value()])
+                return InputError{e.actor + " is already absent"};
+            A::scenario(s).present[a.value()] = false;
+            if (NodeId x = s.busy_with(a.value()); x != no_node)
+                fail(s, x, FailureKind::restorable);
+            return std::nullopt;
+        }
+        std::optional<InputError> operator()(const ActorJoined& e) {
+            auto a = actor_named(s, e.actor);
+            if (!a.ok())
+                return a.error();
+            if (s.scenario().present[a.value()])
+                return InputError{e.actor + " is already present"};
+            A::scenario(s).present[a.value()] = true;
+            return std::nullopt;
+        }
+        std::optional<InputError> operator()(const LevelChanged& e) {
+            auto a = actor_named(s, e.human);
+            if (!a.ok())
+                return a.error();
+            const Actor& actor = s.job().actor(a.value());
+            if (actor.kind != ActorKind::human)
+                return InputError{e.human + " is a robot: only humans have levels"};
+            if (e.level < actor.min_level || e.level > actor.max_level)
+                return InputError{"level " + std::to_string(e.level) + " is outside " + e.human + "'s levels " +
+                                  std::to_string(actor.min_level) + ".." + std::to_string(actor.max_level)};
+            A::scenario(s).level[a.value()] = e.level;
+            return std::nullopt;
+        }
+    };
+    if (auto error = std::visit(Visitor{s}, event))
+        return *error;
+    normalize(s);
+    ++A::step(s);
+    return s;
+}
+
+bool finished(const State& s) { return s.status(graph_of(s).final) == Status::done; }
+
+std::vector<bool> needed_tasks(const State& s) { return compute_needed(s); }
+std::vector<bool> achievable_tasks(const State& s) { return compute_achievable(s); }
+
+bool discarded(const State& s, NodeId x) { return s.status(x) == Status::pending && !compute_needed(s)[x]; }
+
+std::optional<ActorId> startable(const State& s, NodeId x) {
+    return pick_actor(s, x, compute_needed(s), compute_achievable(s));
+}
+
+std::string_view node_name(const State& s, NodeId x) { return graph_of(s).nodes.at(x).name; }
+
+std::optional<NodeId> find_node(const State& s, std::string_view name) {
+    auto it = graph_of(s).by_name.find(std::string(name));
+    if (it == graph_of(s).by_name.end())
+        return std::nullopt;
+    return it->second;
+}
+
+TaskId origin(const State& s, NodeId x) { return graph_of(s).nodes.at(x).origin; }
+
+const std::vector<NodeId>& scan_order(const State& s) { return graph_of(s).order; }
+
+} // namespace hrcplan

@@ -1,0 +1,269 @@
+// The discrete-event simulator behind `hrcplan simulate`.
+#include <hrcplan/detail/graph.hpp>
+#include <hrcplan/simulate.hpp>
+
+#include <algorithm>
+#include <limits>
+
+namespace hrcplan {
+
+namespace {
+
+struct Running {
+    NodeId node;
+    ActorId actor;
+    double start, end;
+};
+
+struct External {
+    double time;
+    bool join;
+    std::string actor;
+};
+
+class Simulator {
+public:
+    Simulator(State s, const SimulationScript& script) : state_(std::move(s)), script_(script) {
+        for (const auto& [a, t] : script.losses)
+            externals_.push_back({t, false, a});
+        for (const auto& [a, t] : script.joins)
+            externals_.push_back({t, true, a});
+        std::stable_sort(externals_.begin(), externals_.end(),
+                         [](const External& a, const External& b) { return a.time < b.time; });
+        const Job& job = state_.job();
+        for (ActorId a = 0; a < job.actor_count(); ++a)
+            summary_.actors.push_back({job.actor(a).name, job.actor(a).kind});
+    }
+
+    Simulation run() {
+        std::vector<bool> need = needed_tasks(state_);
+        std::vector<Decision> decisions = decisions_of(state_);
+        for (std::size_t events = 0; events < script_.max_events; ++events) {
+            Scheduled sched = schedule(state_);
+            state_ = std::move(sched.state);
+            for (const Assignment& a : sched.assignments) {
+                const Job& job = state_.job();
+                NodeId x = a.task;
+                double d = job.duration(origin(state_, x));
+                running_.push_back({x, a.actor, now_, now_ + d});
+                record("start", std::string(node_name(state_, x)), job.actor(a.actor).name,
+                       std::string(job.description(origin(state_, x))));
+            }
+            report_changes(need, decisions);
+            if (finished(state_)) {
+                record("finished", std::string(node_name(state_, state_.graph().final)), "",
+                       "the final task is done");
+                summary_.finished = true;
+                break;
+            }
+            double next_end = std::numeric_limits<double>::infinity();
+            std::size_t next = running_.size();
+            for (std::size_t i = 0; i < running_.size(); ++i)
+                if (running_[i].end < next_end) { // ties: the first started, which is the first in scan order
+                    next_end = running_[i].end;
+                    next = i;
+                }
+            bool external = next_external_ < externals_.size() && externals_[next_external_].time <= next_end;
+            if (next == running_.size() && !external) {
+                auto why = blocked(state_);
+                summary_.blocked = why ? *why : "nothing runs and nothing can start";
+                record("blocked", "", "", summary_.blocked);
+                break;
+            }
+            double t = external ? std::max(now_, externals_[next_external_].time) : next_end;
+            account(t, need);
+            now_ = t;
+            if (external) {
+                apply_external(externals_[next_external_++]);
+            } else {
+                complete(next);
+            }
+            report_changes(need, decisions); // what the event itself decided or discarded
+        }
+        summary_.makespan = now_;
+        finish_summary();
+        return Simulation{std::move(events_), std::move(summary_), std::move(state_)};
+    }
+
+private:
+    static std::vector<Decision> decisions_of(const State& s) {
+        std::vector<Decision> out;
+        for (std::size_t c = 0; c < choice_count(s); ++c)
+            out.push_back(s.decision(c));
+        return out;
+    }
+
+    void record(std::string kind, std::string task, std::string actor, std::string description) {
+        events_.push_back({now_, std::move(kind), std::move(task), std::move(actor), std::move(description)});
+    }
+
+    // Newly decided or re-decided choices, newly discarded tasks.
+    void report_changes(std::vector<bool>& need, std::vector<Decision>& decisions) {
+        std::vector<Decision> now_decisions = decisions_of(state_);
+        for (std::size_t c = 0; c < now_decisions.size(); ++c) {
+            Decision before = c < decisions.size() ? decisions[c] : Decision{};
+            if (now_decisions[c].alternative >= 0 && !(now_decisions[c] == before) &&
+                now_decisions[c].by != DecidedBy::correction)
+                record("choice", "", "", describe_choice(state_, c));
+        }
+        decisions = std::move(now_decisions);
+        std::vector<bool> now_need = needed_tasks(state_);
+        for (NodeId x : scan_order(state_))
+            if (state_.status(x) == Status::pending && !now_need[x] && (x >= need.size() || need[x]))
+                record("discarded", std::string(node_name(state_, x)), "", explain(state_, x));
+        need = std::move(now_need);
+    }
+
+    // Time from now_ to t: busy, idle and functional delay per actor.
+    void account(double t, const std::vector<bool>& need) {
+        double span = t - now_;
+        if (span <= 0)
+            return;
+        const Job& job = state_.job();
+        bool human_busy = false, robot_busy = false;
+        for (ActorId a = 0; a < job.actor_count(); ++a) {
+            if (!state_.scenario().present[a])
+                continue;
+            ActorSummary& s = summary_.actors[a];
+            present_[a] += span;
+            if (state_.busy_with(a) != no_node) {
+                s.busy += span;
+                (job.actor(a).kind == ActorKind::human ? human_busy : robot_busy) = true;
+            } else {
+                s.idle += span;
+                if (waits_on_another(a, need))
+                    s.functional_delay += span;
+            }
+        }
+        if (human_busy && robot_busy)
+            concurrent_ += span;
+    }
+
+    // Some needed pending task that actor a could take waits for a task another
+    // actor is running.
+    bool waits_on_another(ActorId a, const std::vector<bool>& need) const {
+        const auto& g = state_.graph();
+        for (NodeId x = 0; x < g.nodes.size(); ++x) {
+            if (state_.status(x) != Status::pending || x >= need.size() || !need[x] ||
+                !can_take(state_.job(), g.nodes[x].origin, a, state_.scenario()))
+                continue;
+            bool waits = false;
+            for_each_ref(g.formula(x), [&](TaskId u) {
+                if (state_.status(u) == Status::running && state_.run(u).actor != a)
+                    waits = true;
+            });
+            if (waits)
+                return true;
+        }
+        return false;
+    }
+
+    void apply_external(const External& e) {
+        std::size_t nodes_before = state_.node_count();
+        Event ev = e.join ? Event{ActorJoined{e.actor}} : Event{ActorLost{e.actor}};
+        auto a = state_.job().find_actor(e.actor);
+        NodeId busy = a ? state_.busy_with(*a) : no_node;
+        auto r = observe(state_, ev);
+        if (!r.ok()) {
+            record("error", "", e.actor, r.error().message);
+            return;
+        }
+        state_ = std::move(r).value();
+        record(e.join ? "actor_joined" : "actor_lost", "", e.actor, e.actor + (e.join ? " joins" : " is lost"));
+        if (busy != no_node) {
+            for (std::size_t i = 0; i < running_.size(); ++i)
+                if (running_[i].node == busy) {
+                    waste(running_[i], now_ - running_[i].start);
+                    running_.erase(running_.begin() + static_cast<std::ptrdiff_t>(i));
+                    break;
+                }
+            record("failed", std::string(node_name(state_, busy)), e.actor, "restorable: its actor was lost");
+            report_recovery(busy, nodes_before);
+        }
+    }
+
+    void waste(const Running& r, double time) {
+        summary_.actors[r.actor].wasted += time;
+        summary_.wasted += time;
+    }
+
+    void complete(std::size_t i) {
+        Running r = running_[i];
+        running_.erase(running_.begin() + static_cast<std::ptrdiff_t>(i));
+        std::string name(node_name(state_, r.node));
+        int attempt = ++attempts_[name];
+        std::optional<FailureKind> outcome;
+        if (auto it = script_.failures.find(name); it != script_.failures.end() &&
+                                                    static_cast<std::size_t>(attempt) <= it->second.size())
+            outcome = it->second[static_cast<std::size_t>(attempt - 1)];
+        std::size_t nodes_before = state_.node_count();
+        Event ev = outcome ? Event{Failed{name, *outcome}} : Event{Succeeded{name}};
+        auto res = observe(state_, ev);
+        if (!res.ok()) {
+            record("error", name, "", res.error().message);
+            return;
+        }
+        state_ = std::move(res).value();
+        const std::string& actor = summary_.actors[r.actor].name;
+        if (outcome) {
+            waste(r, r.end - r.start);
+            record("failed", name, actor, std::string(to_string(*outcome)) + " failure");
+            report_recovery(r.node, nodes_before);
+        } else {
+            ++summary_.actors[r.actor].tasks;
+            record("succeeded", name, actor, "");
+        }
+    }
+
+    void report_recovery(NodeId failed, std::size_t nodes_before) {
+        const auto& g = state_.graph();
+        std::string name(node_name(state_, failed));
+        for (NodeId x = static_cast<NodeId>(nodes_before); x < g.nodes.size(); ++x)
+            record("recovery", g.nodes[x].name, "",
+                   std::string(g.nodes[x].kind == BlockKind::restore ? "restore" : "correct") + " path for " + name +
+                       ": " + std::string(state_.job().description(g.nodes[x].origin)));
+        if (g.nodes.size() == nodes_before && state_.status(failed) == Status::pending)
+            record("recovery", name, "", "retry of " + name);
+    }
+
+    void finish_summary() {
+        double human_present = 0, robot_present = 0, human_idle = 0, robot_idle = 0, delay = 0, present = 0;
+        for (std::size_t a = 0; a < summary_.actors.size(); ++a) {
+            const ActorSummary& s = summary_.actors[a];
+            double p = present_.count(a) ? present_.at(a) : 0;
+            (s.kind == ActorKind::human ? human_present : robot_present) += p;
+            (s.kind == ActorKind::human ? human_idle : robot_idle) += s.idle;
+            delay += s.functional_delay;
+            present += p;
+        }
+        auto ratio = [](double a, double b) { return b > 0 ? a / b : 0.0; };
+        summary_.fluency.human_idle = ratio(human_idle, human_present);
+        summary_.fluency.robot_idle = ratio(robot_idle, robot_present);
+        summary_.fluency.concurrent_activity = ratio(concurrent_, summary_.makespan);
+        summary_.fluency.functional_delay = ratio(delay, present);
+    }
+
+    State state_;
+    const SimulationScript& script_;
+    std::vector<External> externals_;
+    std::size_t next_external_ = 0;
+    std::vector<Running> running_;
+    std::map<std::string, int> attempts_;
+    std::map<std::size_t, double> present_;
+    double concurrent_ = 0;
+    double now_ = 0;
+    std::vector<TraceEvent> events_;
+    SimulationSummary summary_;
+};
+
+} // namespace
+
+Result<Simulation> simulate(const Job& job, const Scenario& scenario, const SimulationScript& script,
+                            StartOptions options) {
+    auto s = start(job, scenario, options);
+    if (!s.ok())
+        return s.error();
+    return Simulator(std::move(s).value(), script).run();
+}
+
+} // namespace hrcplan

@@ -1,0 +1,65 @@
+#include "cli/scenario_options.hpp"
+
+#include <charconv>
+
+namespace hrcplan::cli {
+
+void ScenarioOptions::add_to(CLI::App& app) {
+    app.add_option("--level", levels, "operator level: N for every human, or HUMAN=N (repeatable)");
+    app.add_option("--without", without, "an optional actor absent from the start (repeatable)");
+}
+
+namespace {
+std::optional<int> to_int(std::string_view s) {
+    int v = 0;
+    auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+    if (ec != std::errc{} || p != s.data() + s.size())
+        return std::nullopt;
+    return v;
+}
+} // namespace
+
+Result<Scenario> ScenarioOptions::scenario(const Job& job) const {
+    Scenario s = full_scenario(job);
+    for (const auto& l : levels) {
+        auto eq = l.find('=');
+        std::vector<ActorId> who;
+        std::string value = l;
+        if (eq == std::string::npos) {
+            who = job.humans();
+        } else {
+            auto a = job.find_actor(l.substr(0, eq));
+            if (!a || job.actor(*a).kind != ActorKind::human)
+                return InputError{"--level " + l + ": '" + l.substr(0, eq) + "' is not a human of the job"};
+            who.push_back(*a);
+            value = l.substr(eq + 1);
+        }
+        auto level = to_int(value);
+        if (!level)
+            return InputError{"--level " + l + ": '" + value + "' is not a whole number"};
+        for (ActorId a : who) {
+            const Actor& actor = job.actor(a);
+            if (*level < actor.min_level || *level > actor.max_level)
+                return InputError{"--level " + l + ": " + actor.name + "'s levels are " +
+                                  std::to_string(actor.min_level) + ".." + std::to_string(actor.max_level)};
+            s.level[a] = *level;
+        }
+    }
+    for (const auto& w : without) {
+        auto a = job.find_actor(w);
+        if (!a)
+            return InputError{"--without " + w + ": no such actor"};
+        if (!job.actor(*a).optional)
+            return InputError{"--without " + w + ": " + w + " is not optional, so every scenario has it"};
+        s.present[*a] = false;
+    }
+    return s;
+}
+
+std::string format_number(double d) {
+    char buf[64];
+    auto [end, ec] = std::to_chars(buf, buf + sizeof buf, d);
+    return std::string(buf, end);
+}
+
+} // namespace hrcplan::cli

@@ -1,0 +1,27 @@
+// The scenario options shared by simulate, schedule and verify: --level, --without.
+#pragma once
+
+#include <hrcplan/job.hpp>
+#include <hrcplan/scheduler.hpp>
+
+#include <CLI/CLI.hpp>
+
+#include <string>
+#include <vector>
+
+namespace hrcplan::cli {
+
+struct ScenarioOptions {
+    std::vector<std::string> levels;  ///< `N` (every human) or `H=N`
+    std::vector<std::string> without; ///< optional actors absent
+
+    void add_to(CLI::App& app);
+    /// Every actor present and every human at the top of its levels, then the
+    /// options applied. An error names the option that does not fit the job.
+    [[nodiscard]] Result<Scenario> scenario(const Job& job) const;
+};
+
+/// `3`, `0.5`, `12.25`: the shortest text that reads back the same.
+std::string format_number(double d);
+
+} // namespace hrcplan::cli

@@ -1,0 +1,198 @@
+// hrcplan simulate FILE: a deterministic run with durations and a scripted monitor.
+#include "cli/commands.hpp"
+#include "cli/scenario_options.hpp"
+
+#include <hrcplan/parse.hpp>
+#include <hrcplan/simulate.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <ostream>
+
+namespace hrcplan::cli {
+
+namespace {
+
+std::string pad(std::string s, std::size_t width) {
+    if (s.size() < width)
+        s += std::string(width - s.size(), ' ');
+    return s;
+}
+
+std::string percent(double f) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.1f%%", f * 100);
+    return buf;
+}
+
+struct Simulate : Command {
+    std::string file;
+    ScenarioOptions scenario;
+    std::vector<std::string> fail, lose, join;
+    bool json = false;
+    int max_failures = StartOptions{}.max_failures;
+
+    std::optional<std::string> script(const Job& job, SimulationScript& out) const {
+        for (const auto& f : fail) {
+            auto eq = f.find('=');
+            if (eq == std::string::npos || eq == 0)
+                return "--fail " + f + ": expected TASK=KIND[,KIND...]";
+            std::vector<FailureKind> kinds;
+            std::string rest = f.substr(eq + 1);
+            for (std::size_t at = 0; at <= rest.size();) {
+                std::size_t comma = rest.find(',', at);
+                std::string kind = rest.substr(at, comma == std::string::npos ? std::string::npos : comma - at);
+                if (kind == "restorable")
+                    kinds.push_back(FailureKind::restorable);
+                else if (kind == "non_restorable" || kind == "non-restorable")
+                    kinds.push_back(FailureKind::non_restorable);
+                else
+                    return "--fail " + f + ": '" + kind + "' is neither restorable nor non_restorable";
+                if (comma == std::string::npos)
+                    break;
+                at = comma + 1;
+            }
+            out.failures[f.substr(0, eq)] = kinds;
+        }
+        auto at_time = [&](const std::string& opt, const std::string& v,
+                           std::vector<std::pair<std::string, double>>& into) -> std::optional<std::string> {
+            auto at = v.find('@');
+            if (at == std::string::npos)
+                return opt + " " + v + ": expected ACTOR@TIME";
+            std::string actor = v.substr(0, at);
+            if (!job.find_actor(actor))
+                return opt + " " + v + ": no actor '" + actor + "'";
+            try {
+                std::size_t used = 0;
+                double t = std::stod(v.substr(at + 1), &used);
+                if (used != v.size() - at - 1 || t < 0)
+                    throw std::invalid_argument("time");
+                into.emplace_back(actor, t);
+            } catch (const std::exception&) {
+                return opt + " " + v + ": the time must be a number >= 0";
+            }
+            return std::nullopt;
+        };
+        for (const auto& l : lose)
+            if (auto e = at_time("--lose", l, out.losses))
+                return e;
+        for (const auto& j : join)
+            if (auto e = at_time("--join", j, out.joins))
+                return e;
+        return std::nullopt;
+    }
+
+    int run(std::ostream& out, std::ostream& err) override {
+        std::string why;
+        auto text = read_file(file, why);
+        if (!text) {
+            err << "hrcplan: cannot read " << file << ": " << why << "\n";
+            return usage;
+        }
+        ParseResult parsed = parse_job(*text);
+        if (!parsed.job) {
+            err << render(parsed.diagnostics, file, *text);
+            return failed;
+        }
+        const Job& job = *parsed.job;
+        auto sc = scenario.scenario(job);
+        if (!sc.ok()) {
+            err << "hrcplan: " << sc.error().message << "\n";
+            return usage;
+        }
+        SimulationScript script_;
+        if (auto e = script(job, script_)) {
+            err << "hrcplan: " << *e << "\n";
+            return usage;
+        }
+        auto sim = simulate(job, sc.value(), script_, StartOptions{max_failures});
+        if (!sim.ok()) {
+            err << "hrcplan: " << sim.error().message << "\n";
+            return usage;
+        }
+        const Simulation& s = sim.value();
+        if (json)
+            write_json(s, out);
+        else
+            write_text(job, sc.value(), s, out);
+        return s.summary.finished ? ok : failed;
+    }
+
+    static void write_json(const Simulation& s, std::ostream& out) {
+        for (const auto& e : s.events) {
+            nlohmann::json j{{"event", e.kind}, {"time", e.time}};
+            if (!e.task.empty())
+                j["task"] = e.task;
+            if (!e.actor.empty())
+                j["actor"] = e.actor;
+            if (!e.description.empty())
+                j["description"] = e.description;
+            out << j.dump() << "\n" << std::flush;
+        }
+        const SimulationSummary& m = s.summary;
+        nlohmann::json actors = nlohmann::json::array();
+        for (const auto& a : m.actors)
+            actors.push_back({{"actor", a.name},
+                              {"kind", std::string(to_string(a.kind))},
+                              {"tasks", a.tasks},
+                              {"busy", a.busy},
+                              {"idle", a.idle},
+                              {"wasted", a.wasted},
+                              {"functional_delay", a.functional_delay}});
+        nlohmann::json summary{{"event", "summary"},
+                               {"finished", m.finished},
+                               {"makespan", m.makespan},
+                               {"wasted", m.wasted},
+                               {"actors", actors},
+                               {"fluency",
+                                {{"human_idle", m.fluency.human_idle},
+                                 {"robot_idle", m.fluency.robot_idle},
+                                 {"concurrent_activity", m.fluency.concurrent_activity},
+                                 {"functional_delay", m.fluency.functional_delay}}}};
+        if (!m.finished)
+            summary["blocked"] = m.blocked;
+        out << summary.dump() << "\n";
+    }
+
+    static void write_text(const Job& job, const Scenario& sc, const Simulation& s, std::ostream& out) {
+        out << job.name() << ", scenario " << describe(job, sc) << "\n\n";
+        out << "  time  " << pad("actor", 6) << pad("event", 11) << pad("task", 18) << "description\n";
+        for (const auto& e : s.events) {
+            std::string t = format_number(e.time);
+            out << std::string(t.size() < 6 ? 6 - t.size() : 0, ' ') << t << "  " << pad(e.actor, 6)
+                << pad(e.kind, 11) << pad(e.task, 18) << e.description << "\n";
+        }
+        const SimulationSummary& m = s.summary;
+        out << "\n";
+        if (m.finished)
+            out << "finished: makespan " << format_number(m.makespan) << "\n";
+        else
+            out << "blocked at " << format_number(m.makespan) << ": " << m.blocked << "\n";
+        for (const auto& a : m.actors)
+            out << "  " << pad(a.name + ":", 6) << a.tasks << " tasks, busy " << format_number(a.busy) << ", idle "
+                << format_number(a.idle) << ", wasted " << format_number(a.wasted) << "\n";
+        out << "wasted work: " << format_number(m.wasted) << "\n";
+        out << "fluency: human idle " << percent(m.fluency.human_idle) << ", robot idle "
+            << percent(m.fluency.robot_idle) << ", concurrent activity " << percent(m.fluency.concurrent_activity)
+            << ", functional delay " << percent(m.fluency.functional_delay) << "\n";
+    }
+};
+
+} // namespace
+
+std::unique_ptr<Command> add_simulate(CLI::App& app) {
+    auto cmd = std::make_unique<Simulate>();
+    cmd->app = app.add_subcommand("simulate", "Run a job with its durations and a scripted monitor");
+    cmd->app->add_option("file", cmd->file, "job file")->required();
+    cmd->scenario.add_to(*cmd->app);
+    cmd->app->add_option("--fail", cmd->fail, "TASK=KIND[,KIND...]: the n-th attempt gets the n-th outcome "
+                                              "(restorable, non_restorable); other attempts succeed");
+    cmd->app->add_option("--lose", cmd->lose, "ACTOR@TIME: the actor is lost at that time (repeatable)");
+    cmd->app->add_option("--join", cmd->join, "ACTOR@TIME: the actor joins at that time (repeatable)");
+    cmd->app->add_option("--max-failures", cmd->max_failures, "the failure bound of the run");
+    cmd->app->add_flag("--json", cmd->json, "one JSON object per event, then a summary line");
+    return cmd;
+}
+
+} // namespace hrcplan::cli
