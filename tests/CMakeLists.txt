@@ -19,7 +19,9 @@ hrcplan_test(unit_tests unit
   unit/print_test.cpp
   unit/checks_test.cpp
   unit/golden_test.cpp
-  unit/cli_test.cpp)
+  unit/cli_test.cpp
+  unit/scheduler_test.cpp
+  unit/golden_runs_test.cpp)
 
 hrcplan_test(property_tests property
   property/job_properties.cpp)

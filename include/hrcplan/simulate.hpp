@@ -40,6 +40,7 @@ struct ActorSummary {
     double busy = 0;      ///< time spent on tasks, failed attempts included
     double wasted = 0;    ///< time spent on attempts that failed
     double idle = 0;      ///< present and not busy
+    double present = 0;   ///< time present
     double functional_delay = 0; ///< idle while its next task waited for another actor's work
 };
 

@@ -125,7 +125,7 @@ private:
             if (!state_.scenario().present[a])
                 continue;
             ActorSummary& s = summary_.actors[a];
-            present_[a] += span;
+            s.present += span;
             if (state_.busy_with(a) != no_node) {
                 s.busy += span;
                 (job.actor(a).kind == ActorKind::human ? human_busy : robot_busy) = true;
@@ -230,7 +230,7 @@ private:
         double human_present = 0, robot_present = 0, human_idle = 0, robot_idle = 0, delay = 0, present = 0;
         for (std::size_t a = 0; a < summary_.actors.size(); ++a) {
             const ActorSummary& s = summary_.actors[a];
-            double p = present_.count(a) ? present_.at(a) : 0;
+            double p = s.present;
             (s.kind == ActorKind::human ? human_present : robot_present) += p;
             (s.kind == ActorKind::human ? human_idle : robot_idle) += s.idle;
             delay += s.functional_delay;
@@ -249,7 +249,6 @@ private:
     std::size_t next_external_ = 0;
     std::vector<Running> running_;
     std::map<std::string, int> attempts_;
-    std::map<std::size_t, double> present_;
     double concurrent_ = 0;
     double now_ = 0;
     std::vector<TraceEvent> events_;

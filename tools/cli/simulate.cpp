@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <ostream>
 
@@ -138,6 +139,7 @@ struct Simulate : Command {
                               {"tasks", a.tasks},
                               {"busy", a.busy},
                               {"idle", a.idle},
+                              {"present", a.present},
                               {"wasted", a.wasted},
                               {"functional_delay", a.functional_delay}});
         nlohmann::json summary{{"event", "summary"},
@@ -157,11 +159,20 @@ struct Simulate : Command {
 
     static void write_text(const Job& job, const Scenario& sc, const Simulation& s, std::ostream& out) {
         out << job.name() << ", scenario " << describe(job, sc) << "\n\n";
-        out << "  time  " << pad("actor", 6) << pad("event", 11) << pad("task", 18) << "description\n";
+        std::size_t actor_width = 6, task_width = 6;
+        for (const auto& e : s.events) {
+            actor_width = std::max(actor_width, e.actor.size() + 2);
+            task_width = std::max(task_width, e.task.size() + 2);
+        }
+        out << "  time  " << pad("actor", actor_width) << pad("event", 13) << pad("task", task_width)
+            << "description\n";
         for (const auto& e : s.events) {
             std::string t = format_number(e.time);
-            out << std::string(t.size() < 6 ? 6 - t.size() : 0, ' ') << t << "  " << pad(e.actor, 6)
-                << pad(e.kind, 11) << pad(e.task, 18) << e.description << "\n";
+            std::string line = std::string(t.size() < 6 ? 6 - t.size() : 0, ' ') + t + "  " +
+                               pad(e.actor, actor_width) + pad(e.kind, 13) + pad(e.task, task_width) + e.description;
+            while (!line.empty() && line.back() == ' ')
+                line.pop_back();
+            out << line << "\n";
         }
         const SimulationSummary& m = s.summary;
         out << "\n";
@@ -170,7 +181,10 @@ struct Simulate : Command {
         else
             out << "blocked at " << format_number(m.makespan) << ": " << m.blocked << "\n";
         for (const auto& a : m.actors)
-            out << "  " << pad(a.name + ":", 6) << a.tasks << " tasks, busy " << format_number(a.busy) << ", idle "
+            if (a.present == 0)
+                out << "  " << pad(a.name + ":", 6) << "absent\n";
+            else
+                out << "  " << pad(a.name + ":", 6) << a.tasks << " tasks, busy " << format_number(a.busy) << ", idle "
                 << format_number(a.idle) << ", wasted " << format_number(a.wasted) << "\n";
         out << "wasted work: " << format_number(m.wasted) << "\n";
         out << "fluency: human idle " << percent(m.fluency.human_idle) << ", robot idle "
