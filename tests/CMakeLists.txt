@@ -24,7 +24,8 @@ hrcplan_test(unit_tests unit
   unit/golden_runs_test.cpp)
 
 hrcplan_test(property_tests property
-  property/job_properties.cpp)
+  property/job_properties.cpp
+  property/scheduler_properties.cpp)
 
 # The hrcplan binary itself, as a user runs it: exit codes.
 add_test(NAME cli.check_models COMMAND hrcplan check

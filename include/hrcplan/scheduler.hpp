@@ -48,6 +48,11 @@ struct Scheduled {
 /// start (paper Algorithm 1, lines 8-16). O(n) per start.
 [[nodiscard]] Scheduled schedule(const State& state);
 
+/// One start: the first startable task in scan order, or nothing. Repeating it
+/// until nothing starts gives what schedule() gives (a start never makes an
+/// earlier task startable). O(n).
+[[nodiscard]] std::optional<Scheduled> schedule_step(const State& state);
+
 /// Applies one monitor event. An unknown task or actor, a task that is not
 /// running, a join of a present actor, a level outside the declared range: an
 /// error naming why. O(n), plus the graph copy of a recovery.

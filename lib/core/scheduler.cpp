@@ -106,7 +106,11 @@ std::vector<bool> compute_achievable(const State& s) {
     return ok;
 }
 
-void mark_needed(const State& s, FormulaView f, std::vector<bool>& need, std::vector<NodeId>& stack) {
+// Needed (SEMANTICS.md 4), with one decision of ours: an undecided `|` makes
+// needed its achievable alternatives only (every one when none is), so that no
+// work starts on a path the scenario cannot finish while another path can.
+void mark_needed(const State& s, FormulaView f, const std::vector<bool>& ach, std::vector<bool>& need,
+                 std::vector<NodeId>& stack) {
     const auto& g = graph_of(s);
     switch (f.kind()) {
     case FormulaView::Kind::truth:
@@ -119,14 +123,19 @@ void mark_needed(const State& s, FormulaView f, std::vector<bool>& need, std::ve
         return;
     case FormulaView::Kind::all:
         for (FormulaView op : f)
-            mark_needed(s, op, need, stack);
+            mark_needed(s, op, ach, need, stack);
         return;
     case FormulaView::Kind::any: {
         const Decision& d = s.decision(g.choice_at[g.offset(f)]);
+        auto achievable = [&](FormulaView op) { return evaluate(op, [&](TaskId u) { return bool(ach[u]); }); };
+        bool some_achievable = false;
+        if (d.alternative < 0)
+            for (FormulaView op : f)
+                some_achievable = some_achievable || achievable(op);
         std::int32_t i = 0;
         for (FormulaView op : f) {
-            if (d.alternative < 0 || d.alternative == i)
-                mark_needed(s, op, need, stack);
+            if (d.alternative == i || (d.alternative < 0 && (!some_achievable || achievable(op))))
+                mark_needed(s, op, ach, need, stack);
             ++i;
         }
         return;
@@ -134,7 +143,7 @@ void mark_needed(const State& s, FormulaView f, std::vector<bool>& need, std::ve
     }
 }
 
-std::vector<bool> compute_needed(const State& s) {
+std::vector<bool> compute_needed(const State& s, const std::vector<bool>& ach) {
     const auto& g = graph_of(s);
     std::vector<bool> need(g.nodes.size(), false);
     std::vector<NodeId> stack;
@@ -145,10 +154,12 @@ std::vector<bool> compute_needed(const State& s) {
     while (!stack.empty()) {
         NodeId d = stack.back();
         stack.pop_back();
-        mark_needed(s, g.formula(d), need, stack);
+        mark_needed(s, g.formula(d), ach, need, stack);
     }
     return need;
 }
+
+std::vector<bool> compute_needed(const State& s) { return compute_needed(s, compute_achievable(s)); }
 
 // The level rule (paper Algorithm 2, with SEMANTICS.md's departure): no needed,
 // achievable human equivalent e with T.level < e.level <= L.
@@ -410,34 +421,58 @@ Result<State> start(const Job& job, const Scenario& scenario, StartOptions optio
     return s;
 }
 
+namespace {
+// x starts on actor: it holds the actor and its resources, and decides every
+// undecided choice point it is exclusive to (the first start wins).
+void start_task(State& s, NodeId x, ActorId actor) {
+    const auto& g = graph_of(s);
+    TaskRun run = s.run(x);
+    run.status = Status::running;
+    run.actor = actor;
+    A::tasks(s) = A::tasks(s).set(x, run);
+    A::actor_task(s)[actor] = x;
+    for (ResourceId r : s.job().resources(g.nodes[x].origin))
+        A::holders(s) = A::holders(s).set(r, x);
+    for (auto [c, i] : g.exclusive_in[x])
+        if (s.decision(c).alternative < 0)
+            A::decisions(s) = A::decisions(s).set(c, Decision{static_cast<std::int32_t>(i), DecidedBy::start, x});
+}
+} // namespace
+
 Scheduled schedule(const State& in) {
     Scheduled out{in, {}};
     State& s = out.state;
     if (finished(s))
         return out;
     const auto& g = graph_of(s);
-    std::vector<bool> need = compute_needed(s);
     const std::vector<bool> ach = compute_achievable(s); // a start changes no achievability
+    std::vector<bool> need = compute_needed(s, ach);
     for (NodeId x : g.order) {
         auto actor = pick_actor(s, x, need, ach);
         if (!actor)
             continue;
-        TaskRun run = s.run(x);
-        run.status = Status::running;
-        run.actor = *actor;
-        A::tasks(s) = A::tasks(s).set(x, run);
-        A::actor_task(s)[*actor] = x;
-        for (ResourceId r : s.job().resources(g.nodes[x].origin))
-            A::holders(s) = A::holders(s).set(r, x);
-        for (auto [c, i] : g.exclusive_in[x])
-            if (s.decision(c).alternative < 0)
-                A::decisions(s) = A::decisions(s).set(c, Decision{static_cast<std::int32_t>(i), DecidedBy::start, x});
+        start_task(s, x, *actor);
         out.assignments.push_back({x, *actor});
-        need = compute_needed(s);
+        need = compute_needed(s, ach);
     }
     if (!out.assignments.empty())
         ++A::step(s);
     return out;
+}
+
+std::optional<Scheduled> schedule_step(const State& in) {
+    if (finished(in))
+        return std::nullopt;
+    std::vector<bool> ach = compute_achievable(in);
+    std::vector<bool> need = compute_needed(in, ach);
+    for (NodeId x : graph_of(in).order)
+        if (auto actor = pick_actor(in, x, need, ach)) {
+            Scheduled out{in, {{x, *actor}}};
+            start_task(out.state, x, *actor);
+            ++A::step(out.state);
+            return out;
+        }
+    return std::nullopt;
 }
 
 Result<State> observe(const State& in, const Event& event) {
@@ -511,7 +546,8 @@ std::vector<bool> achievable_tasks(const State& s) { return compute_achievable(s
 bool discarded(const State& s, NodeId x) { return s.status(x) == Status::pending && !compute_needed(s)[x]; }
 
 std::optional<ActorId> startable(const State& s, NodeId x) {
-    return pick_actor(s, x, compute_needed(s), compute_achievable(s));
+    auto ach = compute_achievable(s);
+    return pick_actor(s, x, compute_needed(s, ach), ach);
 }
 
 std::string_view node_name(const State& s, NodeId x) { return graph_of(s).nodes.at(x).name; }

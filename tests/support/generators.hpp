@@ -24,6 +24,10 @@ struct GenOptions {
     int max_tasks = 40;
     bool feasible = false;
     bool recovery = true;
+    /// Every task is named by at most one precedence: alternatives share no task.
+    bool tree = false;
+    /// One task in `recovery_every` gets a recovery section.
+    int recovery_every = 6;
 };
 
 /// A generated job spec and the job built from it.
@@ -41,23 +45,27 @@ struct ActorInfo {
     bool optional;
 };
 
-inline FormulaSpec gen_formula(const std::vector<std::string>& earlier, int depth) {
+/// With `consume`, a task picked is taken out of `earlier` (tree-shaped jobs).
+inline FormulaSpec gen_formula(std::vector<std::string>& earlier, int depth, bool consume = false) {
     int choice = *rc::gen::inRange(0, depth > 0 ? 10 : 7);
     if (earlier.empty() || choice == 0)
         return FormulaSpec::truth();
     if (choice < 7) {
         auto i = *rc::gen::inRange<std::size_t>(0, earlier.size());
-        return FormulaSpec::ref(earlier[i]);
+        FormulaSpec f = FormulaSpec::ref(earlier[i]);
+        if (consume)
+            earlier.erase(earlier.begin() + static_cast<std::ptrdiff_t>(i));
+        return f;
     }
     int n = *rc::gen::inRange(2, 4);
     std::vector<FormulaSpec> ops;
     for (int k = 0; k < n; ++k)
-        ops.push_back(gen_formula(earlier, depth - 1));
+        ops.push_back(gen_formula(earlier, depth - 1, consume));
     return choice < 9 ? FormulaSpec::all(std::move(ops)) : FormulaSpec::any(std::move(ops));
 }
 
 inline TaskSpec gen_task(const std::string& id, const std::vector<ActorInfo>& actors,
-                         const std::vector<std::string>& earlier, bool safe_only) {
+                         std::vector<std::string> earlier, bool safe_only, std::vector<std::string>* pool = nullptr) {
     TaskSpec t;
     t.id = id;
     t.description = "Task " + id;
@@ -98,7 +106,9 @@ inline TaskSpec gen_task(const std::string& id, const std::vector<ActorInfo>& ac
         std::sort(t.uses.begin(), t.uses.end());
         t.uses.erase(std::unique(t.uses.begin(), t.uses.end()), t.uses.end());
     }
-    if (!earlier.empty())
+    if (pool && !pool->empty())
+        t.after = gen_formula(*pool, 2, true);
+    else if (!pool && !earlier.empty())
         t.after = gen_formula(earlier, 2);
     return t;
 }
@@ -132,12 +142,12 @@ inline JobSpec gen_job_spec(const GenOptions& o) {
         spec.actors.push_back(s);
     }
     int n = *rc::gen::inRange(o.min_tasks, o.max_tasks + 1);
-    std::vector<std::string> earlier;
+    std::vector<std::string> earlier, unused;
     for (int i = 0; i < n; ++i) {
         std::string id = "T" + std::to_string(i + 1);
-        TaskSpec t = detail::gen_task(id, actors, earlier, false);
+        TaskSpec t = detail::gen_task(id, actors, earlier, false, o.tree ? &unused : nullptr);
         bool last = i == n - 1;
-        if (o.recovery && !last && *rc::gen::inRange(0, 6) == 0) {
+        if (o.recovery && !last && *rc::gen::inRange(0, o.recovery_every) == 0) {
             t.has_recovery = true;
             t.retries = *rc::gen::inRange(0, 3);
             auto block = [&](const char* prefix) {
@@ -176,6 +186,7 @@ inline JobSpec gen_job_spec(const GenOptions& o) {
             }
         }
         earlier.push_back(id);
+        unused.push_back(id);
         spec.tasks.push_back(std::move(t));
     }
     return spec;
