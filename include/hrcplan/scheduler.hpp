@@ -43,9 +43,10 @@ struct Scheduled {
     std::vector<Assignment> assignments; ///< in the order they were made
 };
 
-/// Starts every startable task, scanning in definition order (recovery copies
-/// just before the task they serve) and re-deriving choices and Needed after each
-/// start (paper Algorithm 1, lines 8-16). O(n) per start.
+/// Starts every startable task: repeatedly the first startable one in scan order
+/// (definition order, recovery copies just before the task they serve),
+/// re-deriving choices and Needed after each start (paper Algorithm 1, lines
+/// 8-16), until none is left. O(ready tasks + what the start discards) per start.
 [[nodiscard]] Scheduled schedule(const State& state);
 
 /// One start: the first startable task in scan order, or nothing. Repeating it
@@ -81,6 +82,9 @@ struct Scheduled {
 [[nodiscard]] std::vector<bool> needed_tasks(const State& state);
 /// SEMANTICS.md 6: per node, achievable (choices ignored).
 [[nodiscard]] std::vector<bool> achievable_tasks(const State& state);
+/// Pending, needed, precedence met on the done set: the tasks schedule() looks at,
+/// in scan order.
+[[nodiscard]] const std::vector<NodeId>& ready_tasks(const State& state);
 /// Pending and not needed.
 [[nodiscard]] bool discarded(const State& state, NodeId task);
 /// Would `schedule` start it now (with some actor)? The actor it would take.

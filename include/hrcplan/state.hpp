@@ -86,6 +86,12 @@ private:
     int failures_ = 0;
     StartOptions options_;
     std::uint64_t step_ = 0;
+    // Derived data, kept so that the common events cost O(what changes) instead
+    // of O(n); always equal to what SEMANTICS.md derives (the property tests
+    // check it against a reference at every step) and never compared.
+    std::shared_ptr<const std::vector<bool>> achievable_;
+    PersistentVector<std::uint8_t> needed_;
+    std::shared_ptr<const std::vector<NodeId>> ready_; ///< pending, needed, precedence met; scan order
 };
 
 // ------------------------------------------------------------------- events

@@ -166,6 +166,17 @@ std::string explain(const State& s, NodeId x) {
         break;
     }
     std::vector<bool> need = needed_tasks(s);
+    std::vector<bool> ach = achievable_tasks(s);
+    if (!need[x] && !ach[x]) {
+        Blockers b{s, ach, std::vector<bool>(g.nodes.size(), false), {}, {}};
+        b.task(x);
+        std::string why;
+        for (NodeId y : b.failed)
+            why += (why.empty() ? "" : "; ") + g.nodes[y].name + " failed";
+        for (NodeId y : b.inadmissible)
+            why += (why.empty() ? "" : "; ") + reason_for(s, y);
+        return name + " is discarded: it cannot be achieved" + (why.empty() ? "" : " (" + why + ")");
+    }
     if (!need[x]) {
         for (auto [c, i] : g.exclusive_in[x]) {
             const Decision& d = s.decision(c);
@@ -196,7 +207,6 @@ std::string explain(const State& s, NodeId x) {
             return name + " waits: " + std::string(job.resource_name(r)) + " is held by " + g.nodes[h].name;
     if (!admissible(job, o, s.scenario()))
         return name + " waits: " + reason_for(s, x);
-    std::vector<bool> ach = achievable_tasks(s);
     std::string busy;
     for (ActorId a = 0; a < job.actor_count(); ++a) {
         if (!can_take(job, o, a, s.scenario()))

@@ -157,9 +157,13 @@ void analyse(const Job& job, Graph& g) {
             if (--indegree[x] == 0)
                 ready.push_back(x);
     }
-    std::vector<std::uint32_t> rank(n);
+    std::vector<std::uint32_t>& rank = g.rank;
+    rank.assign(n, 0);
     for (std::size_t i = 0; i < g.topo.size(); ++i)
         rank[g.topo[i]] = static_cast<std::uint32_t>(i);
+    g.position.assign(n, 0);
+    for (std::size_t i = 0; i < g.order.size(); ++i)
+        g.position[g.order[i]] = static_cast<std::uint32_t>(i);
     // choice points: owners and alternatives from the live formulas
     for (auto& c : g.choices) {
         c.owner = no_node;

@@ -3,6 +3,8 @@
 #include <hrcplan/scheduler.hpp>
 
 #include <algorithm>
+#include <queue>
+#include <unordered_set>
 
 namespace hrcplan {
 
@@ -19,6 +21,12 @@ struct StateAccess {
     static int& failures(State& s) { return s.failures_; }
     static StartOptions& options(State& s) { return s.options_; }
     static std::uint64_t& step(State& s) { return s.step_; }
+    static std::shared_ptr<const std::vector<bool>>& achievable(State& s) { return s.achievable_; }
+    static PersistentVector<std::uint8_t>& needed(State& s) { return s.needed_; }
+    static std::shared_ptr<const std::vector<NodeId>>& ready(State& s) { return s.ready_; }
+    static const std::vector<bool>& ach(const State& s) { return *s.achievable_; }
+    static bool need(const State& s, NodeId x) { return s.needed_[x] != 0; }
+    static const std::vector<NodeId>& ready_of(const State& s) { return *s.ready_; }
 };
 
 using A = StateAccess;
@@ -159,17 +167,16 @@ std::vector<bool> compute_needed(const State& s, const std::vector<bool>& ach) {
     return need;
 }
 
-std::vector<bool> compute_needed(const State& s) { return compute_needed(s, compute_achievable(s)); }
 
 // The level rule (paper Algorithm 2, with SEMANTICS.md's departure): no needed,
 // achievable human equivalent e with T.level < e.level <= L.
-bool level_rule(const State& s, NodeId x, int level, const std::vector<bool>& need, const std::vector<bool>& ach) {
+bool level_rule(const State& s, NodeId x, int level) {
     const auto& g = graph_of(s);
     const Job& job = s.job();
     int own = job.level(g.nodes[x].origin);
     for (NodeId e : g.equivalents[x]) {
         TaskId eo = g.nodes[e].origin;
-        if (!job.is_human_task(eo) || !need[e] || !ach[e])
+        if (!job.is_human_task(eo) || !A::need(s, e) || !A::ach(s)[e])
             continue;
         int el = job.level(eo);
         if (own < el && el <= level)
@@ -178,11 +185,10 @@ bool level_rule(const State& s, NodeId x, int level, const std::vector<bool>& ne
     return true;
 }
 
-std::optional<ActorId> pick_actor(const State& s, NodeId x, const std::vector<bool>& need,
-                                  const std::vector<bool>& ach) {
+std::optional<ActorId> pick_actor(const State& s, NodeId x) {
     const auto& g = graph_of(s);
     const Job& job = s.job();
-    if (s.status(x) != Status::pending || !need[x] || !holds_on_done(s, g.formula(x)))
+    if (s.status(x) != Status::pending || !A::need(s, x) || !holds_on_done(s, g.formula(x)))
         return std::nullopt;
     TaskId o = g.nodes[x].origin;
     for (ResourceId r : job.resources(o))
@@ -191,11 +197,113 @@ std::optional<ActorId> pick_actor(const State& s, NodeId x, const std::vector<bo
     for (ActorId a = 0; a < job.actor_count(); ++a) {
         if (s.busy_with(a) != no_node || !can_take(job, o, a, s.scenario()))
             continue;
-        if (job.actor(a).kind == ActorKind::human && !level_rule(s, x, s.scenario().level[a], need, ach))
+        if (job.actor(a).kind == ActorKind::human && !level_rule(s, x, s.scenario().level[a]))
             continue;
         return a;
     }
     return std::nullopt;
+}
+
+// ------------------------------------------------------ derived data, kept
+
+// Everything derived, from scratch: O(n). For the rare events.
+void refresh(State& s) {
+    const auto& g = graph_of(s);
+    std::vector<bool> ach = compute_achievable(s);
+    std::vector<bool> need = compute_needed(s, ach);
+    std::vector<NodeId> ready;
+    for (NodeId x : g.order)
+        if (s.status(x) == Status::pending && need[x] && holds_on_done(s, g.formula(x)))
+            ready.push_back(x);
+    A::achievable(s) = std::make_shared<const std::vector<bool>>(std::move(ach));
+    A::needed(s) = PersistentVector<std::uint8_t>(std::vector<std::uint8_t>(need.begin(), need.end()));
+    A::ready(s) = std::make_shared<const std::vector<NodeId>>(std::move(ready));
+}
+
+// Does u stand where Needed propagates in f (under `&`, the chosen alternative,
+// or an achievable alternative of an undecided `|`)?
+bool in_needed_position(const State& s, FormulaView f, NodeId u) {
+    const auto& g = graph_of(s);
+    switch (f.kind()) {
+    case FormulaView::Kind::truth:
+        return false;
+    case FormulaView::Kind::ref:
+        return f.task() == u;
+    case FormulaView::Kind::all:
+        for (FormulaView op : f)
+            if (in_needed_position(s, op, u))
+                return true;
+        return false;
+    case FormulaView::Kind::any: {
+        const Decision& d = s.decision(g.choice_at[g.offset(f)]);
+        const auto& ach = A::ach(s);
+        auto achievable = [&](FormulaView op) { return evaluate(op, [&](TaskId w) { return bool(ach[w]); }); };
+        bool some = false;
+        if (d.alternative < 0)
+            for (FormulaView op : f)
+                some = some || achievable(op);
+        std::int32_t i = 0;
+        for (FormulaView op : f) {
+            if ((d.alternative == i || (d.alternative < 0 && (!some || achievable(op)))) &&
+                in_needed_position(s, op, u))
+                return true;
+            ++i;
+        }
+        return false;
+    }
+    }
+    return false;
+}
+
+bool has_needed_source(const State& s, NodeId u) {
+    const auto& g = graph_of(s);
+    if (u == g.final)
+        return s.status(u) == Status::pending;
+    for (NodeId d : g.dependents_of(u))
+        if (s.status(d) == Status::pending && A::need(s, d) && in_needed_position(s, g.formula(d), u))
+            return true;
+    return false;
+}
+
+// Needed only shrinks on a start or a completion: re-check the candidates, and
+// what they name, dependents before dependencies (decreasing topological rank), so
+// that each task is looked at once with its dependents already settled.
+void recheck(State& s, const std::vector<NodeId>& candidates) {
+    const auto& g = graph_of(s);
+    std::priority_queue<std::pair<std::uint32_t, NodeId>> queue;
+    std::unordered_set<NodeId> queued;
+    auto push = [&](NodeId u) {
+        if (s.status(u) == Status::pending && A::need(s, u) && queued.insert(u).second)
+            queue.emplace(g.rank[u], u);
+    };
+    for (NodeId u : candidates)
+        push(u);
+    std::unordered_set<NodeId> dropped;
+    while (!queue.empty()) {
+        NodeId u = queue.top().second;
+        queue.pop();
+        if (has_needed_source(s, u))
+            continue;
+        A::needed(s) = A::needed(s).set(u, 0);
+        dropped.insert(u);
+        for_each_ref(g.formula(u), push);
+    }
+    if (dropped.empty())
+        return;
+    std::vector<NodeId> ready;
+    for (NodeId x : A::ready_of(s))
+        if (!dropped.count(x))
+            ready.push_back(x);
+    A::ready(s) = std::make_shared<const std::vector<NodeId>>(std::move(ready));
+}
+
+// The refs of the alternatives of choice c other than i: what deciding c for i
+// may discard.
+void losers(const State& s, std::uint32_t c, std::int32_t i, std::vector<NodeId>& out) {
+    const auto& cp = graph_of(s).choices[c];
+    for (std::size_t j = 0; j < cp.alternatives.size(); ++j)
+        if (static_cast<std::int32_t>(j) != i)
+            for_each_ref(FormulaView(&graph_of(s).formulas[cp.alternatives[j]]), [&](TaskId u) { out.push_back(u); });
 }
 
 void release(State& s, NodeId x) {
@@ -418,10 +526,28 @@ Result<State> start(const Job& job, const Scenario& scenario, StartOptions optio
     A::holders(s) = PersistentVector<NodeId>(std::vector<NodeId>(job.resource_count(), no_node));
     A::options(s) = options;
     normalize(s);
+    refresh(s);
     return s;
 }
 
 namespace {
+// A start decides a choice for its alternative only when that alternative is
+// achievable, or none is: deciding for a path the scenario cannot finish would be
+// re-opened at once (SEMANTICS.md 3); the choice stays open instead.
+bool may_decide(const State& s, std::uint32_t c, std::uint32_t i) {
+    const auto& g = graph_of(s);
+    const auto& cp = g.choices[c];
+    auto achievable = [&](std::uint32_t root) {
+        return evaluate(FormulaView(&g.formulas[root]), [&](TaskId u) { return bool(A::ach(s)[u]); });
+    };
+    if (achievable(cp.alternatives[i]))
+        return true;
+    for (auto root : cp.alternatives)
+        if (achievable(root))
+            return false;
+    return true;
+}
+
 // x starts on actor: it holds the actor and its resources, and decides every
 // undecided choice point it is exclusive to (the first start wins).
 void start_task(State& s, NodeId x, ActorId actor) {
@@ -433,9 +559,56 @@ void start_task(State& s, NodeId x, ActorId actor) {
     A::actor_task(s)[actor] = x;
     for (ResourceId r : s.job().resources(g.nodes[x].origin))
         A::holders(s) = A::holders(s).set(r, x);
+    // x is no longer pending: neither needed nor ready, and it propagates nothing
+    A::needed(s) = A::needed(s).set(x, 0);
+    std::vector<NodeId> ready;
+    for (NodeId y : A::ready_of(s))
+        if (y != x)
+            ready.push_back(y);
+    A::ready(s) = std::make_shared<const std::vector<NodeId>>(std::move(ready));
+    std::vector<NodeId> candidates;
+    for_each_ref(g.formula(x), [&](TaskId u) { candidates.push_back(u); });
     for (auto [c, i] : g.exclusive_in[x])
-        if (s.decision(c).alternative < 0)
+        if (s.decision(c).alternative < 0 && may_decide(s, c, i)) {
             A::decisions(s) = A::decisions(s).set(c, Decision{static_cast<std::int32_t>(i), DecidedBy::start, x});
+            losers(s, c, static_cast<std::int32_t>(i), candidates);
+        }
+    recheck(s, candidates);
+}
+
+// x is done: its dependents may become ready, and choices they own may be
+// satisfied (SEMANTICS.md 3). Achievability does not change.
+void completed(State& s, NodeId x) {
+    const auto& g = graph_of(s);
+    std::vector<NodeId> ready = A::ready_of(s);
+    std::vector<NodeId> candidates;
+    for (NodeId d : g.dependents_of(x)) {
+        if (s.status(d) != Status::pending)
+            continue;
+        std::uint32_t root = g.nodes[d].formula;
+        for (std::uint32_t k = 0, size = FormulaView(&g.formulas[root]).size(); k < size; ++k) {
+            if (g.formulas[root + k].kind() != FormulaNode::Kind::any)
+                continue;
+            std::uint32_t c = g.choice_at[root + k];
+            if (s.decision(c).alternative >= 0)
+                continue;
+            const auto& cp = g.choices[c];
+            for (std::size_t i = 0; i < cp.alternatives.size(); ++i)
+                if (holds_on_done(s, FormulaView(&g.formulas[cp.alternatives[i]]))) {
+                    A::decisions(s) =
+                        A::decisions(s).set(c, Decision{static_cast<std::int32_t>(i), DecidedBy::satisfied, no_node});
+                    losers(s, c, static_cast<std::int32_t>(i), candidates);
+                    break;
+                }
+        }
+        if (A::need(s, d) && holds_on_done(s, g.formula(d)) &&
+            std::find(ready.begin(), ready.end(), d) == ready.end())
+            ready.insert(std::upper_bound(ready.begin(), ready.end(), d,
+                                          [&](NodeId a, NodeId b) { return g.position[a] < g.position[b]; }),
+                         d);
+    }
+    A::ready(s) = std::make_shared<const std::vector<NodeId>>(std::move(ready));
+    recheck(s, candidates);
 }
 } // namespace
 
@@ -444,16 +617,18 @@ Scheduled schedule(const State& in) {
     State& s = out.state;
     if (finished(s))
         return out;
-    const auto& g = graph_of(s);
-    const std::vector<bool> ach = compute_achievable(s); // a start changes no achievability
-    std::vector<bool> need = compute_needed(s, ach);
-    for (NodeId x : g.order) {
-        auto actor = pick_actor(s, x, need, ach);
-        if (!actor)
-            continue;
-        start_task(s, x, *actor);
-        out.assignments.push_back({x, *actor});
-        need = compute_needed(s, ach);
+    // One start at a time, always the first startable task in scan order: a start
+    // can make an earlier task startable (it may discard the better-suited
+    // equivalent that held it back by the level rule).
+    for (bool started = true; started;) {
+        started = false;
+        for (NodeId x : A::ready_of(s))
+            if (auto actor = pick_actor(s, x)) {
+                start_task(s, x, *actor);
+                out.assignments.push_back({x, *actor});
+                started = true;
+                break;
+            }
     }
     if (!out.assignments.empty())
         ++A::step(s);
@@ -463,10 +638,8 @@ Scheduled schedule(const State& in) {
 std::optional<Scheduled> schedule_step(const State& in) {
     if (finished(in))
         return std::nullopt;
-    std::vector<bool> ach = compute_achievable(in);
-    std::vector<bool> need = compute_needed(in, ach);
-    for (NodeId x : graph_of(in).order)
-        if (auto actor = pick_actor(in, x, need, ach)) {
+    for (NodeId x : A::ready_of(in))
+        if (auto actor = pick_actor(in, x)) {
             Scheduled out{in, {{x, *actor}}};
             start_task(out.state, x, *actor);
             ++A::step(out.state);
@@ -479,6 +652,7 @@ Result<State> observe(const State& in, const Event& event) {
     State s = in;
     struct Visitor {
         State& s;
+        bool fast = false; ///< a completion: the derived data was kept up to date
         std::optional<InputError> operator()(const Succeeded& e) {
             auto x = running_task(s, e.task);
             if (!x.ok())
@@ -488,6 +662,12 @@ Result<State> observe(const State& in, const Event& event) {
             run.status = Status::done;
             run.actor = no_actor;
             A::tasks(s) = A::tasks(s).set(x.value(), run);
+            // A task that ran on after its operator's level dropped below it was not
+            // achievable; done, it is, and so may be what depends on it: re-derive.
+            if (!A::ach(s)[x.value()])
+                return std::nullopt;
+            completed(s, x.value());
+            fast = true;
             return std::nullopt;
         }
         std::optional<InputError> operator()(const Failed& e) {
@@ -531,24 +711,31 @@ Result<State> observe(const State& in, const Event& event) {
             return std::nullopt;
         }
     };
-    if (auto error = std::visit(Visitor{s}, event))
+    Visitor visitor{s};
+    if (auto error = std::visit(visitor, event))
         return *error;
-    normalize(s);
+    if (!visitor.fast) { // failures, actors, levels: choices may re-open, achievability changes
+        normalize(s);
+        refresh(s);
+    }
     ++A::step(s);
     return s;
 }
 
 bool finished(const State& s) { return s.status(graph_of(s).final) == Status::done; }
 
-std::vector<bool> needed_tasks(const State& s) { return compute_needed(s); }
-std::vector<bool> achievable_tasks(const State& s) { return compute_achievable(s); }
-
-bool discarded(const State& s, NodeId x) { return s.status(x) == Status::pending && !compute_needed(s)[x]; }
-
-std::optional<ActorId> startable(const State& s, NodeId x) {
-    auto ach = compute_achievable(s);
-    return pick_actor(s, x, compute_needed(s, ach), ach);
+std::vector<bool> needed_tasks(const State& s) {
+    std::vector<bool> out(s.node_count());
+    for (NodeId x = 0; x < s.node_count(); ++x)
+        out[x] = A::need(s, x);
+    return out;
 }
+std::vector<bool> achievable_tasks(const State& s) { return A::ach(s); }
+const std::vector<NodeId>& ready_tasks(const State& s) { return A::ready_of(s); }
+
+bool discarded(const State& s, NodeId x) { return s.status(x) == Status::pending && !A::need(s, x); }
+
+std::optional<ActorId> startable(const State& s, NodeId x) { return pick_actor(s, x); }
 
 std::string_view node_name(const State& s, NodeId x) { return graph_of(s).nodes.at(x).name; }
 

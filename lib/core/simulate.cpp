@@ -36,7 +36,9 @@ public:
     }
 
     Simulation run() {
-        std::vector<bool> need = needed_tasks(state_);
+        // every pending task counts as needed before the run, so that what is not
+        // needed from the start is reported (and explained) at time 0
+        std::vector<bool> need(state_.node_count(), true);
         std::vector<Decision> decisions = decisions_of(state_);
         for (std::size_t events = 0; events < script_.max_events; ++events) {
             Scheduled sched = schedule(state_);

@@ -81,8 +81,14 @@ void check_state(const State& s, const Checks& c) {
         auto need = reference::needed(s);
         RC_ASSERT(needed_tasks(s) == need);
         RC_ASSERT(achievable_tasks(s) == reference::achievable(s));
-        for (NodeId x = 0; x < s.node_count(); ++x)
+        std::vector<NodeId> ready;
+        for (NodeId x : scan_order(s)) {
             RC_ASSERT(discarded(s, x) == (s.status(x) == Status::pending && !need[x]));
+            if (s.status(x) == Status::pending && need[x] &&
+                evaluate(g.formula(x), [&](TaskId u) { return s.status(u) == Status::done; }))
+                ready.push_back(x);
+        }
+        RC_ASSERT(ready_tasks(s) == ready);
         for (const auto& cp : g.choices) {
             if (cp.owner == no_node)
                 continue;

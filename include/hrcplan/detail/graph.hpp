@@ -37,6 +37,8 @@ struct Graph {
     std::vector<std::uint32_t> choice_at;
     std::vector<ChoicePoint> choices;
     std::vector<NodeId> order;                 ///< scan order (the tie-break)
+    std::vector<std::uint32_t> position;       ///< per node: its index in `order`
+    std::vector<std::uint32_t> rank;           ///< per node: its index in `topo`
     std::vector<NodeId> topo;                  ///< dependencies first
     std::vector<std::uint32_t> dependents_off; ///< CSR
     std::vector<NodeId> dependents;
