@@ -1,6 +1,8 @@
-// A persistent (immutable, structurally shared) vector: a trie of 32-way nodes.
-// `set` copies only the path to one leaf (O(log32 n) nodes) and shares the rest,
-// so keeping every intermediate state of a run costs little.
+// A persistent (immutable, structurally shared) vector: a trie with 32-element
+// leaves under 8-way inner nodes. `set` copies only the path to one leaf
+// (O(log n) small nodes) and shares the rest, so keeping every intermediate state
+// of a run costs little. Inner nodes are narrow because copying one costs an
+// atomic reference-count increment per child.
 #pragma once
 
 #include <array>
@@ -11,7 +13,9 @@
 namespace hrcplan {
 
 template <class T> class PersistentVector {
-    static constexpr unsigned bits = 5;
+    static constexpr unsigned leaf_bits = 5;
+    static constexpr std::size_t leaf_width = std::size_t{1} << leaf_bits;
+    static constexpr unsigned bits = 3; // inner nodes
     static constexpr std::size_t width = std::size_t{1} << bits;
     static constexpr std::size_t mask = width - 1;
 
@@ -22,7 +26,7 @@ template <class T> class PersistentVector {
         std::array<std::shared_ptr<const Node>, width> kids{};
     };
     struct Leaf final : Node {
-        std::array<T, width> values{};
+        std::array<T, leaf_width> values{};
     };
 
 public:
@@ -40,9 +44,10 @@ public:
     /// O(log32 n).
     [[nodiscard]] const T& operator[](std::size_t i) const {
         const Node* n = root_.get();
+        std::size_t leaf = i >> leaf_bits;
         for (unsigned level = depth_; level > 0; --level)
-            n = static_cast<const Inner*>(n)->kids[(i >> (level * bits)) & mask].get();
-        return static_cast<const Leaf*>(n)->values[i & mask];
+            n = static_cast<const Inner*>(n)->kids[(leaf >> ((level - 1) * bits)) & mask].get();
+        return static_cast<const Leaf*>(n)->values[i & (leaf_width - 1)];
     }
 
     /// A new vector with element i replaced; this one is unchanged. O(log32 n).
@@ -80,17 +85,17 @@ public:
     }
 
 private:
-    [[nodiscard]] std::size_t capacity() const noexcept { return width << (depth_ * bits); }
+    [[nodiscard]] std::size_t capacity() const noexcept { return leaf_width << (depth_ * bits); }
 
     static std::shared_ptr<const Node> build(const std::vector<T>& values, std::size_t first, unsigned level) {
         if (level == 0) {
             auto leaf = std::make_shared<Leaf>();
-            for (std::size_t k = 0; k < width && first + k < values.size(); ++k)
+            for (std::size_t k = 0; k < leaf_width && first + k < values.size(); ++k)
                 leaf->values[k] = values[first + k];
             return leaf;
         }
         auto inner = std::make_shared<Inner>();
-        std::size_t span = width << ((level - 1) * bits);
+        std::size_t span = leaf_width << ((level - 1) * bits);
         for (std::size_t k = 0; k < width && first + k * span < values.size(); ++k)
             inner->kids[k] = build(values, first + k * span, level - 1);
         return inner;
@@ -99,11 +104,11 @@ private:
     static std::shared_ptr<const Node> set_in(const Node* n, unsigned level, std::size_t i, T value) {
         if (level == 0) {
             auto leaf = std::make_shared<Leaf>(*static_cast<const Leaf*>(n));
-            leaf->values[i & mask] = std::move(value);
+            leaf->values[i & (leaf_width - 1)] = std::move(value);
             return leaf;
         }
         auto inner = std::make_shared<Inner>(*static_cast<const Inner*>(n));
-        std::size_t k = (i >> (level * bits)) & mask;
+        std::size_t k = ((i >> leaf_bits) >> ((level - 1) * bits)) & mask;
         inner->kids[k] = set_in(inner->kids[k].get(), level - 1, i, std::move(value));
         return inner;
     }

@@ -9,6 +9,7 @@
 
 #include <memory>
 #include <string>
+#include <unordered_set>
 #include <variant>
 #include <vector>
 
@@ -36,6 +37,7 @@ struct TaskRun {
     std::uint8_t restores = 0;     ///< restore paths inserted for it
     std::uint8_t corrections = 0;  ///< correct paths inserted for it
     std::uint8_t failures = 0;     ///< restorable failures so far
+    std::uint8_t needed = 0;       ///< derived (SEMANTICS.md 4), kept up to date by the transitions
     ActorId actor = no_actor;      ///< while running
     friend bool operator==(const TaskRun&, const TaskRun&) = default;
 };
@@ -60,7 +62,7 @@ class State {
 public:
     [[nodiscard]] const Job& job() const noexcept { return job_; }
     [[nodiscard]] const detail::Graph& graph() const noexcept { return *graph_; }
-    [[nodiscard]] const Scenario& scenario() const noexcept { return scenario_; }
+    [[nodiscard]] const Scenario& scenario() const noexcept { return *scenario_; }
     [[nodiscard]] std::size_t node_count() const noexcept;
     [[nodiscard]] const TaskRun& run(NodeId n) const { return tasks_[n]; }
     [[nodiscard]] Status status(NodeId n) const { return tasks_[n].status; }
@@ -71,6 +73,10 @@ public:
     [[nodiscard]] const StartOptions& options() const noexcept { return options_; }
     [[nodiscard]] std::uint64_t step() const noexcept { return step_; }
 
+    /// Bytes of this state not already in `seen` (which it then joins): summed over
+    /// many states, what keeping all of them costs, structural sharing included.
+    std::size_t memory_bytes(std::unordered_set<const void*>& seen) const;
+
     /// Same job, graph, scenario and per-task, per-actor, per-resource and choice data.
     friend bool operator==(const State& a, const State& b);
 
@@ -78,7 +84,7 @@ private:
     friend struct StateAccess;
     Job job_;
     std::shared_ptr<const detail::Graph> graph_;
-    Scenario scenario_;
+    std::shared_ptr<const Scenario> scenario_ = std::make_shared<const Scenario>(); ///< shared until it changes
     PersistentVector<TaskRun> tasks_;
     std::vector<NodeId> actor_task_;
     PersistentVector<NodeId> resource_holder_;
@@ -90,7 +96,6 @@ private:
     // of O(n); always equal to what SEMANTICS.md derives (the property tests
     // check it against a reference at every step) and never compared.
     std::shared_ptr<const std::vector<bool>> achievable_;
-    PersistentVector<std::uint8_t> needed_;
     std::shared_ptr<const std::vector<NodeId>> ready_; ///< pending, needed, precedence met; scan order
 };
 

@@ -13,7 +13,14 @@ namespace hrcplan {
 struct StateAccess {
     static Job& job(State& s) { return s.job_; }
     static std::shared_ptr<const detail::Graph>& graph(State& s) { return s.graph_; }
-    static Scenario& scenario(State& s) { return s.scenario_; }
+    static void set_scenario(State& s, Scenario sc) { s.scenario_ = std::make_shared<const Scenario>(std::move(sc)); }
+    /// Copy on write: states share their scenario until one changes it.
+    static Scenario& scenario(State& s) {
+        auto fresh = std::make_shared<Scenario>(*s.scenario_);
+        Scenario& ref = *fresh;
+        s.scenario_ = std::move(fresh);
+        return ref;
+    }
     static PersistentVector<TaskRun>& tasks(State& s) { return s.tasks_; }
     static std::vector<NodeId>& actor_task(State& s) { return s.actor_task_; }
     static PersistentVector<NodeId>& holders(State& s) { return s.resource_holder_; }
@@ -22,10 +29,14 @@ struct StateAccess {
     static StartOptions& options(State& s) { return s.options_; }
     static std::uint64_t& step(State& s) { return s.step_; }
     static std::shared_ptr<const std::vector<bool>>& achievable(State& s) { return s.achievable_; }
-    static PersistentVector<std::uint8_t>& needed(State& s) { return s.needed_; }
+    static void set_needed(State& s, NodeId x, bool v) {
+        TaskRun r = s.tasks_[x];
+        r.needed = v ? 1 : 0;
+        s.tasks_ = s.tasks_.set(x, r);
+    }
     static std::shared_ptr<const std::vector<NodeId>>& ready(State& s) { return s.ready_; }
     static const std::vector<bool>& ach(const State& s) { return *s.achievable_; }
-    static bool need(const State& s, NodeId x) { return s.needed_[x] != 0; }
+    static bool need(const State& s, NodeId x) { return s.tasks_[x].needed != 0; }
     static const std::vector<NodeId>& ready_of(const State& s) { return *s.ready_; }
 };
 
@@ -66,6 +77,31 @@ std::string describe(const Event& e) {
 
 std::size_t State::node_count() const noexcept { return graph_->nodes.size(); }
 
+std::size_t State::memory_bytes(std::unordered_set<const void*>& seen) const {
+    std::size_t bytes = sizeof(State) + actor_task_.capacity() * sizeof(NodeId);
+    bytes += tasks_.unshared_bytes(seen) + resource_holder_.unshared_bytes(seen) + decisions_.unshared_bytes(seen);
+    if (seen.insert(scenario_.get()).second)
+        bytes += sizeof(Scenario) + scenario_->level.capacity() * sizeof(int) + scenario_->present.capacity() / 8;
+    if (seen.insert(ready_.get()).second)
+        bytes += ready_->capacity() * sizeof(NodeId);
+    if (seen.insert(achievable_.get()).second)
+        bytes += achievable_->capacity() / 8;
+    if (seen.insert(graph_.get()).second) {
+        const auto& g = *graph_;
+        bytes += g.nodes.capacity() * sizeof(detail::GraphNode) + g.formulas.capacity() * sizeof(FormulaNode) +
+                 g.choice_at.capacity() * 4 + g.order.capacity() * 4 * 4 + g.dependents.capacity() * 4 +
+                 g.choices.capacity() * sizeof(detail::ChoicePoint);
+        for (const auto& n : g.nodes)
+            bytes += n.name.capacity() > 15 ? n.name.capacity() : 0;
+        for (const auto& e : g.exclusive_in)
+            bytes += sizeof(e) + e.capacity() * 8;
+        for (const auto& e : g.equivalents)
+            bytes += sizeof(e) + e.capacity() * 4;
+        bytes += g.by_name.size() * 48;
+    }
+    return bytes;
+}
+
 namespace {
 bool same_graph(const detail::Graph& a, const detail::Graph& b) {
     if (&a == &b)
@@ -84,7 +120,7 @@ bool same_graph(const detail::Graph& a, const detail::Graph& b) {
 
 bool operator==(const State& a, const State& b) {
     return a.job_ == b.job_ && same_graph(*a.graph_, *b.graph_) &&
-           a.scenario_ == b.scenario_ && a.tasks_ == b.tasks_ && a.actor_task_ == b.actor_task_ &&
+           *a.scenario_ == *b.scenario_ && a.tasks_ == b.tasks_ && a.actor_task_ == b.actor_task_ &&
            a.resource_holder_ == b.resource_holder_ && a.decisions_ == b.decisions_ && a.failures_ == b.failures_;
 }
 
@@ -216,7 +252,10 @@ void refresh(State& s) {
         if (s.status(x) == Status::pending && need[x] && holds_on_done(s, g.formula(x)))
             ready.push_back(x);
     A::achievable(s) = std::make_shared<const std::vector<bool>>(std::move(ach));
-    A::needed(s) = PersistentVector<std::uint8_t>(std::vector<std::uint8_t>(need.begin(), need.end()));
+    std::vector<TaskRun> tasks = A::tasks(s).to_vector();
+    for (NodeId x = 0; x < tasks.size(); ++x)
+        tasks[x].needed = need[x] ? 1 : 0;
+    A::tasks(s) = PersistentVector<TaskRun>(tasks);
     A::ready(s) = std::make_shared<const std::vector<NodeId>>(std::move(ready));
 }
 
@@ -265,26 +304,50 @@ bool has_needed_source(const State& s, NodeId u) {
     return false;
 }
 
+// A set of nodes that is usually tiny: a vector, and a hash set once it grows.
+class NodeSet {
+public:
+    bool insert(NodeId x) {
+        if (big_.empty()) {
+            if (std::find(small_.begin(), small_.end(), x) != small_.end())
+                return false;
+            small_.push_back(x);
+            if (small_.size() > 32)
+                big_.insert(small_.begin(), small_.end());
+            return true;
+        }
+        return big_.insert(x).second;
+    }
+    [[nodiscard]] bool contains(NodeId x) const {
+        return big_.empty() ? std::find(small_.begin(), small_.end(), x) != small_.end() : big_.count(x) != 0;
+    }
+    [[nodiscard]] bool empty() const { return small_.empty(); }
+
+private:
+    std::vector<NodeId> small_;
+    std::unordered_set<NodeId> big_;
+};
+
 // Needed only shrinks on a start or a completion: re-check the candidates, and
 // what they name, dependents before dependencies (decreasing topological rank), so
 // that each task is looked at once with its dependents already settled.
 void recheck(State& s, const std::vector<NodeId>& candidates) {
     const auto& g = graph_of(s);
     std::priority_queue<std::pair<std::uint32_t, NodeId>> queue;
-    std::unordered_set<NodeId> queued;
+    NodeSet queued;
     auto push = [&](NodeId u) {
-        if (s.status(u) == Status::pending && A::need(s, u) && queued.insert(u).second)
+        if (s.status(u) == Status::pending && A::need(s, u) && queued.insert(u))
             queue.emplace(g.rank[u], u);
     };
     for (NodeId u : candidates)
         push(u);
-    std::unordered_set<NodeId> dropped;
+    NodeSet dropped;
     while (!queue.empty()) {
         NodeId u = queue.top().second;
         queue.pop();
         if (has_needed_source(s, u))
             continue;
-        A::needed(s) = A::needed(s).set(u, 0);
+        A::set_needed(s, u, false);
         dropped.insert(u);
         for_each_ref(g.formula(u), push);
     }
@@ -292,7 +355,7 @@ void recheck(State& s, const std::vector<NodeId>& candidates) {
         return;
     std::vector<NodeId> ready;
     for (NodeId x : A::ready_of(s))
-        if (!dropped.count(x))
+        if (!dropped.contains(x))
             ready.push_back(x);
     A::ready(s) = std::make_shared<const std::vector<NodeId>>(std::move(ready));
 }
@@ -521,7 +584,7 @@ Result<State> start(const Job& job, const Scenario& scenario, StartOptions optio
     A::tasks(s) = PersistentVector<TaskRun>(std::vector<TaskRun>(g->nodes.size()));
     A::decisions(s) = PersistentVector<Decision>(std::vector<Decision>(g->choices.size()));
     A::graph(s) = std::move(g);
-    A::scenario(s) = scenario;
+    A::set_scenario(s, scenario);
     A::actor_task(s).assign(job.actor_count(), no_node);
     A::holders(s) = PersistentVector<NodeId>(std::vector<NodeId>(job.resource_count(), no_node));
     A::options(s) = options;
@@ -555,12 +618,11 @@ void start_task(State& s, NodeId x, ActorId actor) {
     TaskRun run = s.run(x);
     run.status = Status::running;
     run.actor = actor;
+    run.needed = 0; // x is no longer pending: neither needed nor ready, and it propagates nothing
     A::tasks(s) = A::tasks(s).set(x, run);
     A::actor_task(s)[actor] = x;
     for (ResourceId r : s.job().resources(g.nodes[x].origin))
         A::holders(s) = A::holders(s).set(r, x);
-    // x is no longer pending: neither needed nor ready, and it propagates nothing
-    A::needed(s) = A::needed(s).set(x, 0);
     std::vector<NodeId> ready;
     for (NodeId y : A::ready_of(s))
         if (y != x)
