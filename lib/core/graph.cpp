@@ -30,14 +30,30 @@ void assign_choice_ids(Graph& g, std::uint32_t root) {
 // cone holds it. It stops as soon as only shared tasks are left to visit: the
 // ancestors of a shared task are shared too, so the cost is the size of the
 // exclusive regions plus their frontier, not of the cones.
-void exclusive_sets(const Graph& g, ChoicePoint& c, const std::vector<std::uint32_t>& rank) {
+// Per-node scratch for exclusive_sets, reused across choice points: only the
+// entries a walk touched are reset.
+struct Scratch {
+    std::vector<std::uint64_t> label;
+    std::vector<char> queued;
+    std::vector<NodeId> touched;
+    explicit Scratch(std::size_t n) : label(n, 0), queued(n, 0) {}
+    void reset() {
+        for (NodeId x : touched) {
+            label[x] = 0;
+            queued[x] = 0;
+        }
+        touched.clear();
+    }
+};
+
+void exclusive_sets(const Graph& g, ChoicePoint& c, const std::vector<std::uint32_t>& rank, Scratch& scratch) {
     const std::size_t k = c.alternatives.size();
     c.exclusive.assign(k, {});
     c.entries.assign(k, {});
     if (k > 64) // wider choices than a label holds: treat every task as shared
         return;
-    std::unordered_map<NodeId, std::uint64_t> label;
-    std::unordered_map<NodeId, bool> queued;
+    auto& label = scratch.label;
+    auto& queued = scratch.queued;
     std::priority_queue<std::pair<std::uint32_t, NodeId>> queue;
     std::size_t single_in_queue = 0;
     auto single = [](std::uint64_t l) { return std::popcount(l) == 1; };
@@ -45,9 +61,10 @@ void exclusive_sets(const Graph& g, ChoicePoint& c, const std::vector<std::uint3
         std::uint64_t& l = label[w];
         std::uint64_t old = l;
         l |= bits;
-        bool& q = queued[w];
+        char& q = queued[w];
         if (!q) {
-            q = true;
+            q = 1;
+            scratch.touched.push_back(w);
             queue.emplace(rank[w], w);
             if (single(l))
                 ++single_in_queue;
@@ -60,8 +77,7 @@ void exclusive_sets(const Graph& g, ChoicePoint& c, const std::vector<std::uint3
     while (!queue.empty() && single_in_queue > 0) {
         NodeId u = queue.top().second;
         queue.pop();
-        std::uint64_t l = label[u];
-        queued[u] = true; // stays marked: a task is visited once
+        std::uint64_t l = label[u]; // stays marked queued: a task is visited once
         if (single(l)) {
             --single_in_queue;
             c.exclusive[static_cast<std::size_t>(std::countr_zero(l))].push_back(u);
@@ -74,14 +90,14 @@ void exclusive_sets(const Graph& g, ChoicePoint& c, const std::vector<std::uint3
         for (NodeId x : c.exclusive[i]) {
             bool entry = true;
             for_each_ref(g.formula(x), [&](TaskId w) {
-                auto it = label.find(w);
-                if (it != label.end() && it->second == bit)
+                if (label[w] == bit)
                     entry = false;
             });
             if (entry)
                 c.entries[i].push_back(x);
         }
     }
+    scratch.reset();
 }
 
 void emit_order(const Graph& g, NodeId n, const std::vector<std::vector<NodeId>>& copies, std::vector<NodeId>& out) {
@@ -110,7 +126,6 @@ Graph initial_graph(const Job& job) {
 }
 
 void analyse(const Job& job, Graph& g) {
-    (void)job;
     const std::size_t n = g.nodes.size();
     // scan order: recovery copies just before the task they serve
     std::vector<std::vector<NodeId>> copies(n);
@@ -185,6 +200,7 @@ void analyse(const Job& job, Graph& g) {
     }
     g.exclusive_in.assign(n, {});
     g.equivalents.assign(n, {});
+    Scratch scratch(n);
     for (std::uint32_t id = 0; id < g.choices.size(); ++id) {
         ChoicePoint& c = g.choices[id];
         if (c.owner == no_node) {
@@ -192,7 +208,7 @@ void analyse(const Job& job, Graph& g) {
             c.entries.clear();
             continue;
         }
-        exclusive_sets(g, c, rank);
+        exclusive_sets(g, c, rank, scratch);
         for (std::uint32_t i = 0; i < c.exclusive.size(); ++i)
             for (NodeId x : c.exclusive[i]) {
                 g.exclusive_in[x].emplace_back(id, i);
@@ -206,9 +222,8 @@ void analyse(const Job& job, Graph& g) {
         std::sort(eq.begin(), eq.end());
         eq.erase(std::unique(eq.begin(), eq.end()), eq.end());
     }
-    g.by_name.clear();
-    g.by_name.reserve(n);
-    for (NodeId x = 0; x < n; ++x)
+    g.by_name.clear(); // recovery copies only: the job finds its own tasks
+    for (NodeId x = static_cast<NodeId>(job.top_level_count()); x < n; ++x)
         g.by_name.emplace(g.nodes[x].name, x);
 }
 

@@ -544,14 +544,23 @@ void normalize(State& s) {
     }
 }
 
-Result<NodeId> running_task(const State& s, const std::string& name) {
-    auto it = graph_of(s).by_name.find(name);
+std::optional<NodeId> lookup(const State& s, std::string_view name) {
+    if (auto t = s.job().find(name))
+        return *t;
+    auto it = graph_of(s).by_name.find(std::string(name));
     if (it == graph_of(s).by_name.end())
+        return std::nullopt;
+    return it->second;
+}
+
+Result<NodeId> running_task(const State& s, const std::string& name) {
+    auto x = lookup(s, name);
+    if (!x)
         return InputError{"unknown task '" + name + "'"};
-    Status st = s.status(it->second);
+    Status st = s.status(*x);
     if (st != Status::running)
         return InputError{name + " is not running: it is " + std::string(to_string(st))};
-    return it->second;
+    return *x;
 }
 
 Result<ActorId> actor_named(const State& s, const std::string& name) {
@@ -801,12 +810,7 @@ std::optional<ActorId> startable(const State& s, NodeId x) { return pick_actor(s
 
 std::string_view node_name(const State& s, NodeId x) { return graph_of(s).nodes.at(x).name; }
 
-std::optional<NodeId> find_node(const State& s, std::string_view name) {
-    auto it = graph_of(s).by_name.find(std::string(name));
-    if (it == graph_of(s).by_name.end())
-        return std::nullopt;
-    return it->second;
-}
+std::optional<NodeId> find_node(const State& s, std::string_view name) { return lookup(s, name); }
 
 TaskId origin(const State& s, NodeId x) { return graph_of(s).nodes.at(x).origin; }
 

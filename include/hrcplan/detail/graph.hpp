@@ -46,7 +46,7 @@ struct Graph {
     std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>> exclusive_in;
     /// Per node: its equivalent tasks (entries of the other alternatives).
     std::vector<std::vector<NodeId>> equivalents;
-    std::unordered_map<std::string, NodeId> by_name;
+    std::unordered_map<std::string, NodeId> by_name; ///< recovery copies (top-level: Job::find)
     NodeId final = no_node;
 
     [[nodiscard]] FormulaView formula(NodeId n) const { return FormulaView(&formulas[nodes[n].formula]); }
