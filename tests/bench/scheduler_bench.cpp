@@ -192,14 +192,9 @@ std::size_t run_paper(const Job& job) {
     return events;
 }
 
-void BM_CoreRun(benchmark::State& state) {
-    const Job& job = job_of(static_cast<int>(state.range(0)));
-    std::size_t events = 0;
-    for (auto _ : state) {
-        CoreRun r = run_core(job, false);
-        events = r.events;
-        benchmark::DoNotOptimize(r);
-    }
+// events per second, and the cost of one event in microseconds (the `s` that
+// Google Benchmark appends to an inverted rate reads as "us" here).
+void event_counters(benchmark::State& state, std::size_t events) {
     state.counters["events"] = static_cast<double>(events);
     state.counters["events_per_second"] =
         benchmark::Counter(static_cast<double>(events), benchmark::Counter::kIsIterationInvariantRate);
@@ -208,17 +203,23 @@ void BM_CoreRun(benchmark::State& state) {
                                                             benchmark::Counter::kInvert);
 }
 
+void BM_CoreRun(benchmark::State& state) {
+    const Job& job = job_of(static_cast<int>(state.range(0)));
+    std::size_t events = 0;
+    for (auto _ : state) {
+        CoreRun r = run_core(job, false);
+        events = r.events;
+        benchmark::DoNotOptimize(r);
+    }
+    event_counters(state, events);
+}
+
 void BM_PaperAlgorithm1Run(benchmark::State& state) {
     const Job& job = job_of(static_cast<int>(state.range(0)));
     std::size_t events = 0;
     for (auto _ : state)
         benchmark::DoNotOptimize(events = run_paper(job));
-    state.counters["events"] = static_cast<double>(events);
-    state.counters["events_per_second"] =
-        benchmark::Counter(static_cast<double>(events), benchmark::Counter::kIsIterationInvariantRate);
-    state.counters["us_per_event"] = benchmark::Counter(static_cast<double>(events) * 1e-6,
-                                                        benchmark::Counter::kIsIterationInvariantRate |
-                                                            benchmark::Counter::kInvert);
+    event_counters(state, events);
 }
 
 // Keeping every intermediate state of a run: bytes of all states together against

@@ -37,6 +37,26 @@ CheckedFile check_text(const std::string& file, std::string text) {
     return result;
 }
 
+LoadedJob load_job(const std::string& file, std::ostream& err) {
+    LoadedJob out;
+    std::string why;
+    auto text = read_file(file, why);
+    if (!text) {
+        err << "hrcplan: cannot read " << file << ": " << why << "\n";
+        out.exit = usage;
+        return out;
+    }
+    out.text = std::move(*text);
+    ParseResult parsed = parse_job(out.text);
+    if (!parsed.job) {
+        err << render(parsed.diagnostics, file, out.text);
+        out.exit = failed;
+        return out;
+    }
+    out.job = std::move(parsed.job);
+    return out;
+}
+
 std::string summary(const CheckedFile& f) {
     auto errors = f.diagnostics.error_count();
     auto warnings = f.diagnostics.warning_count();

@@ -1,5 +1,6 @@
 // hrcplan fmt FILE: the canonical text of a job.
 #include "cli/commands.hpp"
+#include "cli/report.hpp"
 
 #include <hrcplan/parse.hpp>
 #include <hrcplan/print.hpp>
@@ -17,26 +18,18 @@ struct Fmt : Command {
     bool in_place = false;
 
     int run(std::ostream& out, std::ostream& err) override {
-        std::string why;
-        auto text = read_file(file, why);
-        if (!text) {
-            err << "hrcplan: cannot read " << file << ": " << why << "\n";
-            return usage;
-        }
-        ParseResult parsed = parse_job(*text);
-        if (!parsed.job) {
-            err << render(parsed.diagnostics, file, *text);
-            return failed;
-        }
-        std::string canonical = print(*parsed.job);
+        LoadedJob loaded = load_job(file, err);
+        if (!loaded.job)
+            return loaded.exit;
+        std::string canonical = print(*loaded.job);
         if (check) {
-            if (canonical == *text)
+            if (canonical == loaded.text)
                 return ok;
             err << file << ": not in canonical form (run 'hrcplan fmt " << file << "' to see it)\n";
             return failed;
         }
         if (in_place) {
-            if (canonical != *text) {
+            if (canonical != loaded.text) {
                 std::ofstream o(file, std::ios::binary | std::ios::trunc);
                 o << canonical;
                 if (!o) {

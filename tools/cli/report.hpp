@@ -4,6 +4,7 @@
 #include <hrcplan/diagnostics.hpp>
 #include <hrcplan/job.hpp>
 
+#include <iosfwd>
 #include <optional>
 #include <string>
 
@@ -19,6 +20,16 @@ struct CheckedFile {
 
 /// Parses and checks `text` as `file`.
 CheckedFile check_text(const std::string& file, std::string text);
+
+/// A job file read and parsed for a command that needs a valid job: on failure
+/// the diagnostics (or why it cannot be read) are on `err` and `exit` says how to
+/// end (usage for an unreadable file, failed for an invalid job).
+struct LoadedJob {
+    std::optional<Job> job;
+    std::string text;
+    int exit = 0;
+};
+LoadedJob load_job(const std::string& file, std::ostream& err);
 
 /// `FILE: ok: 15 tasks, 2 actors, 4 scenarios, every scenario feasible` or
 /// `FILE: 2 errors, 1 warning`.

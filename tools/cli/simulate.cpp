@@ -1,5 +1,6 @@
 // hrcplan simulate FILE: a deterministic run with durations and a scripted monitor.
 #include "cli/commands.hpp"
+#include "cli/report.hpp"
 #include "cli/scenario_options.hpp"
 
 #include <hrcplan/parse.hpp>
@@ -85,18 +86,10 @@ struct Simulate : Command {
     }
 
     int run(std::ostream& out, std::ostream& err) override {
-        std::string why;
-        auto text = read_file(file, why);
-        if (!text) {
-            err << "hrcplan: cannot read " << file << ": " << why << "\n";
-            return usage;
-        }
-        ParseResult parsed = parse_job(*text);
-        if (!parsed.job) {
-            err << render(parsed.diagnostics, file, *text);
-            return failed;
-        }
-        const Job& job = *parsed.job;
+        LoadedJob loaded = load_job(file, err);
+        if (!loaded.job)
+            return loaded.exit;
+        const Job& job = *loaded.job;
         auto sc = scenario.scenario(job);
         if (!sc.ok()) {
             err << "hrcplan: " << sc.error().message << "\n";
