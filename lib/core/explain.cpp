@@ -178,7 +178,7 @@ std::string explain(const State& s, NodeId x) {
         return name + " is discarded: it cannot be achieved" + (why.empty() ? "" : " (" + why + ")");
     }
     if (!need[x]) {
-        for (auto [c, i] : g.exclusive_in[x]) {
+        for (auto [c, i] : g.exclusive_in(x)) {
             const Decision& d = s.decision(c);
             if (d.alternative < 0 || static_cast<std::uint32_t>(d.alternative) == i)
                 continue;
@@ -217,7 +217,7 @@ std::string explain(const State& s, NodeId x) {
         }
         // free and able: the level rule holds it back
         int level = s.scenario().level[a];
-        for (NodeId e : g.equivalents[x]) {
+        for (NodeId e : g.equivalents(x)) {
             TaskId eo = g.nodes[e].origin;
             if (job.is_human_task(eo) && need[e] && ach[e] && job.level(o) < job.level(eo) && job.level(eo) <= level)
                 return name + " waits: " + g.nodes[e].name + " (level " + std::to_string(job.level(eo)) +

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <bit>
 #include <queue>
+#include <tuple>
 #include <unordered_map>
 
 namespace hrcplan::detail {
@@ -198,8 +199,9 @@ void analyse(const Job& job, Graph& g) {
                 c.alternatives.push_back(g.offset(op));
         }
     }
-    g.exclusive_in.assign(n, {});
-    g.equivalents.assign(n, {});
+    // (node, choice, alternative) and (node, equivalent) pairs, then CSR by node
+    std::vector<std::tuple<NodeId, std::uint32_t, std::uint32_t>> memberships;
+    std::vector<std::pair<NodeId, NodeId>> equivalent_pairs;
     Scratch scratch(n);
     for (std::uint32_t id = 0; id < g.choices.size(); ++id) {
         ChoicePoint& c = g.choices[id];
@@ -211,16 +213,32 @@ void analyse(const Job& job, Graph& g) {
         exclusive_sets(g, c, rank, scratch);
         for (std::uint32_t i = 0; i < c.exclusive.size(); ++i)
             for (NodeId x : c.exclusive[i]) {
-                g.exclusive_in[x].emplace_back(id, i);
+                memberships.emplace_back(x, id, i);
                 for (std::uint32_t j = 0; j < c.entries.size(); ++j)
                     if (j != i)
                         for (NodeId e : c.entries[j])
-                            g.equivalents[x].push_back(e);
+                            equivalent_pairs.emplace_back(x, e);
             }
     }
-    for (auto& eq : g.equivalents) {
-        std::sort(eq.begin(), eq.end());
-        eq.erase(std::unique(eq.begin(), eq.end()), eq.end());
+    std::stable_sort(memberships.begin(), memberships.end(),
+                     [](const auto& a, const auto& b) { return std::get<0>(a) < std::get<0>(b); });
+    std::sort(equivalent_pairs.begin(), equivalent_pairs.end());
+    equivalent_pairs.erase(std::unique(equivalent_pairs.begin(), equivalent_pairs.end()), equivalent_pairs.end());
+    g.exclusive_off.assign(n + 1, 0);
+    g.equivalents_off.assign(n + 1, 0);
+    g.exclusive_of_nodes.clear();
+    g.equivalents_of_nodes.clear();
+    for (const auto& [x, id, i] : memberships) {
+        ++g.exclusive_off[x + 1];
+        g.exclusive_of_nodes.emplace_back(id, i);
+    }
+    for (const auto& [x, e] : equivalent_pairs) {
+        ++g.equivalents_off[x + 1];
+        g.equivalents_of_nodes.push_back(e);
+    }
+    for (std::size_t i = 1; i <= n; ++i) {
+        g.exclusive_off[i] += g.exclusive_off[i - 1];
+        g.equivalents_off[i] += g.equivalents_off[i - 1];
     }
     g.by_name.clear(); // recovery copies only: the job finds its own tasks
     for (NodeId x = static_cast<NodeId>(job.top_level_count()); x < n; ++x)

@@ -93,10 +93,8 @@ std::size_t State::memory_bytes(std::unordered_set<const void*>& seen) const {
                  g.choices.capacity() * sizeof(detail::ChoicePoint);
         for (const auto& n : g.nodes)
             bytes += n.name.capacity() > 15 ? n.name.capacity() : 0;
-        for (const auto& e : g.exclusive_in)
-            bytes += sizeof(e) + e.capacity() * 8;
-        for (const auto& e : g.equivalents)
-            bytes += sizeof(e) + e.capacity() * 4;
+        bytes += (g.exclusive_off.capacity() + g.equivalents_off.capacity() + g.equivalents_of_nodes.capacity()) * 4 +
+                 g.exclusive_of_nodes.capacity() * 8;
         bytes += g.by_name.size() * 48;
     }
     return bytes;
@@ -210,7 +208,7 @@ bool level_rule(const State& s, NodeId x, int level) {
     const auto& g = graph_of(s);
     const Job& job = s.job();
     int own = job.level(g.nodes[x].origin);
-    for (NodeId e : g.equivalents[x]) {
+    for (NodeId e : g.equivalents(x)) {
         TaskId eo = g.nodes[e].origin;
         if (!job.is_human_task(eo) || !A::need(s, e) || !A::ach(s)[e])
             continue;
@@ -639,7 +637,7 @@ void start_task(State& s, NodeId x, ActorId actor) {
     A::ready(s) = std::make_shared<const std::vector<NodeId>>(std::move(ready));
     std::vector<NodeId> candidates;
     for_each_ref(g.formula(x), [&](TaskId u) { candidates.push_back(u); });
-    for (auto [c, i] : g.exclusive_in[x])
+    for (auto [c, i] : g.exclusive_in(x))
         if (s.decision(c).alternative < 0 && may_decide(s, c, i)) {
             A::decisions(s) = A::decisions(s).set(c, Decision{static_cast<std::int32_t>(i), DecidedBy::start, x});
             losers(s, c, static_cast<std::int32_t>(i), candidates);

@@ -100,7 +100,7 @@ void check_state(const State& s, const Checks& c) {
             }
         }
         for (NodeId x = 0; x < s.node_count(); ++x)
-            RC_ASSERT(std::set<NodeId>(g.equivalents[x].begin(), g.equivalents[x].end()) ==
+            RC_ASSERT(std::set<NodeId>(g.equivalents(x).begin(), g.equivalents(x).end()) ==
                       reference::equivalents(g, x));
     }
 }
@@ -238,9 +238,10 @@ Outcome drive(const Job& job, const Scenario& sc, const Checks& c, int max_steps
 
 // Feasible by construction (the final task keeps a path the poorest scenario can
 // take), with many recovery sections, so that runs get far and recover often.
-GeneratedJob small_job() {
+// Up to 60 tasks; the reference comparison, quadratic per step, uses up to 25.
+GeneratedJob small_job(int max_tasks = 60) {
     GenOptions o;
-    o.max_tasks = 25;
+    o.max_tasks = max_tasks;
     o.feasible = true;
     o.recovery_every = 3;
     return *gen_job(o);
@@ -340,7 +341,7 @@ RC_GTEST_PROP(SchedulerInvariants, I6_TerminationWithTheFailureBound, ()) {
 }
 
 RC_GTEST_PROP(SchedulerReference, CoreAgreesWithTheReferenceAtEveryStep, ()) {
-    GeneratedJob g = small_job();
+    GeneratedJob g = small_job(25);
     Checks c;
     c.reference = true;
     drive(g.job, gen_scenario(g.job), c);

@@ -7,6 +7,7 @@
 #include <hrcplan/job.hpp>
 #include <hrcplan/state.hpp>
 
+#include <span>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -42,16 +43,23 @@ struct Graph {
     std::vector<NodeId> topo;                  ///< dependencies first
     std::vector<std::uint32_t> dependents_off; ///< CSR
     std::vector<NodeId> dependents;
-    /// Per node: (choice, alternative) of every exclusive set it belongs to.
-    std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>> exclusive_in;
-    /// Per node: its equivalent tasks (entries of the other alternatives).
-    std::vector<std::vector<NodeId>> equivalents;
+    /// CSR per node: (choice, alternative) of every exclusive set it belongs to,
+    /// and its equivalent tasks (entries of the other alternatives), sorted.
+    std::vector<std::uint32_t> exclusive_off, equivalents_off;
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> exclusive_of_nodes;
+    std::vector<NodeId> equivalents_of_nodes;
     std::unordered_map<std::string, NodeId> by_name; ///< recovery copies (top-level: Job::find)
     NodeId final = no_node;
 
     [[nodiscard]] FormulaView formula(NodeId n) const { return FormulaView(&formulas[nodes[n].formula]); }
     [[nodiscard]] std::uint32_t offset(FormulaView f) const {
         return static_cast<std::uint32_t>(f.data() - formulas.data());
+    }
+    [[nodiscard]] std::span<const std::pair<std::uint32_t, std::uint32_t>> exclusive_in(NodeId n) const {
+        return std::span(exclusive_of_nodes).subspan(exclusive_off[n], exclusive_off[n + 1] - exclusive_off[n]);
+    }
+    [[nodiscard]] std::span<const NodeId> equivalents(NodeId n) const {
+        return std::span(equivalents_of_nodes).subspan(equivalents_off[n], equivalents_off[n + 1] - equivalents_off[n]);
     }
     [[nodiscard]] std::span<const NodeId> dependents_of(NodeId n) const {
         return std::span<const NodeId>(dependents).subspan(dependents_off[n], dependents_off[n + 1] - dependents_off[n]);
