@@ -90,6 +90,25 @@ TEST(Cli, FmtPrintsCanonicalTextAndCheckTellsWhetherItIs) {
     EXPECT_EQ(slurp(f), r.out);
 }
 
+TEST(Cli, SimulateExitCodesAndOptionErrors) {
+    std::string job = source_path("models/casing-assembly.job");
+    EXPECT_EQ(hrcplan_cli({"simulate", job}).code, 0);
+    auto r = hrcplan_cli({"simulate", job, "--fail", "T99=restorable"});
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("the job has no task 'T99'"), std::string::npos) << r.err;
+    EXPECT_EQ(hrcplan_cli({"simulate", job, "--fail", "T4.restore1.ask=restorable", "--fail", "T4=restorable"}).code, 0);
+    EXPECT_EQ(hrcplan_cli({"simulate", job, "--without", "H"}).code, 2);
+    EXPECT_EQ(hrcplan_cli({"simulate", job, "--level", "H=5"}).code, 2);
+    EXPECT_EQ(hrcplan_cli({"simulate", job, "--lose", "R@soon"}).code, 2);
+    EXPECT_EQ(hrcplan_cli({"simulate", source_path("models/broken/cycle.job")}).code, 1);
+    // blocked: the robot's only task fails for good and nothing corrects it
+    std::string f = temp_file("block.job", "job \"x\"\nactor H human\nactor R robot\ntask A \"a\" by R\n"
+                                           "task F \"f\" by H after A final\n");
+    auto b = hrcplan_cli({"simulate", f, "--fail", "A=non_restorable"});
+    EXPECT_EQ(b.code, 1);
+    EXPECT_NE(b.out.find("blocked at 1: final task F cannot be reached: A failed"), std::string::npos) << b.out;
+}
+
 TEST(Cli, FmtOfABrokenFileExitsOneWithDiagnostics) {
     auto r = hrcplan_cli({"fmt", source_path("models/broken/syntax.job")});
     EXPECT_EQ(r.code, 1);

@@ -48,6 +48,22 @@ TEST(Job, DependentsListEachDependentOnce) {
     EXPECT_TRUE(job.dependents(2).empty());
 }
 
+TEST(Job, AtMost200BytesPerTask) {
+    std::string text = "job \"stations\"\nactor H human levels 1..2\nactor R robot optional\n"
+                       "task S0 \"Start the job\" by H\n";
+    for (int k = 1; k <= 2500; ++k) {
+        std::string p = "S" + std::to_string(k - 1), n = std::to_string(k);
+        text += "task R" + n + " \"Station " + n + ", robot\" by R after " + p + " duration 2 uses cell" + n + "\n";
+        text += "task N" + n + " \"Station " + n + ", step by step\" by H after " + p + " duration 4\n";
+        text += "task E" + n + " \"Station " + n + ", expert\" by H after " + p + " level 2 duration 3\n";
+        text += "task S" + n + " \"Check station " + n + "\" by any human after R" + n + " | N" + n + " | E" + n +
+                (k == 2500 ? " final" : "") + "\n";
+    }
+    Job job = parse_ok(text);
+    ASSERT_EQ(job.top_level_count(), 10001u);
+    EXPECT_LT(job.memory_bytes() / job.top_level_count(), 200u);
+}
+
 TEST(Job, FormulasAreCompact) {
     Job job = parse_ok("job \"x\"\nactor H human\ntask A \"a\" by H\ntask B \"b\" by H\n"
                        "task C \"c\" by H after (A & B) | B final\n");

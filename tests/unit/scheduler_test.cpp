@@ -69,6 +69,26 @@ TEST(Scheduler, RestoreRetryThenCorrect) {
     EXPECT_EQ(explain(end, node(end, "T4")), "T4 failed; the correct path ending in T4.correct1.fix goes around it");
 }
 
+TEST(Scheduler, FluencyMetricsAsDefined) {
+    Job job = casing();
+    auto sim = simulate(job, level(job, 2), {});
+    const SimulationSummary& m = sim.value().summary;
+    ASSERT_DOUBLE_EQ(m.makespan, 21);
+    // H: T1 0-1, T2 1-4, T14 15-20, T15 20-21: busy 10, idle 11 of 21
+    EXPECT_DOUBLE_EQ(m.actors[0].busy, 10);
+    EXPECT_DOUBLE_EQ(m.fluency.human_idle, 11.0 / 21.0);
+    // R: T3-T6 4-15: busy 11, idle 10 of 21
+    EXPECT_DOUBLE_EQ(m.fluency.robot_idle, 10.0 / 21.0);
+    // never both busy: the job is sequential at level 2
+    EXPECT_DOUBLE_EQ(m.fluency.concurrent_activity, 0);
+    // R waits for T2, which H runs (1-4); H waits for T6, which R runs (12-15):
+    // 3 + 3 of 21 + 21 present
+    EXPECT_DOUBLE_EQ(m.actors[1].functional_delay, 3);
+    EXPECT_DOUBLE_EQ(m.actors[0].functional_delay, 3);
+    EXPECT_DOUBLE_EQ(m.fluency.functional_delay, 6.0 / 42.0);
+    EXPECT_DOUBLE_EQ(m.wasted, 0);
+}
+
 TEST(Scheduler, ParallelProductsShareTheStationsNeverAtOnce) {
     Job job = parse_ok(slurp(source_path("models/casing-assembly-parallel.job")));
     auto sim = simulate(job, full_scenario(job), {});

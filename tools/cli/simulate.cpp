@@ -55,7 +55,12 @@ struct Simulate : Command {
                     break;
                 at = comma + 1;
             }
-            out.failures[f.substr(0, eq)] = kinds;
+            std::string task = f.substr(0, eq);
+            // a job task, or a recovery copy of one (`T4.restore1.ask`), which
+            // exists only once that recovery happens
+            if (!job.find(task.substr(0, task.find('.'))))
+                return "--fail " + f + ": the job has no task '" + task.substr(0, task.find('.')) + "'";
+            out.failures[task] = kinds;
         }
         auto at_time = [&](const std::string& opt, const std::string& v,
                            std::vector<std::pair<std::string, double>>& into) -> std::optional<std::string> {
