@@ -52,15 +52,19 @@ target_compile_features(hrcplan_core PUBLIC cxx_std_20)
 target_compile_options(hrcplan_core PRIVATE ${HRCPLAN_WARNINGS})
 
 # -------------------------------------------------------------- hrcplan::verify
-# Everything that proves: static checks (Boost.Graph) now; Z3 and SPIN later.
+# Everything that proves: static checks (Boost.Graph), the Z3 encoding; SPIN later.
+find_path(Z3_INCLUDE_DIR z3++.h REQUIRED)
+find_library(Z3_LIBRARY z3 REQUIRED)
 add_library(hrcplan_verify
   verify/checks.cpp
-  verify/feasibility.cpp)
+  verify/feasibility.cpp
+  verify/z3_schedule.cpp)
 add_library(hrcplan::verify ALIAS hrcplan_verify)
 set_target_properties(hrcplan_verify PROPERTIES EXPORT_NAME verify OUTPUT_NAME hrcplan_verify)
 target_include_directories(hrcplan_verify PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(hrcplan_verify PUBLIC hrcplan_core PRIVATE Boost::headers)
+target_link_libraries(hrcplan_verify PUBLIC hrcplan_core PRIVATE Boost::headers ${Z3_LIBRARY})
+target_include_directories(hrcplan_verify SYSTEM PRIVATE ${Z3_INCLUDE_DIR})
 target_compile_options(hrcplan_verify PRIVATE ${HRCPLAN_WARNINGS})
 
 # ---------------------------------------------------------------- command line
@@ -68,7 +72,7 @@ if(HRCPLAN_BUILD_TOOLS)
   find_package(CLI11 CONFIG REQUIRED)
   find_package(nlohmann_json 3 CONFIG REQUIRED)
   add_library(hrcplan_cli STATIC tools/cli/commands.cpp tools/cli/check.cpp tools/cli/fmt.cpp
-    tools/cli/scenario_options.cpp tools/cli/simulate.cpp)
+    tools/cli/scenario_options.cpp tools/cli/simulate.cpp tools/cli/schedule.cpp)
   target_include_directories(hrcplan_cli PUBLIC ${PROJECT_SOURCE_DIR}/tools)
   target_link_libraries(hrcplan_cli PUBLIC hrcplan_verify CLI11::CLI11 nlohmann_json::nlohmann_json)
   target_compile_options(hrcplan_cli PRIVATE ${HRCPLAN_WARNINGS})

@@ -109,6 +109,42 @@ TEST(Cli, SimulateExitCodesAndOptionErrors) {
     EXPECT_NE(b.out.find("blocked at 1: final task F cannot be reached: A failed"), std::string::npos) << b.out;
 }
 
+TEST(Cli, ScheduleOptimalPrintsTheMinimumBesideTheOnlineMakespan) {
+    auto r = hrcplan_cli({"schedule", source_path("models/casing-assembly.job"), "--level", "2", "--optimal"});
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find("makespan 21 (minimum, proven by Z3); the online scheduler: 21"), std::string::npos) << r.out;
+    auto j = hrcplan_cli({"schedule", source_path("models/casing-assembly-parallel.job"), "--optimal", "--json"});
+    auto v = nlohmann::json::parse(j.out);
+    EXPECT_EQ(v["feasible"], true);
+    EXPECT_EQ(v["optimal"], true);
+    EXPECT_LE(v["makespan"].get<double>(), v["online_makespan"].get<double>());
+}
+
+TEST(Cli, ScheduleOfAnInfeasibleScenarioNamesTheReasonsFromTheUnsatCore) {
+    auto r = hrcplan_cli({"schedule", source_path("models/broken/infeasible-scenario.job"), "--without", "R",
+                          "--level", "1"});
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.out.find("no schedule: T2 needs R (absent); T3 needs level 2"), std::string::npos) << r.out;
+}
+
+TEST(Cli, ScheduleWritesSmtLibThatZ3AnswersTheSameWay) {
+    for (auto [args, expect] : std::vector<std::pair<std::vector<std::string>, std::string>>{
+             {{"--level", "2"}, "sat"}, {{"--without", "R", "--level", "1"}, "unsat"}}) {
+        std::string path = temp_file("query.smt2", "");
+        std::vector<std::string> call{"schedule", source_path("models/broken/infeasible-scenario.job"), "--smt2", path};
+        call.insert(call.end(), args.begin(), args.end());
+        hrcplan_cli(call);
+        std::string answer;
+        FILE* p = ::popen(("z3 " + path + " 2>&1").c_str(), "r");
+        ASSERT_NE(p, nullptr);
+        char buf[256];
+        while (std::fgets(buf, sizeof buf, p))
+            answer += buf;
+        ::pclose(p);
+        EXPECT_EQ(answer.substr(0, answer.find('\n')), expect) << answer;
+    }
+}
+
 TEST(Cli, FmtOfABrokenFileExitsOneWithDiagnostics) {
     auto r = hrcplan_cli({"fmt", source_path("models/broken/syntax.job")});
     EXPECT_EQ(r.code, 1);

@@ -30,5 +30,6 @@ struct Command {
 std::unique_ptr<Command> add_check(CLI::App& app);
 std::unique_ptr<Command> add_fmt(CLI::App& app);
 std::unique_ptr<Command> add_simulate(CLI::App& app);
+std::unique_ptr<Command> add_schedule(CLI::App& app);
 
 } // namespace hrcplan::cli

@@ -1,0 +1,109 @@
+// hrcplan schedule FILE: a feasible (or, with --optimal, a minimum-makespan)
+// nominal schedule from Z3, beside the online scheduler's simulated makespan.
+#include "cli/commands.hpp"
+#include "cli/report.hpp"
+#include "cli/scenario_options.hpp"
+
+#include <hrcplan/simulate.hpp>
+#include <hrcplan/verify/z3_schedule.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+#include <ostream>
+
+namespace hrcplan::cli {
+
+namespace {
+
+struct ScheduleCommand : Command {
+    std::string file;
+    ScenarioOptions scenario;
+    bool optimal = false;
+    bool json = false;
+    std::string smt2_path;
+    unsigned timeout_ms = 60000;
+
+    int run(std::ostream& out, std::ostream& err) override {
+        LoadedJob loaded = load_job(file, err);
+        if (!loaded.job)
+            return loaded.exit;
+        const Job& job = *loaded.job;
+        auto sc = scenario.scenario(job);
+        if (!sc.ok()) {
+            err << "hrcplan: " << sc.error().message << "\n";
+            return usage;
+        }
+        auto online = simulate(job, sc.value(), {});
+        std::optional<double> online_makespan;
+        if (online.ok() && online.value().summary.finished)
+            online_makespan = online.value().summary.makespan;
+        verify::ScheduleOptions options;
+        options.optimal = optimal;
+        options.upper_bound = optimal ? online_makespan : std::nullopt;
+        options.timeout_ms = timeout_ms;
+        options.smt2 = !smt2_path.empty();
+        verify::ScheduleResult r = verify::z3_schedule(job, sc.value(), options);
+        if (!smt2_path.empty()) {
+            std::ofstream(smt2_path) << r.smt2;
+        }
+        if (json) {
+            nlohmann::json rows = nlohmann::json::array();
+            for (const auto& t : r.schedule)
+                rows.push_back({{"start", t.start},
+                                {"end", t.end},
+                                {"actor", job.actor(t.actor).name},
+                                {"task", std::string(job.id(t.task))}});
+            nlohmann::json j{{"scenario", describe(job, sc.value())}, {"feasible", r.feasible},
+                             {"optimal", r.proven_optimal},   {"timed_out", r.timed_out},
+                             {"makespan", r.makespan},        {"schedule", rows},
+                             {"why", r.why}};
+            if (online_makespan)
+                j["online_makespan"] = *online_makespan;
+            out << j.dump(2) << "\n";
+        } else {
+            out << job.name() << ", scenario " << describe(job, sc.value()) << "\n";
+            if (r.timed_out) {
+                out << "no answer: Z3 ran out of time (" << timeout_ms << " ms)\n";
+            } else if (!r.feasible) {
+                out << "no schedule: ";
+                for (std::size_t i = 0; i < r.why.size(); ++i)
+                    out << (i ? "; " : "") << r.why[i];
+                out << "\n";
+            } else {
+                out << "\n   start      end  actor  task\n";
+                for (const auto& t : r.schedule) {
+                    std::string s = format_number(t.start), e = format_number(t.end);
+                    out << std::string(8 - std::min<std::size_t>(8, s.size()), ' ') << s
+                        << std::string(9 - std::min<std::size_t>(9, e.size()), ' ') << e << "  " << job.actor(t.actor).name
+                        << std::string(7 - std::min<std::size_t>(6, job.actor(t.actor).name.size()), ' ') << job.id(t.task)
+                        << "  " << job.description(t.task) << "\n";
+                }
+                out << "\nmakespan " << format_number(r.makespan)
+                    << (optimal ? " (minimum, proven by Z3)" : " (a feasible schedule; --optimal for the minimum)");
+                if (online_makespan)
+                    out << "; the online scheduler: " << format_number(*online_makespan);
+                out << "\n";
+            }
+        }
+        if (r.timed_out)
+            return failed;
+        return r.feasible ? ok : failed;
+    }
+};
+
+} // namespace
+
+std::unique_ptr<Command> add_schedule(CLI::App& app) {
+    auto cmd = std::make_unique<ScheduleCommand>();
+    cmd->app = app.add_subcommand("schedule", "A nominal schedule from Z3 (with --optimal, the minimum makespan)");
+    cmd->app->add_option("file", cmd->file, "job file")->required();
+    cmd->scenario.add_to(*cmd->app);
+    cmd->app->add_flag("--optimal", cmd->optimal, "minimise the makespan");
+    cmd->app->add_flag("--json", cmd->json, "write the result as JSON");
+    cmd->app->add_option("--smt2", cmd->smt2_path, "write the SMT-LIB text of the query to PATH");
+    cmd->app->add_option("--timeout", cmd->timeout_ms, "Z3's time limit in milliseconds (0: none)");
+    return cmd;
+}
+
+} // namespace hrcplan::cli
