@@ -58,7 +58,8 @@ find_library(Z3_LIBRARY z3 REQUIRED)
 add_library(hrcplan_verify
   verify/checks.cpp
   verify/feasibility.cpp
-  verify/z3_schedule.cpp)
+  verify/z3_schedule.cpp
+  verify/relevance.cpp)
 add_library(hrcplan::verify ALIAS hrcplan_verify)
 set_target_properties(hrcplan_verify PROPERTIES EXPORT_NAME verify OUTPUT_NAME hrcplan_verify)
 target_include_directories(hrcplan_verify PUBLIC

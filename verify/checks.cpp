@@ -1,4 +1,7 @@
 #include <hrcplan/verify/checks.hpp>
+#include <hrcplan/verify/relevance.hpp>
+
+#include <algorithm>
 
 #include <boost/graph/adjacency_list.hpp>
 #include <boost/graph/breadth_first_search.hpp>
@@ -141,11 +144,21 @@ Diagnostics check_job(const Job& job) {
     if (job.final_task() == no_task)
         return d;
     std::string final_id(job.id(job.final_task()));
-    for (TaskId t : unreachable_tasks(job))
+    std::vector<TaskId> unreachable = unreachable_tasks(job);
+    for (TaskId t : unreachable)
         d.warning("unreachable",
                   "no route from the final task " + final_id + " reaches " + std::string(job.id(t)) +
                       ": it can never be needed",
                   job.pos(t));
+    // Relevance by Z3 (one query per task); past this size the check stays linear.
+    if (job.top_level_count() <= relevance_limit)
+        for (TaskId t : irrelevant_tasks(job))
+            if (!std::binary_search(unreachable.begin(), unreachable.end(), t))
+                d.warning("irrelevant",
+                          std::string(job.id(t)) + " is in no minimal plan: every plan that uses it still works "
+                                                   "without it or without a task only it enables, so it can never "
+                                                   "be useful",
+                          job.pos(t));
     check_scenarios(job, d);
     check_recovery(job, d);
     return d;

@@ -2,6 +2,7 @@
 #include "generators.hpp"
 
 #include <hrcplan/verify/checks.hpp>
+#include <hrcplan/verify/relevance.hpp>
 #include <hrcplan/verify/z3_schedule.hpp>
 
 #include <gtest/gtest.h>
@@ -162,6 +163,51 @@ RC_GTEST_PROP(Z3Encoding, MinimumMakespanEqualsBruteForce, ()) {
         RC_ASSERT(r.proven_optimal);
         RC_ASSERT(std::abs(r.makespan - brute) < 1e-9);
     }
+}
+
+} // namespace
+
+namespace {
+
+// A task is relevant iff some minimal plan holds it: every plan, and for each
+// every proper subset, straight from SEMANTICS.md section 2.
+std::vector<TaskId> brute_force_irrelevant(const Job& job) {
+    const std::size_t n = job.top_level_count();
+    auto is_plan = [&](std::uint32_t m) {
+        if (!(m >> job.final_task() & 1u))
+            return false;
+        for (TaskId t = 0; t < n; ++t)
+            if ((m >> t & 1u) && !evaluate(job.precedence(t), [&](TaskId u) { return bool(m >> u & 1u); }))
+                return false;
+        return true;
+    };
+    std::uint32_t relevant = 0;
+    for (std::uint32_t p = 0; p < (1u << n); ++p) {
+        if (!is_plan(p))
+            continue;
+        bool minimal = true;
+        for (std::uint32_t q = (p - 1) & p; minimal; q = (q - 1) & p) {
+            if (is_plan(q))
+                minimal = false;
+            if (q == 0)
+                break;
+        }
+        if (minimal)
+            relevant |= p;
+    }
+    std::vector<TaskId> out;
+    for (TaskId t = 0; t < n; ++t)
+        if (!(relevant >> t & 1u))
+            out.push_back(t);
+    return out;
+}
+
+RC_GTEST_PROP(Z3Encoding, RelevanceEqualsBruteForceOverMinimalPlans, ()) {
+    GenOptions o;
+    o.max_tasks = 10;
+    o.recovery = false;
+    GeneratedJob g = *gen_job(o);
+    RC_ASSERT(verify::irrelevant_tasks(g.job) == brute_force_irrelevant(g.job));
 }
 
 } // namespace

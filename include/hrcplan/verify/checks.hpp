@@ -39,7 +39,11 @@ struct InfeasibleClass {
 /// depends on them), top-level, in definition order. O(n + e), Boost.Graph BFS.
 [[nodiscard]] std::vector<TaskId> unreachable_tasks(const Job& job);
 
-/// All of the above as diagnostics: unreachable tasks (warning), infeasible
+/// Jobs up to this many tasks also get the relevance warnings (Z3).
+inline constexpr std::size_t relevance_limit = 2000;
+
+/// All of the above as diagnostics: unreachable tasks (warning), tasks in no
+/// minimal plan (warning, by Z3, up to relevance_limit tasks), infeasible
 /// scenarios (error), recovery paths not admissible where their task can run
 /// (error), and a warning when the scenario space is too large to enumerate.
 [[nodiscard]] Diagnostics check_job(const Job& job);

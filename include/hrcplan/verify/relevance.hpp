@@ -1,0 +1,18 @@
+// Relevance (SEMANTICS.md section 2): is a task in some minimal plan? Deciding it
+// is NP-hard in general; Z3 decides it here.
+#pragma once
+
+#include <hrcplan/job.hpp>
+
+#include <vector>
+
+namespace hrcplan::verify {
+
+/// Top-level tasks that are in no minimal plan (they can never be useful), in
+/// definition order. A plan P is minimal iff no task but the final one can be
+/// dropped from it: if a smaller plan Q existed, a task of P \ Q that no other
+/// task of P \ Q names could be dropped. So each question is one quantifier-free
+/// SAT query on one solver, with the task as an assumption.
+[[nodiscard]] std::vector<TaskId> irrelevant_tasks(const Job& job);
+
+} // namespace hrcplan::verify
