@@ -412,8 +412,6 @@ private:
                 report_unknown(f, owner, scope);
             } else {
                 target = *found;
-                if (target == owner)
-                    self_refs_.push_back(owner);
                 refs_.emplace_back(owner, target, f.pos);
             }
             data_.formulas.push_back(FormulaNode::make(FormulaNode::Kind::ref, target));
@@ -614,7 +612,6 @@ private:
     std::vector<PendingTask> tasks_;
     std::vector<Scope> scopes_;
     std::vector<std::tuple<TaskId, TaskId, SourcePos>> refs_; // (task, referenced, where)
-    std::vector<TaskId> self_refs_;
 };
 
 } // namespace

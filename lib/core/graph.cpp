@@ -245,15 +245,14 @@ void analyse(const Job& job, Graph& g) {
         g.by_name.emplace(g.nodes[x].name, x);
 }
 
-std::uint32_t copy_formula(Graph& g, std::uint32_t root, bool keep_choices) {
+std::uint32_t copy_formula(Graph& g, std::uint32_t root) {
     auto at = static_cast<std::uint32_t>(g.formulas.size());
     std::uint32_t size = FormulaView(&g.formulas[root]).size();
     for (std::uint32_t i = 0; i < size; ++i) {
         g.formulas.push_back(g.formulas[root + i]);
-        g.choice_at.push_back(keep_choices ? g.choice_at[root + i] : no_choice);
+        g.choice_at.push_back(no_choice);
     }
-    if (!keep_choices)
-        assign_choice_ids(g, at);
+    assign_choice_ids(g, at);
     return at;
 }
 
@@ -278,7 +277,7 @@ std::vector<NodeId> insert_block(const Job& job, Graph& g, BlockId b, NodeId ser
         FormulaView f = job.precedence(x);
         std::uint32_t root;
         if (f.kind() == FormulaView::Kind::truth) {
-            root = first_formula == 0 ? 0 : copy_formula(g, first_formula, false);
+            root = first_formula == 0 ? 0 : copy_formula(g, first_formula);
         } else {
             root = static_cast<std::uint32_t>(g.formulas.size());
             for (std::uint32_t i = 0; i < f.size(); ++i) {

@@ -1,5 +1,10 @@
 #include "cli/scenario_options.hpp"
 
+#include "cli/commands.hpp"
+#include "cli/report.hpp"
+
+#include <ostream>
+
 #include <charconv>
 
 namespace hrcplan::cli {
@@ -54,6 +59,24 @@ Result<Scenario> ScenarioOptions::scenario(const Job& job) const {
         s.present[*a] = false;
     }
     return s;
+}
+
+JobAndScenario load_job_and_scenario(const std::string& file, const ScenarioOptions& options, std::ostream& err) {
+    JobAndScenario out;
+    LoadedJob loaded = load_job(file, err);
+    if (!loaded.job) {
+        out.exit = loaded.exit;
+        return out;
+    }
+    auto sc = options.scenario(*loaded.job);
+    if (!sc.ok()) {
+        err << "hrcplan: " << sc.error().message << "\n";
+        out.exit = usage;
+        return out;
+    }
+    out.job = std::move(loaded.job);
+    out.scenario = sc.value();
+    return out;
 }
 
 std::string format_number(double d) {

@@ -6,6 +6,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include <iosfwd>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,6 +22,15 @@ struct ScenarioOptions {
     /// options applied. An error names the option that does not fit the job.
     [[nodiscard]] Result<Scenario> scenario(const Job& job) const;
 };
+
+/// A command's job file and scenario options, read and checked: on failure the
+/// reason is on `err` and `exit` says how to end (usage or failed).
+struct JobAndScenario {
+    std::optional<Job> job;
+    Scenario scenario;
+    int exit = 0;
+};
+JobAndScenario load_job_and_scenario(const std::string& file, const ScenarioOptions& options, std::ostream& err);
 
 /// `3`, `0.5`, `12.25`: the shortest text that reads back the same.
 std::string format_number(double d);

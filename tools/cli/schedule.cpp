@@ -25,16 +25,12 @@ struct ScheduleCommand : Command {
     unsigned timeout_ms = 60000;
 
     int run(std::ostream& out, std::ostream& err) override {
-        LoadedJob loaded = load_job(file, err);
+        JobAndScenario loaded = load_job_and_scenario(file, scenario, err);
         if (!loaded.job)
             return loaded.exit;
         const Job& job = *loaded.job;
-        auto sc = scenario.scenario(job);
-        if (!sc.ok()) {
-            err << "hrcplan: " << sc.error().message << "\n";
-            return usage;
-        }
-        auto online = simulate(job, sc.value(), {});
+        const Scenario& sc = loaded.scenario;
+        auto online = simulate(job, sc, {});
         std::optional<double> online_makespan;
         if (online.ok() && online.value().summary.finished)
             online_makespan = online.value().summary.makespan;
@@ -43,7 +39,7 @@ struct ScheduleCommand : Command {
         options.upper_bound = optimal ? online_makespan : std::nullopt;
         options.timeout_ms = timeout_ms;
         options.smt2 = !smt2_path.empty();
-        verify::ScheduleResult r = verify::z3_schedule(job, sc.value(), options);
+        verify::ScheduleResult r = verify::z3_schedule(job, sc, options);
         if (!smt2_path.empty()) {
             std::ofstream(smt2_path) << r.smt2;
         }
@@ -54,7 +50,7 @@ struct ScheduleCommand : Command {
                                 {"end", t.end},
                                 {"actor", job.actor(t.actor).name},
                                 {"task", std::string(job.id(t.task))}});
-            nlohmann::json j{{"scenario", describe(job, sc.value())}, {"feasible", r.feasible},
+            nlohmann::json j{{"scenario", describe(job, sc)}, {"feasible", r.feasible},
                              {"optimal", r.proven_optimal},   {"timed_out", r.timed_out},
                              {"makespan", r.makespan},        {"schedule", rows},
                              {"why", r.why}};
@@ -62,7 +58,7 @@ struct ScheduleCommand : Command {
                 j["online_makespan"] = *online_makespan;
             out << j.dump(2) << "\n";
         } else {
-            out << job.name() << ", scenario " << describe(job, sc.value()) << "\n";
+            out << job.name() << ", scenario " << describe(job, sc) << "\n";
             if (r.timed_out) {
                 out << "no answer: Z3 ran out of time (" << timeout_ms << " ms)\n";
             } else if (!r.feasible) {

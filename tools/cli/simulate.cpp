@@ -91,21 +91,17 @@ struct Simulate : Command {
     }
 
     int run(std::ostream& out, std::ostream& err) override {
-        LoadedJob loaded = load_job(file, err);
+        JobAndScenario loaded = load_job_and_scenario(file, scenario, err);
         if (!loaded.job)
             return loaded.exit;
         const Job& job = *loaded.job;
-        auto sc = scenario.scenario(job);
-        if (!sc.ok()) {
-            err << "hrcplan: " << sc.error().message << "\n";
-            return usage;
-        }
+        const Scenario& sc = loaded.scenario;
         SimulationScript script_;
         if (auto e = script(job, script_)) {
             err << "hrcplan: " << *e << "\n";
             return usage;
         }
-        auto sim = simulate(job, sc.value(), script_, StartOptions{max_failures});
+        auto sim = simulate(job, sc, script_, StartOptions{max_failures});
         if (!sim.ok()) {
             err << "hrcplan: " << sim.error().message << "\n";
             return usage;
@@ -114,7 +110,7 @@ struct Simulate : Command {
         if (json)
             write_json(s, out);
         else
-            write_text(job, sc.value(), s, out);
+            write_text(job, sc, s, out);
         return s.summary.finished ? ok : failed;
     }
 

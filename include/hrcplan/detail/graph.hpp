@@ -80,9 +80,8 @@ void analyse(const Job& job, Graph& g);
 std::vector<NodeId> insert_block(const Job& job, Graph& g, BlockId b, NodeId served, int k,
                                  std::uint32_t first_formula);
 
-/// Appends `f` (a subtree of g.formulas) to the pool with its refs remapped by
-/// `map` (identity where map is empty); `|` nodes get fresh choice ids unless
-/// `keep_choices`. Returns the new root.
-std::uint32_t copy_formula(Graph& g, std::uint32_t root, bool keep_choices);
+/// Appends a copy of the subtree at `root` to g.formulas, its `|` nodes new
+/// choice points. Returns the new root.
+std::uint32_t copy_formula(Graph& g, std::uint32_t root);
 
 } // namespace hrcplan::detail
