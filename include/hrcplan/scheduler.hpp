@@ -46,7 +46,9 @@ struct Scheduled {
 /// Starts every startable task: repeatedly the first startable one in scan order
 /// (definition order, recovery copies just before the task they serve),
 /// re-deriving choices and Needed after each start (paper Algorithm 1, lines
-/// 8-16), until none is left. O(ready tasks + what the start discards) per start.
+/// 8-16), until none is left. When none is startable and nothing runs, the level
+/// rule is waived for the first ready task an actor can take: level-rule waits
+/// can form a cycle, and the rule must never stop the cell. O(ready tasks + what the start discards) per start.
 [[nodiscard]] Scheduled schedule(const State& state);
 
 /// One start: the first startable task in scan order, or nothing. Repeating it

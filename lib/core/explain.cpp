@@ -137,8 +137,10 @@ std::optional<std::string> blocked(const State& s) {
             why += (why.empty() ? "" : "; ") + reason_for(s, x);
         return "final task " + g.nodes[g.final].name + " cannot be reached" + (why.empty() ? "" : ": " + why);
     }
+    if (schedule_step(s))
+        return std::nullopt;
     for (NodeId x = 0; x < g.nodes.size(); ++x)
-        if (s.status(x) == Status::running || startable(s, x))
+        if (s.status(x) == Status::running)
             return std::nullopt;
     return std::string("nothing runs and nothing can start although the final task is achievable (deadlock)");
 }

@@ -219,7 +219,7 @@ bool level_rule(const State& s, NodeId x, int level) {
     return true;
 }
 
-std::optional<ActorId> pick_actor(const State& s, NodeId x) {
+std::optional<ActorId> pick_actor(const State& s, NodeId x, bool waive_level_rule = false) {
     const auto& g = graph_of(s);
     const Job& job = s.job();
     if (s.status(x) != Status::pending || !A::need(s, x) || !holds_on_done(s, g.formula(x)))
@@ -231,7 +231,7 @@ std::optional<ActorId> pick_actor(const State& s, NodeId x) {
     for (ActorId a = 0; a < job.actor_count(); ++a) {
         if (s.busy_with(a) != no_node || !can_take(job, o, a, s.scenario()))
             continue;
-        if (job.actor(a).kind == ActorKind::human && !level_rule(s, x, s.scenario().level[a]))
+        if (!waive_level_rule && job.actor(a).kind == ActorKind::human && !level_rule(s, x, s.scenario().level[a]))
             continue;
         return a;
     }
@@ -681,6 +681,31 @@ void completed(State& s, NodeId x) {
 }
 } // namespace
 
+namespace {
+bool nothing_running(const State& s) {
+    for (ActorId a = 0; a < s.job().actor_count(); ++a)
+        if (s.busy_with(a) != no_node)
+            return false;
+    return true;
+}
+
+// The next start: the first startable task in scan order; when there is none and
+// nothing runs, the level rule is waived for the first ready task an actor can
+// take. Level-rule waits can form a cycle (T8 waits for the better-suited T2, T2
+// for T24, and T24 needs T8); the rule is a preference and never stops the cell.
+std::optional<Assignment> next_start(const State& s) {
+    for (NodeId x : A::ready_of(s))
+        if (auto actor = pick_actor(s, x))
+            return Assignment{x, *actor};
+    if (!nothing_running(s))
+        return std::nullopt;
+    for (NodeId x : A::ready_of(s))
+        if (auto actor = pick_actor(s, x, true))
+            return Assignment{x, *actor};
+    return std::nullopt;
+}
+} // namespace
+
 Scheduled schedule(const State& in) {
     Scheduled out{in, {}};
     State& s = out.state;
@@ -689,15 +714,9 @@ Scheduled schedule(const State& in) {
     // One start at a time, always the first startable task in scan order: a start
     // can make an earlier task startable (it may discard the better-suited
     // equivalent that held it back by the level rule).
-    for (bool started = true; started;) {
-        started = false;
-        for (NodeId x : A::ready_of(s))
-            if (auto actor = pick_actor(s, x)) {
-                start_task(s, x, *actor);
-                out.assignments.push_back({x, *actor});
-                started = true;
-                break;
-            }
+    while (auto next = next_start(s)) {
+        start_task(s, next->task, next->actor);
+        out.assignments.push_back(*next);
     }
     if (!out.assignments.empty())
         ++A::step(s);
@@ -707,14 +726,13 @@ Scheduled schedule(const State& in) {
 std::optional<Scheduled> schedule_step(const State& in) {
     if (finished(in))
         return std::nullopt;
-    for (NodeId x : A::ready_of(in))
-        if (auto actor = pick_actor(in, x)) {
-            Scheduled out{in, {{x, *actor}}};
-            start_task(out.state, x, *actor);
-            ++A::step(out.state);
-            return out;
-        }
-    return std::nullopt;
+    auto next = next_start(in);
+    if (!next)
+        return std::nullopt;
+    Scheduled out{in, {*next}};
+    start_task(out.state, next->task, next->actor);
+    ++A::step(out.state);
+    return out;
 }
 
 Result<State> observe(const State& in, const Event& event) {
@@ -804,7 +822,14 @@ const std::vector<NodeId>& ready_tasks(const State& s) { return A::ready_of(s); 
 
 bool discarded(const State& s, NodeId x) { return s.status(x) == Status::pending && !A::need(s, x); }
 
-std::optional<ActorId> startable(const State& s, NodeId x) { return pick_actor(s, x); }
+std::optional<ActorId> startable(const State& s, NodeId x) {
+    if (auto a = pick_actor(s, x))
+        return a;
+    auto next = next_start(s); // the level rule waived when the cell would stop
+    if (next && next->task == x)
+        return next->actor;
+    return std::nullopt;
+}
 
 std::string_view node_name(const State& s, NodeId x) { return graph_of(s).nodes.at(x).name; }
 

@@ -56,8 +56,17 @@ void check_start(const State& pre, const Assignment& a, const Checks& c) {
         for (ResourceId r : job.resources(o))
             RC_ASSERT(pre.holder(r) == no_node);
     }
-    if (c.i5 && job.actor(a.actor).kind == ActorKind::human)
-        RC_ASSERT(reference::level_rule(pre, x, pre.scenario().level[a.actor]));
+    if (c.i5 && job.actor(a.actor).kind == ActorKind::human && !reference::level_rule(pre, x, pre.scenario().level[a.actor])) {
+        // the one exception: the rule is waived when nothing runs and nothing else could start
+        for (ActorId b = 0; b < job.actor_count(); ++b)
+            RC_ASSERT(pre.busy_with(b) == no_node);
+        for (NodeId y : ready_tasks(pre))
+            for (ActorId b = 0; b < job.actor_count(); ++b)
+                if (can_take(job, g.nodes[y].origin, b, pre.scenario()) && job.actor(b).kind == ActorKind::human)
+                    RC_ASSERT(!reference::level_rule(pre, y, pre.scenario().level[b]) || y == x ||
+                              pre.graph().position[y] > pre.graph().position[x] ||
+                              !evaluate(g.formula(y), [&](TaskId u) { return pre.status(u) == Status::done; }));
+    }
 }
 
 void check_state(const State& s, const Checks& c) {
