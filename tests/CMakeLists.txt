@@ -21,12 +21,14 @@ hrcplan_test(unit_tests unit
   unit/golden_test.cpp
   unit/cli_test.cpp
   unit/scheduler_test.cpp
-  unit/golden_runs_test.cpp)
+  unit/golden_runs_test.cpp
+  unit/replay_test.cpp)
 
 hrcplan_test(property_tests property
   property/job_properties.cpp
   property/scheduler_properties.cpp
-  property/z3_properties.cpp)
+  property/z3_properties.cpp
+  property/replay_properties.cpp)
 
 # The hrcplan binary itself, as a user runs it: exit codes.
 add_test(NAME cli.check_models COMMAND hrcplan check

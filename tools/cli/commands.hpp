@@ -31,5 +31,6 @@ std::unique_ptr<Command> add_check(CLI::App& app);
 std::unique_ptr<Command> add_fmt(CLI::App& app);
 std::unique_ptr<Command> add_simulate(CLI::App& app);
 std::unique_ptr<Command> add_schedule(CLI::App& app);
+std::unique_ptr<Command> add_replay(CLI::App& app);
 
 } // namespace hrcplan::cli

@@ -108,13 +108,26 @@ struct Simulate : Command {
         }
         const Simulation& s = sim.value();
         if (json)
-            write_json(s, out);
+            write_json(job, sc, s, out);
         else
             write_text(job, sc, s, out);
         return s.summary.finished ? ok : failed;
     }
 
-    static void write_json(const Simulation& s, std::ostream& out) {
+    static void write_json(const Job& job, const Scenario& sc, const Simulation& s, std::ostream& out) {
+        // first the scenario, so that `hrcplan replay` checks the run in it
+        nlohmann::json present = nlohmann::json::array(), levels = nlohmann::json::object();
+        for (ActorId a = 0; a < job.actor_count(); ++a) {
+            if (!sc.present[a])
+                continue;
+            present.push_back(job.actor(a).name);
+            if (job.actor(a).kind == ActorKind::human)
+                levels[job.actor(a).name] = sc.level[a];
+        }
+        out << nlohmann::json{{"event", "scenario"}, {"time", 0.0}, {"present", present}, {"levels", levels},
+                              {"description", describe(job, sc)}}
+                   .dump()
+            << "\n";
         for (const auto& e : s.events) {
             nlohmann::json j{{"event", e.kind}, {"time", e.time}};
             if (!e.task.empty())

@@ -1,0 +1,301 @@
+// hrcplan replay FILE TRACE: checks an alternative schedule against the job and
+// reports the first rule it breaks. The trace is the JSON lines `simulate --json`
+// writes, or plain lines `START END ACTOR TASK` (`#` starts a comment). Both the
+// core's direct check and Z3 judge it; they must agree.
+#include "cli/commands.hpp"
+#include "cli/report.hpp"
+#include "cli/scenario_options.hpp"
+
+#include <hrcplan/verify/replay.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+#include <map>
+#include <ostream>
+#include <sstream>
+
+namespace hrcplan::cli {
+
+namespace {
+
+struct ReadTrace {
+    std::vector<verify::TraceEntry> entries;
+    std::optional<Scenario> scenario; ///< from a `scenario` line of simulate --json
+    Diagnostics diagnostics;
+};
+
+// Splits on blanks, keeping each word's byte offset in the line.
+std::vector<std::pair<std::string, std::size_t>> words(std::string_view line) {
+    std::vector<std::pair<std::string, std::size_t>> out;
+    std::size_t i = 0;
+    while (i < line.size()) {
+        while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == '\r'))
+            ++i;
+        std::size_t from = i;
+        while (i < line.size() && line[i] != ' ' && line[i] != '\t' && line[i] != '\r')
+            ++i;
+        if (i > from)
+            out.emplace_back(std::string(line.substr(from, i - from)), from);
+    }
+    return out;
+}
+
+std::optional<double> number(const std::string& w) {
+    try {
+        std::size_t used = 0;
+        double v = std::stod(w, &used);
+        if (used != w.size() || !(v >= 0) || v > 1e12)
+            return std::nullopt;
+        return v;
+    } catch (const std::exception&) {
+        return std::nullopt;
+    }
+}
+
+ReadTrace read_trace(const Job& job, const std::string& text) {
+    ReadTrace r;
+    LineIndex index(text);
+    std::map<TaskId, std::size_t> seen_at;  // task -> line of its entry
+    std::map<TaskId, verify::TraceEntry> open; // JSON: started, not yet ended
+    std::map<TaskId, std::size_t> start_offset;
+    auto at = [&](std::size_t offset) { return index.position(offset); };
+    auto add = [&](verify::TraceEntry e, std::size_t offset) {
+        if (auto it = seen_at.find(e.task); it != seen_at.end()) {
+            r.diagnostics.error("trace-repeat",
+                                std::string(job.id(e.task)) + " is in the trace twice (first at line " +
+                                    std::to_string(it->second) + "); replay checks nominal schedules, where each task "
+                                                                 "runs once",
+                                at(offset));
+            return;
+        }
+        seen_at[e.task] = e.line;
+        r.entries.push_back(e);
+    };
+    std::size_t begin = 0;
+    std::uint32_t line_no = 0;
+    while (begin <= text.size()) {
+        std::size_t end = text.find('\n', begin);
+        if (end == std::string::npos)
+            end = text.size();
+        std::string_view line(text.data() + begin, end - begin);
+        ++line_no;
+        std::size_t first = line.find_first_not_of(" \t\r");
+        if (first != std::string_view::npos && line[first] != '#') {
+            if (r.diagnostics.error_count() >= 20)
+                break;
+            if (line[first] == '{') {
+                nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
+                auto str = [&](const char* key) {
+                    return j.contains(key) && j[key].is_string() ? j[key].get<std::string>() : std::string();
+                };
+                std::string event = j.is_object() ? str("event") : std::string();
+                if (j.is_discarded() || !j.is_object()) {
+                    r.diagnostics.error("trace-syntax", "not a JSON object", at(begin + first));
+                } else if (event == "scenario") {
+                    Scenario s = full_scenario(job);
+                    std::fill(s.present.begin(), s.present.end(), false);
+                    bool good = j.contains("present") && j["present"].is_array();
+                    for (const auto& name : good ? j["present"] : nlohmann::json::array()) {
+                        auto a = name.is_string() ? job.find_actor(name.get<std::string>()) : std::nullopt;
+                        if (!a) {
+                            good = false;
+                            break;
+                        }
+                        s.present[*a] = true;
+                    }
+                    if (good && j.contains("levels") && j["levels"].is_object())
+                        for (const auto& [name, v] : j["levels"].items()) {
+                            auto a = job.find_actor(name);
+                            if (!a || !v.is_number_integer())
+                                good = false;
+                            else
+                                s.level[*a] = v.get<int>();
+                        }
+                    if (good)
+                        r.scenario = s;
+                    else
+                        r.diagnostics.error("trace-scenario", "the scenario names an actor the job does not have",
+                                            at(begin + first));
+                } else if (event == "start" || event == "succeeded") {
+                    auto t = job.find(str("task"));
+                    bool timed = j.contains("time") && j["time"].is_number() && j["time"].get<double>() >= 0;
+                    if (!t || !timed) {
+                        r.diagnostics.error("trace-task",
+                                            !timed ? "the event has no time"
+                                                   : "the job has no top-level task '" + str("task") + "'" +
+                                                         (str("task").find('.') != std::string::npos
+                                                              ? " (recovery tasks run only after failures; replay "
+                                                                "checks nominal schedules)"
+                                                              : ""),
+                                            at(begin + first));
+                    } else if (event == "start") {
+                        auto a = job.find_actor(str("actor"));
+                        if (!a)
+                            r.diagnostics.error("trace-actor", "the job has no actor '" + str("actor") + "'",
+                                                at(begin + first));
+                        else {
+                            open[*t] = {*t, *a, j["time"].get<double>(), 0, line_no};
+                            start_offset[*t] = begin + first;
+                        }
+                    } else if (auto it = open.find(*t); it == open.end()) {
+                        r.diagnostics.error("trace-order", str("task") + " succeeds without having started",
+                                            at(begin + first));
+                    } else {
+                        verify::TraceEntry e = it->second;
+                        e.end = j["time"].get<double>();
+                        open.erase(it);
+                        add(e, begin + first);
+                    }
+                } else if (event == "failed" || event == "recovery" || event == "actor_lost" || event == "actor_joined") {
+                    r.diagnostics.error("trace-unsupported",
+                                        "a '" + event + "' event: replay checks nominal schedules (every task "
+                                        "runs once and succeeds, every actor stays)",
+                                        at(begin + first));
+                }
+                // choice, discarded, finished, summary and unknown events say nothing about the schedule
+            } else {
+                auto w = words(line);
+                if (w.size() != 4) {
+                    r.diagnostics.error("trace-syntax", "expected START END ACTOR TASK", at(begin + first));
+                } else {
+                    auto s = number(w[0].first), e = number(w[1].first);
+                    auto a = job.find_actor(w[2].first);
+                    auto t = job.find(w[3].first);
+                    if (!s)
+                        r.diagnostics.error("trace-syntax", "the start must be a number >= 0", at(begin + w[0].second));
+                    else if (!e || *e < *s)
+                        r.diagnostics.error("trace-syntax", "the end must be a number >= the start",
+                                            at(begin + w[1].second));
+                    else if (!a)
+                        r.diagnostics.error("trace-actor", "the job has no actor '" + w[2].first + "'",
+                                            at(begin + w[2].second));
+                    else if (!t)
+                        r.diagnostics.error("trace-task", "the job has no top-level task '" + w[3].first + "'",
+                                            at(begin + w[3].second));
+                    else
+                        add({*t, *a, *s, *e, line_no}, begin + first);
+                }
+            }
+        }
+        begin = end + 1;
+    }
+    for (const auto& [t, e] : open)
+        r.diagnostics.error("trace-order", std::string(job.id(t)) + " starts but never ends", at(start_offset[t]));
+    return r;
+}
+
+std::string json_rule(const verify::Violation& v) { return verify::to_string(v.rule); }
+
+struct Replay : Command {
+    std::string file, trace_file, smt2_path;
+    ScenarioOptions scenario;
+    bool json = false, all = false;
+
+    int run(std::ostream& out, std::ostream& err) override {
+        LoadedJob loaded = load_job(file, err);
+        if (!loaded.job)
+            return loaded.exit;
+        const Job& job = *loaded.job;
+        std::string why;
+        auto text = read_file(trace_file, why);
+        if (!text) {
+            err << "hrcplan: cannot read " << trace_file << ": " << why << "\n";
+            return usage;
+        }
+        ReadTrace trace = read_trace(job, *text);
+        if (trace.diagnostics.has_errors()) {
+            err << render(trace.diagnostics, trace_file, *text);
+            return failed;
+        }
+        // the scenario: the options, else the trace's own, else every actor at the top level
+        Scenario sc = trace.scenario.value_or(full_scenario(job));
+        if (!scenario.levels.empty() || !scenario.without.empty()) {
+            auto s = scenario.scenario(job);
+            if (!s.ok()) {
+                err << "hrcplan: " << s.error().message << "\n";
+                return usage;
+            }
+            sc = s.value();
+        }
+        verify::TraceVerdict direct = verify::check_trace(job, sc, trace.entries);
+        verify::TraceVerdict z3 = verify::z3_check_trace(job, sc, trace.entries, !smt2_path.empty());
+        if (!smt2_path.empty())
+            std::ofstream(smt2_path) << z3.smt2 << "(check-sat)\n";
+        auto rules = [](const verify::TraceVerdict& v) {
+            std::vector<std::pair<verify::Rule, std::vector<TaskId>>> r;
+            for (const auto& x : v.violations)
+                r.emplace_back(x.rule, x.tasks);
+            return r;
+        };
+        if (rules(direct) != rules(z3)) {
+            err << "hrcplan: internal error: the core and Z3 judge this trace differently (core: "
+                << (direct.valid() ? "valid" : direct.first()->message)
+                << "; Z3: " << (z3.valid() ? "valid" : z3.first()->message) << "); please report it\n";
+            return failed;
+        }
+        std::map<TaskId, std::size_t> line_of;
+        double makespan = 0;
+        for (const auto& e : trace.entries) {
+            line_of[e.task] = e.line;
+            makespan = std::max(makespan, e.end);
+        }
+        if (json) {
+            nlohmann::json vs = nlohmann::json::array();
+            for (const auto& v : direct.violations) {
+                nlohmann::json tasks = nlohmann::json::array();
+                for (TaskId t : v.tasks)
+                    tasks.push_back(std::string(job.id(t)));
+                nlohmann::json j{{"rule", json_rule(v)}, {"tasks", tasks}, {"message", v.message}};
+                if (v.rule != verify::Rule::final_missing)
+                    j["time"] = v.time;
+                if (line_of.count(v.tasks.front()))
+                    j["line"] = line_of[v.tasks.front()];
+                vs.push_back(j);
+            }
+            out << nlohmann::json{{"valid", direct.valid()},         {"scenario", describe(job, sc)},
+                                  {"tasks", trace.entries.size()},    {"makespan", makespan},
+                                  {"violations", vs},                 {"engines", {"core", "z3"}}}
+                       .dump(2)
+                << "\n";
+            return direct.valid() ? ok : failed;
+        }
+        if (direct.valid()) {
+            out << trace_file << ": valid for " << file << ": " << trace.entries.size() << " tasks, makespan "
+                << format_number(makespan) << ", scenario " << describe(job, sc)
+                << " (the core and Z3 agree)\n";
+            return ok;
+        }
+        std::size_t shown = all ? direct.violations.size() : 1;
+        for (std::size_t i = 0; i < shown; ++i) {
+            const auto& v = direct.violations[i];
+            out << trace_file;
+            if (line_of.count(v.tasks.front()))
+                out << ":" << line_of[v.tasks.front()];
+            out << ": error: [" << json_rule(v) << "] " << v.message << "\n";
+        }
+        if (direct.violations.size() > shown)
+            out << "(" << direct.violations.size() - shown << " more broken rules; --all lists them)\n";
+        out << trace_file << ": invalid for " << file << " in scenario " << describe(job, sc)
+            << " (the core and Z3 agree)\n";
+        return failed;
+    }
+};
+
+} // namespace
+
+std::unique_ptr<Command> add_replay(CLI::App& app) {
+    auto cmd = std::make_unique<Replay>();
+    cmd->app = app.add_subcommand("replay", "Check an alternative schedule (a trace) against the job");
+    cmd->app->add_option("file", cmd->file, "job file")->required();
+    cmd->app->add_option("trace", cmd->trace_file,
+                         "the schedule: JSON lines from `simulate --json`, or lines START END ACTOR TASK")
+        ->required();
+    cmd->scenario.add_to(*cmd->app);
+    cmd->app->add_flag("--json", cmd->json, "write the verdict as JSON");
+    cmd->app->add_flag("--all", cmd->all, "list every broken rule, not only the first");
+    cmd->app->add_option("--smt2", cmd->smt2_path, "write the SMT-LIB text of Z3's query to PATH");
+    return cmd;
+}
+
+} // namespace hrcplan::cli
