@@ -91,17 +91,25 @@ RC_GTEST_PROP(Replay, OnJobsWithSharedTasksOnlyTheAlternativesRuleCanFlagARun, (
             RC_FAIL(v.message);
 }
 
-enum class Mutation { shift_earlier, other_actor, drop_task, drop_final, stretch, poorer_scenario, add_task };
+enum class Mutation { overlap, shift_earlier, other_actor, drop_task, drop_final, stretch, poorer_scenario, add_task };
 
 RC_GTEST_PROP(Replay, BothCheckersJudgeEveryMutationAlike, ()) {
     Case c = feasible_case(*rc::gen::arbitrary<bool>());
     const Job& job = c.g.job;
     RC_PRE(!c.trace.empty());
-    auto m = *rc::gen::element(Mutation::shift_earlier, Mutation::other_actor, Mutation::drop_task,
+    auto m = *rc::gen::element(Mutation::overlap, Mutation::shift_earlier, Mutation::other_actor, Mutation::drop_task,
                                Mutation::drop_final, Mutation::stretch, Mutation::poorer_scenario, Mutation::add_task);
     std::size_t k = *rc::gen::inRange<std::size_t>(0, c.trace.size());
     std::optional<Rule> must; // a rule the mutation cannot fail to break
     switch (m) {
+    case Mutation::overlap: {
+        // start at the same time as another task (its actor and resources may clash)
+        std::size_t j = *rc::gen::inRange<std::size_t>(0, c.trace.size());
+        double d = c.trace[k].end - c.trace[k].start;
+        c.trace[k].start = c.trace[j].start;
+        c.trace[k].end = c.trace[j].start + d;
+        break;
+    }
     case Mutation::shift_earlier: {
         double by = std::min(c.trace[k].start, static_cast<double>(*rc::gen::inRange(1, 4)));
         c.trace[k].start -= by;
