@@ -1,5 +1,6 @@
 #include <hrcplan/verify/checks.hpp>
 #include <hrcplan/verify/relevance.hpp>
+#include <hrcplan/verify/z3_schedule.hpp>
 
 #include <algorithm>
 
@@ -51,20 +52,56 @@ std::vector<TaskId> unreachable_tasks(const Job& job) {
 
 namespace {
 
+// `T2 needs R (absent); T3 needs level 2 (unsat core: ...)`: the inadmissible
+// tasks the core names, then the rules that tie them to the final task.
+std::vector<std::string> core_reasons(const std::vector<std::string>& why) {
+    std::vector<std::string> tasks, rules;
+    for (const auto& w : why)
+        (w.find(" needs ") != std::string::npos ? tasks : rules).push_back(w);
+    std::sort(tasks.begin(), tasks.end());
+    std::sort(rules.begin(), rules.end());
+    if (!rules.empty())
+        tasks.push_back("by the rules " + join(rules, ", ") + " (Z3's unsat core)");
+    return tasks;
+}
+
 void check_scenarios(const Job& job, Diagnostics& d) {
+    const std::size_t size = scenario_space_size(job);
+    std::string final_id(job.id(job.final_task()));
+    // Z3 judges every scenario too when the space is small enough; its core gives the reasons
+    std::vector<ScenarioVerdict> verdicts;
+    if (size <= z3_scenario_limit && job.top_level_count() <= relevance_limit)
+        verdicts = scenario_verdicts(job);
+    std::size_t timeouts = 0;
+    for (const auto& v : verdicts) {
+        if (v.timed_out)
+            ++timeouts;
+        else if (v.z3 != v.fixpoint)
+            d.error("z3-disagrees",
+                    "internal error: in scenario " + describe(job, v.scenario) + " Z3 finds the job " +
+                        (v.z3 ? "feasible" : "infeasible") + " and the fixpoint check " +
+                        (v.fixpoint ? "feasible" : "infeasible") + "; please report it",
+                    job.pos(job.final_task()));
+    }
+    if (timeouts)
+        d.warning("z3-timeout", std::to_string(timeouts) + " scenarios were not decided by Z3 in time; the fixpoint "
+                                                          "check alone judged them",
+                  job.pos());
     // Feasibility is monotone in actors and levels: when the poorest scenario of
     // the space is feasible, every scenario is.
     if (feasible(job, poorest_scenario(job)))
         return;
-    const std::size_t size = scenario_space_size(job);
-    std::string final_id(job.id(job.final_task()));
     auto report = [&](const InfeasibleClass& c) {
+        std::vector<std::string> why = c.why;
+        for (const auto& v : verdicts)
+            if (v.scenario == c.scenario && !v.timed_out && !v.z3 && !v.why.empty())
+                why = core_reasons(v.why);
         std::string msg = "scenario " + describe(job, c.scenario);
         if (c.has_lower)
             msg += " (and any with fewer actors or lower levels)";
         msg += ": final task " + final_id + " cannot be reached";
-        if (!c.why.empty())
-            msg += ": " + join(c.why, "; ");
+        if (!why.empty())
+            msg += ": " + join(why, "; ");
         d.error("infeasible-scenario", msg, job.pos(job.final_task()));
     };
     if (size > enumeration_limit) {
@@ -138,6 +175,32 @@ void check_recovery(const Job& job, Diagnostics& d) {
 }
 
 } // namespace
+
+std::vector<ScenarioVerdict> scenario_verdicts(const Job& job, bool smt2, unsigned timeout_ms) {
+    std::vector<ScenarioVerdict> out;
+    if (scenario_space_size(job) > z3_scenario_limit)
+        return out;
+    for (const Scenario& s : scenario_space(job, z3_scenario_limit)) {
+        ScenarioVerdict v;
+        v.scenario = s;
+        v.fixpoint = feasible(job, s);
+        ScheduleOptions o;
+        o.smt2 = smt2;
+        o.timeout_ms = timeout_ms;
+        ScheduleResult r = z3_schedule(job, s, o);
+        v.z3 = r.feasible;
+        v.timed_out = r.timed_out;
+        v.why = std::move(r.why);
+        v.makespan = r.makespan;
+        for (const auto& t : r.schedule) {
+            v.witness.emplace_back(t.task, t.actor);
+            v.start.push_back(t.start);
+        }
+        v.smt2 = std::move(r.smt2);
+        out.push_back(std::move(v));
+    }
+    return out;
+}
 
 Diagnostics check_job(const Job& job) {
     Diagnostics d;

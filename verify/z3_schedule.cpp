@@ -200,6 +200,8 @@ ScheduleResult z3_schedule(const Job& job, const Scenario& scenario, const Sched
         p.set("timeout", options.timeout_ms);
     if (!options.optimal) {
         z3::solver s(c);
+        if (options.minimize_core)
+            p.set("core.minimize", true);
         s.set(p);
         std::map<std::string, std::string> reason; // tracking literal -> rule
         for (std::size_t i = 0; i < enc.assertions().size(); ++i) {
@@ -220,6 +222,7 @@ ScheduleResult z3_schedule(const Job& job, const Scenario& scenario, const Sched
                 if (std::find(r.why.begin(), r.why.end(), why) == r.why.end())
                     r.why.push_back(why);
             }
+            std::sort(r.why.begin(), r.why.end()); // Z3's order is not stable across versions
             std::stable_partition(r.why.begin(), r.why.end(),
                                   [](const std::string& w) { return w.find(" needs ") != std::string::npos; });
             break;

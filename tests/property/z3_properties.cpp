@@ -3,6 +3,7 @@
 
 #include <hrcplan/verify/checks.hpp>
 #include <hrcplan/verify/relevance.hpp>
+#include <hrcplan/verify/replay.hpp>
 #include <hrcplan/verify/z3_schedule.hpp>
 
 #include <gtest/gtest.h>
@@ -29,6 +30,34 @@ RC_GTEST_PROP(Z3Encoding, FeasibilityAgreesWithTheFixpointInEveryScenario, ()) {
         RC_ASSERT(r.feasible == verify::feasible(g.job, s));
         if (!r.feasible)
             RC_ASSERT(!r.why.empty());
+    }
+}
+
+// What `hrcplan check` runs: every scenario judged by both, and each witness a
+// schedule the direct trace checker accepts in its scenario.
+RC_GTEST_PROP(Z3Encoding, EveryScenarioVerdictAgreesAndEveryWitnessIsAValidSchedule, ()) {
+    GenOptions o;
+    o.max_tasks = 12;
+    GeneratedJob g = *gen_job(o);
+    RC_PRE(scenario_space_size(g.job) <= 16);
+    auto verdicts = verify::scenario_verdicts(g.job);
+    RC_ASSERT(verdicts.size() == scenario_space_size(g.job));
+    for (const auto& v : verdicts) {
+        RC_ASSERT(!v.timed_out);
+        RC_ASSERT(v.z3 == v.fixpoint);
+        if (!v.z3) {
+            RC_ASSERT(!v.why.empty());
+            continue;
+        }
+        std::vector<verify::TraceEntry> trace;
+        for (std::size_t k = 0; k < v.witness.size(); ++k)
+            trace.push_back({v.witness[k].first, v.witness[k].second, v.start[k],
+                             v.start[k] + g.job.duration(v.witness[k].first), k + 1});
+        auto verdict = verify::check_trace(g.job, v.scenario, trace);
+        // a witness may work on two alternatives (Z3 is not asked for minimal plans); nothing else
+        for (const auto& x : verdict.violations)
+            if (x.rule != verify::Rule::alternatives)
+                RC_FAIL(x.message);
     }
 }
 

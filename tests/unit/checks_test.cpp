@@ -83,7 +83,8 @@ TEST(Feasibility, TheIssuesExampleWording) {
     auto d = verify::check_job(job);
     ASSERT_EQ(d.error_count(), 1u);
     EXPECT_EQ(d.items()[0].message, "scenario without R, H at level 2 (and any with fewer actors or lower levels): "
-                                    "final task F cannot be reached: B needs R (absent); C needs level 3");
+                                    "final task F cannot be reached: B needs R (absent); C needs level 3; by the rules F comes after B | C, "
+              "the final task F must be done (Z3's unsat core)");
 }
 
 TEST(Checks, UnreachableTasksWarn) {

@@ -152,3 +152,47 @@ TEST(Cli, FmtOfABrokenFileExitsOneWithDiagnostics) {
 }
 
 } // namespace
+
+namespace {
+
+TEST(Cli, CheckScenariosListsZ3sVerdictAndWitnessBesideTheFixpoint) {
+    auto r = hrcplan_cli({"check", source_path("models/broken/infeasible-scenario.job"), "--scenarios"});
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.out.find("scenario without R, H at level 1: infeasible (Z3 and the fixpoint agree)"),
+              std::string::npos)
+        << r.out;
+    EXPECT_NE(r.out.find("scenario H at level 2: feasible (Z3 and the fixpoint agree); witness, makespan 3: T1 H@0"),
+              std::string::npos)
+        << r.out;
+    // the reason comes from Z3's unsat core: the inadmissible tasks and the rules that tie them to T4
+    EXPECT_NE(r.out.find("T2 needs R (absent); T3 needs level 2; by the rules T4 comes after T2 | T3, the final "
+                         "task T4 must be done (Z3's unsat core)"),
+              std::string::npos)
+        << r.out;
+}
+
+TEST(Cli, CheckSmt2WritesOneQueryPerScenarioThatZ3Answers) {
+    auto dir = std::filesystem::temp_directory_path() / ("hrcplan-smt2-" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir);
+    auto r = hrcplan_cli({"check", source_path("models/broken/infeasible-scenario.job"), "--smt2", dir.string()});
+    EXPECT_EQ(r.code, 1);
+    std::vector<std::string> files;
+    for (const auto& e : std::filesystem::directory_iterator(dir))
+        files.push_back(e.path().filename().string());
+    std::sort(files.begin(), files.end());
+    ASSERT_EQ(files.size(), 4u);
+    EXPECT_EQ(files[3], "infeasible-scenario.scenario4.smt2");
+    if (std::system("command -v z3 >/dev/null 2>&1") != 0)
+        GTEST_SKIP() << "no z3 binary";
+    for (int i = 1; i <= 4; ++i) {
+        auto out = dir / "answer";
+        auto file = dir / ("infeasible-scenario.scenario" + std::to_string(i) + ".smt2");
+        ASSERT_GE(std::system(("z3 " + file.string() + " > " + out.string()).c_str()), 0);
+        std::string answer = slurp(out.string());
+        // scenario 4 (without R, H at level 1) is the infeasible one
+        EXPECT_EQ(answer.substr(0, answer.find('\n')), i == 4 ? "unsat" : "sat") << file;
+    }
+    std::filesystem::remove_all(dir);
+}
+
+} // namespace

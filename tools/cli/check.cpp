@@ -1,6 +1,7 @@
 // hrcplan check FILE...: syntax, job rules and static checks, as diagnostics.
 #include "cli/commands.hpp"
 #include "cli/report.hpp"
+#include "cli/scenario_options.hpp"
 
 #include <hrcplan/parse.hpp>
 #include <hrcplan/verify/checks.hpp>
@@ -8,6 +9,8 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <filesystem>
+#include <fstream>
 #include <ostream>
 
 namespace hrcplan::cli {
@@ -80,6 +83,43 @@ struct Check : Command {
     std::vector<std::string> files;
     bool json = false;
     bool werror = false;
+    bool scenarios = false;
+    std::string smt2_dir;
+
+    // every scenario, as Z3 and the fixpoint judge it, with Z3's witness schedule
+    void write_scenarios(const CheckedFile& f, std::ostream& out, std::ostream& err) const {
+        const Job& job = *f.job;
+        auto verdicts = verify::scenario_verdicts(job, !smt2_dir.empty());
+        if (verdicts.empty()) {
+            out << "  (more than " << verify::z3_scenario_limit << " scenarios: not listed)\n";
+            return;
+        }
+        std::string stem = std::filesystem::path(f.file).stem().string();
+        for (std::size_t i = 0; i < verdicts.size(); ++i) {
+            const auto& v = verdicts[i];
+            out << "  scenario " << describe(job, v.scenario) << ": ";
+            if (v.timed_out)
+                out << "Z3 ran out of time; the fixpoint says " << (v.fixpoint ? "feasible" : "infeasible");
+            else if (v.z3 != v.fixpoint)
+                out << "Z3 and the fixpoint DISAGREE";
+            else if (!v.z3)
+                out << "infeasible (Z3 and the fixpoint agree)";
+            else {
+                out << "feasible (Z3 and the fixpoint agree); witness, makespan " << format_number(v.makespan) << ":";
+                for (std::size_t k = 0; k < v.witness.size(); ++k)
+                    out << (k ? "," : "") << " " << job.id(v.witness[k].first) << " "
+                        << job.actor(v.witness[k].second).name << "@" << format_number(v.start[k]);
+            }
+            out << "\n";
+            if (!smt2_dir.empty()) {
+                auto path = std::filesystem::path(smt2_dir) / (stem + ".scenario" + std::to_string(i + 1) + ".smt2");
+                std::ofstream file(path);
+                file << "; " << f.file << ", scenario " << describe(job, v.scenario) << "\n" << v.smt2;
+                if (!file)
+                    err << "hrcplan: cannot write " << path.string() << "\n";
+            }
+        }
+    }
 
     int run(std::ostream& out, std::ostream& err) override {
         nlohmann::json array = nlohmann::json::array();
@@ -107,6 +147,8 @@ struct Check : Command {
                                      {"message", d.message}});
             } else {
                 out << render(checked.diagnostics, file, checked.text) << summary(checked) << "\n";
+                if ((scenarios || !smt2_dir.empty()) && checked.job)
+                    write_scenarios(checked, out, err);
             }
         }
         if (json)
@@ -123,6 +165,11 @@ std::unique_ptr<Command> add_check(CLI::App& app) {
     cmd->app->add_option("files", cmd->files, "job files")->required();
     cmd->app->add_flag("--json", cmd->json, "write the diagnostics as a JSON array");
     cmd->app->add_flag("--werror", cmd->werror, "treat warnings as errors");
+    cmd->app->add_flag("--scenarios", cmd->scenarios,
+                       "list every scenario with its verdict by Z3 and by the fixpoint, and Z3's witness schedule");
+    cmd->app->add_option("--smt2", cmd->smt2_dir,
+                         "write each scenario's Z3 query to DIR/<job>.scenarioN.smt2 (in --scenarios order)")
+        ->check(CLI::ExistingDirectory);
     return cmd;
 }
 

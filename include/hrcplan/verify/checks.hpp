@@ -39,12 +39,37 @@ struct InfeasibleClass {
 /// depends on them), top-level, in definition order. O(n + e), Boost.Graph BFS.
 [[nodiscard]] std::vector<TaskId> unreachable_tasks(const Job& job);
 
-/// Jobs up to this many tasks also get the relevance warnings (Z3).
+/// Jobs up to this many tasks also get the relevance warnings and the per-scenario
+/// feasibility by Z3.
 inline constexpr std::size_t relevance_limit = 2000;
+
+/// At most this many scenarios are each checked by Z3 as well as by the fixpoint.
+inline constexpr std::size_t z3_scenario_limit = 256;
+
+/// One scenario of the declared space, judged twice: by the fixpoint
+/// (achievable_tasks) and by the Z3 encoding, which gives a witness schedule or,
+/// from a minimised unsat core, the reasons in the job's words.
+struct ScenarioVerdict {
+    Scenario scenario;
+    bool fixpoint = false;           ///< feasible by the fixpoint
+    bool z3 = false;                 ///< feasible by Z3 (ignore when timed_out)
+    bool timed_out = false;
+    std::vector<std::string> why;    ///< Z3's core, when infeasible
+    double makespan = 0;             ///< of the witness
+    std::vector<std::pair<TaskId, ActorId>> witness; ///< by start time
+    std::vector<double> start;       ///< per witness entry
+    std::string smt2;                ///< with smt2
+};
+
+/// Every scenario of the declared space (richest first), when there are at most
+/// z3_scenario_limit; otherwise empty.
+[[nodiscard]] std::vector<ScenarioVerdict> scenario_verdicts(const Job& job, bool smt2 = false,
+                                                             unsigned timeout_ms = 10000);
 
 /// All of the above as diagnostics: unreachable tasks (warning), tasks in no
 /// minimal plan (warning, by Z3, up to relevance_limit tasks), infeasible
-/// scenarios (error), recovery paths not admissible where their task can run
+/// scenarios (error; the reason from Z3's unsat core when the space is small
+/// enough, and an error if Z3 and the fixpoint ever disagree), recovery paths not admissible where their task can run
 /// (error), and a warning when the scenario space is too large to enumerate.
 [[nodiscard]] Diagnostics check_job(const Job& job);
 

@@ -24,6 +24,7 @@ struct ScheduleOptions {
     std::optional<double> upper_bound;   ///< a known makespan, e.g. the online scheduler's
     unsigned timeout_ms = 60000;         ///< per query; 0: none
     bool smt2 = false;                   ///< also return the SMT-LIB text of the query
+    bool minimize_core = true;           ///< when infeasible: a minimal unsat core (fewer, sharper reasons)
 };
 
 struct ScheduleResult {
