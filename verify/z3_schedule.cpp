@@ -199,6 +199,22 @@ ScheduleResult z3_schedule(const Job& job, const Scenario& scenario, const Sched
     if (options.timeout_ms)
         p.set("timeout", options.timeout_ms);
     if (!options.optimal) {
+        // First without tracking literals (they cost on large jobs: tests/bench/z3_bench);
+        // only an unsat answer is asked again, tracked, for its core.
+        z3::solver plain(c);
+        plain.set(p);
+        for (const auto& [e, name] : enc.assertions())
+            plain.add(e);
+        ScheduleResult r;
+        auto first = plain.check();
+        if (first == z3::sat)
+            r = witness(job, enc, plain.get_model());
+        else if (first == z3::unknown)
+            r.timed_out = true;
+        if (options.smt2)
+            r.smt2 = plain.to_smt2();
+        if (first != z3::unsat)
+            return r;
         z3::solver s(c);
         if (options.minimize_core)
             p.set("core.minimize", true);
@@ -210,10 +226,8 @@ ScheduleResult z3_schedule(const Job& job, const Scenario& scenario, const Sched
             reason[label] = name;
             s.add(e, label.c_str());
         }
-        ScheduleResult r;
         switch (s.check()) {
-        case z3::sat:
-            r = witness(job, enc, s.get_model());
+        case z3::sat: // cannot be: the same assertions were unsat
             break;
         case z3::unsat:
             // the rules in the core; the inadmissible tasks first, they are the cause
@@ -229,12 +243,6 @@ ScheduleResult z3_schedule(const Job& job, const Scenario& scenario, const Sched
         case z3::unknown:
             r.timed_out = true;
             break;
-        }
-        if (options.smt2) {
-            z3::solver plain(c);
-            for (const auto& [e, name] : enc.assertions())
-                plain.add(e);
-            r.smt2 = plain.to_smt2();
         }
         return r;
     }

@@ -1,4 +1,5 @@
 // The Z3 encoding against the fixpoint check and against brute force.
+#include "brute_force.hpp"
 #include "generators.hpp"
 
 #include <hrcplan/verify/checks.hpp>
@@ -11,33 +12,21 @@
 
 #include <algorithm>
 #include <limits>
+#include <fstream>
+#include <sstream>
+
+#include <hrcplan/parse.hpp>
 
 namespace {
 
 using namespace hrcplan;
 using namespace hrcplan::testing;
 
-RC_GTEST_PROP(Z3Encoding, FeasibilityAgreesWithTheFixpointInEveryScenario, ()) {
-    GenOptions o;
-    o.max_tasks = 15;
-    GeneratedJob g = *gen_job(o);
-    auto space = scenario_space(g.job, 64);
-    // the richest and the poorest scenario, and two drawn at random
-    std::vector<Scenario> picked{space.front(), space.back(), *rc::gen::elementOf(space), *rc::gen::elementOf(space)};
-    for (const Scenario& s : picked) {
-        verify::ScheduleResult r = verify::z3_schedule(g.job, s);
-        RC_ASSERT(!r.timed_out);
-        RC_ASSERT(r.feasible == verify::feasible(g.job, s));
-        if (!r.feasible)
-            RC_ASSERT(!r.why.empty());
-    }
-}
-
 // What `hrcplan check` runs: every scenario judged by both, and each witness a
 // schedule the direct trace checker accepts in its scenario.
 RC_GTEST_PROP(Z3Encoding, EveryScenarioVerdictAgreesAndEveryWitnessIsAValidSchedule, ()) {
     GenOptions o;
-    o.max_tasks = 12;
+    o.max_tasks = 15;
     GeneratedJob g = *gen_job(o);
     RC_PRE(scenario_space_size(g.job) <= 16);
     auto verdicts = verify::scenario_verdicts(g.job);
@@ -61,127 +50,13 @@ RC_GTEST_PROP(Z3Encoding, EveryScenarioVerdictAgreesAndEveryWitnessIsAValidSched
     }
 }
 
-// The minimum makespan by brute force: every plan, every order of its tasks and
-// every choice of actors, scheduled by the serial schedule generation scheme
-// (each task at the earliest time its precedence, actor and resources allow),
-// whose schedules include an optimal one for the makespan.
-double brute_force_makespan(const Job& job, const Scenario& s) {
-    const std::size_t n = job.top_level_count();
-    double best = std::numeric_limits<double>::infinity();
-    for (std::uint32_t plan = 0; plan < (1u << n); ++plan) {
-        if (!(plan >> job.final_task() & 1u))
-            continue;
-        std::vector<TaskId> tasks;
-        bool ok = true;
-        for (TaskId t = 0; t < n && ok; ++t)
-            if (plan >> t & 1u) {
-                tasks.push_back(t);
-                ok = admissible(job, t, s) &&
-                     evaluate(job.precedence(t), [&](TaskId u) { return bool(plan >> u & 1u); });
-            }
-        if (!ok)
-            continue;
-        std::vector<std::vector<ActorId>> candidates(n);
-        for (TaskId t : tasks)
-            for (ActorId a = 0; a < job.actor_count(); ++a)
-                if (can_take(job, t, a, s))
-                    candidates[t].push_back(a);
-        std::sort(tasks.begin(), tasks.end());
-        do {
-            // every assignment of actors, as a mixed-radix counter
-            std::vector<std::size_t> pick(tasks.size(), 0);
-            for (;;) {
-                std::vector<double> end(n, std::numeric_limits<double>::infinity());
-                struct Interval {
-                    double from, to;
-                    ActorId actor;
-                    TaskId task;
-                };
-                std::vector<Interval> busy;
-                double makespan = 0;
-                bool valid = true;
-                for (std::size_t k = 0; k < tasks.size() && valid; ++k) {
-                    TaskId t = tasks[k];
-                    ActorId a = candidates[t][pick[k]];
-                    // earliest time the precedence holds on what ended: max over &, min over |
-                    std::function<double(FormulaView)> ready = [&](FormulaView f) -> double {
-                        switch (f.kind()) {
-                        case FormulaView::Kind::truth:
-                            return 0;
-                        case FormulaView::Kind::ref:
-                            return (plan >> f.task() & 1u) ? end[f.task()] : std::numeric_limits<double>::infinity();
-                        case FormulaView::Kind::all: {
-                            double m = 0;
-                            for (FormulaView op : f)
-                                m = std::max(m, ready(op));
-                            return m;
-                        }
-                        case FormulaView::Kind::any: {
-                            double m = std::numeric_limits<double>::infinity();
-                            for (FormulaView op : f)
-                                m = std::min(m, ready(op));
-                            return m;
-                        }
-                        }
-                        return 0;
-                    };
-                    double at = ready(job.precedence(t));
-                    if (at == std::numeric_limits<double>::infinity()) {
-                        valid = false;
-                        break;
-                    }
-                    double d = job.duration(t);
-                    auto clashes = [&](double from) {
-                        for (const auto& iv : busy) {
-                            bool overlap = from < iv.to && iv.from < from + d;
-                            if (!overlap)
-                                continue;
-                            if (iv.actor == a)
-                                return true;
-                            for (ResourceId r : job.resources(t)) {
-                                auto ru = job.resources(iv.task);
-                                if (std::find(ru.begin(), ru.end(), r) != ru.end())
-                                    return true;
-                            }
-                        }
-                        return false;
-                    };
-                    // the earliest start is `at` or the end of some busy interval
-                    std::vector<double> starts{at};
-                    for (const auto& iv : busy)
-                        if (iv.to > at)
-                            starts.push_back(iv.to);
-                    std::sort(starts.begin(), starts.end());
-                    double chosen = -1;
-                    for (double from : starts)
-                        if (!clashes(from)) {
-                            chosen = from;
-                            break;
-                        }
-                    end[t] = chosen + d;
-                    busy.push_back({chosen, chosen + d, a, t});
-                    makespan = std::max(makespan, chosen + d);
-                }
-                if (valid)
-                    best = std::min(best, makespan);
-                std::size_t k = 0;
-                while (k < pick.size() && ++pick[k] == candidates[tasks[k]].size())
-                    pick[k++] = 0;
-                if (k == pick.size())
-                    break;
-            }
-        } while (std::next_permutation(tasks.begin(), tasks.end()));
-    }
-    return best;
-}
-
 RC_GTEST_PROP(Z3Encoding, MinimumMakespanEqualsBruteForce, ()) {
     GenOptions o;
-    o.max_tasks = 5;
+    o.max_tasks = 9;
     o.recovery = false;
     o.feasible = true;
     GeneratedJob g = *gen_job(o);
-    RC_PRE(g.job.top_level_count() <= 6u);
+    RC_PRE(g.job.top_level_count() <= 10u);
     Scenario s = *rc::gen::elementOf(scenario_space(g.job, 64));
     verify::ScheduleOptions opt;
     opt.optimal = true;
@@ -237,6 +112,34 @@ RC_GTEST_PROP(Z3Encoding, RelevanceEqualsBruteForceOverMinimalPlans, ()) {
     o.recovery = false;
     GeneratedJob g = *gen_job(o);
     RC_ASSERT(verify::irrelevant_tasks(g.job) == brute_force_irrelevant(g.job));
+}
+
+} // namespace
+
+namespace {
+
+// The acceptance: `hrcplan schedule models/casing-assembly.job --level 2
+// --optimal` prints 21; exhaustive search confirms it, and every other scenario's.
+TEST(Z3Encoding, CasingOptimalMakespansEqualBruteForceInEveryScenario) {
+    std::ifstream in(std::string(HRCPLAN_SOURCE_DIR) + "/models/casing-assembly.job");
+    std::stringstream text;
+    text << in.rdbuf();
+    auto parsed = parse_job(text.str());
+    ASSERT_TRUE(parsed.job);
+    const Job& job = *parsed.job;
+    int checked = 0;
+    for (const Scenario& s : scenario_space(job)) {
+        verify::ScheduleOptions o;
+        o.optimal = true;
+        auto r = verify::z3_schedule(job, s, o);
+        ASSERT_TRUE(r.feasible);
+        EXPECT_TRUE(r.proven_optimal);
+        EXPECT_DOUBLE_EQ(r.makespan, brute_force_makespan(job, s)) << describe(job, s);
+        if (s == full_scenario(job))
+            EXPECT_DOUBLE_EQ(r.makespan, 21); // what the CLI test sees printed
+        ++checked;
+    }
+    EXPECT_EQ(checked, 4);
 }
 
 } // namespace
