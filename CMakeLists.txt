@@ -60,7 +60,8 @@ add_library(hrcplan_verify
   verify/feasibility.cpp
   verify/z3_schedule.cpp
   verify/relevance.cpp
-  verify/replay.cpp)
+  verify/replay.cpp
+  verify/explore.cpp)
 add_library(hrcplan::verify ALIAS hrcplan_verify)
 set_target_properties(hrcplan_verify PROPERTIES EXPORT_NAME verify OUTPUT_NAME hrcplan_verify)
 target_include_directories(hrcplan_verify PUBLIC
@@ -74,7 +75,8 @@ if(HRCPLAN_BUILD_TOOLS)
   find_package(CLI11 CONFIG REQUIRED)
   find_package(nlohmann_json 3 CONFIG REQUIRED)
   add_library(hrcplan_cli STATIC tools/cli/commands.cpp tools/cli/check.cpp tools/cli/fmt.cpp
-    tools/cli/scenario_options.cpp tools/cli/simulate.cpp tools/cli/schedule.cpp tools/cli/replay.cpp)
+    tools/cli/scenario_options.cpp tools/cli/simulate.cpp tools/cli/schedule.cpp tools/cli/replay.cpp
+    tools/cli/verify.cpp)
   target_include_directories(hrcplan_cli PUBLIC ${PROJECT_SOURCE_DIR}/tools)
   target_link_libraries(hrcplan_cli PUBLIC hrcplan_verify CLI11::CLI11 nlohmann_json::nlohmann_json)
   target_compile_options(hrcplan_cli PRIVATE ${HRCPLAN_WARNINGS})

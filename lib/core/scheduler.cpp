@@ -457,8 +457,10 @@ std::uint32_t replace_ref(detail::Graph& g, std::uint32_t old, NodeId t, NodeId 
     return at;
 }
 
-// SEMANTICS.md 5: restore and retry, correct around, or fail.
-void fail(State& s, NodeId x, FailureKind kind) {
+// SEMANTICS.md 5: restore and retry, correct around, or fail. A task whose
+// actor was lost (`lost`) is restored and retried even with no retries left:
+// the task did not fail, its actor left (README: decisions).
+void fail(State& s, NodeId x, FailureKind kind, bool lost = false) {
     const Job& job = s.job();
     release(s, x);
     int& failures = A::failures(s);
@@ -467,8 +469,9 @@ void fail(State& s, NodeId x, FailureKind kind) {
     run.actor = no_actor;
     TaskId o = graph_of(s).nodes[x].origin;
     bool within = failures <= s.options().max_failures;
-    if (within && kind == FailureKind::restorable && run.failures < job.retries(o)) {
-        ++run.failures;
+    if (within && kind == FailureKind::restorable && (lost || run.failures < job.retries(o))) {
+        if (!lost)
+            ++run.failures;
         run.status = Status::pending;
         BlockId b = job.restore_block(o);
         if (b != no_block) {
@@ -772,7 +775,7 @@ Result<State> observe(const State& in, const Event& event) {
                 return InputError{e.actor + " is already absent"};
             A::scenario(s).present[a.value()] = false;
             if (NodeId x = s.busy_with(a.value()); x != no_node)
-                fail(s, x, FailureKind::restorable);
+                fail(s, x, FailureKind::restorable, true);
             return std::nullopt;
         }
         std::optional<InputError> operator()(const ActorJoined& e) {

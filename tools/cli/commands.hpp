@@ -32,5 +32,6 @@ std::unique_ptr<Command> add_fmt(CLI::App& app);
 std::unique_ptr<Command> add_simulate(CLI::App& app);
 std::unique_ptr<Command> add_schedule(CLI::App& app);
 std::unique_ptr<Command> add_replay(CLI::App& app);
+std::unique_ptr<Command> add_verify(CLI::App& app);
 
 } // namespace hrcplan::cli

@@ -1,0 +1,94 @@
+// The explicit-state explorer of the core itself (SEMANTICS.md sections 6 and 9):
+// every run of the online scheduler under an environment that, for each running
+// task, chooses success or a failure of a kind the job handles, within a failure
+// bound K, and may take an optional actor away mid-job. States are the core's
+// immutable values, hashed by an abstraction of them (README: "The state
+// abstraction"); the properties I1-I7 are checked on every transition.
+#pragma once
+
+#include <hrcplan/job.hpp>
+#include <hrcplan/scenario.hpp>
+#include <hrcplan/state.hpp>
+
+#include <cstddef>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace hrcplan::verify {
+
+struct ExploreOptions {
+    int max_failures = 2;            ///< K: failures and actor losses of one run together
+    bool actor_loss = true;          ///< optional actors may be lost while something runs
+    std::size_t max_states = 20'000'000; ///< stop (verdict unknown) beyond this
+};
+
+enum class Property {
+    needed,      ///< I1: a task starts only while needed
+    recovery,    ///< I2: recovery keeps the final task reachable
+    progress,    ///< I3: no deadlock
+    safety,      ///< I4: actors, resources, precedence, availability, levels
+    level_rule,  ///< I5
+    termination, ///< I6: every run ends
+    resilience   ///< I7: every run ends with the final task done
+};
+[[nodiscard]] const char* to_string(Property p) noexcept;
+[[nodiscard]] const char* describe(Property p) noexcept;
+
+/// One environment move: a monitor event (scheduler.hpp's Event).
+struct Counterexample {
+    Property property = Property::resilience;
+    std::string message;       ///< what broke, in the job's words
+    Scenario scenario;
+    std::vector<Event> events; ///< from the start; the core replays them
+};
+
+struct ExploreResult {
+    Scenario scenario;
+    std::size_t states = 0;      ///< distinct abstract states (after each schedule())
+    std::size_t transitions = 0;
+    std::size_t finished = 0;    ///< end states with the final task done
+    std::size_t max_depth = 0;   ///< events on the longest run
+    bool complete = true;        ///< false: max_states reached, verdict unknown
+    double seconds = 0;
+    std::size_t memory_bytes = 0; ///< the visited set and the kept states
+    std::optional<Counterexample> violation; ///< the first found, on a shortest run (BFS)
+};
+
+/// Every run of the core from `s`, breadth first. The environment (SEMANTICS.md 9,
+/// with the decisions the README documents): a running task succeeds; fails
+/// restorably when it has retries (the job handles it); fails non-restorably when
+/// it declares a correct path or sits in an exclusive set of a choice point;
+/// an optional present actor is lost while something runs. Failures and losses
+/// together stay within K.
+[[nodiscard]] ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& options = {});
+
+/// The abstraction of a state that the explorer hashes: the graph's recovery
+/// copies (by name), per node status, actor, failures, restores and corrections,
+/// every choice's alternative, the actors present and their levels.
+[[nodiscard]] std::string state_key(const State& s);
+
+/// A single point of failure (SEMANTICS.md 9): a task whose non-restorable
+/// failure alone, in the nominal timed run of a scenario, blocks the job.
+struct SinglePoint {
+    TaskId task = no_task;
+    Scenario scenario;
+    std::string why; ///< the block, in the job's words
+};
+/// Every task, in definition order, with the first scenario (richest first) in
+/// which it is one.
+[[nodiscard]] std::vector<SinglePoint> single_points_of_failure(const Job& job);
+
+/// A counterexample's events replayed through the core, as a timeline: one line
+/// per event with the tasks the scheduler started after it. Returns the state
+/// reached and whether every event fitted.
+struct Replayed {
+    std::vector<std::string> lines;
+    bool fits = true;
+    std::optional<std::string> blocked; ///< at the end
+    bool finished = false;
+};
+[[nodiscard]] Replayed replay_events(const Job& job, const Scenario& s, const std::vector<Event>& events,
+                                     int max_failures);
+
+} // namespace hrcplan::verify

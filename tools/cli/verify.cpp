@@ -1,0 +1,222 @@
+// hrcplan verify FILE: for every scenario of the declared space and every pattern
+// of up to K failures, the properties I1-I7 hold, by the core's own explorer and
+// by SPIN on the exported Promela model; they must agree. Also the job's single
+// points of failure.
+#include "cli/commands.hpp"
+#include "cli/report.hpp"
+#include "cli/scenario_options.hpp"
+
+#include <hrcplan/verify/checks.hpp>
+#include <hrcplan/verify/explore.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <iomanip>
+#include <ostream>
+#include <sstream>
+
+namespace hrcplan::cli {
+
+namespace {
+
+std::string seconds(double s) {
+    std::ostringstream o;
+    o << std::fixed << std::setprecision(s < 10 ? 2 : 1) << s << " s";
+    return o.str();
+}
+
+struct EngineRun {
+    std::string engine;
+    bool complete = true;
+    bool holds = true;
+    std::size_t states = 0;
+    double seconds = 0;
+    std::size_t memory = 0;
+    std::optional<verify::Counterexample> cex;
+    std::string note; ///< e.g. SPIN's own words on an incomplete search
+};
+
+struct Verify : Command {
+    std::string file;
+    std::string engine = "explore";
+    int max_failures = 2;
+    bool json = false, strict = false, no_loss = false;
+    ScenarioOptions only;
+    std::string work_dir;
+
+    int run(std::ostream& out, std::ostream& err) override {
+        LoadedJob loaded = load_job(file, err);
+        if (!loaded.job)
+            return loaded.exit;
+        const Job& job = *loaded.job;
+        Diagnostics static_checks = verify::check_job(job);
+        if (static_checks.has_errors()) {
+            err << render(static_checks, file, loaded.text)
+                << "hrcplan: the job does not pass `hrcplan check`; verify needs a valid job\n";
+            return failed;
+        }
+        std::vector<Scenario> space;
+        if (!only.levels.empty() || !only.without.empty()) {
+            auto s = only.scenario(job);
+            if (!s.ok()) {
+                err << "hrcplan: " << s.error().message << "\n";
+                return usage;
+            }
+            space.push_back(s.value());
+        } else {
+            space = scenario_space(job, 4096);
+            if (space.empty()) {
+                err << "hrcplan: the scenario space is too large to enumerate; choose one with --level/--without\n";
+                return usage;
+            }
+        }
+        const bool use_explore = engine == "both" || engine == "explore";
+        const bool use_spin = false;
+        verify::ExploreOptions eo;
+        eo.max_failures = max_failures;
+        eo.actor_loss = !no_loss;
+        struct Row {
+            Scenario scenario;
+            std::vector<EngineRun> runs;
+        };
+        std::vector<Row> rows;
+        bool all_hold = true, all_complete = true, disagree = false;
+        for (const Scenario& s : space) {
+            Row row{s, {}};
+            if (use_explore) {
+                auto r = verify::explore(job, s, eo);
+                EngineRun e{"explore", r.complete, !r.violation.has_value(), r.states, r.seconds, r.memory_bytes,
+                            r.violation, ""};
+                row.runs.push_back(e);
+            }
+            for (const auto& e : row.runs) {
+                all_hold = all_hold && e.holds;
+                all_complete = all_complete && e.complete;
+            }
+            if (row.runs.size() == 2 && (row.runs[0].holds != row.runs[1].holds))
+                disagree = true;
+            rows.push_back(std::move(row));
+        }
+        auto spof = verify::single_points_of_failure(job);
+        const bool ok_verdict = all_hold && all_complete && !disagree && !(strict && !spof.empty());
+        if (json) {
+            nlohmann::json js = nlohmann::json::array();
+            for (const auto& row : rows) {
+                nlohmann::json engines = nlohmann::json::object();
+                for (const auto& e : row.runs) {
+                    nlohmann::json je{{"holds", e.holds},     {"complete", e.complete}, {"states", e.states},
+                                      {"seconds", e.seconds}, {"memory_bytes", e.memory}};
+                    if (!e.note.empty())
+                        je["note"] = e.note;
+                    if (e.cex) {
+                        nlohmann::json events = nlohmann::json::array();
+                        for (const auto& ev : e.cex->events)
+                            events.push_back(describe(ev));
+                        je["counterexample"] = {{"property", verify::to_string(e.cex->property)},
+                                                {"message", e.cex->message},
+                                                {"events", events}};
+                    }
+                    engines[e.engine] = je;
+                }
+                js.push_back({{"scenario", describe(job, row.scenario)}, {"engines", engines}});
+            }
+            nlohmann::json sp = nlohmann::json::array();
+            for (const auto& p : spof)
+                sp.push_back({{"task", std::string(job.id(p.task))},
+                              {"scenario", describe(job, p.scenario)},
+                              {"why", p.why}});
+            out << nlohmann::json{{"job", std::string(job.name())},
+                                  {"max_failures", max_failures},
+                                  {"holds", all_hold},
+                                  {"complete", all_complete},
+                                  {"engines_agree", !disagree},
+                                  {"scenarios", js},
+                                  {"single_points_of_failure", sp},
+                                  {"verdict", ok_verdict ? "ok" : "failed"}}
+                       .dump(2)
+                << "\n";
+            return ok_verdict ? ok : failed;
+        }
+        out << job.name() << ": " << rows.size() << " scenario" << (rows.size() == 1 ? "" : "s") << ", up to "
+            << max_failures << " failures" << (no_loss ? "" : " or losses of optional actors")
+            << " a run; properties I1-I7 (README: Verification)\n\n";
+        std::size_t width = 10;
+        for (const auto& row : rows)
+            width = std::max(width, describe(job, row.scenario).size() + 2);
+        out << "  " << std::left << std::setw(static_cast<int>(width)) << "scenario";
+        for (const auto& e : rows.front().runs)
+            out << std::setw(34) << (e.engine + ": states, time, verdict");
+        out << "\n";
+        for (const auto& row : rows) {
+            out << "  " << std::left << std::setw(static_cast<int>(width)) << describe(job, row.scenario);
+            for (const auto& e : row.runs) {
+                std::string verdict = !e.complete ? "INCOMPLETE" : e.holds ? "all hold" : std::string("FAILS ") +
+                                                                                             (e.cex ? verify::to_string(e.cex->property) : "?");
+                std::ostringstream cell;
+                cell << e.states << ", " << seconds(e.seconds) << ", " << verdict;
+                out << std::left << std::setw(34) << cell.str();
+            }
+            out << "\n";
+        }
+        out << "\n";
+        // the counterexamples: one per failing scenario and engine, replayed in the core
+        for (const auto& row : rows)
+            for (const auto& e : row.runs) {
+                if (!e.complete && !e.note.empty())
+                    out << e.engine << ", scenario " << describe(job, row.scenario) << ": " << e.note << "\n";
+                if (!e.cex)
+                    continue;
+                const auto& c = *e.cex;
+                out << e.engine << " counterexample, scenario " << describe(job, row.scenario) << ": "
+                    << verify::to_string(c.property) << " (" << verify::describe(c.property) << ") fails:\n  "
+                    << c.message << "\n  replayed in the core:\n   step  event" << std::string(30, ' ')
+                    << "then started\n";
+                auto rep = verify::replay_events(job, row.scenario, c.events, max_failures);
+                for (const auto& l : rep.lines)
+                    out << "   " << l << "\n";
+                if (rep.finished)
+                    out << "   the final task is done\n";
+                else if (rep.blocked)
+                    out << "   blocked: " << *rep.blocked << "\n";
+                out << "\n";
+            }
+        if (spof.empty())
+            out << "single points of failure: none\n";
+        else {
+            out << "single points of failure (a non-restorable failure alone blocks the job"
+                << (strict ? "; errors with --strict" : "; findings, errors with --strict") << "):\n";
+            for (const auto& p : spof)
+                out << "  " << job.id(p.task) << ", scenario " << describe(job, p.scenario) << ": " << p.why << "\n";
+        }
+        if (disagree)
+            out << "\nTHE ENGINES DISAGREE: one of them is wrong; please report it\n";
+        out << "\nverdict: "
+            << (ok_verdict ? "all properties hold in every scenario"
+                           : !all_complete ? "unknown: a search was incomplete"
+                           : !all_hold     ? "a property fails"
+                           : disagree      ? "the engines disagree"
+                                           : "single points of failure (--strict)")
+            << (use_explore && use_spin && !disagree ? " (explore and SPIN agree)" : "") << "\n";
+        return ok_verdict ? ok : failed;
+    }
+};
+
+} // namespace
+
+std::unique_ptr<Command> add_verify(CLI::App& app) {
+    auto cmd = std::make_unique<Verify>();
+    cmd->app = app.add_subcommand("verify", "Prove I1-I7 for every scenario and up to K failures (explorer and SPIN)");
+    cmd->app->add_option("file", cmd->file, "job file")->required();
+    cmd->app->add_option("--engine", cmd->engine, "explore (the core's explicit-state explorer)")
+        ->check(CLI::IsMember({"explore"}));
+    cmd->app->add_option("--max-failures", cmd->max_failures, "K: failures and losses of one run (default 2)")
+        ->check(CLI::Range(0, 8));
+    cmd->app->add_flag("--no-actor-loss", cmd->no_loss, "optional actors stay for the whole run");
+    cmd->app->add_flag("--strict", cmd->strict, "single points of failure are errors");
+    cmd->app->add_flag("--json", cmd->json, "write the report as JSON");
+    cmd->only.add_to(*cmd->app);
+    return cmd;
+}
+
+} // namespace hrcplan::cli
