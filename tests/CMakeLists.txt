@@ -22,7 +22,8 @@ hrcplan_test(unit_tests unit
   unit/cli_test.cpp
   unit/scheduler_test.cpp
   unit/golden_runs_test.cpp
-  unit/replay_test.cpp)
+  unit/replay_test.cpp
+  unit/verify_test.cpp)
 
 hrcplan_test(property_tests property
   property/job_properties.cpp
@@ -44,3 +45,9 @@ add_test(NAME install.consumer
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${PROJECT_BINARY_DIR}
           -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer-work -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
 set_tests_properties(install.consumer PROPERTIES LABELS install TIMEOUT 600)
+
+# The README's first command's job, as a user runs it: verify the casing model.
+add_test(NAME cli.verify_casing COMMAND hrcplan verify ${PROJECT_SOURCE_DIR}/models/casing-assembly.job)
+add_test(NAME cli.verify_seeded_bug_fails COMMAND hrcplan verify ${PROJECT_SOURCE_DIR}/models/broken-runtime/failure-then-loss.job)
+set_tests_properties(cli.verify_seeded_bug_fails PROPERTIES WILL_FAIL TRUE)
+set_tests_properties(cli.verify_casing cli.verify_seeded_bug_fails PROPERTIES LABELS cli)

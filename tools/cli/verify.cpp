@@ -50,12 +50,9 @@ struct Verify : Command {
         if (!loaded.job)
             return loaded.exit;
         const Job& job = *loaded.job;
+        // the static checks' errors are reported, and the runs show what they mean
         Diagnostics static_checks = verify::check_job(job);
-        if (static_checks.has_errors()) {
-            err << render(static_checks, file, loaded.text)
-                << "hrcplan: the job does not pass `hrcplan check`; verify needs a valid job\n";
-            return failed;
-        }
+        std::size_t static_errors = static_checks.error_count();
         std::vector<Scenario> space;
         if (!only.levels.empty() || !only.without.empty()) {
             auto s = only.scenario(job);
@@ -127,6 +124,7 @@ struct Verify : Command {
                               {"scenario", describe(job, p.scenario)},
                               {"why", p.why}});
             out << nlohmann::json{{"job", std::string(job.name())},
+                                  {"static_errors", static_errors},
                                   {"max_failures", max_failures},
                                   {"holds", all_hold},
                                   {"complete", all_complete},
@@ -140,7 +138,11 @@ struct Verify : Command {
         }
         out << job.name() << ": " << rows.size() << " scenario" << (rows.size() == 1 ? "" : "s") << ", up to "
             << max_failures << " failures" << (no_loss ? "" : " or losses of optional actors")
-            << " a run; properties I1-I7 (README: Verification)\n\n";
+            << " a run; properties I1-I7 (README: Verification)\n";
+        if (static_errors)
+            out << "note: `hrcplan check` reports " << static_errors << " error" << (static_errors == 1 ? "" : "s")
+                << " in this job; the runs below show what they do\n";
+        out << "\n";
         std::size_t width = 10;
         for (const auto& row : rows)
             width = std::max(width, describe(job, row.scenario).size() + 2);
