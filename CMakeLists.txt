@@ -61,7 +61,9 @@ add_library(hrcplan_verify
   verify/z3_schedule.cpp
   verify/relevance.cpp
   verify/replay.cpp
-  verify/explore.cpp)
+  verify/explore.cpp
+  verify/promela.cpp
+  verify/spin.cpp)
 add_library(hrcplan::verify ALIAS hrcplan_verify)
 set_target_properties(hrcplan_verify PROPERTIES EXPORT_NAME verify OUTPUT_NAME hrcplan_verify)
 target_include_directories(hrcplan_verify PUBLIC
@@ -76,7 +78,7 @@ if(HRCPLAN_BUILD_TOOLS)
   find_package(nlohmann_json 3 CONFIG REQUIRED)
   add_library(hrcplan_cli STATIC tools/cli/commands.cpp tools/cli/check.cpp tools/cli/fmt.cpp
     tools/cli/scenario_options.cpp tools/cli/simulate.cpp tools/cli/schedule.cpp tools/cli/replay.cpp
-    tools/cli/verify.cpp)
+    tools/cli/verify.cpp tools/cli/export.cpp)
   target_include_directories(hrcplan_cli PUBLIC ${PROJECT_SOURCE_DIR}/tools)
   target_link_libraries(hrcplan_cli PUBLIC hrcplan_verify CLI11::CLI11 nlohmann_json::nlohmann_json)
   target_compile_options(hrcplan_cli PRIVATE ${HRCPLAN_WARNINGS})

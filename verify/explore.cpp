@@ -40,18 +40,34 @@ const char* describe(Property p) noexcept {
     return "?";
 }
 
+// Canonical, so that two histories reaching the same situation give one key: the
+// core numbers recovery copies and choice points in the order failures happened,
+// and keeps the choice points of formulas a recovery replaced. Nodes in scan order
+// (copies by name before the task they serve), each with its data and the
+// decisions of the choice points in its current formula, in prefix order.
 std::string state_key(const State& s) {
     const detail::Graph& g = s.graph();
     std::string k;
     const std::size_t n = s.node_count();
     k.reserve(n * 8 + 64);
     auto put = [&](std::uint32_t v) { k.append(reinterpret_cast<const char*>(&v), sizeof v); };
+    std::vector<NodeId> order(g.order.begin(), g.order.end());
+    std::stable_sort(order.begin(), order.end(), [&](NodeId a, NodeId b) {
+        NodeId sa = g.nodes[a].serves == no_node ? a : g.nodes[a].serves;
+        NodeId sb = g.nodes[b].serves == no_node ? b : g.nodes[b].serves;
+        if (sa != sb)
+            return g.position[sa] < g.position[sb];
+        bool ca = g.nodes[a].serves != no_node, cb = g.nodes[b].serves != no_node;
+        if (ca != cb)
+            return ca; // copies first
+        return g.nodes[a].name < g.nodes[b].name;
+    });
     put(static_cast<std::uint32_t>(n));
-    for (NodeId x = static_cast<NodeId>(s.job().top_level_count()); x < n; ++x) {
-        k += g.nodes[x].name;
-        k += '\0';
-    }
-    for (NodeId x = 0; x < n; ++x) {
+    for (NodeId x : order) {
+        if (g.nodes[x].serves != no_node) {
+            k += g.nodes[x].name;
+            k += '\0';
+        }
         const TaskRun& r = s.run(x);
         k += static_cast<char>(r.status);
         k += static_cast<char>(r.failures);
@@ -59,11 +75,11 @@ std::string state_key(const State& s) {
         k += static_cast<char>(r.corrections);
         if (r.status == Status::running)
             put(r.actor);
-    }
-    for (std::size_t c = 0; c < g.choices.size(); ++c) {
-        const Decision& d = s.decision(c);
-        k += static_cast<char>(d.alternative + 1);
-        k += static_cast<char>(d.by);
+        const std::uint32_t root = g.nodes[x].formula;
+        const std::uint32_t size = FormulaView(&g.formulas[root]).size();
+        for (std::uint32_t i = 0; i < size; ++i)
+            if (g.formulas[root + i].kind() == FormulaNode::Kind::any)
+                k += static_cast<char>(s.decision(g.choice_at[root + i]).alternative + 1);
     }
     const Scenario& sc = s.scenario();
     for (std::size_t a = 0; a < sc.present.size(); ++a) {

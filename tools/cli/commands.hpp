@@ -33,5 +33,6 @@ std::unique_ptr<Command> add_simulate(CLI::App& app);
 std::unique_ptr<Command> add_schedule(CLI::App& app);
 std::unique_ptr<Command> add_replay(CLI::App& app);
 std::unique_ptr<Command> add_verify(CLI::App& app);
+std::unique_ptr<Command> add_export(CLI::App& app);
 
 } // namespace hrcplan::cli

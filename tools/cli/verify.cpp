@@ -8,6 +8,7 @@
 
 #include <hrcplan/verify/checks.hpp>
 #include <hrcplan/verify/explore.hpp>
+#include <hrcplan/verify/spin.hpp>
 
 #include <nlohmann/json.hpp>
 
@@ -39,7 +40,7 @@ struct EngineRun {
 
 struct Verify : Command {
     std::string file;
-    std::string engine = "explore";
+    std::string engine = "both";
     int max_failures = 2;
     bool json = false, strict = false, no_loss = false;
     ScenarioOptions only;
@@ -69,7 +70,12 @@ struct Verify : Command {
             }
         }
         const bool use_explore = engine == "both" || engine == "explore";
-        const bool use_spin = false;
+        const bool use_spin = engine == "both" || engine == "spin";
+        if (use_spin)
+            if (auto missing = verify::spin_missing()) {
+                err << "hrcplan: " << *missing << "; or choose --engine explore\n";
+                return usage;
+            }
         verify::ExploreOptions eo;
         eo.max_failures = max_failures;
         eo.actor_loss = !no_loss;
@@ -94,6 +100,32 @@ struct Verify : Command {
             if (row.runs.size() == 2 && (row.runs[0].holds != row.runs[1].holds))
                 disagree = true;
             rows.push_back(std::move(row));
+        }
+        // SPIN: one model, the environment choosing the scenario
+        std::optional<verify::SpinResult> spin;
+        std::size_t explored = 0;
+        bool explore_holds = true;
+        for (const auto& row : rows)
+            for (const auto& e : row.runs)
+                if (e.engine == "explore") {
+                    explored += e.states;
+                    explore_holds = explore_holds && e.holds;
+                }
+        bool states_agree = true;
+        if (use_spin) {
+            verify::SpinOptions so;
+            so.max_failures = max_failures;
+            so.actor_loss = !no_loss;
+            so.work_dir = work_dir;
+            spin = verify::spin_verify(job, space, so);
+            all_hold = all_hold && spin->holds;
+            all_complete = all_complete && spin->complete;
+            if (use_explore && spin->complete) {
+                disagree = disagree || spin->holds != explore_holds;
+                // where both hold, SPIN stores the explorer's states plus two (README)
+                states_agree = !(spin->holds && explore_holds) || spin->states == explored + 2;
+                disagree = disagree || !states_agree;
+            }
         }
         auto spof = verify::single_points_of_failure(job);
         const bool ok_verdict = all_hold && all_complete && !disagree && !(strict && !spof.empty());
@@ -123,7 +155,28 @@ struct Verify : Command {
                 sp.push_back({{"task", std::string(job.id(p.task))},
                               {"scenario", describe(job, p.scenario)},
                               {"why", p.why}});
+            nlohmann::json jspin = nullptr;
+            if (spin) {
+                jspin = {{"holds", spin->holds},           {"complete", spin->complete},
+                         {"states", spin->states},         {"matched", spin->matched},
+                         {"transitions", spin->transitions}, {"depth", spin->depth},
+                         {"seconds", spin->seconds},       {"compile_seconds", spin->compile_seconds},
+                         {"memory_bytes", spin->memory_bytes}, {"states_agree", states_agree}};
+                if (!spin->note.empty())
+                    jspin["note"] = spin->note;
+                if (spin->counterexample) {
+                    nlohmann::json events = nlohmann::json::array();
+                    for (const auto& ev : spin->counterexample->events)
+                        events.push_back(describe(ev));
+                    jspin["counterexample"] = {{"property", verify::to_string(spin->counterexample->property)},
+                                               {"scenario", describe(job, spin->counterexample->scenario)},
+                                               {"message", spin->counterexample->message},
+                                               {"search", spin->failed_search},
+                                               {"events", events}};
+                }
+            }
             out << nlohmann::json{{"job", std::string(job.name())},
+                                  {"spin", jspin},
                                   {"static_errors", static_errors},
                                   {"max_failures", max_failures},
                                   {"holds", all_hold},
@@ -161,7 +214,38 @@ struct Verify : Command {
             }
             out << "\n";
         }
+        if (spin) {
+            std::ostringstream line;
+            line << "  spin, every scenario in one model: ";
+            if (!spin->complete && spin->states == 0)
+                line << "not run: " << spin->note;
+            else {
+                line << spin->states << " states";
+                if (use_explore && spin->holds && explore_holds)
+                    line << (states_agree ? " (the explorer's " : " (NOT the explorer's ") << explored << " + 2)";
+                line << ", " << seconds(spin->seconds) << " (compile " << seconds(spin->compile_seconds) << "), "
+                     << (!spin->complete ? "INCOMPLETE" : spin->holds ? "all hold"
+                                                                    : std::string("FAILS ") +
+                                                                          (spin->counterexample ? verify::to_string(spin->counterexample->property) : "?"));
+            }
+            out << line.str() << "\n";
+        }
         out << "\n";
+        if (spin && spin->counterexample) {
+            const auto& c = *spin->counterexample;
+            out << "spin counterexample (" << spin->failed_search << " search), scenario " << describe(job, c.scenario)
+                << ": " << verify::to_string(c.property) << " (" << verify::describe(c.property) << ") fails:\n  "
+                << c.message << "\n  the trail replayed in the core:\n   step  event" << std::string(30, ' ')
+                << "then started\n";
+            auto rep = verify::replay_events(job, c.scenario, c.events, max_failures);
+            for (const auto& l : rep.lines)
+                out << "   " << l << "\n";
+            if (rep.finished)
+                out << "   the final task is done\n";
+            else if (rep.blocked)
+                out << "   blocked: " << *rep.blocked << "\n";
+            out << "\n";
+        }
         // the counterexamples: one per failing scenario and engine, replayed in the core
         for (const auto& row : rows)
             for (const auto& e : row.runs) {
@@ -210,14 +294,15 @@ std::unique_ptr<Command> add_verify(CLI::App& app) {
     auto cmd = std::make_unique<Verify>();
     cmd->app = app.add_subcommand("verify", "Prove I1-I7 for every scenario and up to K failures (explorer and SPIN)");
     cmd->app->add_option("file", cmd->file, "job file")->required();
-    cmd->app->add_option("--engine", cmd->engine, "explore (the core's explicit-state explorer)")
-        ->check(CLI::IsMember({"explore"}));
+    cmd->app->add_option("--engine", cmd->engine, "explore (the core's own explorer), spin, or both (default)")
+        ->check(CLI::IsMember({"explore", "spin", "both"}));
     cmd->app->add_option("--max-failures", cmd->max_failures, "K: failures and losses of one run (default 2)")
         ->check(CLI::Range(0, 8));
     cmd->app->add_flag("--no-actor-loss", cmd->no_loss, "optional actors stay for the whole run");
     cmd->app->add_flag("--strict", cmd->strict, "single points of failure are errors");
     cmd->app->add_flag("--json", cmd->json, "write the report as JSON");
     cmd->only.add_to(*cmd->app);
+    cmd->app->add_option("--work-dir", cmd->work_dir, "keep SPIN's files here (model.pml, pan.c, trails)");
     return cmd;
 }
 

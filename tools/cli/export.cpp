@@ -1,0 +1,86 @@
+// hrcplan export FILE --format promela|dot|smt2: the job for SPIN, Graphviz or Z3.
+#include "cli/commands.hpp"
+#include "cli/report.hpp"
+#include "cli/scenario_options.hpp"
+
+#include <hrcplan/verify/spin.hpp>
+#include <hrcplan/verify/z3_schedule.hpp>
+
+#include <fstream>
+#include <ostream>
+
+namespace hrcplan::cli {
+
+namespace {
+
+struct Export : Command {
+    std::string file, format = "promela", output;
+    int max_failures = 2;
+    bool no_loss = false;
+    ScenarioOptions scenario;
+
+    int run(std::ostream& out, std::ostream& err) override {
+        LoadedJob loaded = load_job(file, err);
+        if (!loaded.job)
+            return loaded.exit;
+        const Job& job = *loaded.job;
+        std::string text;
+        bool one = !scenario.levels.empty() || !scenario.without.empty();
+        std::optional<Scenario> sc;
+        if (one || format == "smt2") {
+            auto s = scenario.scenario(job);
+            if (!s.ok()) {
+                err << "hrcplan: " << s.error().message << "\n";
+                return usage;
+            }
+            sc = s.value();
+        }
+        if (format == "promela") {
+            if (auto why = verify::promela_unsupported(job, max_failures)) {
+                err << "hrcplan: cannot export " << file << " to Promela: " << *why << "\n";
+                return failed;
+            }
+            verify::PromelaOptions o;
+            o.max_failures = max_failures;
+            o.actor_loss = !no_loss;
+            if (one)
+                o.scenario = sc;
+            text = verify::export_promela(job, o);
+        } else if (format == "dot") {
+            text = verify::export_dot(job);
+        } else {
+            verify::ScheduleOptions o;
+            o.smt2 = true;
+            text = verify::z3_schedule(job, *sc, o).smt2;
+        }
+        if (output.empty()) {
+            out << text;
+            return ok;
+        }
+        std::ofstream f(output);
+        f << text;
+        if (!f) {
+            err << "hrcplan: cannot write " << output << "\n";
+            return usage;
+        }
+        return ok;
+    }
+};
+
+} // namespace
+
+std::unique_ptr<Command> add_export(CLI::App& app) {
+    auto cmd = std::make_unique<Export>();
+    cmd->app = app.add_subcommand("export", "The job as a Promela model (SPIN), a Graphviz graph or an SMT-LIB query");
+    cmd->app->add_option("file", cmd->file, "job file")->required();
+    cmd->app->add_option("--format", cmd->format, "promela (default), dot or smt2")
+        ->check(CLI::IsMember({"promela", "dot", "smt2"}));
+    cmd->app->add_option("-o,--output", cmd->output, "write to PATH instead of standard output");
+    cmd->app->add_option("--max-failures", cmd->max_failures, "promela: K, failures and losses of one run")
+        ->check(CLI::Range(0, 8));
+    cmd->app->add_flag("--no-actor-loss", cmd->no_loss, "promela: optional actors stay");
+    cmd->scenario.add_to(*cmd->app);
+    return cmd;
+}
+
+} // namespace hrcplan::cli
