@@ -9,7 +9,7 @@ function(hrcplan_test name label)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
   target_link_libraries(${name} PRIVATE hrcplan_cli hrcplan::verify GTest::gtest GTest::gtest_main rapidcheck)
   target_compile_definitions(${name} PRIVATE ${HRCPLAN_TEST_DEFS})
-  gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name} PROPERTIES LABELS ${label} ${HRCPLAN_TEST_PROPERTIES} DISCOVERY_TIMEOUT 60)
 endfunction()
 
 hrcplan_test(unit_tests unit
@@ -29,8 +29,7 @@ hrcplan_test(property_tests property
   property/job_properties.cpp
   property/scheduler_properties.cpp
   property/z3_properties.cpp
-  property/replay_properties.cpp
-  property/engine_agreement.cpp)
+  property/replay_properties.cpp)
 
 # The hrcplan binary itself, as a user runs it: exit codes.
 add_test(NAME cli.check_models COMMAND hrcplan check
@@ -52,3 +51,13 @@ add_test(NAME cli.verify_casing COMMAND hrcplan verify ${PROJECT_SOURCE_DIR}/mod
 add_test(NAME cli.verify_seeded_bug_fails COMMAND hrcplan verify ${PROJECT_SOURCE_DIR}/models/broken-runtime/failure-then-loss.job)
 set_tests_properties(cli.verify_seeded_bug_fails PROPERTIES WILL_FAIL TRUE)
 set_tests_properties(cli.verify_casing cli.verify_seeded_bug_fails PROPERTIES LABELS cli)
+
+# SPIN against the explorer: slower (each case builds pan.c), so few cases, and
+# not under the sanitizers (label model).
+set(HRCPLAN_TEST_PROPERTIES ENVIRONMENT "RC_PARAMS=max_success=60" TIMEOUT 900)
+hrcplan_test(model_tests model
+  unit/spin_test.cpp
+  property/engine_agreement_properties.cpp)
+unset(HRCPLAN_TEST_PROPERTIES)
+add_test(NAME model.verify_gearbox COMMAND hrcplan verify ${PROJECT_SOURCE_DIR}/models/gearbox-assembly.job)
+set_tests_properties(model.verify_gearbox PROPERTIES LABELS model TIMEOUT 900)

@@ -91,11 +91,11 @@ Property property_of(const std::string& violation, const std::string& search) {
         return Property::resilience;
     if (violation.find("fin||") != std::string::npos)
         return Property::progress;
-    if (violation.find("assert(fin)") != std::string::npos || violation.find("(fin)") != std::string::npos)
+    if (violation.find("violated fin") != std::string::npos)
         return Property::resilience;
     if (violation.find("need[") != std::string::npos)
         return Property::needed;
-    if (violation.find("(ok)") != std::string::npos)
+    if (violation.find("violated ok") != std::string::npos)
         return Property::level_rule;
     return Property::safety;
 }
@@ -159,7 +159,7 @@ SpinResult spin_verify(const Job& job, const std::vector<Scenario>& scenarios, c
     Ran a = run(dir.string(), "spin -a model.pml");
     if (a.code != 0)
         return fail("spin -a failed", a);
-    const std::string mem = std::string(options.optimize ? " -O2" : " -O0") + " -DMEMLIM=" + std::to_string(options.memory_mb);
+    const std::string mem = std::string(options.optimize ? " -O1" : " -O0") + " -DMEMLIM=" + std::to_string(options.memory_mb);
     Ran cs = run(dir.string(), "cc -w -DNOCLAIM -DSAFETY -DCOLLAPSE" + mem + " -o pan_safety pan.c");
     if (cs.code != 0)
         return fail("compiling pan.c failed", cs);

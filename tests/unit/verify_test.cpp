@@ -40,7 +40,7 @@ std::vector<std::string> jobs_in(const std::string& dir) {
 TEST(Verify, EveryGoodModelVerifiesClean) {
     for (const auto& dir : {"models", "models/impossible"})
         for (const auto& file : jobs_in(dir)) {
-            auto r = cli_run({"verify", file});
+            auto r = cli_run({"verify", file, "--engine", "explore"});
             EXPECT_EQ(r.code, 0) << file << "\n" << r.out << r.err;
             EXPECT_NE(r.out.find("verdict: all properties hold in every scenario"), std::string::npos) << file;
         }
@@ -50,7 +50,7 @@ TEST(Verify, EverySeededBugFailsWithACounterexampleTheCoreReplays) {
     auto files = jobs_in("models/broken-runtime");
     ASSERT_GE(files.size(), 4u);
     for (const auto& file : files) {
-        auto r = cli_run({"verify", file});
+        auto r = cli_run({"verify", file, "--engine", "explore"});
         EXPECT_EQ(r.code, 1) << file << "\n" << r.out;
         EXPECT_NE(r.out.find("explore counterexample"), std::string::npos) << file;
         EXPECT_NE(r.out.find("replayed in the core:"), std::string::npos) << file;
@@ -75,7 +75,7 @@ TEST(Verify, EverySeededBugFailsWithACounterexampleTheCoreReplays) {
 TEST(Verify, TheStaticallyInvisibleBugPassesCheckButNotVerify) {
     std::string file = source_path("models/broken-runtime/failure-then-loss.job");
     EXPECT_EQ(cli_run({"check", "--werror", file}).code, 0);
-    auto r = cli_run({"verify", file});
+    auto r = cli_run({"verify", file, "--engine", "explore"});
     EXPECT_EQ(r.code, 1);
     EXPECT_NE(r.out.find("failed(T2, non_restorable)"), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("actor_lost(R)"), std::string::npos) << r.out;
@@ -102,8 +102,8 @@ TEST(Verify, BoundsAndOptionsChangeWhatIsExplored) {
     EXPECT_GT(nominal.finished, 0u);
     EXPECT_LT(nominal.states, r.states);
     // the CLI takes the same bounds
-    EXPECT_EQ(cli_run({"verify", source_path("models/broken-runtime/failure-then-loss.job"), "--max-failures", "1"}).code, 0);
-    EXPECT_EQ(cli_run({"verify", source_path("models/broken-runtime/failure-then-loss.job"), "--no-actor-loss"}).code, 0);
+    EXPECT_EQ(cli_run({"verify", source_path("models/broken-runtime/failure-then-loss.job"), "--max-failures", "1", "--engine", "explore"}).code, 0);
+    EXPECT_EQ(cli_run({"verify", source_path("models/broken-runtime/failure-then-loss.job"), "--no-actor-loss", "--engine", "explore"}).code, 0);
 }
 
 TEST(Verify, StateCountsAreDeterministicAndDistinctStatesAreKeyedApart) {
@@ -122,7 +122,7 @@ TEST(Verify, StateCountsAreDeterministicAndDistinctStatesAreKeyedApart) {
 
 TEST(Verify, JsonStrictAndSinglePointsOfFailure) {
     std::string file = source_path("models/casing-assembly.job");
-    auto r = cli_run({"verify", file, "--json"});
+    auto r = cli_run({"verify", file, "--json", "--engine", "explore"});
     ASSERT_EQ(r.code, 0) << r.err;
     auto j = nlohmann::json::parse(r.out);
     EXPECT_EQ(j["verdict"], "ok");
@@ -134,9 +134,9 @@ TEST(Verify, JsonStrictAndSinglePointsOfFailure) {
     for (const auto& p : j["single_points_of_failure"])
         t1 = t1 || p["task"] == "T1";
     EXPECT_TRUE(t1);
-    EXPECT_EQ(cli_run({"verify", file, "--strict"}).code, 1);
+    EXPECT_EQ(cli_run({"verify", file, "--strict", "--engine", "explore"}).code, 1);
     // one scenario only
-    auto one = nlohmann::json::parse(cli_run({"verify", file, "--level", "1", "--without", "R", "--json"}).out);
+    auto one = nlohmann::json::parse(cli_run({"verify", file, "--level", "1", "--without", "R", "--json", "--engine", "explore"}).out);
     EXPECT_EQ(one["scenarios"].size(), 1u);
     EXPECT_EQ(one["scenarios"][0]["scenario"], "without R, H at level 1");
 }

@@ -1,0 +1,102 @@
+// SPIN on the bundled models: the good ones verify clean with SPIN agreeing with
+// the explorer (verdict and states); every seeded bug is found by SPIN too, and
+// its trail, replayed in the core, ends blocked: the property it broke in SPIN.
+#include "test_util.hpp"
+
+#include "cli/commands.hpp"
+
+#include <hrcplan/verify/explore.hpp>
+#include <hrcplan/verify/spin.hpp>
+
+#include <filesystem>
+
+using namespace hrcplan;
+using namespace hrcplan::testing;
+
+namespace {
+
+std::vector<std::string> jobs_in(const std::string& dir) {
+    std::vector<std::string> out;
+    for (const auto& e : std::filesystem::directory_iterator(source_path(dir)))
+        if (e.path().extension() == ".job")
+            out.push_back(e.path().string());
+    std::sort(out.begin(), out.end());
+    return out;
+}
+
+TEST(Spin, IsInstalled) { EXPECT_FALSE(verify::spin_missing().has_value()) << *verify::spin_missing(); }
+
+// gearbox-assembly is verified by the ctest model.verify_gearbox (it takes minutes)
+TEST(Spin, GoodModelsVerifyCleanAndBothEnginesAgree) {
+    for (const auto& dir : {"models", "models/impossible"})
+        for (const auto& file : jobs_in(dir)) {
+            if (file.find("gearbox") != std::string::npos)
+                continue;
+            Job job = parse_ok(slurp(file));
+            std::size_t states = 0;
+            for (const auto& s : scenario_space(job)) {
+                auto r = verify::explore(job, s);
+                EXPECT_FALSE(r.violation) << file;
+                states += r.states;
+            }
+            auto spin = verify::spin_verify(job, {});
+            EXPECT_TRUE(spin.complete) << file << ": " << spin.note;
+            EXPECT_TRUE(spin.holds) << file << (spin.counterexample ? ": " + spin.counterexample->message : "");
+            EXPECT_EQ(spin.states, states + 2) << file; // the same abstraction (README)
+        }
+}
+
+TEST(Spin, EverySeededBugIsFoundAndItsTrailBreaksTheSamePropertyInTheCore) {
+    for (const auto& file : jobs_in("models/broken-runtime")) {
+        Job job = parse_ok(slurp(file));
+        auto spin = verify::spin_verify(job, {});
+        ASSERT_TRUE(spin.complete) << file << ": " << spin.note;
+        EXPECT_FALSE(spin.holds) << file;
+        ASSERT_TRUE(spin.counterexample) << file;
+        const auto& c = *spin.counterexample;
+        // the trail's events fit the core, and the run ends blocked (I7) or loses
+        // the final task after a covered failure (I2), as SPIN said
+        auto rep = verify::replay_events(job, c.scenario, c.events, 2);
+        EXPECT_TRUE(rep.fits) << file;
+        if (c.property == verify::Property::resilience || c.property == verify::Property::progress) {
+            EXPECT_FALSE(rep.finished) << file;
+            EXPECT_TRUE(rep.blocked.has_value()) << file;
+        } else {
+            EXPECT_EQ(c.property, verify::Property::recovery) << file << ": " << c.message;
+        }
+        // and the explorer, in that scenario, breaks a property too
+        EXPECT_TRUE(verify::explore(job, c.scenario).violation) << file;
+    }
+}
+
+TEST(Spin, VerifyBothEnginesOnTheReadmeModel) {
+    std::ostringstream out, err;
+    int code = cli::run({"verify", source_path("models/casing-assembly.job")}, out, err);
+    EXPECT_EQ(code, 0) << out.str() << err.str();
+    EXPECT_NE(out.str().find("spin, every scenario in one model: 640 states (the explorer's 638 + 2)"),
+              std::string::npos)
+        << out.str();
+    EXPECT_NE(out.str().find("(explore and SPIN agree)"), std::string::npos);
+    std::ostringstream out2, err2;
+    EXPECT_EQ(cli::run({"verify", source_path("models/broken-runtime/failure-then-loss.job"), "--engine", "spin"},
+                       out2, err2),
+              1);
+    EXPECT_NE(out2.str().find("spin counterexample"), std::string::npos) << out2.str();
+    EXPECT_NE(out2.str().find("the trail replayed in the core:"), std::string::npos);
+}
+
+TEST(Spin, ExportsArePlainText) {
+    std::ostringstream out, err;
+    ASSERT_EQ(cli::run({"export", source_path("models/casing-assembly.job"), "--format", "dot"}, out, err), 0);
+    EXPECT_EQ(out.str().rfind("digraph \"casing-assembly\" {", 0), 0u);
+    EXPECT_NE(out.str().find("shape=diamond"), std::string::npos); // choice points
+    std::ostringstream p, perr;
+    ASSERT_EQ(cli::run({"export", source_path("models/casing-assembly.job")}, p, perr), 0);
+    EXPECT_NE(p.str().find("ltl resilience"), std::string::npos);
+    EXPECT_NE(p.str().find("assert(need[pick])"), std::string::npos); // I1
+    std::ostringstream q, qerr;
+    ASSERT_EQ(cli::run({"export", source_path("models/casing-assembly.job"), "--format", "smt2"}, q, qerr), 0);
+    EXPECT_NE(q.str().find("declare-fun"), std::string::npos);
+}
+
+} // namespace
