@@ -159,7 +159,10 @@ SpinResult spin_verify(const Job& job, const std::vector<Scenario>& scenarios, c
     Ran a = run(dir.string(), "spin -a model.pml");
     if (a.code != 0)
         return fail("spin -a failed", a);
-    const std::string mem = std::string(options.optimize ? " -O1" : " -O0") + " -DMEMLIM=" + std::to_string(options.memory_mb);
+    // -O1 builds in half the time of -O2, which pays on small models; on large ones
+    // -O2 searches five times faster (gearbox: 57 s against 11 s, tests/bench/verify_bench)
+    const char* level = !options.optimize ? " -O0" : job.top_level_count() <= 20 ? " -O1" : " -O2";
+    const std::string mem = std::string(level) + " -DMEMLIM=" + std::to_string(options.memory_mb);
     Ran cs = run(dir.string(), "cc -w -DNOCLAIM -DSAFETY -DCOLLAPSE" + mem + " -o pan_safety pan.c");
     if (cs.code != 0)
         return fail("compiling pan.c failed", cs);
@@ -170,7 +173,8 @@ SpinResult spin_verify(const Job& job, const std::vector<Scenario>& scenarios, c
             return fail("compiling pan.c for liveness failed", cl);
     }
     result.compile_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-    const std::string depth = " -m" + std::to_string(options.max_depth);
+    // -w22: a 32 MB hash table (the default 128 MB costs more to clear than small models take to search)
+    const std::string depth = " -w22 -m" + std::to_string(options.max_depth);
     auto t1 = Clock::now();
     std::vector<std::pair<std::string, std::string>> searches{{"safety", "./pan_safety" + depth}};
     if (options.liveness)

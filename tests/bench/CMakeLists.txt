@@ -7,3 +7,6 @@ target_link_libraries(scheduler_bench PRIVATE hrcplan::core benchmark::benchmark
 add_executable(z3_bench z3_bench.cpp)
 target_link_libraries(z3_bench PRIVATE hrcplan::verify benchmark::benchmark)
 target_compile_definitions(z3_bench PRIVATE HRCPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_executable(verify_bench verify_bench.cpp)
+target_link_libraries(verify_bench PRIVATE hrcplan::verify benchmark::benchmark)
+target_compile_definitions(verify_bench PRIVATE HRCPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

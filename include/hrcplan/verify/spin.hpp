@@ -41,7 +41,7 @@ struct SpinOptions {
     unsigned max_depth = 100000;   ///< pan -m
     unsigned memory_mb = 4096;     ///< -DMEMLIM
     bool liveness = true;          ///< also the acceptance-cycle search for I6/I7 (-a -f)
-    bool optimize = true;          ///< cc -O1 (measured: builds in half the time of -O2 and searches the models as fast); else -O0
+    bool optimize = true;          ///< cc -O1 up to 20 tasks, -O2 beyond (measured in verify_bench); else -O0
 };
 
 struct SpinResult {
