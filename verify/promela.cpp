@@ -773,10 +773,13 @@ inline step() {
 }
 
 )PML";
-    o << "active proctype cell() {\n  d_step {\n    skip;\n";
+    // the tables, in d_steps of bounded size (SPIN bounds a d_step) inside one atomic,
+    // whose inner states are not stored
+    std::ostringstream tables;
+
     for (std::size_t i = 0; i < F; ++i) {
         const FNode& f = m.f[i];
-        o << "    fk[" << i << "] = " << f.kind << "; fref[" << i << "] = " << f.ref << "; fend[" << i
+        tables << "    fk[" << i << "] = " << f.kind << "; fref[" << i << "] = " << f.ref << "; fend[" << i
           << "] = " << f.end << "; fch[" << i << "] = " << f.choice << "; fmode[" << i << "] = " << f.mode
           << "; fcond[" << i << "] = " << f.cond << ";\n";
     }
@@ -786,7 +789,7 @@ inline step() {
         std::uint32_t res = 0;
         for (ResourceId r : job.resources(p.origin))
             res |= 1u << r;
-        o << "    froot[" << x << "] = " << p.root << "; condk[" << x << "] = " << p.cond_kind << "; serves[" << x
+        tables << "    froot[" << x << "] = " << p.root << "; condk[" << x << "] = " << p.cond_kind << "; serves[" << x
           << "] = " << p.serves << "; copyk[" << x << "] = " << p.k << "; who_kind[" << x << "] = "
           << (w.kind == Who::Kind::actor ? 0 : w.kind == Who::Kind::any_human ? 1 : 2) << "; who_actor[" << x
           << "] = " << w.actor << "; tlevel[" << x << "] = " << (job.is_human_task(p.origin) ? job.level(p.origin) : 0)
@@ -797,18 +800,29 @@ inline step() {
           << "; scan[" << x << "] = " << m.scan[x] << ";\n";
     }
     for (std::size_t c = 0; c < m.choices.size(); ++c)
-        o << "    chowner[" << c << "] = " << m.choices[c].owner << "; chat[" << c << "] = " << m.choices[c].at
+        tables << "    chowner[" << c << "] = " << m.choices[c].owner << "; chat[" << c << "] = " << m.choices[c].at
           << "; chcorr[" << c << "] = " << (m.choices[c].corr_of < 0 ? 255 : m.choices[c].corr_of) << ";\n";
     if (m.choices.empty())
-        o << "    chowner[0] = 0; chat[0] = 0; chcorr[0] = 255;\n";
+        tables << "    chowner[0] = 0; chat[0] = 0; chcorr[0] = 255;\n";
     for (ActorId a = 0; a < A; ++a)
-        o << "    a_human[" << a << "] = " << (job.actor(a).kind == ActorKind::human) << "; a_optional[" << a
+        tables << "    a_human[" << a << "] = " << (job.actor(a).kind == ActorKind::human) << "; a_optional[" << a
           << "] = " << job.actor(a).optional << ";\n";
     for (std::size_t i = 0; i < space.size(); ++i)
         for (ActorId a = 0; a < A; ++a)
-            o << "    sc_present[" << i * A + a << "] = " << space[i].present[a] << "; sc_level[" << i * A + a
+            tables << "    sc_present[" << i * A + a << "] = " << space[i].present[a] << "; sc_level[" << i * A + a
               << "] = " << space[i].level[a] << ";\n";
-    o << "    skip\n  };\n";
+    o << "active proctype cell() {\n  atomic {\n  d_step {\n    skip;\n";
+    {
+        std::istringstream lines(tables.str());
+        std::string line;
+        int count = 0;
+        while (std::getline(lines, line)) {
+            o << line << "\n";
+            if (++count % 150 == 0)
+                o << "    skip\n  };\n  d_step {\n    skip;\n";
+        }
+    }
+    o << "    skip\n  }\n  };\n";
     o << R"PML(  /* the environment: the scenario first, then one move per step */
   /* when the run has ended no move is enabled, and the process rests at a valid end state */
 end:
