@@ -23,7 +23,8 @@ hrcplan_test(unit_tests unit
   unit/scheduler_test.cpp
   unit/golden_runs_test.cpp
   unit/replay_test.cpp
-  unit/verify_test.cpp)
+  unit/verify_test.cpp
+  unit/run_test.cpp)
 
 hrcplan_test(property_tests property
   property/job_properties.cpp

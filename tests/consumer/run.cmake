@@ -23,3 +23,21 @@ endif()
 if(NOT out MATCHES "errors: 0")
   message(FATAL_ERROR "unexpected consumer output")
 endif()
+
+# The embedding example under tools/examples: built against the same prefix and
+# run on the casing model (it must finish, after a recovery, with no rejection).
+execute_process(COMMAND ${CMAKE_COMMAND} -S ${SOURCE_DIR}/tools/examples/cell-loop -B ${WORK_DIR}/example
+                        -DCMAKE_PREFIX_PATH=${WORK_DIR}/prefix RESULT_VARIABLE rc)
+if(rc)
+  message(FATAL_ERROR "configuring the example failed: ${rc}")
+endif()
+execute_process(COMMAND ${CMAKE_COMMAND} --build ${WORK_DIR}/example RESULT_VARIABLE rc)
+if(rc)
+  message(FATAL_ERROR "building the example failed: ${rc}")
+endif()
+execute_process(COMMAND ${WORK_DIR}/example/cell-loop ${SOURCE_DIR}/models/casing-assembly.job
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out)
+message("${out}")
+if(rc OR NOT out MATCHES "failed\\(T4, restorable\\)" OR NOT out MATCHES "finished at" OR NOT out MATCHES "duplicate report rejected: yes")
+  message(FATAL_ERROR "the embedding example did not run as expected: ${rc}")
+endif()

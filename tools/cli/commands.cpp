@@ -35,6 +35,7 @@ int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
     commands.push_back(add_replay(app));
     commands.push_back(add_verify(app));
     commands.push_back(add_export(app));
+    commands.push_back(add_run(app));
     try {
         std::vector<std::string> reversed(args.rbegin(), args.rend());
         app.parse(reversed);

@@ -34,5 +34,6 @@ std::unique_ptr<Command> add_schedule(CLI::App& app);
 std::unique_ptr<Command> add_replay(CLI::App& app);
 std::unique_ptr<Command> add_verify(CLI::App& app);
 std::unique_ptr<Command> add_export(CLI::App& app);
+std::unique_ptr<Command> add_run(CLI::App& app);
 
 } // namespace hrcplan::cli

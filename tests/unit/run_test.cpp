@@ -1,0 +1,228 @@
+// hrcplan run as a process: the line protocol, bad input, and the journal under
+// SIGKILL at random points: every accepted event survives, and the resumed run
+// ends where an uninterrupted one does.
+#include "test_util.hpp"
+
+#include <hrcplan/scheduler.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <csignal>
+#include <filesystem>
+#include <random>
+#include <sys/wait.h>
+#include <thread>
+#include <unistd.h>
+
+using namespace hrcplan;
+using namespace hrcplan::testing;
+
+namespace {
+
+// A child process with pipes to its stdin and from its stdout.
+struct Child {
+    pid_t pid = -1;
+    int in = -1, out = -1;
+    std::string buffer;
+
+    explicit Child(const std::vector<std::string>& args) {
+        int to[2], from[2];
+        EXPECT_EQ(pipe(to), 0);
+        EXPECT_EQ(pipe(from), 0);
+        pid = fork();
+        if (pid == 0) {
+            dup2(to[0], 0);
+            dup2(from[1], 1);
+            close(to[1]);
+            close(from[0]);
+            std::vector<char*> argv;
+            for (const auto& a : args)
+                argv.push_back(const_cast<char*>(a.c_str()));
+            argv.push_back(nullptr);
+            execv(argv[0], argv.data());
+            _exit(127);
+        }
+        close(to[0]);
+        close(from[1]);
+        in = to[1];
+        out = from[0];
+    }
+    void send(const std::string& line) {
+        std::string l = line + "\n";
+        ASSERT_EQ(write(in, l.data(), l.size()), static_cast<ssize_t>(l.size()));
+    }
+    void close_input() {
+        if (in >= 0)
+            close(in);
+        in = -1;
+    }
+    // every line until EOF
+    std::vector<std::string> lines() {
+        char buf[4096];
+        ssize_t n;
+        while ((n = read(out, buf, sizeof buf)) > 0)
+            buffer.append(buf, static_cast<std::size_t>(n));
+        std::vector<std::string> out_lines;
+        std::istringstream s(buffer);
+        std::string l;
+        while (std::getline(s, l))
+            out_lines.push_back(l);
+        return out_lines;
+    }
+    int wait_exit() {
+        int status = 0;
+        waitpid(pid, &status, 0);
+        return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
+    }
+    void kill9() { ::kill(pid, SIGKILL); }
+    ~Child() {
+        close_input();
+        if (out >= 0)
+            close(out);
+    }
+};
+
+std::string binary() { return HRCPLAN_BINARY; }
+
+// A complete run of the casing job driven through the core: the first running
+// task (by node) reports each time; T4's first attempt fails restorably.
+std::vector<std::string> casing_events() {
+    Job job = parse_ok(slurp(source_path("models/casing-assembly.job")));
+    State s = schedule(start(job, full_scenario(job)).value()).state;
+    std::vector<std::string> events;
+    bool failed_once = false;
+    while (!finished(s)) {
+        NodeId x = no_node;
+        for (NodeId y = 0; y < s.node_count() && x == no_node; ++y)
+            if (s.status(y) == Status::running)
+                x = y;
+        if (x == no_node)
+            break;
+        std::string name(node_name(s, x));
+        Event e = Succeeded{name};
+        nlohmann::json j{{"event", "succeeded"}, {"task", name}};
+        if (name == "T4" && !failed_once) {
+            failed_once = true;
+            e = Failed{name, FailureKind::restorable};
+            j = {{"event", "failed"}, {"task", name}, {"kind", "restorable"}};
+        }
+        s = schedule(observe(s, e).value()).state;
+        events.push_back(j.dump());
+    }
+    return events;
+}
+
+std::vector<std::string> journal_events(const std::string& path) {
+    std::vector<std::string> out;
+    std::istringstream s(slurp(path));
+    std::string l;
+    bool header = true;
+    while (std::getline(s, l)) {
+        if (header) {
+            header = false;
+            continue;
+        }
+        out.push_back(nlohmann::json::parse(l).dump());
+    }
+    return out;
+}
+
+std::string temp_path(const std::string& name) {
+    return (std::filesystem::temp_directory_path() / ("hrcplan-run-" + std::to_string(getpid()) + "-" + name)).string();
+}
+
+TEST(Run, TheLineProtocolAssignsReportsAndRejectsBadInputWithoutChangingState) {
+    Child c({binary(), "run", source_path("models/casing-assembly.job")});
+    c.send("{\"event\":\"succeeded\",\"task\":\"T2\"}"); // T2 is not running
+    c.send("not json");
+    c.send("{\"event\":\"teleported\"}");
+    c.send("{\"event\":\"succeeded\",\"task\":\"T1\"}");
+    c.close_input();
+    auto lines = c.lines();
+    EXPECT_EQ(c.wait_exit(), 0);
+    std::vector<nlohmann::json> js;
+    for (const auto& l : lines)
+        js.push_back(nlohmann::json::parse(l));
+    ASSERT_GE(js.size(), 6u);
+    EXPECT_EQ(js[0]["event"], "scenario");
+    EXPECT_EQ(js[1]["event"], "start");
+    EXPECT_EQ(js[1]["task"], "T1");
+    EXPECT_EQ(js[2]["event"], "error");
+    EXPECT_EQ(js[2]["line"], 1);
+    EXPECT_NE(js[2]["message"].get<std::string>().find("T2 is not running"), std::string::npos);
+    EXPECT_EQ(js[3]["event"], "error");
+    EXPECT_EQ(js[4]["event"], "error");
+    // the state was unchanged: T1 still runs and its success starts T2
+    EXPECT_EQ(js[5]["event"], "start");
+    EXPECT_EQ(js[5]["task"], "T2");
+}
+
+TEST(Run, AKilledRunResumesFromItsJournalWithNothingAcceptedLost) {
+    const auto events = casing_events();
+    ASSERT_GT(events.size(), 8u);
+    // the uninterrupted run
+    std::string ref_journal = temp_path("ref.journal");
+    std::filesystem::remove(ref_journal);
+    std::vector<std::string> reference;
+    {
+        Child c({binary(), "run", source_path("models/casing-assembly.job"), "--journal", ref_journal});
+        for (const auto& e : events)
+            c.send(e);
+        c.close_input();
+        reference = c.lines();
+        EXPECT_EQ(c.wait_exit(), 0);
+    }
+    ASSERT_FALSE(reference.empty());
+    EXPECT_EQ(nlohmann::json::parse(reference.back())["event"], "finished");
+    EXPECT_EQ(journal_events(ref_journal), events);
+    std::mt19937 rng(20261213);
+    for (int round = 0; round < 12; ++round) {
+        std::string journal = temp_path("kill.journal");
+        std::filesystem::remove(journal);
+        std::size_t sent = std::uniform_int_distribution<std::size_t>(0, events.size())(rng);
+        {
+            Child c({binary(), "run", source_path("models/casing-assembly.job"), "--journal", journal});
+            for (std::size_t i = 0; i < sent; ++i)
+                c.send(events[i]);
+            // kill at a random moment: before, during or after it handles what was sent
+            std::this_thread::sleep_for(std::chrono::microseconds(std::uniform_int_distribution<int>(0, 3000)(rng)));
+            c.kill9();
+            c.wait_exit();
+        }
+        auto accepted = journal_events(journal);
+        ASSERT_LE(accepted.size(), sent);
+        // what is in the journal is a prefix of what was sent: nothing reordered, nothing made up
+        EXPECT_TRUE(std::equal(accepted.begin(), accepted.end(), events.begin())) << "round " << round;
+        // resume and send the rest
+        Child c({binary(), "run", source_path("models/casing-assembly.job"), "--journal", journal, "--resume"});
+        for (std::size_t i = accepted.size(); i < events.size(); ++i)
+            c.send(events[i]);
+        c.close_input();
+        auto lines = c.lines();
+        EXPECT_EQ(c.wait_exit(), 0) << "round " << round;
+        ASSERT_FALSE(lines.empty());
+        auto first = nlohmann::json::parse(lines.front());
+        EXPECT_EQ(first["event"], "resumed");
+        EXPECT_EQ(first["events"], accepted.size());
+        EXPECT_EQ(lines.back(), reference.back()) << "round " << round; // finished, as uninterrupted
+        EXPECT_EQ(journal_events(journal), events) << "round " << round;
+        // no line reports an error: every resent event fitted the rebuilt state
+        for (const auto& l : lines)
+            EXPECT_NE(nlohmann::json::parse(l)["event"], "error") << l;
+    }
+}
+
+TEST(Run, ResumeNeedsAJournalOfThisJobAndAFreshRunAFreshJournal) {
+    std::string journal = temp_path("other.journal");
+    std::ofstream(journal) << "{\"job\":\"other\",\"scenario\":{\"present\":[],\"levels\":{}}}\n";
+    Child c({binary(), "run", source_path("models/casing-assembly.job"), "--journal", journal, "--resume"});
+    c.close_input();
+    c.lines();
+    EXPECT_EQ(c.wait_exit(), 1);
+    Child d({binary(), "run", source_path("models/casing-assembly.job"), "--journal", journal});
+    d.close_input();
+    d.lines();
+    EXPECT_EQ(d.wait_exit(), 2); // it exists: --resume or another path
+}
+
+} // namespace

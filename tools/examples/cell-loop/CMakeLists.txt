@@ -1,0 +1,8 @@
+# An example of embedding hrcplan's core in a cell controller: built against the
+# installed package, as a user's project would be.
+cmake_minimum_required(VERSION 3.25)
+project(hrcplan_cell_loop LANGUAGES CXX)
+find_package(hrcplan 0.1 CONFIG REQUIRED)
+add_executable(cell-loop main.cpp)
+target_compile_features(cell-loop PRIVATE cxx_std_20)
+target_link_libraries(cell-loop PRIVATE hrcplan::core)
