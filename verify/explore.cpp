@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <chrono>
 #include <deque>
+#include <functional>
 #include <unordered_map>
 #include <unordered_set>
 
@@ -103,6 +104,13 @@ int budget_used(const State& s, const Scenario& initial) {
     for (std::size_t a = 0; a < initial.present.size(); ++a)
         lost += initial.present[a] && !s.scenario().present[a];
     return s.failures() + lost;
+}
+
+std::size_t done_count(const State& x) {
+    std::size_t d = 0;
+    for (NodeId y = 0; y < x.node_count(); ++y)
+        d += x.status(y) == Status::done;
+    return d;
 }
 
 // SEMANTICS.md 9: a non-restorable failure only where the job handles it: the
@@ -200,11 +208,13 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
             result.violation = Counterexample{p, std::move(message), s, std::move(events)};
     };
     // schedule() step by step, checking every start; nullopt when a start broke a property
-    auto settle = [&](State st, const std::vector<Event>& events) -> std::optional<State> {
+    // the events are built only for a counterexample, not on every transition
+    using Events = std::function<std::vector<Event>()>;
+    auto settle = [&](State st, const Events& events) -> std::optional<State> {
         while (auto step = schedule_step(st)) {
             for (const Assignment& a : step->assignments)
                 if (auto bad = check_start(st, a)) {
-                    violate(bad->first, bad->second, events);
+                    violate(bad->first, bad->second, events());
                     return std::nullopt;
                 }
             st = std::move(step->state);
@@ -221,7 +231,7 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
         result.max_depth = std::max<std::size_t>(result.max_depth, depth);
     };
     {
-        auto first = settle(started.value(), {});
+        auto first = settle(started.value(), [] { return std::vector<Event>{}; });
         if (!first)
             return result;
         add(std::move(*first), 0, 0, std::nullopt);
@@ -273,13 +283,17 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
                 if (job.actor(a).optional && cur.scenario().present[a])
                     moves.push_back(ActorLost{job.actor(a).name});
         const bool final_achievable = ach_now[final_task];
+        const auto progress = std::pair(budget_used(cur, s), done_count(cur)); // I6's ranking before the move
         for (const Event& ev : moves) {
             ++result.transitions;
             auto next = observe(cur, ev);
-            auto events = path(i);
-            events.push_back(ev);
+            const Events events = [&] {
+                auto e = path(i);
+                e.push_back(ev);
+                return e;
+            };
             if (!next.ok()) {
-                violate(Property::safety, "the core rejected a fitting event: " + next.error().message, events);
+                violate(Property::safety, "the core rejected a fitting event: " + next.error().message, events());
                 break;
             }
             // I2: a failure the job's recovery paths cover keeps the final task achievable
@@ -297,7 +311,7 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
                             "after " + describe(ev) + " the final task is no longer achievable, though the " +
                                 std::string(to_string(job.block(b).kind)) + " path of " + std::string(job.id(o)) +
                                 " is admissible: " + blocked(next.value()).value_or("?"),
-                            events);
+                            events());
                     break;
                 }
             }
@@ -305,16 +319,9 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
             if (!settled)
                 break;
             // I6: (budget used, tasks done) grows with every move, and both are bounded
-            auto done_count = [](const State& x) {
-                std::size_t d = 0;
-                for (NodeId y = 0; y < x.node_count(); ++y)
-                    d += x.status(y) == Status::done;
-                return d;
-            };
-            if (std::pair(budget_used(*settled, s), done_count(*settled)) <=
-                std::pair(budget_used(cur, s), done_count(cur))) {
+            if (std::pair(budget_used(*settled, s), done_count(*settled)) <= progress) {
                 violate(Property::termination, "after " + describe(ev) + " the run made no progress: it may not end",
-                        events);
+                        events());
                 break;
             }
             add(std::move(*settled), i, depth + 1, ev);

@@ -192,9 +192,8 @@ struct Words {
     }
 };
 
-bool shares(const Job& job, TaskId t, TaskId u, ResourceId r) {
+bool uses(const Job& job, TaskId u, ResourceId r) {
     auto ru = job.resources(u);
-    (void)t;
     return std::find(ru.begin(), ru.end(), r) != ru.end();
 }
 
@@ -240,7 +239,7 @@ TraceVerdict check_trace(const Job& job, const Scenario& s, const std::vector<Tr
             if (f.actor[t] == f.actor[u])
                 out.push_back(w.actor_busy(t, u));
             for (ResourceId r : job.resources(t))
-                if (shares(job, t, u, r))
+                if (uses(job, u, r))
                     out.push_back(w.resource_busy(t, u, r));
         }
     for (const auto& c : choice_alternatives(job)) {
@@ -350,7 +349,7 @@ TraceVerdict z3_check_trace(const Job& job, const Scenario& s, const std::vector
             TaskId t = in_trace[i], u = in_trace[j];
             rule(z3::implies(x[t] && x[u] && act[t] == act[u], disjoint(t, u)), w.actor_busy(t, u));
             for (ResourceId r : job.resources(t))
-                if (shares(job, t, u, r))
+                if (uses(job, u, r))
                     rule(z3::implies(x[t] && x[u], disjoint(t, u)), w.resource_busy(t, u, r));
         }
     // encode_choices: no alternative worked on beside another when the schedule is

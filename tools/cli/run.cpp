@@ -8,6 +8,7 @@
 #include "cli/report.hpp"
 #include "cli/scenario_options.hpp"
 
+#include <hrcplan/detail/graph.hpp>
 #include <hrcplan/scheduler.hpp>
 
 #include <nlohmann/json.hpp>
@@ -165,7 +166,7 @@ struct Run : Command {
             if (x >= s.job().top_level_count())
                 emit({{"event", "recovery"},
                       {"task", std::string(node_name(s, x))},
-                      {"serves", std::string(node_name(s, origin_serves(s, x)))}});
+                      {"serves", std::string(node_name(s, s.graph().nodes[x].serves))}});
         for (NodeId x = 0; x < s.node_count(); ++x) {
             bool was = !first && x < before.node_count() && discarded(before, x);
             if (discarded(s, x) && !was)
@@ -181,7 +182,6 @@ struct Run : Command {
         else if (auto why = blocked(s))
             emit({{"event", "blocked"}, {"why", *why}});
     }
-    static NodeId origin_serves(const State& s, NodeId x);
 
     int run(std::ostream& o, std::ostream& err) override {
         out = &o;
@@ -330,14 +330,6 @@ struct Run : Command {
         return ok;
     }
 };
-
-NodeId Run::origin_serves(const State& s, NodeId x) {
-    // the task a recovery copy serves: its name up to the first '.'
-    std::string name(node_name(s, x));
-    auto dot = name.find('.');
-    auto t = find_node(s, name.substr(0, dot));
-    return t ? *t : x;
-}
 
 } // namespace
 
