@@ -78,9 +78,13 @@ if(HRCPLAN_BUILD_TOOLS)
   find_package(nlohmann_json 3 CONFIG REQUIRED)
   add_library(hrcplan_cli STATIC tools/cli/commands.cpp tools/cli/check.cpp tools/cli/fmt.cpp
     tools/cli/scenario_options.cpp tools/cli/simulate.cpp tools/cli/schedule.cpp tools/cli/replay.cpp
-    tools/cli/verify.cpp tools/cli/export.cpp tools/cli/run.cpp)
+    tools/cli/verify.cpp tools/cli/export.cpp tools/cli/run.cpp tools/cli/mqtt.cpp)
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(MOSQUITTO REQUIRED IMPORTED_TARGET libmosquitto)
+  find_package(Threads REQUIRED)
   target_include_directories(hrcplan_cli PUBLIC ${PROJECT_SOURCE_DIR}/tools)
-  target_link_libraries(hrcplan_cli PUBLIC hrcplan_verify CLI11::CLI11 nlohmann_json::nlohmann_json)
+  target_link_libraries(hrcplan_cli PUBLIC hrcplan_verify CLI11::CLI11 nlohmann_json::nlohmann_json
+    PkgConfig::MOSQUITTO Threads::Threads)
   target_compile_options(hrcplan_cli PRIVATE ${HRCPLAN_WARNINGS})
   add_executable(hrcplan tools/hrcplan/main.cpp)
   target_link_libraries(hrcplan PRIVATE hrcplan_cli)

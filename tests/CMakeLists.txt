@@ -24,7 +24,8 @@ hrcplan_test(unit_tests unit
   unit/golden_runs_test.cpp
   unit/replay_test.cpp
   unit/verify_test.cpp
-  unit/run_test.cpp)
+  unit/run_test.cpp
+  unit/mqtt_test.cpp)
 
 hrcplan_test(property_tests property
   property/job_properties.cpp

@@ -1,7 +1,7 @@
 // hrcplan run as a process: the line protocol, bad input, and the journal under
 // SIGKILL at random points: every accepted event survives, and the resumed run
 // ends where an uninterrupted one does.
-#include "test_util.hpp"
+#include "run_support.hpp"
 
 #include <hrcplan/scheduler.hpp>
 
@@ -18,99 +18,6 @@ using namespace hrcplan;
 using namespace hrcplan::testing;
 
 namespace {
-
-// A child process with pipes to its stdin and from its stdout.
-struct Child {
-    pid_t pid = -1;
-    int in = -1, out = -1;
-    std::string buffer;
-
-    explicit Child(const std::vector<std::string>& args) {
-        int to[2], from[2];
-        EXPECT_EQ(pipe(to), 0);
-        EXPECT_EQ(pipe(from), 0);
-        pid = fork();
-        if (pid == 0) {
-            dup2(to[0], 0);
-            dup2(from[1], 1);
-            close(to[1]);
-            close(from[0]);
-            std::vector<char*> argv;
-            for (const auto& a : args)
-                argv.push_back(const_cast<char*>(a.c_str()));
-            argv.push_back(nullptr);
-            execv(argv[0], argv.data());
-            _exit(127);
-        }
-        close(to[0]);
-        close(from[1]);
-        in = to[1];
-        out = from[0];
-    }
-    void send(const std::string& line) {
-        std::string l = line + "\n";
-        ASSERT_EQ(write(in, l.data(), l.size()), static_cast<ssize_t>(l.size()));
-    }
-    void close_input() {
-        if (in >= 0)
-            close(in);
-        in = -1;
-    }
-    // every line until EOF
-    std::vector<std::string> lines() {
-        char buf[4096];
-        ssize_t n;
-        while ((n = read(out, buf, sizeof buf)) > 0)
-            buffer.append(buf, static_cast<std::size_t>(n));
-        std::vector<std::string> out_lines;
-        std::istringstream s(buffer);
-        std::string l;
-        while (std::getline(s, l))
-            out_lines.push_back(l);
-        return out_lines;
-    }
-    int wait_exit() {
-        int status = 0;
-        waitpid(pid, &status, 0);
-        return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
-    }
-    void kill9() { ::kill(pid, SIGKILL); }
-    ~Child() {
-        close_input();
-        if (out >= 0)
-            close(out);
-    }
-};
-
-std::string binary() { return HRCPLAN_BINARY; }
-
-// A complete run of the casing job driven through the core: the first running
-// task (by node) reports each time; T4's first attempt fails restorably.
-std::vector<std::string> casing_events() {
-    Job job = parse_ok(slurp(source_path("models/casing-assembly.job")));
-    State s = schedule(start(job, full_scenario(job)).value()).state;
-    std::vector<std::string> events;
-    bool failed_once = false;
-    while (!finished(s)) {
-        NodeId x = no_node;
-        for (NodeId y = 0; y < s.node_count() && x == no_node; ++y)
-            if (s.status(y) == Status::running)
-                x = y;
-        if (x == no_node)
-            break;
-        std::string name(node_name(s, x));
-        Event e = Succeeded{name};
-        nlohmann::json j{{"event", "succeeded"}, {"task", name}};
-        if (name == "T4" && !failed_once) {
-            failed_once = true;
-            e = Failed{name, FailureKind::restorable};
-            j = {{"event", "failed"}, {"task", name}, {"kind", "restorable"}};
-        }
-        s = schedule(observe(s, e).value()).state;
-        events.push_back(j.dump());
-    }
-    return events;
-}
 
 std::vector<std::string> journal_events(const std::string& path) {
     std::vector<std::string> out;
@@ -223,6 +130,48 @@ TEST(Run, ResumeNeedsAJournalOfThisJobAndAFreshRunAFreshJournal) {
     d.close_input();
     d.lines();
     EXPECT_EQ(d.wait_exit(), 2); // it exists: --resume or another path
+}
+
+} // namespace
+
+namespace {
+
+std::vector<std::string> kinds_of(const std::vector<std::string>& lines) {
+    std::vector<std::string> k;
+    for (const auto& l : lines)
+        k.push_back(nlohmann::json::parse(l).value("event", ""));
+    return k;
+}
+
+TEST(Run, AnEventWithAnIdIsAcknowledgedAndAppliedOnceEvenAcrossAResume) {
+    std::string journal = temp_path("ids.journal");
+    std::filesystem::remove(journal);
+    {
+        Child c({binary(), "run", source_path("models/casing-assembly.job"), "--journal", journal});
+        c.send(R"({"event":"succeeded","task":"T1","id":"e1"})");
+        c.send(R"({"event":"succeeded","task":"T1","id":"e1"})");
+        c.send(R"({"event":"succeeded","task":"T9","id":7})");
+        c.send(R"({"event":"succeeded","task":"T2","id":{"no":1}})");
+        c.close_input();
+        auto lines = c.lines();
+        EXPECT_EQ(c.wait_exit(), 0);
+        EXPECT_EQ(kinds_of(lines),
+                  (std::vector<std::string>{"scenario", "start", "accepted", "start", "duplicate", "error", "error"}));
+        EXPECT_EQ(nlohmann::json::parse(lines[5])["id"], 7); // an error names the event's id
+        EXPECT_EQ(nlohmann::json::parse(lines[6]).value("message", ""), "\"id\" is a string or an integer");
+    }
+    // the journal keeps the id: after a resume the same event is still a repeat
+    Child c({binary(), "run", source_path("models/casing-assembly.job"), "--journal", journal, "--resume"});
+    c.send(R"({"event":"succeeded","task":"T1","id":"e1"})");
+    c.send(R"({"event":"succeeded","task":"T2","id":"e2"})");
+    c.close_input();
+    auto lines = c.lines();
+    EXPECT_EQ(c.wait_exit(), 0);
+    ASSERT_GE(lines.size(), 4u);
+    EXPECT_EQ(kinds_of(lines)[0], "resumed");
+    EXPECT_EQ(kinds_of(lines)[2], "duplicate");
+    EXPECT_EQ(kinds_of(lines)[3], "accepted");
+    std::filesystem::remove(journal);
 }
 
 } // namespace

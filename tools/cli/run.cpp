@@ -1,10 +1,12 @@
 // hrcplan run FILE: the core behind a line protocol. Monitor events come in as
-// JSON lines on standard input; assignments, discards, recoveries and the end of
-// the job go out as JSON lines, each flushed. An input that is malformed or does
-// not fit the state gets an error line and changes nothing. With --journal every
-// accepted event is appended and fsynced before anything is acted on; --resume
-// rebuilds the exact state from the journal.
+// JSON lines on standard input (or through the MQTT bridge, mqtt.cpp);
+// assignments, discards, recoveries and the end of the job go out as JSON lines,
+// each flushed. An input that is malformed or does not fit the state gets an
+// error line and changes nothing. With --journal every accepted event is appended
+// and fsynced before anything is acted on; --resume rebuilds the exact state from
+// the journal.
 #include "cli/commands.hpp"
+#include "cli/driver.hpp"
 #include "cli/report.hpp"
 #include "cli/scenario_options.hpp"
 
@@ -26,9 +28,6 @@
 
 namespace hrcplan::cli {
 
-namespace {
-
-// A monitor event from one JSON object, or why not.
 Result<Event> parse_event(const nlohmann::json& j) {
     if (!j.is_object())
         return InputError{"not a JSON object"};
@@ -37,6 +36,8 @@ Result<Event> parse_event(const nlohmann::json& j) {
             return std::nullopt;
         return j[key].get<std::string>();
     };
+    if (j.contains("id") && !j["id"].is_string() && !j["id"].is_number_integer())
+        return InputError{"\"id\" is a string or an integer"};
     auto event = str("event");
     if (!event)
         return InputError{"no \"event\""};
@@ -85,6 +86,35 @@ nlohmann::json to_json(const Event& e) {
     return std::visit(V{}, e);
 }
 
+namespace {
+
+// An event's "id", when it has one: a string, or an integer as its decimal text.
+std::optional<std::string> event_id(const nlohmann::json& j) {
+    if (!j.is_object() || !j.contains("id"))
+        return std::nullopt;
+    if (j["id"].is_string())
+        return j["id"].get<std::string>();
+    if (j["id"].is_number_integer())
+        return std::to_string(j["id"].get<long long>());
+    return std::nullopt;
+}
+
+bool write_all(int fd, const std::string& line) {
+    std::string l = line + "\n";
+    const char* p = l.data();
+    std::size_t left = l.size();
+    while (left) {
+        ssize_t n = ::write(fd, p, left);
+        if (n < 0 && errno == EINTR)
+            continue;
+        if (n <= 0)
+            return false;
+        p += n;
+        left -= static_cast<std::size_t>(n);
+    }
+    return ::fsync(fd) == 0;
+}
+
 nlohmann::json scenario_json(const Job& job, const Scenario& s) {
     nlohmann::json present = nlohmann::json::array(), levels = nlohmann::json::object();
     for (ActorId a = 0; a < job.actor_count(); ++a) {
@@ -115,218 +145,242 @@ std::optional<Scenario> scenario_from(const Job& job, const nlohmann::json& j) {
     return s;
 }
 
-// An append-only journal: one header line, then one accepted event per line,
-// each written with write(2) and fsync(2) before the event is acted on.
-class Journal {
-public:
-    bool open(const std::string& path, std::string& why) {
-        fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
-        if (fd_ < 0)
-            why = std::strerror(errno);
-        return fd_ >= 0;
+
+} // namespace
+
+Driver::~Driver() {
+    if (journal_fd_ >= 0)
+        ::close(journal_fd_);
+}
+
+bool Driver::finished() const { return cur_ && hrcplan::finished(cur_->state); }
+
+// what changed between two states, as output lines
+void Driver::report(const State& before, const Scheduled& after, bool first) {
+    const State& s = after.state;
+    for (NodeId x = static_cast<NodeId>(first ? 0 : before.node_count()); x < s.node_count(); ++x)
+        if (x >= s.job().top_level_count())
+            emit({{"event", "recovery"},
+                  {"task", std::string(node_name(s, x))},
+                  {"serves", std::string(node_name(s, s.graph().nodes[x].serves))}});
+    for (NodeId x = 0; x < s.node_count(); ++x) {
+        bool was = !first && x < before.node_count() && discarded(before, x);
+        if (discarded(s, x) && !was)
+            emit({{"event", "discarded"}, {"task", std::string(node_name(s, x))}, {"why", explain(s, x)}});
     }
-    bool append(const std::string& line) {
-        std::string l = line + "\n";
-        const char* p = l.data();
-        std::size_t left = l.size();
-        while (left) {
-            ssize_t n = ::write(fd_, p, left);
-            if (n < 0 && errno == EINTR)
-                continue;
-            if (n <= 0)
-                return false;
-            p += n;
-            left -= static_cast<std::size_t>(n);
-        }
-        return ::fsync(fd_) == 0;
-    }
-    bool is_open() const { return fd_ >= 0; }
-    ~Journal() {
-        if (fd_ >= 0)
-            ::close(fd_);
-    }
+    for (const auto& a : after.assignments)
+        emit({{"event", "start"},
+              {"task", std::string(node_name(s, a.task))},
+              {"actor", s.job().actor(a.actor).name},
+              {"description", std::string(s.job().description(origin(s, a.task)))}});
+    if (hrcplan::finished(s))
+        emit({{"event", "finished"}, {"task", std::string(s.job().id(s.job().final_task()))}});
+    else if (auto why = blocked(s))
+        emit({{"event", "blocked"}, {"why", *why}});
+}
 
-private:
-    int fd_ = -1;
-};
-
-struct Run : Command {
-    std::string file, journal_path;
-    ScenarioOptions scenario;
-    bool resume = false;
-    int max_failures = 16;
-
-    std::ostream* out = nullptr;
-    void emit(const nlohmann::json& j) { *out << j.dump() << "\n" << std::flush; }
-
-    // what changed between two states, as output lines
-    void report(const State& before, const Scheduled& after, bool first) {
-        const State& s = after.state;
-        for (NodeId x = static_cast<NodeId>(first ? 0 : before.node_count()); x < s.node_count(); ++x)
-            if (x >= s.job().top_level_count())
-                emit({{"event", "recovery"},
-                      {"task", std::string(node_name(s, x))},
-                      {"serves", std::string(node_name(s, s.graph().nodes[x].serves))}});
-        for (NodeId x = 0; x < s.node_count(); ++x) {
-            bool was = !first && x < before.node_count() && discarded(before, x);
-            if (discarded(s, x) && !was)
-                emit({{"event", "discarded"}, {"task", std::string(node_name(s, x))}, {"why", explain(s, x)}});
-        }
-        for (const auto& a : after.assignments)
-            emit({{"event", "start"},
-                  {"task", std::string(node_name(s, a.task))},
-                  {"actor", s.job().actor(a.actor).name},
-                  {"description", std::string(s.job().description(origin(s, a.task)))}});
-        if (finished(s))
-            emit({{"event", "finished"}, {"task", std::string(s.job().id(s.job().final_task()))}});
-        else if (auto why = blocked(s))
-            emit({{"event", "blocked"}, {"why", *why}});
-    }
-
-    int run(std::ostream& o, std::ostream& err) override {
-        out = &o;
-        LoadedJob loaded = load_job(file, err);
-        if (!loaded.job)
-            return loaded.exit;
-        const Job& job = *loaded.job;
-        Scenario sc;
-        std::vector<Event> replay;
-        bool fresh = false; ///< --resume of a journal with nothing in it
-        if (resume) {
-            if (journal_path.empty()) {
-                err << "hrcplan: --resume needs --journal PATH\n";
-                return usage;
-            }
-            // a last line without its newline was cut by a crash before its fsync
-            // finished: it was never acknowledged, so it is dropped
-            std::error_code ec;
-            if (!std::filesystem::exists(journal_path, ec))
-                std::ofstream(journal_path).flush(); // killed before it was made: nothing was accepted
-            {
-                std::string why;
-                auto text = read_file(journal_path, why);
-                if (!text) {
-                    err << "hrcplan: cannot read " << journal_path << ": " << why << "\n";
-                    return usage;
-                }
-                if (!text->empty() && text->back() != '\n') {
-                    auto keep = text->rfind('\n');
-                    std::filesystem::resize_file(journal_path, keep == std::string::npos ? 0 : keep + 1);
-                }
-            }
-            std::ifstream in(journal_path);
-            std::string line;
-            std::size_t n = 0;
-            bool header = false;
-            while (std::getline(in, line)) {
-                ++n;
-                auto j = nlohmann::json::parse(line, nullptr, false);
-                if (!header) {
-                    auto s = j.is_object() && j.contains("scenario") ? scenario_from(job, j["scenario"]) : std::nullopt;
-                    if (!s || j.value("job", std::string()) != std::string(job.name())) {
-                        err << "hrcplan: " << journal_path << ":1: not a journal of job " << job.name() << "\n";
-                        return failed;
-                    }
-                    sc = *s;
-                    if (j.contains("max_failures") && j["max_failures"].is_number_integer())
-                        max_failures = j["max_failures"].get<int>();
-                    header = true;
-                    continue;
-                }
-                auto e = parse_event(j);
-                if (!e.ok()) {
-                    err << "hrcplan: " << journal_path << ":" << n << ": " << e.error().message << "\n";
-                    return failed;
-                }
-                replay.push_back(e.value());
-            }
-            if (!header)
-                fresh = true; // killed before its header was on disk: nothing was accepted
-        }
-        if (!resume || fresh) {
-            auto s = scenario.scenario(job);
-            if (!s.ok()) {
-                err << "hrcplan: " << s.error().message << "\n";
-                return usage;
-            }
-            sc = s.value();
-        }
-        auto started = start(job, sc, StartOptions{max_failures});
-        if (!started.ok()) {
-            err << "hrcplan: " << started.error().message << "\n";
+int Driver::open(const DriverOptions& o, std::ostream& err) {
+    LoadedJob loaded = load_job(o.file, err);
+    if (!loaded.job)
+        return loaded.exit;
+    job_ = *loaded.job;
+    const Job& job = *job_;
+    int max_failures = o.max_failures;
+    Scenario sc;
+    std::vector<std::pair<Event, std::optional<std::string>>> replay;
+    bool fresh = false; ///< --resume of a journal with nothing in it
+    if (o.resume) {
+        if (o.journal_path.empty()) {
+            err << "hrcplan: --resume needs --journal PATH\n";
             return usage;
         }
-        Journal journal;
-        if (!journal_path.empty()) {
+        // a last line without its newline was cut by a crash before its fsync
+        // finished: it was never acknowledged, so it is dropped
+        std::error_code ec;
+        if (!std::filesystem::exists(o.journal_path, ec))
+            std::ofstream(o.journal_path).flush(); // killed before it was made: nothing was accepted
+        {
             std::string why;
-            if (!resume && std::ifstream(journal_path).good() && std::ifstream(journal_path).peek() != EOF) {
-                err << "hrcplan: " << journal_path << " exists; --resume to go on from it\n";
+            auto text = read_file(o.journal_path, why);
+            if (!text) {
+                err << "hrcplan: cannot read " << o.journal_path << ": " << why << "\n";
                 return usage;
             }
-            if (!journal.open(journal_path, why)) {
-                err << "hrcplan: cannot open " << journal_path << ": " << why << "\n";
-                return usage;
-            }
-            if ((!resume || fresh) && !journal.append(nlohmann::json{{"job", std::string(job.name())},
-                                                          {"scenario", scenario_json(job, sc)},
-                                                          {"max_failures", max_failures}}
-                                               .dump())) {
-                err << "hrcplan: cannot write " << journal_path << "\n";
-                return failed;
+            if (!text->empty() && text->back() != '\n') {
+                auto keep = text->rfind('\n');
+                std::filesystem::resize_file(o.journal_path, keep == std::string::npos ? 0 : keep + 1);
             }
         }
-        // the state before the first line of input
-        Scheduled cur = schedule(started.value());
-        if (resume && !fresh) {
-            for (const Event& e : replay) {
-                auto next = observe(cur.state, e);
-                if (!next.ok()) {
-                    err << "hrcplan: the journal does not replay: " << describe(e) << ": " << next.error().message
-                        << "\n";
+        std::ifstream in(o.journal_path);
+        std::string line;
+        std::size_t n = 0;
+        bool header = false;
+        while (std::getline(in, line)) {
+            ++n;
+            auto j = nlohmann::json::parse(line, nullptr, false);
+            if (!header) {
+                auto s = j.is_object() && j.contains("scenario") ? scenario_from(job, j["scenario"]) : std::nullopt;
+                if (!s || j.value("job", std::string()) != std::string(job.name())) {
+                    err << "hrcplan: " << o.journal_path << ":1: not a journal of job " << job.name() << "\n";
                     return failed;
                 }
-                cur = schedule(next.value());
-            }
-            emit({{"event", "resumed"}, {"events", replay.size()}});
-            for (NodeId x = 0; x < cur.state.node_count(); ++x)
-                if (cur.state.status(x) == Status::running)
-                    emit({{"event", "running"},
-                          {"task", std::string(node_name(cur.state, x))},
-                          {"actor", job.actor(cur.state.run(x).actor).name}});
-            if (finished(cur.state))
-                emit({{"event", "finished"}, {"task", std::string(job.id(job.final_task()))}});
-        } else {
-            if (fresh)
-                emit({{"event", "resumed"}, {"events", 0}});
-            emit({{"event", "scenario"}, {"scenario", scenario_json(job, sc)}, {"description", describe(job, sc)}});
-            report(started.value(), cur, true);
-        }
-        std::string line;
-        std::size_t line_no = 0;
-        while (std::getline(std::cin, line)) {
-            ++line_no;
-            if (line.find_first_not_of(" \t\r") == std::string::npos)
+                sc = *s;
+                if (j.contains("max_failures") && j["max_failures"].is_number_integer())
+                    max_failures = j["max_failures"].get<int>();
+                header = true;
                 continue;
-            auto j = nlohmann::json::parse(line, nullptr, false);
-            auto e = j.is_discarded() ? Result<Event>(InputError{"not JSON"}) : parse_event(j);
+            }
+            auto e = parse_event(j);
             if (!e.ok()) {
-                emit({{"event", "error"}, {"line", line_no}, {"message", e.error().message}});
-                continue;
-            }
-            auto next = observe(cur.state, e.value());
-            if (!next.ok()) {
-                emit({{"event", "error"}, {"line", line_no}, {"message", next.error().message}});
-                continue;
-            }
-            // accepted: on disk before it is acted on
-            if (journal.is_open() && !journal.append(to_json(e.value()).dump())) {
-                emit({{"event", "error"}, {"line", line_no}, {"message", "cannot write the journal; stopping"}});
+                err << "hrcplan: " << o.journal_path << ":" << n << ": " << e.error().message << "\n";
                 return failed;
             }
-            Scheduled after = schedule(next.value());
-            report(cur.state, after, false);
-            cur = std::move(after);
+            replay.emplace_back(e.value(), event_id(j));
         }
+        if (!header)
+            fresh = true; // killed before its header was on disk: nothing was accepted
+    }
+    if (!o.resume || fresh) {
+        auto s = o.scenario.scenario(job);
+        if (!s.ok()) {
+            err << "hrcplan: " << s.error().message << "\n";
+            return usage;
+        }
+        sc = s.value();
+    }
+    auto started = start(job, sc, StartOptions{max_failures});
+    if (!started.ok()) {
+        err << "hrcplan: " << started.error().message << "\n";
+        return usage;
+    }
+    if (!o.journal_path.empty()) {
+        if (!o.resume && std::ifstream(o.journal_path).good() && std::ifstream(o.journal_path).peek() != EOF) {
+            err << "hrcplan: " << o.journal_path << " exists; --resume to go on from it\n";
+            return usage;
+        }
+        journal_fd_ = ::open(o.journal_path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+        if (journal_fd_ < 0) {
+            err << "hrcplan: cannot open " << o.journal_path << ": " << std::strerror(errno) << "\n";
+            return usage;
+        }
+        if ((!o.resume || fresh) && !write_all(journal_fd_, nlohmann::json{{"job", std::string(job.name())},
+                                                                           {"scenario", scenario_json(job, sc)},
+                                                                           {"max_failures", max_failures}}
+                                                                .dump())) {
+            err << "hrcplan: cannot write " << o.journal_path << "\n";
+            return failed;
+        }
+    }
+    // the state before the first line of input
+    cur_ = schedule(started.value());
+    if (o.resume && !fresh) {
+        for (const auto& [e, id] : replay) {
+            auto next = observe(cur_->state, e);
+            if (!next.ok()) {
+                err << "hrcplan: the journal does not replay: " << describe(e) << ": " << next.error().message
+                    << "\n";
+                return failed;
+            }
+            cur_ = schedule(next.value());
+            if (id)
+                ids_.insert(*id);
+            ++accepted_;
+        }
+        emit({{"event", "resumed"}, {"events", replay.size()}});
+        for (NodeId x = 0; x < cur_->state.node_count(); ++x)
+            if (cur_->state.status(x) == Status::running)
+                emit({{"event", "running"},
+                      {"task", std::string(node_name(cur_->state, x))},
+                      {"actor", job.actor(cur_->state.run(x).actor).name}});
+        if (finished())
+            emit({{"event", "finished"}, {"task", std::string(job.id(job.final_task()))}});
+    } else {
+        if (fresh)
+            emit({{"event", "resumed"}, {"events", 0}});
+        emit({{"event", "scenario"}, {"scenario", scenario_json(job, sc)}, {"description", describe(job, sc)}});
+        report(started.value(), *cur_, true);
+    }
+    return ok;
+}
+
+bool Driver::feed(std::string_view text, std::size_t number) {
+    if (text.find_first_not_of(" \t\r") == std::string::npos)
+        return true;
+    auto j = nlohmann::json::parse(text, nullptr, false);
+    auto e = j.is_discarded() ? Result<Event>(InputError{"not JSON"}) : parse_event(j);
+    if (!e.ok()) {
+        emit({{"event", "error"}, {"line", number}, {"message", e.error().message}});
+        return true;
+    }
+    auto id = event_id(j);
+    if (id && ids_.count(*id)) {
+        // delivered again (MQTT's QoS 1 is at least once): acknowledged, not applied
+        emit({{"event", "duplicate"}, {"line", number}, {"id", j["id"]}});
+        return true;
+    }
+    auto next = observe(cur_->state, e.value());
+    if (!next.ok()) {
+        nlohmann::json line{{"event", "error"}, {"line", number}, {"message", next.error().message}};
+        if (id)
+            line["id"] = j["id"];
+        emit(line);
+        return true;
+    }
+    // accepted: on disk before it is acted on
+    if (journal_fd_ >= 0) {
+        auto entry = to_json(e.value());
+        if (id)
+            entry["id"] = j["id"];
+        if (!write_all(journal_fd_, entry.dump())) {
+            emit({{"event", "error"}, {"line", number}, {"message", "cannot write the journal; stopping"}});
+            return false;
+        }
+    }
+    if (id) {
+        ids_.insert(*id);
+        emit({{"event", "accepted"}, {"line", number}, {"id", j["id"]}});
+    }
+    ++accepted_;
+    Scheduled after = schedule(next.value());
+    report(cur_->state, after, false);
+    cur_ = std::move(after);
+    return true;
+}
+
+namespace {
+
+struct Run : Command {
+    DriverOptions options;
+    std::string mqtt_address;
+    MqttOptions mqtt;
+
+    int run(std::ostream& o, std::ostream& err) override {
+        if (!mqtt_address.empty()) {
+            auto colon = mqtt_address.rfind(':');
+            if (colon == std::string::npos || colon == 0) {
+                err << "hrcplan: --mqtt takes HOST:PORT, not " << mqtt_address << "\n";
+                return usage;
+            }
+            mqtt.host = mqtt_address.substr(0, colon);
+            try {
+                std::size_t used = 0;
+                mqtt.port = std::stoi(mqtt_address.substr(colon + 1), &used);
+                if (used != mqtt_address.size() - colon - 1 || mqtt.port <= 0 || mqtt.port > 65535)
+                    throw std::out_of_range("port");
+            } catch (const std::exception&) {
+                err << "hrcplan: --mqtt takes HOST:PORT with a port in 1..65535, not " << mqtt_address << "\n";
+                return usage;
+            }
+            return run_mqtt(options, mqtt, o, err);
+        }
+        Driver driver([&o](const nlohmann::json& j) { o << j.dump() << "\n" << std::flush; });
+        if (int rc = driver.open(options, err); rc != ok)
+            return rc;
+        std::string line;
+        std::size_t line_no = 0;
+        while (std::getline(std::cin, line))
+            if (!driver.feed(line, ++line_no))
+                return failed;
         return ok;
     }
 };
@@ -336,11 +390,18 @@ struct Run : Command {
 std::unique_ptr<Command> add_run(CLI::App& app) {
     auto cmd = std::make_unique<Run>();
     cmd->app = app.add_subcommand("run", "Run a job in a cell: monitor events in, assignments out (JSON lines)");
-    cmd->app->add_option("file", cmd->file, "job file")->required();
-    cmd->scenario.add_to(*cmd->app);
-    cmd->app->add_option("--journal", cmd->journal_path, "append every accepted event to PATH (fsynced)");
-    cmd->app->add_flag("--resume", cmd->resume, "rebuild the state from the journal, then go on");
-    cmd->app->add_option("--max-failures", cmd->max_failures, "the run's failure bound (default 16)");
+    cmd->app->add_option("file", cmd->options.file, "job file")->required();
+    cmd->options.scenario.add_to(*cmd->app);
+    cmd->app->add_option("--journal", cmd->options.journal_path, "append every accepted event to PATH (fsynced)");
+    cmd->app->add_flag("--resume", cmd->options.resume, "rebuild the state from the journal, then go on");
+    cmd->app->add_option("--max-failures", cmd->options.max_failures, "the run's failure bound (default 16)");
+    cmd->app->add_option("--mqtt", cmd->mqtt_address,
+                         "serve through an MQTT broker at HOST:PORT instead of standard input and output");
+    cmd->app->add_option("--topic-prefix", cmd->mqtt.prefix, "MQTT topics under P (default hrcplan/JOB)");
+    cmd->app->add_option("--client-id", cmd->mqtt.client_id, "MQTT client id (default hrcplan-JOB)");
+    cmd->app->add_option("--connect-timeout", cmd->mqtt.connect_timeout,
+                         "seconds to wait for the broker at start (default 30)");
+    cmd->app->add_flag("--stay", cmd->mqtt.stay, "keep serving after the job is finished (MQTT)");
     return cmd;
 }
 
