@@ -11,7 +11,8 @@ packages=(
   libcli11-dev nlohmann-json3-dev
   spin                                 # the SPIN model checker
   libmosquitto-dev mosquitto mosquitto-clients
-  graphviz
+  graphviz                             # export --format svg, --gantt, --html
+  chromium fonts-dejavu-core           # the browser test of verify --html
 )
 
 missing=()

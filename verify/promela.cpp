@@ -858,10 +858,13 @@ ltl resilience  { <> fin }
     return o.str();
 }
 
-std::string export_dot(const Job& job) {
+std::string export_dot(const Job& job, const DotOptions& options) {
     std::ostringstream o;
     auto q = [](std::string_view s) { return quote(s); };
-    o << "digraph " << q(job.name()) << " {\n  rankdir=LR;\n  node [fontname=\"Helvetica\"];\n";
+    const bool traced = !options.marks.empty();
+    o << "digraph " << q(job.name()) << " {\n  rankdir=LR;\n  node [fontname=\"Helvetica\", fontsize=11];\n"
+      << "  edge [color=\"#555555\", fontname=\"Helvetica\", fontsize=10];\n  label=" << q(std::string(job.name()) + (traced ? " (coloured by the run)" : ""))
+      << "; labelloc=t; fontname=\"Helvetica\";\n";
     int gate = 0;
     std::function<std::string(FormulaView, const std::string&)> node = [&](FormulaView f, const std::string& owner) {
         switch (f.kind()) {
@@ -872,8 +875,9 @@ std::string export_dot(const Job& job) {
             bool any = f.kind() == FormulaView::Kind::any;
             std::string id = "\"" + std::string(any ? "or" : "and") + std::to_string(gate++) + "\"";
             o << "  " << id << " [label=\"" << (any ? "|" : "&") << "\", shape=" << (any ? "diamond" : "circle")
-              << (any ? ", style=filled, fillcolor=\"#ffe9a8\", tooltip=\"choice point of " + owner + "\"" : "")
-              << ", width=0.3];\n";
+              << (any ? ", style=filled, fillcolor=\"#ffe9a8\", tooltip=\"choice point of " + owner + "\""
+                      : ", tooltip=\"all of these before " + owner + "\"")
+              << ", width=0.3, height=0.3, fixedsize=true];\n";
             for (FormulaView op : f) {
                 std::string from = node(op, owner);
                 if (!from.empty())
@@ -884,26 +888,83 @@ std::string export_dot(const Job& job) {
         }
         return std::string();
     };
+    auto actor_fill = [&](TaskId t) { return job.is_human_task(t) ? "#dbe9ff" : "#ffe3c2"; };
     auto task = [&](TaskId t) {
-        std::string label = job.qualified_id(t) + "\\n" + job.who_text(t);
+        const std::string id = job.qualified_id(t);
+        std::string label = id + "\\n" + job.who_text(t);
         if (job.is_human_task(t) && job.level(t) > 1)
             label += ", level " + std::to_string(job.level(t));
-        o << "  " << q(job.qualified_id(t)) << " [shape=box, style=\"rounded" << (t == job.final_task() ? ",bold" : "")
-          << "\", label=\"" << label << "\", tooltip=" << q(job.description(t)) << "];\n";
-        std::string from = node(job.precedence(t), job.qualified_id(t));
+        std::string style = "rounded,filled", fill = actor_fill(t), color = "#333333", font = "#000000";
+        std::string tooltip = job.description(t).empty() ? id : std::string(job.description(t));
+        int pen = 1;
+        if (traced) {
+            auto m = options.marks.find(id);
+            TaskMark mark = m == options.marks.end() ? TaskMark{} : m->second;
+            using O = TaskMark::Outcome;
+            switch (mark.outcome) {
+            case O::untouched: fill = "#ffffff"; break;
+            case O::running: fill = "#fff3b0"; tooltip += " (running at the end)"; break;
+            case O::done: fill = "#b7e4c7"; tooltip += " (done)"; break;
+            case O::failed: fill = "#f4a3a3"; tooltip += " (failed)"; break;
+            case O::discarded:
+                fill = "#e0e0e0";
+                style += ",dashed";
+                font = "#777777";
+                tooltip += " (discarded)";
+                break;
+            }
+            if (mark.failed_once && mark.outcome != O::failed) {
+                color = "#c0392b";
+                pen = 3;
+                tooltip += ", after a failure";
+            }
+            if (mark.recovery) {
+                color = mark.failed_once ? color : "#1f5fbf";
+                pen = std::max(pen, 2);
+                tooltip += ", brought in by a failure";
+            }
+        }
+        if (t == job.final_task())
+            style += ",bold", pen = std::max(pen, 2);
+        o << "  " << q(id) << " [shape=box, style=\"" << style << "\", fillcolor=\"" << fill << "\", color=\""
+          << color << "\", fontcolor=\"" << font << "\", penwidth=" << pen << ", label=\"" << label
+          << "\", tooltip=" << q(tooltip) << "];\n";
+        std::string from = node(job.precedence(t), id);
         if (!from.empty())
-            o << "  " << from << " -> " << q(job.qualified_id(t)) << ";\n";
+            o << "  " << from << " -> " << q(id) << ";\n";
     };
     for (TaskId t = 0; t < job.top_level_count(); ++t)
         task(t);
     for (BlockId b = 0; b < job.block_count(); ++b) {
         const Block& blk = job.block(b);
-        o << "  subgraph \"cluster_" << b << "\" {\n    label=" << q(std::string(to_string(blk.kind)) + " path of " + job.qualified_id(blk.owner))
-          << "; style=dashed;\n";
+        o << "  subgraph \"cluster_" << b << "\" {\n    label="
+          << q(std::string(to_string(blk.kind)) + " path of " + job.qualified_id(blk.owner))
+          << "; style=dashed; color=\"#888888\"; fontsize=10;\n";
         for (TaskId x = blk.first; x < blk.first + blk.count; ++x)
             task(x);
         o << "  }\n  " << q(job.qualified_id(blk.first + blk.count - 1)) << " -> " << q(job.qualified_id(blk.owner))
-          << " [style=dashed, label=" << q(std::string(to_string(blk.kind))) << "];\n";
+          << " [style=dashed, color=\"#888888\", label=" << q(std::string(to_string(blk.kind))) << "];\n";
+    }
+    if (options.legend) {
+        o << "  subgraph cluster_legend {\n    label=\"legend\"; style=solid; color=\"#bbbbbb\"; fontsize=10;\n"
+          << "    node [shape=box, style=\"rounded,filled\", fontsize=9, width=0.9, height=0.3];\n";
+        std::vector<std::pair<std::string, std::string>> keys;
+        if (traced)
+            keys = {{"done", "fillcolor=\"#b7e4c7\""},
+                    {"failed", "fillcolor=\"#f4a3a3\""},
+                    {"done after a failure", "fillcolor=\"#b7e4c7\", color=\"#c0392b\", penwidth=3"},
+                    {"recovery", "fillcolor=\"#b7e4c7\", color=\"#1f5fbf\", penwidth=2"},
+                    {"discarded", "fillcolor=\"#e0e0e0\", style=\"rounded,filled,dashed\", fontcolor=\"#777777\""},
+                    {"running", "fillcolor=\"#fff3b0\""},
+                    {"not reached", "fillcolor=\"#ffffff\""}};
+        else
+            keys = {{"human task", "fillcolor=\"#dbe9ff\""}, {"robot task", "fillcolor=\"#ffe3c2\""}};
+        keys.push_back({"choice point", "shape=diamond, fillcolor=\"#ffe9a8\", style=filled"});
+        for (std::size_t i = 0; i < keys.size(); ++i)
+            o << "    \"legend" << i << "\" [label=" << q(keys[i].first) << ", " << keys[i].second << "];\n";
+        for (std::size_t i = 1; i < keys.size(); ++i)
+            o << "    \"legend" << i - 1 << "\" -> \"legend" << i << "\" [style=invis];\n";
+        o << "  }\n";
     }
     o << "}\n";
     return o.str();

@@ -1,5 +1,7 @@
-// hrcplan export FILE --format promela|dot|smt2: the job for SPIN, Graphviz or Z3.
+// hrcplan export FILE --format promela|dot|svg|smt2: the job for SPIN, Graphviz
+// (or a picture through it, coloured by a run with --trace) or Z3.
 #include "cli/commands.hpp"
+#include "cli/pictures.hpp"
 #include "cli/report.hpp"
 #include "cli/scenario_options.hpp"
 
@@ -14,7 +16,7 @@ namespace hrcplan::cli {
 namespace {
 
 struct Export : Command {
-    std::string file, format = "promela", output;
+    std::string file, format = "promela", output, trace;
     int max_failures = 2;
     bool no_loss = false;
     ScenarioOptions scenario;
@@ -46,8 +48,30 @@ struct Export : Command {
             if (one)
                 o.scenario = sc;
             text = verify::export_promela(job, o);
-        } else if (format == "dot") {
-            text = verify::export_dot(job);
+        } else if (format == "dot" || format == "svg") {
+            verify::DotOptions o;
+            if (!trace.empty()) {
+                std::string why;
+                auto t = read_file(trace, why);
+                if (!t) {
+                    err << "hrcplan: cannot read " << trace << ": " << why << "\n";
+                    return usage;
+                }
+                auto marks = marks_from_trace(job, trace, *t, err);
+                if (!marks)
+                    return failed;
+                o.marks = std::move(*marks);
+            }
+            text = verify::export_dot(job, o);
+            if (format == "svg") {
+                std::string why;
+                auto svg = graphviz_svg(text, why);
+                if (!svg) {
+                    err << "hrcplan: " << why << "\n";
+                    return failed;
+                }
+                text = *svg;
+            }
         } else {
             verify::ScheduleOptions o;
             o.smt2 = true;
@@ -71,10 +95,13 @@ struct Export : Command {
 
 std::unique_ptr<Command> add_export(CLI::App& app) {
     auto cmd = std::make_unique<Export>();
-    cmd->app = app.add_subcommand("export", "The job as a Promela model (SPIN), a Graphviz graph or an SMT-LIB query");
+    cmd->app = app.add_subcommand("export", "The job as a Promela model (SPIN), a Graphviz graph, an SVG picture or an SMT-LIB query");
     cmd->app->add_option("file", cmd->file, "job file")->required();
-    cmd->app->add_option("--format", cmd->format, "promela (default), dot or smt2")
-        ->check(CLI::IsMember({"promela", "dot", "smt2"}));
+    cmd->app->add_option("--format", cmd->format, "promela (default), dot, svg (through Graphviz) or smt2")
+        ->check(CLI::IsMember({"promela", "dot", "svg", "smt2"}));
+    cmd->app->add_option("--trace", cmd->trace,
+                         "dot, svg: colour each task by what happened to it in TRACE (simulate --json, a run's "
+                         "output or journal, or replay's START END ACTOR TASK lines)");
     cmd->app->add_option("-o,--output", cmd->output, "write to PATH instead of standard output");
     cmd->app->add_option("--max-failures", cmd->max_failures, "promela: K, failures and losses of one run")
         ->check(CLI::Range(0, 8));

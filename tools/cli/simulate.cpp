@@ -1,5 +1,6 @@
 // hrcplan simulate FILE: a deterministic run with durations and a scripted monitor.
 #include "cli/commands.hpp"
+#include "cli/pictures.hpp"
 #include "cli/report.hpp"
 #include "cli/scenario_options.hpp"
 
@@ -10,6 +11,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <fstream>
 #include <ostream>
 
 namespace hrcplan::cli {
@@ -33,6 +35,7 @@ struct Simulate : Command {
     ScenarioOptions scenario;
     std::vector<std::string> fail, lose, join;
     bool json = false;
+    std::string gantt;
     int max_failures = StartOptions{}.max_failures;
 
     std::optional<std::string> script(const Job& job, SimulationScript& out) const {
@@ -107,6 +110,17 @@ struct Simulate : Command {
             return usage;
         }
         const Simulation& s = sim.value();
+        if (!gantt.empty()) {
+            std::ofstream f(gantt);
+            f << gantt_svg(job, s.events, s.summary.makespan,
+                           std::string(job.name()) + ", " + describe(job, sc) + ": " +
+                               (s.summary.finished ? "finished" : "blocked") + " at " +
+                               format_number(s.summary.makespan));
+            if (!f) {
+                err << "hrcplan: cannot write " << gantt << "\n";
+                return usage;
+            }
+        }
         if (json)
             write_json(job, sc, s, out);
         else
@@ -213,6 +227,7 @@ std::unique_ptr<Command> add_simulate(CLI::App& app) {
     cmd->app->add_option("--join", cmd->join, "ACTOR@TIME: the actor joins at that time (repeatable)");
     cmd->app->add_option("--max-failures", cmd->max_failures, "the failure bound of the run");
     cmd->app->add_flag("--json", cmd->json, "one JSON object per event, then a summary line");
+    cmd->app->add_option("--gantt", cmd->gantt, "also draw the run as a Gantt chart to PATH.svg, a lane per actor");
     return cmd;
 }
 

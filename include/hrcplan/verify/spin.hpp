@@ -8,6 +8,7 @@
 #include <hrcplan/scenario.hpp>
 #include <hrcplan/verify/explore.hpp>
 
+#include <map>
 #include <optional>
 #include <string>
 
@@ -30,9 +31,24 @@ struct PromelaOptions {
 /// I1, I3, I4, I5 and LTL formulas for I2, I6, I7.
 [[nodiscard]] std::string export_promela(const Job& job, const PromelaOptions& options = {});
 
-/// The AND/OR graph for Graphviz: tasks as boxes by actor, `&` and `|` nodes,
-/// choice points (`|` with a diamond), recovery blocks as clusters.
-[[nodiscard]] std::string export_dot(const Job& job);
+/// What happened to a task in a run, for colouring the graph.
+struct TaskMark {
+    enum class Outcome { untouched, running, done, failed, discarded } outcome = Outcome::untouched;
+    bool failed_once = false; ///< some attempt failed (then perhaps done)
+    bool recovery = false;    ///< a recovery block's task that a failure brought in
+};
+
+struct DotOptions {
+    /// by qualified task id (`T4`, `T4.restore.ask`); empty: colour by actor
+    std::map<std::string, TaskMark> marks;
+    bool legend = true;
+};
+
+/// The AND/OR graph for Graphviz: tasks as boxes coloured by actor (human,
+/// robot, either) with their level, `&` and `|` nodes, choice points (`|` with
+/// a diamond), recovery blocks as clusters. With marks, tasks are coloured by
+/// what happened to them instead, and the legend says how.
+[[nodiscard]] std::string export_dot(const Job& job, const DotOptions& options = {});
 
 struct SpinOptions {
     int max_failures = 2;

@@ -1,0 +1,154 @@
+// The pictures: export --format svg (Graphviz), coloured by a trace, and
+// simulate --gantt.
+#include "test_util.hpp"
+
+#include "cli/commands.hpp"
+#include "cli/pictures.hpp"
+
+#include <hrcplan/verify/spin.hpp>
+
+#include <filesystem>
+#include <regex>
+
+using namespace hrcplan;
+using namespace hrcplan::testing;
+
+namespace {
+
+struct Out {
+    int code;
+    std::string out, err;
+};
+
+Out cli_run(std::vector<std::string> args) {
+    std::ostringstream out, err;
+    int code = cli::run(args, out, err);
+    return {code, out.str(), err.str()};
+}
+
+std::string temp(const std::string& name) {
+    return (std::filesystem::temp_directory_path() / ("hrcplan-pic-" + std::to_string(::getpid()) + "-" + name))
+        .string();
+}
+
+const std::string casing = source_path("models/casing-assembly.job");
+
+// the DOT attributes of one node
+std::string node_line(const std::string& dot, const std::string& id) {
+    std::istringstream s(dot);
+    std::string l;
+    while (std::getline(s, l))
+        if (l.rfind("  \"" + id + "\" [", 0) == 0)
+            return l;
+    return {};
+}
+
+// a run with a restorable, then a non-restorable failure of T4 and R away 30-34
+std::string casing_trace() {
+    auto r = cli_run({"simulate", casing, "--level", "1", "--fail", "T4=restorable,non_restorable", "--lose", "R@30",
+                      "--join", "R@34", "--json"});
+    EXPECT_EQ(r.code, 0) << r.err;
+    std::string path = temp("casing.jsonl");
+    std::ofstream(path) << r.out;
+    return path;
+}
+
+TEST(Pictures, TheGraphShowsActorsLevelsChoicePointsAndRecoveryBlocks) {
+    auto r = cli_run({"export", casing, "--format", "dot"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(node_line(r.out, "T14").find("H, level 2"), std::string::npos) << node_line(r.out, "T14");
+    EXPECT_NE(node_line(r.out, "T14").find("#dbe9ff"), std::string::npos);    // human
+    EXPECT_NE(node_line(r.out, "T4").find("#ffe3c2"), std::string::npos);     // robot
+    EXPECT_NE(r.out.find("shape=diamond"), std::string::npos);                // choice points
+    EXPECT_NE(r.out.find("label=\"restore path of T4\""), std::string::npos); // recovery blocks
+    EXPECT_NE(r.out.find("label=\"legend\""), std::string::npos);
+}
+
+TEST(Pictures, SvgComesFromGraphvizWithEveryTask) {
+    auto r = cli_run({"export", casing, "--format", "svg"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(r.out.find("<?xml"), 0u);
+    EXPECT_NE(r.out.find("<svg"), std::string::npos);
+    for (const char* t : {"T1", "T4", "T15", "T4.restore.ask", "T4.correct.fix"})
+        EXPECT_NE(r.out.find(std::string("<title>") + t + "</title>"), std::string::npos) << t;
+}
+
+TEST(Pictures, ATraceColoursEachTaskByWhatHappenedToIt) {
+    auto trace = casing_trace();
+    auto r = cli_run({"export", casing, "--format", "dot", "--trace", trace});
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(node_line(r.out, "T4").find("fillcolor=\"#f4a3a3\""), std::string::npos) << node_line(r.out, "T4");
+    EXPECT_NE(node_line(r.out, "T5").find("fillcolor=\"#b7e4c7\""), std::string::npos);         // done
+    EXPECT_NE(node_line(r.out, "T7").find("dashed"), std::string::npos);                         // discarded
+    EXPECT_NE(node_line(r.out, "T14").find("fillcolor=\"#e0e0e0\""), std::string::npos);         // discarded
+    EXPECT_NE(node_line(r.out, "T4.restore.ask").find("color=\"#1f5fbf\""), std::string::npos);  // recovery
+    EXPECT_NE(node_line(r.out, "T4.correct.fix").find("fillcolor=\"#b7e4c7\""), std::string::npos);
+    auto svg = cli_run({"export", casing, "--format", "svg", "--trace", trace});
+    ASSERT_EQ(svg.code, 0) << svg.err;
+    EXPECT_NE(svg.out.find("#f4a3a3"), std::string::npos);
+    // without a trace nothing is red
+    EXPECT_EQ(cli_run({"export", casing, "--format", "dot"}).out.find("#f4a3a3"), std::string::npos);
+}
+
+TEST(Pictures, AFailureThenSuccessAndReplaysPlainTraceAreMarked) {
+    Job job = parse_ok(slurp(casing));
+    std::ostringstream err;
+    auto m = cli::marks_from_trace(job, "t", "{\"event\":\"start\",\"task\":\"T1\"}\n"
+                                             "{\"event\":\"failed\",\"task\":\"T1\"}\n"
+                                             "{\"event\":\"succeeded\",\"task\":\"T1\"}\n"
+                                             "{\"event\":\"start\",\"task\":\"T2\"}\n"
+                                             "{\"event\":\"succeeded\",\"task\":\"T4.restore2.home\"}\n"
+                                             "4 7 R T3\n",
+                                  err);
+    ASSERT_TRUE(m) << err.str();
+    using O = verify::TaskMark::Outcome;
+    EXPECT_EQ(m->at("T1").outcome, O::done);
+    EXPECT_TRUE(m->at("T1").failed_once);
+    EXPECT_EQ(m->at("T2").outcome, O::running);
+    EXPECT_EQ(m->at("T3").outcome, O::done);
+    EXPECT_EQ(m->at("T4.restore.home").outcome, O::done);
+    EXPECT_TRUE(m->at("T4.restore.home").recovery);
+    EXPECT_EQ(m->count("T5"), 0u);
+}
+
+TEST(Pictures, AMalformedTraceGetsFileLineColumnAndExitOne) {
+    std::string path = temp("bad.trace");
+    std::ofstream(path) << "{\"event\":\"start\",\"task\":\"T1\"}\n  {not json\n{\"event\":\"start\",\"task\":\"T99\"}\n";
+    auto r = cli_run({"export", casing, "--format", "svg", "--trace", path});
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.err.find(path + ":2:3: error: not a JSON object"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(path + ":3:1: error: the job has no task 'T99'"), std::string::npos) << r.err;
+    EXPECT_TRUE(r.out.empty());
+    EXPECT_EQ(cli_run({"export", casing, "--format", "svg", "--trace", temp("missing")}).code, 2);
+}
+
+TEST(Pictures, TheGanttChartHasALanePerActorAndMarksFailuresRecoveriesAndAbsence) {
+    std::string path = temp("gantt.svg");
+    auto r = cli_run({"simulate", casing, "--level", "1", "--fail", "T4=restorable,non_restorable", "--lose", "R@30",
+                      "--join", "R@34", "--gantt", path});
+    ASSERT_EQ(r.code, 0) << r.err;
+    std::string svg = slurp(path);
+    EXPECT_EQ(svg.find("<svg"), 0u);
+    EXPECT_NE(svg.find(">H (human)</text>"), std::string::npos);
+    EXPECT_NE(svg.find(">R (robot)</text>"), std::string::npos);
+    // T4 fails twice, at 9 and 15: two red bars with their crosses, two failure marks
+    auto count = [&](const std::string& what) {
+        std::size_t n = 0;
+        for (auto at = svg.find(what); at != std::string::npos; at = svg.find(what, at + 1))
+            ++n;
+        return n;
+    };
+    EXPECT_EQ(count("class=\"bar failed\" data-task=\"T4\""), 2u);
+    EXPECT_EQ(count("class=\"mark failure\""), 2u);
+    EXPECT_NE(svg.find("restore path for T4"), std::string::npos);
+    EXPECT_NE(svg.find("correct path for T4"), std::string::npos);
+    EXPECT_GE(count("class=\"bar succeeded recovery\""), 4u); // ask, home, ask, home, fix...
+    EXPECT_NE(svg.find("<title>R absent 30-34</title>"), std::string::npos);
+    EXPECT_NE(svg.find("T15 (Confirm completion): 36-37, succeeded"), std::string::npos);
+    // a run without failures has no failure marks
+    auto plain = cli_run({"simulate", casing, "--gantt", path});
+    ASSERT_EQ(plain.code, 0);
+    EXPECT_EQ(slurp(path).find("class=\"mark failure\""), std::string::npos);
+}
+
+} // namespace

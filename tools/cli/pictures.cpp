@@ -1,0 +1,386 @@
+// The SVG pictures: Graphviz for the graph, a hand-laid Gantt chart for a run.
+#include "cli/pictures.hpp"
+
+#include "cli/scenario_options.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fcntl.h>
+#include <filesystem>
+#include <fstream>
+#include <ostream>
+#include <regex>
+#include <set>
+#include <sstream>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+extern char** environ;
+
+namespace hrcplan::cli {
+
+std::string xml_escape(std::string_view s) {
+    std::string out;
+    out.reserve(s.size());
+    for (char c : s)
+        switch (c) {
+        case '&': out += "&amp;"; break;
+        case '<': out += "&lt;"; break;
+        case '>': out += "&gt;"; break;
+        case '"': out += "&quot;"; break;
+        case '\'': out += "&#39;"; break;
+        default: out += c;
+        }
+    return out;
+}
+
+std::optional<std::string> graphviz_svg(const std::string& dot, std::string& why) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    fs::path dir = fs::temp_directory_path(ec) / ("hrcplan-dot-" + std::to_string(getpid()));
+    fs::create_directories(dir, ec);
+    fs::path in = dir / "graph.dot", out = dir / "graph.svg", log = dir / "dot.log";
+    std::ofstream(in) << dot;
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, 2, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    std::string a0 = "dot", a1 = "-Tsvg", a2 = in.string(), a3 = "-o", a4 = out.string();
+    char* argv[] = {a0.data(), a1.data(), a2.data(), a3.data(), a4.data(), nullptr};
+    pid_t pid = 0;
+    int rc = posix_spawnp(&pid, "dot", &actions, nullptr, argv, environ);
+    posix_spawn_file_actions_destroy(&actions);
+    std::optional<std::string> svg;
+    if (rc != 0) {
+        why = std::string("cannot run Graphviz's dot: ") + std::strerror(rc) + " (tools/setup.sh installs graphviz)";
+    } else {
+        int status = 0;
+        waitpid(pid, &status, 0);
+        std::ifstream f(out);
+        std::stringstream s;
+        s << f.rdbuf();
+        if (WIFEXITED(status) && WEXITSTATUS(status) == 0 && !s.str().empty()) {
+            svg = s.str();
+        } else {
+            std::ifstream l(log);
+            std::stringstream m;
+            m << l.rdbuf();
+            why = "Graphviz's dot failed: " + m.str();
+        }
+    }
+    fs::remove_all(dir, ec);
+    return svg;
+}
+
+namespace {
+
+// `T4.restore1.ask` -> `T4.restore.ask`: a recovery copy's block task
+std::string template_name(const std::string& node) {
+    static const std::regex copy(R"(\.(restore|correct)[0-9]+(\.|$))");
+    std::string s = node, prev;
+    while (s != prev) {
+        prev = s;
+        s = std::regex_replace(s, copy, ".$1$2", std::regex_constants::format_first_only);
+    }
+    return s;
+}
+
+} // namespace
+
+std::optional<std::map<std::string, verify::TaskMark>> marks_from_trace(const Job& job, const std::string& file,
+                                                                        const std::string& text, std::ostream& err) {
+    using O = verify::TaskMark::Outcome;
+    std::map<std::string, verify::TaskMark> marks;
+    std::map<std::string, TaskId> known;
+    for (TaskId t = 0; t < job.task_count(); ++t)
+        known[job.qualified_id(t)] = t;
+    std::istringstream in(text);
+    std::string line;
+    std::size_t n = 0;
+    bool bad = false;
+    auto fail = [&](std::size_t col, const std::string& why) {
+        err << file << ":" << n << ":" << col << ": error: " << why << "\n";
+        bad = true;
+    };
+    auto apply = [&](const std::string& kind, const std::string& node, std::size_t col) {
+        std::string name = template_name(node);
+        if (!known.count(name)) {
+            fail(col, "the job has no task '" + node + "'");
+            return;
+        }
+        auto& m = marks[name];
+        if (kind == "start" || kind == "running") {
+            if (m.outcome != O::done)
+                m.outcome = O::running;
+        } else if (kind == "succeeded") {
+            m.outcome = O::done;
+        } else if (kind == "failed") {
+            m.outcome = O::failed;
+            m.failed_once = true;
+        } else if (kind == "discarded") {
+            m.outcome = O::discarded;
+        } else if (kind == "recovery") {
+            m.recovery = true;
+        }
+        if (!job.is_top_level(known[name]))
+            m.recovery = true; // a recovery block's task ran: a failure brought it in
+    };
+    while (std::getline(in, line)) {
+        ++n;
+        auto first = line.find_first_not_of(" \t\r");
+        if (first == std::string::npos || line[first] == '#')
+            continue;
+        if (line[first] == '{') {
+            auto j = nlohmann::json::parse(line, nullptr, false);
+            if (j.is_discarded() || !j.is_object()) {
+                fail(first + 1, "not a JSON object");
+                continue;
+            }
+            std::string kind = j.value("event", "");
+            static const std::set<std::string> with_task{"start", "running", "succeeded", "failed", "discarded",
+                                                         "recovery"};
+            if (with_task.count(kind) && j.contains("task") && j["task"].is_string())
+                apply(kind, j["task"].get<std::string>(), first + 1);
+            continue; // scenario, choice, summary, accepted, finished...: nothing to colour
+        }
+        // replay's plain form: START END ACTOR TASK, an attempt that succeeded
+        std::istringstream f(line);
+        std::string start, end, actor, task;
+        double a = 0, b = 0;
+        if (!(f >> start >> end >> actor >> task)) {
+            fail(first + 1, "expected a JSON object or START END ACTOR TASK");
+            continue;
+        }
+        try {
+            a = std::stod(start);
+            b = std::stod(end);
+        } catch (const std::exception&) {
+            fail(first + 1, "START and END must be numbers");
+            continue;
+        }
+        (void)a;
+        (void)b;
+        apply("succeeded", task, line.find(task, first) + 1);
+    }
+    if (bad)
+        return std::nullopt;
+    return marks;
+}
+
+namespace {
+
+std::string num(double d) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.1f", d);
+    std::string s = buf;
+    if (s.size() > 2 && s.substr(s.size() - 2) == ".0")
+        s.resize(s.size() - 2);
+    return s;
+}
+
+double nice_step(double span, int ticks) {
+    double raw = span / std::max(ticks, 1);
+    double p = std::pow(10.0, std::floor(std::log10(std::max(raw, 1e-9))));
+    for (double m : {1.0, 2.0, 5.0, 10.0})
+        if (m * p >= raw)
+            return m * p;
+    return 10 * p;
+}
+
+} // namespace
+
+std::string gantt_svg(const Job& job, const std::vector<TraceEvent>& events, double makespan,
+                      const std::string& title) {
+    // lanes: every actor of the job, in its order
+    std::vector<std::string> lanes;
+    std::map<std::string, std::size_t> lane_of;
+    for (ActorId a = 0; a < job.actor_count(); ++a) {
+        lane_of[job.actor(a).name] = lanes.size();
+        lanes.push_back(job.actor(a).name);
+    }
+    struct Bar {
+        std::size_t lane;
+        double from, to;
+        std::string task, description, outcome; // succeeded, failed, interrupted, running
+    };
+    struct Mark {
+        double at;
+        std::string kind, text;
+    };
+    struct Gap {
+        std::size_t lane;
+        double from, to;
+    };
+    std::vector<Bar> bars;
+    std::vector<Mark> marks;
+    std::vector<Gap> gaps;
+    std::map<std::string, std::pair<std::size_t, double>> open; // task -> lane, start
+    std::map<std::string, std::string> descr;
+    std::map<std::size_t, double> away;                        // lane -> lost at
+    double end = makespan;
+    for (const auto& e : events) {
+        end = std::max(end, e.time);
+        auto lane = lane_of.find(e.actor);
+        if (e.kind == "start" && lane != lane_of.end()) {
+            open[e.task] = {lane->second, e.time};
+            descr[e.task] = e.description;
+        } else if ((e.kind == "succeeded" || e.kind == "failed") && open.count(e.task)) {
+            auto [l, t0] = open[e.task];
+            bars.push_back({l, t0, e.time, e.task, descr[e.task], e.kind});
+            open.erase(e.task);
+            if (e.kind == "failed")
+                marks.push_back({e.time, "failure", e.task + " " + (e.description.find("non") == 0 ||
+                                                                         e.description.find("non_") != std::string::npos
+                                                                     ? "non-restorable"
+                                                                     : "restorable")});
+        } else if (e.kind == "recovery") {
+            // "restore path for T4: Ask ..." -> "restore path for T4", once per time
+            std::string what = e.description.substr(0, e.description.find(':'));
+            bool seen = false;
+            for (const auto& m : marks)
+                seen = seen || (m.at == e.time && m.kind == "recovery" && m.text == what);
+            if (!seen)
+                marks.push_back({e.time, "recovery", what});
+        } else if (e.kind == "actor_lost" && lane != lane_of.end()) {
+            away[lane->second] = e.time;
+            for (auto it = open.begin(); it != open.end();)
+                if (it->second.first == lane->second) {
+                    bars.push_back({it->second.first, it->second.second, e.time, it->first, descr[it->first],
+                                    "interrupted"});
+                    it = open.erase(it);
+                } else {
+                    ++it;
+                }
+            marks.push_back({e.time, "loss", e.actor + " lost"});
+        } else if (e.kind == "actor_joined" && lane != lane_of.end()) {
+            double from = away.count(lane->second) ? away[lane->second] : 0;
+            gaps.push_back({lane->second, from, e.time});
+            away.erase(lane->second);
+            marks.push_back({e.time, "join", e.actor + " joined"});
+        }
+    }
+    for (const auto& [task, at] : open)
+        bars.push_back({at.first, at.second, end, task, descr[task], "running"});
+    for (const auto& [lane, from] : away)
+        gaps.push_back({lane, from, end});
+    if (end <= 0)
+        end = 1;
+
+    const double left = 90, right = 30, lane_h = 40, bar_h = 24, width = 960;
+    const double plot = width - left - right;
+    auto x0 = [&](double t) { return left + plot * t / end; };
+    // the marks' labels go in rows above the lanes, each row free where a label starts
+    std::sort(marks.begin(), marks.end(), [](const Mark& a, const Mark& b) { return a.at < b.at; });
+    std::vector<double> row_end;
+    std::vector<std::size_t> row_of;
+    for (const auto& m : marks) {
+        double from = x0(m.at) + 3, len = 6.0 * static_cast<double>(m.text.size() + 2);
+        std::size_t r = 0;
+        while (r < row_end.size() && row_end[r] > from)
+            ++r;
+        if (r == row_end.size())
+            row_end.push_back(0);
+        row_end[r] = from + len;
+        row_of.push_back(r);
+    }
+    const double top = 44 + 12 * static_cast<double>(row_end.size());
+    const double axis_y = top + lane_h * static_cast<double>(lanes.size());
+    const double height = axis_y + 110;
+    auto x = [&](double t) { return left + plot * t / end; };
+    std::ostringstream o;
+    o << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
+      << "\" viewBox=\"0 0 " << width << " " << height << "\" font-family=\"Helvetica, Arial, sans-serif\">\n"
+      << "<title>" << xml_escape(title) << "</title>\n"
+      << "<defs><pattern id=\"away\" width=\"8\" height=\"8\" patternUnits=\"userSpaceOnUse\" "
+         "patternTransform=\"rotate(45)\"><rect width=\"8\" height=\"8\" fill=\"#f2f2f2\"/>"
+         "<line x1=\"0\" y1=\"0\" x2=\"0\" y2=\"8\" stroke=\"#c8c8c8\" stroke-width=\"3\"/></pattern></defs>\n"
+      << "<rect width=\"100%\" height=\"100%\" fill=\"#ffffff\"/>\n"
+      << "<text x=\"" << left << "\" y=\"24\" font-size=\"15\" font-weight=\"bold\">" << xml_escape(title)
+      << "</text>\n";
+    // lanes
+    for (std::size_t i = 0; i < lanes.size(); ++i) {
+        double y = top + lane_h * static_cast<double>(i);
+        o << "<rect class=\"lane\" x=\"" << left << "\" y=\"" << y << "\" width=\"" << plot << "\" height=\""
+          << lane_h << "\" fill=\"" << (i % 2 ? "#fafafa" : "#f3f6fa") << "\"/>\n"
+          << "<text class=\"actor\" x=\"" << left - 10 << "\" y=\"" << y + lane_h / 2 + 4
+          << "\" font-size=\"13\" text-anchor=\"end\">" << xml_escape(lanes[i]) << " ("
+          << (job.actor(static_cast<ActorId>(i)).kind == ActorKind::human ? "human" : "robot") << ")</text>\n";
+    }
+    for (const auto& g : gaps)
+        o << "<rect class=\"absent\" x=\"" << x(g.from) << "\" y=\"" << top + lane_h * static_cast<double>(g.lane)
+          << "\" width=\"" << std::max(0.0, x(g.to) - x(g.from)) << "\" height=\"" << lane_h
+          << "\" fill=\"url(#away)\"><title>" << xml_escape(lanes[g.lane]) << " absent " << num(g.from) << "-"
+          << num(g.to) << "</title></rect>\n";
+    // axis
+    double step = nice_step(end, 10);
+    o << "<line x1=\"" << left << "\" y1=\"" << axis_y << "\" x2=\"" << left + plot << "\" y2=\"" << axis_y
+      << "\" stroke=\"#333\"/>\n";
+    for (double t = 0; t <= end + 1e-9; t += step)
+        o << "<line x1=\"" << x(t) << "\" y1=\"" << top << "\" x2=\"" << x(t) << "\" y2=\"" << axis_y + 4
+          << "\" stroke=\"#e2e2e2\"/>\n<text x=\"" << x(t) << "\" y=\"" << axis_y + 18
+          << "\" font-size=\"11\" text-anchor=\"middle\">" << num(t) << "</text>\n";
+    o << "<text x=\"" << left + plot << "\" y=\"" << axis_y + 34 << "\" font-size=\"11\" text-anchor=\"end\">time</text>\n";
+    // bars
+    for (const auto& b : bars) {
+        bool recovery = b.task.find(".restore") != std::string::npos || b.task.find(".correct") != std::string::npos;
+        std::string fill = b.outcome == "failed"        ? "#e57373"
+                           : b.outcome == "interrupted" ? "#f5b041"
+                           : b.outcome == "running"     ? "#fff3b0"
+                           : recovery                   ? "#7fa7e0"
+                                                        : "#81c784";
+        double y = top + lane_h * static_cast<double>(b.lane) + (lane_h - bar_h) / 2;
+        double w = std::max(1.0, x(b.to) - x(b.from));
+        o << "<g class=\"bar " << b.outcome << (recovery ? " recovery" : "") << "\" data-task=\"" << xml_escape(b.task)
+          << "\"><title>" << xml_escape(b.task) << " (" << xml_escape(b.description) << "): " << num(b.from) << "-"
+          << num(b.to) << ", " << b.outcome << "</title>\n"
+          << "<rect x=\"" << x(b.from) << "\" y=\"" << y << "\" width=\"" << w << "\" height=\"" << bar_h
+          << "\" rx=\"3\" fill=\"" << fill << "\" stroke=\"#333\" stroke-width=\"0.8\"/>\n";
+        // the task's name if it fits, else its last part (`home` of T4.restore1.home)
+        std::string label = b.task;
+        if (w < 6.5 * static_cast<double>(label.size()))
+            label = label.substr(label.rfind('.') + 1);
+        if (w >= 6.5 * static_cast<double>(label.size()))
+            o << "<text x=\"" << x(b.from) + w / 2 << "\" y=\"" << y + bar_h / 2 + 4
+              << "\" font-size=\"11\" text-anchor=\"middle\">" << xml_escape(label) << "</text>\n";
+        if (b.outcome == "failed")
+            o << "<path d=\"M" << x(b.to) - 6 << " " << y + 4 << " l12 " << bar_h - 8 << " M" << x(b.to) + 6 << " "
+              << y + 4 << " l-12 " << bar_h - 8 << "\" stroke=\"#b71c1c\" stroke-width=\"2.5\"/>\n";
+        o << "</g>\n";
+    }
+    // failures, recoveries, losses on the axis
+    for (std::size_t i = 0; i < marks.size(); ++i) {
+        const Mark& m = marks[i];
+        std::string colour = m.kind == "failure" ? "#c62828" : m.kind == "recovery" ? "#1f5fbf" : "#666666";
+        double k = static_cast<double>(row_end.size() - 1 - row_of[i]);
+        o << "<g class=\"mark " << m.kind << "\"><title>" << num(m.at) << ": " << xml_escape(m.text) << "</title>"
+          << "<line x1=\"" << x(m.at) << "\" y1=\"" << top - 6 << "\" x2=\"" << x(m.at) << "\" y2=\"" << axis_y
+          << "\" stroke=\"" << colour << "\" stroke-dasharray=\"4 3\" stroke-width=\"1.2\"/>"
+          << "<text x=\"" << x(m.at) + 3 << "\" y=\"" << top - 8 - 12 * k << "\" font-size=\"10\" fill=\"" << colour
+          << "\">" << (m.kind == "failure" ? "✗ " : m.kind == "recovery" ? "↻ " : "") << xml_escape(m.text)
+          << "</text></g>\n";
+    }
+    // legend
+    double ly = axis_y + 56, lx = left;
+    const std::vector<std::pair<std::string, std::string>> legend{{"#81c784", "succeeded"},
+                                                                  {"#e57373", "failed"},
+                                                                  {"#7fa7e0", "recovery task"},
+                                                                  {"#f5b041", "interrupted (actor lost)"},
+                                                                  {"#fff3b0", "running at the end"},
+                                                                  {"url(#away)", "actor absent"}};
+    for (const auto& [fill, text] : legend) {
+        o << "<rect x=\"" << lx << "\" y=\"" << ly << "\" width=\"16\" height=\"12\" fill=\"" << fill
+          << "\" stroke=\"#333\" stroke-width=\"0.6\"/><text x=\"" << lx + 22 << "\" y=\"" << ly + 10
+          << "\" font-size=\"11\">" << text << "</text>\n";
+        lx += 30 + 6.5 * static_cast<double>(text.size());
+    }
+    o << "<text x=\"" << left << "\" y=\"" << ly + 32 << "\" font-size=\"11\" fill=\"#555\">makespan " << num(makespan)
+      << "; dashed lines: failures (red), recoveries (blue), losses and joins (grey)</text>\n";
+    o << "</svg>\n";
+    return o.str();
+}
+
+} // namespace hrcplan::cli

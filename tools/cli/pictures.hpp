@@ -1,0 +1,37 @@
+// Pictures a reviewer reads: the job's graph through Graphviz (coloured by a
+// run, when there is one), and a run as a Gantt chart, both as SVG.
+#pragma once
+
+#include <hrcplan/simulate.hpp>
+#include <hrcplan/verify/spin.hpp>
+
+#include <iosfwd>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace hrcplan::cli {
+
+/// Runs Graphviz's `dot -Tsvg` on a graph; nullopt and `why` when it fails.
+std::optional<std::string> graphviz_svg(const std::string& dot, std::string& why);
+
+/// What happened to each task in a trace: JSON lines (`simulate --json`, the
+/// output or journal of `hrcplan run`, replay's traces) or replay's plain
+/// `START END ACTOR TASK` lines. Recovery copies (`T4.restore1.ask`) count for
+/// their block's task (`T4.restore.ask`). nullopt, with file:line:column
+/// diagnostics on `err`, when a line is neither.
+std::optional<std::map<std::string, verify::TaskMark>> marks_from_trace(const Job& job, const std::string& file,
+                                                                        const std::string& text, std::ostream& err);
+
+/// A run as a Gantt chart: a lane per actor, each attempt a bar (failed ones
+/// red and crossed, recovery tasks blue, interrupted ones orange), absences
+/// shaded, failures and recoveries marked on the time axis, a legend. The page
+/// is self-contained SVG. `title` goes on top.
+std::string gantt_svg(const Job& job, const std::vector<TraceEvent>& events, double makespan,
+                      const std::string& title);
+
+/// `&`, `<`, `>`, `"` and `'` as XML entities.
+std::string xml_escape(std::string_view s);
+
+} // namespace hrcplan::cli
