@@ -78,7 +78,8 @@ if(HRCPLAN_BUILD_TOOLS)
   find_package(nlohmann_json 3 CONFIG REQUIRED)
   add_library(hrcplan_cli STATIC tools/cli/commands.cpp tools/cli/check.cpp tools/cli/fmt.cpp
     tools/cli/scenario_options.cpp tools/cli/simulate.cpp tools/cli/schedule.cpp tools/cli/replay.cpp
-    tools/cli/verify.cpp tools/cli/export.cpp tools/cli/run.cpp tools/cli/mqtt.cpp tools/cli/pictures.cpp)
+    tools/cli/verify.cpp tools/cli/export.cpp tools/cli/run.cpp tools/cli/mqtt.cpp tools/cli/pictures.cpp
+    tools/cli/verify_report.cpp)
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(MOSQUITTO REQUIRED IMPORTED_TARGET libmosquitto)
   find_package(Threads REQUIRED)

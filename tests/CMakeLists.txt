@@ -28,6 +28,14 @@ hrcplan_test(unit_tests unit
   unit/mqtt_test.cpp
   unit/pictures_test.cpp)
 
+# verify --html and the pictures in headless Chromium (label browser: not rerun
+# under the sanitizers, which would check Chromium's time rather than ours)
+find_package(PNG REQUIRED)
+add_executable(browser_tests browser/report_browser_test.cpp)
+target_link_libraries(browser_tests PRIVATE GTest::gtest GTest::gtest_main PNG::PNG hrcplan::core)
+target_compile_definitions(browser_tests PRIVATE ${HRCPLAN_TEST_DEFS})
+gtest_discover_tests(browser_tests PROPERTIES LABELS browser TIMEOUT 300 DISCOVERY_TIMEOUT 60)
+
 hrcplan_test(property_tests property
   property/job_properties.cpp
   property/scheduler_properties.cpp

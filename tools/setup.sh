@@ -12,7 +12,7 @@ packages=(
   spin                                 # the SPIN model checker
   libmosquitto-dev mosquitto mosquitto-clients
   graphviz                             # export --format svg, --gantt, --html
-  chromium fonts-dejavu-core           # the browser test of verify --html
+  chromium fonts-dejavu-core libpng-dev # the browser tests of verify --html and the pictures
 )
 
 missing=()

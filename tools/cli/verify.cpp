@@ -5,6 +5,7 @@
 #include "cli/commands.hpp"
 #include "cli/report.hpp"
 #include "cli/scenario_options.hpp"
+#include "cli/verify_report.hpp"
 
 #include <hrcplan/verify/checks.hpp>
 #include <hrcplan/verify/explore.hpp>
@@ -13,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <fstream>
 #include <iomanip>
 #include <ostream>
 #include <sstream>
@@ -27,24 +29,13 @@ std::string seconds(double s) {
     return o.str();
 }
 
-struct EngineRun {
-    std::string engine;
-    bool complete = true;
-    bool holds = true;
-    std::size_t states = 0;
-    double seconds = 0;
-    std::size_t memory = 0;
-    std::optional<verify::Counterexample> cex;
-    std::string note; ///< e.g. SPIN's own words on an incomplete search
-};
-
 struct Verify : Command {
     std::string file;
     std::string engine = "both";
     int max_failures = 2;
     bool json = false, strict = false, no_loss = false;
     ScenarioOptions only;
-    std::string work_dir;
+    std::string work_dir, html;
 
     int run(std::ostream& out, std::ostream& err) override {
         LoadedJob loaded = load_job(file, err);
@@ -79,10 +70,7 @@ struct Verify : Command {
         verify::ExploreOptions eo;
         eo.max_failures = max_failures;
         eo.actor_loss = !no_loss;
-        struct Row {
-            Scenario scenario;
-            std::vector<EngineRun> runs;
-        };
+        using Row = ScenarioRow;
         std::vector<Row> rows;
         bool all_hold = true, all_complete = true, disagree = false;
         for (const Scenario& s : space) {
@@ -129,6 +117,37 @@ struct Verify : Command {
         }
         auto spof = verify::single_points_of_failure(job);
         const bool ok_verdict = all_hold && all_complete && !disagree && !(strict && !spof.empty());
+        const std::string verdict_words =
+            std::string(ok_verdict       ? "all properties hold in every scenario"
+                        : !all_complete ? "unknown: a search was incomplete"
+                        : !all_hold     ? "a property fails"
+                        : disagree      ? "the engines disagree"
+                                        : "single points of failure (--strict)") +
+            (use_explore && use_spin && !disagree ? " (explore and SPIN agree)" : "");
+        if (!html.empty()) {
+            VerifyReport rep;
+            rep.file = file;
+            rep.max_failures = max_failures;
+            rep.actor_loss = !no_loss;
+            rep.strict = strict;
+            rep.static_errors = static_errors;
+            rep.rows = rows;
+            rep.spin = spin;
+            rep.explored = use_explore ? explored : 0;
+            rep.states_agree = states_agree;
+            rep.disagree = disagree;
+            rep.all_hold = all_hold;
+            rep.all_complete = all_complete;
+            rep.verdict_ok = ok_verdict;
+            rep.single_points = spof;
+            rep.verdict = verdict_words;
+            std::ofstream f(html);
+            f << verify_html(job, rep);
+            if (!f) {
+                err << "hrcplan: cannot write " << html << "\n";
+                return usage;
+            }
+        }
         if (json) {
             nlohmann::json js = nlohmann::json::array();
             for (const auto& row : rows) {
@@ -277,13 +296,7 @@ struct Verify : Command {
         }
         if (disagree)
             out << "\nTHE ENGINES DISAGREE: one of them is wrong; please report it\n";
-        out << "\nverdict: "
-            << (ok_verdict ? "all properties hold in every scenario"
-                           : !all_complete ? "unknown: a search was incomplete"
-                           : !all_hold     ? "a property fails"
-                           : disagree      ? "the engines disagree"
-                                           : "single points of failure (--strict)")
-            << (use_explore && use_spin && !disagree ? " (explore and SPIN agree)" : "") << "\n";
+        out << "\nverdict: " << verdict_words << "\n";
         return ok_verdict ? ok : failed;
     }
 };
@@ -303,6 +316,9 @@ std::unique_ptr<Command> add_verify(CLI::App& app) {
     cmd->app->add_flag("--json", cmd->json, "write the report as JSON");
     cmd->only.add_to(*cmd->app);
     cmd->app->add_option("--work-dir", cmd->work_dir, "keep SPIN's files here (model.pml, pan.c, trails)");
+    cmd->app->add_option("--html", cmd->html,
+                         "also write a self-contained HTML report to PATH: the graph, scenarios by engine and by "
+                         "property, counterexamples as timelines");
     return cmd;
 }
 

@@ -1,0 +1,306 @@
+// verify --html: the deployment review page.
+#include "cli/verify_report.hpp"
+
+#include "cli/pictures.hpp"
+#include "cli/scenario_options.hpp"
+
+#include <hrcplan/scheduler.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <ctime>
+#include <iomanip>
+#include <sstream>
+
+namespace hrcplan::cli {
+
+namespace {
+
+std::string h(std::string_view s) { return xml_escape(s); }
+
+std::string fixed(double v, int digits) {
+    std::ostringstream o;
+    o << std::fixed << std::setprecision(digits) << v;
+    return o.str();
+}
+
+std::string megabytes(std::size_t bytes) { return fixed(static_cast<double>(bytes) / 1e6, 1) + " MB"; }
+
+// Graphviz's SVG without its XML prologue, to sit inside the page
+std::string inline_svg(const std::string& dot) {
+    std::string why;
+    auto svg = graphviz_svg(dot, why);
+    if (!svg)
+        return "<p class=\"warn\">" + h(why) + "</p>";
+    auto at = svg->find("<svg");
+    return at == std::string::npos ? *svg : svg->substr(at);
+}
+
+struct Step {
+    std::string event;                  ///< "(start)" for step 0
+    std::vector<std::string> started, discarded, recovery;
+    bool fits = true;
+    std::string why; ///< when it does not fit
+};
+
+// the counterexample through the core, step by step, and as trace lines for the graph
+std::vector<Step> replay(const Job& job, const verify::Counterexample& c, int max_failures, std::string& trace,
+                         std::optional<std::string>& end) {
+    std::vector<Step> steps;
+    auto started = start(job, c.scenario, StartOptions{max_failures});
+    if (!started.ok()) {
+        end = started.error().message;
+        return steps;
+    }
+    auto line = [&](const char* kind, std::string_view task) {
+        trace += nlohmann::json{{"event", kind}, {"task", std::string(task)}}.dump() + "\n";
+    };
+    auto record = [&](const State& before, const Scheduled& after, bool first, Step step) {
+        const State& s = after.state;
+        for (NodeId x = static_cast<NodeId>(first ? 0 : before.node_count()); x < s.node_count(); ++x)
+            if (x >= s.job().top_level_count()) {
+                step.recovery.emplace_back(node_name(s, x));
+                line("recovery", node_name(s, x));
+            }
+        for (NodeId x = 0; x < s.node_count(); ++x)
+            if (discarded(s, x) && !(!first && x < before.node_count() && discarded(before, x))) {
+                step.discarded.emplace_back(node_name(s, x));
+                line("discarded", node_name(s, x));
+            }
+        for (const auto& a : after.assignments) {
+            step.started.push_back(std::string(node_name(s, a.task)) + " on " + s.job().actor(a.actor).name);
+            line("start", node_name(s, a.task));
+        }
+        steps.push_back(std::move(step));
+    };
+    Scheduled cur = schedule(started.value());
+    record(started.value(), cur, true, Step{"(start)", {}, {}, {}, true, ""});
+    for (const Event& e : c.events) {
+        auto next = observe(cur.state, e);
+        if (!next.ok()) {
+            steps.push_back(Step{describe(e), {}, {}, {}, false, next.error().message});
+            break;
+        }
+        std::visit(
+            [&](const auto& x) {
+                using T = std::decay_t<decltype(x)>;
+                if constexpr (std::is_same_v<T, Succeeded>)
+                    line("succeeded", x.task);
+                else if constexpr (std::is_same_v<T, Failed>)
+                    line("failed", x.task);
+            },
+            e);
+        Scheduled after = schedule(next.value());
+        record(cur.state, after, false, Step{describe(e), {}, {}, {}, true, ""});
+        cur = std::move(after);
+    }
+    if (finished(cur.state))
+        end = "the final task is done";
+    else if (auto b = blocked(cur.state))
+        end = "blocked: " + *b;
+    return steps;
+}
+
+const char* css = R"(
+body { font-family: "DejaVu Sans", Helvetica, Arial, sans-serif; margin: 24px 32px; color: #1d1d1d; max-width: 1400px; }
+h1 { font-size: 22px; margin: 0 0 4px 0; } h2 { font-size: 17px; margin: 28px 0 8px 0; border-bottom: 1px solid #ddd; padding-bottom: 4px; }
+.meta { color: #555; font-size: 13px; }
+.verdict { margin: 16px 0; padding: 12px 16px; border-radius: 6px; font-size: 16px; font-weight: bold; color: #fff; }
+.verdict.ok { background: #2e7d32; } .verdict.failed { background: #c62828; } .verdict.unknown { background: #ef6c00; }
+table { border-collapse: collapse; font-size: 13px; margin: 6px 0; }
+th, td { border: 1px solid #d5d5d5; padding: 5px 9px; text-align: left; vertical-align: top; }
+th { background: #f2f4f7; } td.num { text-align: right; font-variant-numeric: tabular-nums; }
+.holds { color: #1b5e20; font-weight: bold; } .fails { color: #b71c1c; font-weight: bold; } .unknown { color: #e65100; font-weight: bold; }
+.graph { overflow-x: auto; border: 1px solid #e3e3e3; padding: 8px; background: #fff; }
+.graph svg { max-width: 100%; height: auto; }
+ol.timeline { list-style: none; padding: 0; margin: 8px 0; display: flex; flex-wrap: wrap; gap: 10px; }
+ol.timeline li { border: 1px solid #c9d3e0; border-left: 5px solid #5b7db1; border-radius: 4px; padding: 6px 10px; min-width: 170px; background: #f8fafc; font-size: 12px; }
+ol.timeline li.failed { border-left-color: #c62828; background: #fdf1f1; } ol.timeline li.lost { border-left-color: #ef6c00; background: #fff6ec; }
+ol.timeline li.end { border-left-color: #b71c1c; background: #fbe9e9; font-weight: bold; }
+ol.timeline .step { color: #777; font-size: 11px; } ol.timeline .event { font-weight: bold; font-size: 13px; margin: 2px 0; }
+.cex { border: 1px solid #f0c4c4; border-radius: 6px; padding: 10px 14px; margin: 12px 0; }
+.warn { color: #b71c1c; }
+)";
+
+} // namespace
+
+std::string verify_html(const Job& job, const VerifyReport& r) {
+    std::ostringstream o;
+    std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+    char when[64];
+    std::strftime(when, sizeof when, "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
+    const std::string verdict_class = r.verdict_ok ? "ok" : !r.all_complete ? "unknown" : "failed";
+    o << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>hrcplan verify: "
+      << h(job.name()) << "</title>\n<style>" << css << "</style>\n</head>\n<body>\n";
+    o << "<h1>Verification of " << h(job.name()) << "</h1>\n<div class=\"meta\">" << h(r.file) << " &middot; "
+      << job.task_count() << " tasks, " << job.actor_count() << " actors &middot; up to " << r.max_failures
+      << " failures" << (r.actor_loss ? " or losses of optional actors" : "") << " a run &middot; hrcplan verify, "
+      << when << "</div>\n";
+    o << "<div id=\"verdict\" class=\"verdict " << verdict_class << "\">verdict: " << h(r.verdict) << "</div>\n";
+    if (r.static_errors)
+        o << "<p class=\"warn\">hrcplan check reports " << r.static_errors
+          << " error(s) in this job; the runs below show what they do.</p>\n";
+
+    o << "<h2>The job</h2>\n<div class=\"graph\" id=\"job-graph\">" << inline_svg(verify::export_dot(job))
+      << "</div>\n";
+
+    // scenarios by engine
+    o << "<h2>Scenarios by engine</h2>\n<table id=\"engines\">\n<tr><th>scenario</th>";
+    const auto& engines = r.rows.empty() ? std::vector<EngineRun>{} : r.rows.front().runs;
+    for (const auto& e : engines)
+        o << "<th>" << h(e.engine) << ": verdict</th><th>states</th><th>time</th><th>memory</th>";
+    o << "</tr>\n";
+    for (const auto& row : r.rows) {
+        o << "<tr><td>" << h(describe(job, row.scenario)) << "</td>";
+        for (const auto& e : row.runs) {
+            std::string v = !e.complete ? "<span class=\"unknown\">incomplete</span>"
+                            : e.holds   ? "<span class=\"holds\">all hold</span>"
+                                        : "<span class=\"fails\">fails " +
+                                            std::string(e.cex ? verify::to_string(e.cex->property) : "?") + "</span>";
+            o << "<td>" << v << "</td><td class=\"num\">" << e.states << "</td><td class=\"num\">"
+              << fixed(e.seconds, 3) << " s</td><td class=\"num\">" << megabytes(e.memory) << "</td>";
+        }
+        o << "</tr>\n";
+    }
+    o << "</table>\n";
+    if (r.spin) {
+        const auto& s = *r.spin;
+        o << "<p>SPIN checks every scenario in one model (the environment picks the scenario).</p>\n"
+          << "<table id=\"spin\"><tr><th>SPIN verdict</th><th>states stored</th><th>matched</th><th>transitions</th>"
+             "<th>depth</th><th>search</th><th>compile</th><th>memory</th><th>states = explorer + 2</th></tr>\n<tr><td>"
+          << (!s.complete ? "<span class=\"unknown\">incomplete</span>"
+              : s.holds   ? "<span class=\"holds\">all hold</span>"
+                          : "<span class=\"fails\">fails " +
+                              std::string(s.counterexample ? verify::to_string(s.counterexample->property) : "?") +
+                              "</span>")
+          << "</td><td class=\"num\">" << s.states << "</td><td class=\"num\">" << s.matched
+          << "</td><td class=\"num\">" << s.transitions << "</td><td class=\"num\">" << s.depth
+          << "</td><td class=\"num\">" << fixed(s.seconds, 2) << " s</td><td class=\"num\">"
+          << fixed(s.compile_seconds, 2) << " s</td><td class=\"num\">" << megabytes(s.memory_bytes) << "</td><td>"
+          << (s.holds && r.explored ? (r.states_agree ? "yes (" : "NO (") + std::to_string(r.explored) + " + 2)"
+                                    : std::string("n/a"))
+          << "</td></tr></table>\n";
+        if (!s.note.empty())
+            o << "<p class=\"warn\">" << h(s.note) << "</p>\n";
+    }
+    if (r.disagree)
+        o << "<p class=\"warn\"><b>The engines disagree: one of them is wrong.</b></p>\n";
+
+    // scenarios by property
+    const verify::Property props[] = {verify::Property::needed,    verify::Property::recovery,
+                                      verify::Property::progress,  verify::Property::safety,
+                                      verify::Property::level_rule, verify::Property::termination,
+                                      verify::Property::resilience};
+    o << "<h2>Scenarios by property</h2>\n<p class=\"meta\">&#10003; holds in every run; &#10007; fails (the "
+         "counterexample below); &ndash; not established: the search stopped at the first violation.</p>\n"
+      << "<table id=\"properties\"><tr><th>scenario</th>";
+    for (auto p : props)
+        o << "<th title=\"" << h(verify::describe(p)) << "\">" << verify::to_string(p) << "</th>";
+    o << "</tr>\n";
+    for (const auto& row : r.rows) {
+        o << "<tr><td>" << h(describe(job, row.scenario)) << "</td>";
+        bool complete = true;
+        std::optional<verify::Property> failed;
+        for (const auto& e : row.runs) {
+            complete = complete && e.complete;
+            if (e.cex && !failed)
+                failed = e.cex->property;
+        }
+        for (auto p : props) {
+            if (failed && *failed == p)
+                o << "<td class=\"fails\">&#10007;</td>";
+            else if (failed || !complete)
+                o << "<td class=\"unknown\">&ndash;</td>";
+            else
+                o << "<td class=\"holds\">&#10003;</td>";
+        }
+        o << "</tr>\n";
+    }
+    o << "</table>\n<table><tr><th>property</th><th>meaning</th></tr>\n";
+    for (auto p : props)
+        o << "<tr><td>" << verify::to_string(p) << "</td><td>" << h(verify::describe(p)) << "</td></tr>\n";
+    o << "</table>\n";
+
+    // counterexamples
+    struct Cex {
+        std::string engine;
+        const verify::Counterexample* c;
+    };
+    std::vector<Cex> cexes;
+    for (const auto& row : r.rows)
+        for (const auto& e : row.runs)
+            if (e.cex)
+                cexes.push_back({e.engine, &*e.cex});
+    if (r.spin && r.spin->counterexample)
+        cexes.push_back({"spin (" + r.spin->failed_search + " search)", &*r.spin->counterexample});
+    o << "<h2>Counterexamples</h2>\n";
+    if (cexes.empty())
+        o << "<p id=\"no-counterexample\">None: every property holds in every run the engines explored.</p>\n";
+    int n = 0;
+    for (const auto& [engine, c] : cexes) {
+        std::string trace;
+        std::optional<std::string> end;
+        auto steps = replay(job, *c, r.max_failures, trace, end);
+        o << "<div class=\"cex\" id=\"cex" << n++ << "\"><p><b>" << h(engine) << "</b>, scenario "
+          << h(describe(job, c->scenario)) << ": <span class=\"fails\">" << verify::to_string(c->property)
+          << "</span> (" << h(verify::describe(c->property)) << ") fails: " << h(c->message) << "</p>\n"
+          << "<ol class=\"timeline\">\n";
+        for (std::size_t i = 0; i < steps.size(); ++i) {
+            const Step& s = steps[i];
+            std::string cls = s.event.rfind("failed", 0) == 0       ? "failed"
+                              : s.event.rfind("actor_lost", 0) == 0 ? "lost"
+                                                                    : "";
+            o << "<li class=\"" << cls << "\"><div class=\"step\">step " << i << "</div><div class=\"event\">"
+              << h(s.event) << "</div>";
+            if (!s.fits)
+                o << "<div class=\"warn\">does not fit the core: " << h(s.why) << "</div>";
+            if (!s.recovery.empty()) {
+                o << "<div>recovery:";
+                for (const auto& x : s.recovery)
+                    o << " " << h(x);
+                o << "</div>";
+            }
+            if (!s.discarded.empty()) {
+                o << "<div>discarded:";
+                for (const auto& x : s.discarded)
+                    o << " " << h(x);
+                o << "</div>";
+            }
+            o << "<div>started: ";
+            if (s.started.empty())
+                o << "&ndash;";
+            for (std::size_t k = 0; k < s.started.size(); ++k)
+                o << (k ? ", " : "") << h(s.started[k]);
+            o << "</div></li>\n";
+        }
+        if (end)
+            o << "<li class=\"end\"><div class=\"step\">end</div>" << h(*end) << "</li>\n";
+        o << "</ol>\n";
+        std::ostringstream ignore;
+        auto marks = marks_from_trace(job, "counterexample", trace, ignore);
+        if (marks) {
+            verify::DotOptions d;
+            d.marks = std::move(*marks);
+            o << "<div class=\"graph\">" << inline_svg(verify::export_dot(job, d)) << "</div>\n";
+        }
+        o << "</div>\n";
+    }
+
+    o << "<h2>Single points of failure</h2>\n";
+    if (r.single_points.empty())
+        o << "<p id=\"spof\">None: no task's non-restorable failure alone blocks the job.</p>\n";
+    else {
+        o << "<p>A non-restorable failure of one of these alone blocks the job"
+          << (r.strict ? " (errors: --strict)" : " (findings; errors with --strict)") << ".</p>\n"
+          << "<table id=\"spof\"><tr><th>task</th><th>scenario</th><th>why</th></tr>\n";
+        for (const auto& p : r.single_points)
+            o << "<tr><td>" << h(job.id(p.task)) << "</td><td>" << h(describe(job, p.scenario)) << "</td><td>"
+              << h(p.why) << "</td></tr>\n";
+        o << "</table>\n";
+    }
+    o << "</body>\n</html>\n";
+    return o.str();
+}
+
+} // namespace hrcplan::cli
