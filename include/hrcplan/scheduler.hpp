@@ -82,6 +82,8 @@ struct Scheduled {
 
 /// SEMANTICS.md 4, derived from the state: per node, needed.
 [[nodiscard]] std::vector<bool> needed_tasks(const State& state);
+/// One task's Needed: O(log n), where needed_tasks is O(n).
+[[nodiscard]] bool is_needed(const State& state, NodeId task);
 /// SEMANTICS.md 6: per node, achievable (choices ignored).
 [[nodiscard]] std::vector<bool> achievable_tasks(const State& state);
 /// Pending, needed, precedence met on the done set: the tasks schedule() looks at,

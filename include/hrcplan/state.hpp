@@ -72,6 +72,11 @@ public:
     [[nodiscard]] int failures() const noexcept { return failures_; }
     [[nodiscard]] const StartOptions& options() const noexcept { return options_; }
     [[nodiscard]] std::uint64_t step() const noexcept { return step_; }
+    /// Tasks that the transition which made this state (start, observe, schedule,
+    /// schedule_step) may have discarded: a superset, in no order, of the tasks
+    /// discarded now that were not before; check each with discarded(). Lets a
+    /// driver report discards in O(what changed) instead of O(n) per event.
+    [[nodiscard]] const std::vector<NodeId>& discard_candidates() const noexcept;
 
     /// Bytes of this state not already in `seen` (which it then joins): summed over
     /// many states, what keeping all of them costs, structural sharing included.
@@ -97,6 +102,7 @@ private:
     // check it against a reference at every step) and never compared.
     std::shared_ptr<const std::vector<bool>> achievable_;
     std::shared_ptr<const std::vector<NodeId>> ready_; ///< pending, needed, precedence met; scan order
+    std::shared_ptr<std::vector<NodeId>> candidates_;  ///< of this state's transition; see discard_candidates()
 };
 
 // ------------------------------------------------------------------- events

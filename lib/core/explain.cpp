@@ -137,11 +137,12 @@ std::optional<std::string> blocked(const State& s) {
             why += (why.empty() ? "" : "; ") + reason_for(s, x);
         return "final task " + g.nodes[g.final].name + " cannot be reached" + (why.empty() ? "" : ": " + why);
     }
+    // something runs: not stuck (every running task has its actor; O(actors))
+    for (ActorId a = 0; a < s.job().actor_count(); ++a)
+        if (s.busy_with(a) != no_node)
+            return std::nullopt;
     if (schedule_step(s))
         return std::nullopt;
-    for (NodeId x = 0; x < g.nodes.size(); ++x)
-        if (s.status(x) == Status::running)
-            return std::nullopt;
     return std::string("nothing runs and nothing can start although the final task is achievable (deadlock)");
 }
 
@@ -167,9 +168,9 @@ std::string explain(const State& s, NodeId x) {
     case Status::pending:
         break;
     }
-    std::vector<bool> need = needed_tasks(s);
+    auto need = [&](NodeId y) { return is_needed(s, y); }; // O(log n) each: explain runs per discard
     std::vector<bool> ach = achievable_tasks(s);
-    if (!need[x] && !ach[x]) {
+    if (!need(x) && !ach[x]) {
         Blockers b{s, ach, std::vector<bool>(g.nodes.size(), false), {}, {}};
         b.task(x);
         std::string why;
@@ -179,7 +180,7 @@ std::string explain(const State& s, NodeId x) {
             why += (why.empty() ? "" : "; ") + reason_for(s, y);
         return name + " is discarded: it cannot be achieved" + (why.empty() ? "" : " (" + why + ")");
     }
-    if (!need[x]) {
+    if (!need(x)) {
         for (auto [c, i] : g.exclusive_in(x)) {
             const Decision& d = s.decision(c);
             if (d.alternative < 0 || static_cast<std::uint32_t>(d.alternative) == i)
@@ -221,7 +222,7 @@ std::string explain(const State& s, NodeId x) {
         int level = s.scenario().level[a];
         for (NodeId e : g.equivalents(x)) {
             TaskId eo = g.nodes[e].origin;
-            if (job.is_human_task(eo) && need[e] && ach[e] && job.level(o) < job.level(eo) && job.level(eo) <= level)
+            if (job.is_human_task(eo) && need(e) && ach[e] && job.level(o) < job.level(eo) && job.level(eo) <= level)
                 return name + " waits: " + g.nodes[e].name + " (level " + std::to_string(job.level(eo)) +
                        ") suits operator " + job.actor(a).name + " at level " + std::to_string(level) + " better";
         }

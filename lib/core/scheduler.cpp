@@ -35,6 +35,14 @@ struct StateAccess {
         s.tasks_ = s.tasks_.set(x, r);
     }
     static std::shared_ptr<const std::vector<NodeId>>& ready(State& s) { return s.ready_; }
+    // the transition's discard candidates: reset when a transition begins, then
+    // appended to (the vector is this state's own until the transition ends)
+    static void new_transition(State& s) { s.candidates_.reset(); }
+    static void candidate(State& s, NodeId x) {
+        if (!s.candidates_)
+            s.candidates_ = std::make_shared<std::vector<NodeId>>();
+        s.candidates_->push_back(x);
+    }
     static const std::vector<bool>& ach(const State& s) { return *s.achievable_; }
     static bool need(const State& s, NodeId x) { return s.tasks_[x].needed != 0; }
     static const std::vector<NodeId>& ready_of(const State& s) { return *s.ready_; }
@@ -251,8 +259,11 @@ void refresh(State& s) {
             ready.push_back(x);
     A::achievable(s) = std::make_shared<const std::vector<bool>>(std::move(ach));
     std::vector<TaskRun> tasks = A::tasks(s).to_vector();
-    for (NodeId x = 0; x < tasks.size(); ++x)
+    for (NodeId x = 0; x < tasks.size(); ++x) {
         tasks[x].needed = need[x] ? 1 : 0;
+        if (tasks[x].status == Status::pending && !need[x])
+            A::candidate(s, x); // O(n) here anyway: every discarded task
+    }
     A::tasks(s) = PersistentVector<TaskRun>(tasks);
     A::ready(s) = std::make_shared<const std::vector<NodeId>>(std::move(ready));
 }
@@ -346,6 +357,7 @@ void recheck(State& s, const std::vector<NodeId>& candidates) {
         if (has_needed_source(s, u))
             continue;
         A::set_needed(s, u, false);
+        A::candidate(s, u);
         dropped.insert(u);
         for_each_ref(g.formula(u), push);
     }
@@ -712,6 +724,7 @@ std::optional<Assignment> next_start(const State& s) {
 Scheduled schedule(const State& in) {
     Scheduled out{in, {}};
     State& s = out.state;
+    A::new_transition(s);
     if (finished(s))
         return out;
     // One start at a time, always the first startable task in scan order: a start
@@ -733,6 +746,7 @@ std::optional<Scheduled> schedule_step(const State& in) {
     if (!next)
         return std::nullopt;
     Scheduled out{in, {*next}};
+    A::new_transition(out.state);
     start_task(out.state, next->task, next->actor);
     ++A::step(out.state);
     return out;
@@ -740,6 +754,7 @@ std::optional<Scheduled> schedule_step(const State& in) {
 
 Result<State> observe(const State& in, const Event& event) {
     State s = in;
+    A::new_transition(s);
     struct Visitor {
         State& s;
         bool fast = false; ///< a completion: the derived data was kept up to date
@@ -822,6 +837,13 @@ std::vector<bool> needed_tasks(const State& s) {
 }
 std::vector<bool> achievable_tasks(const State& s) { return A::ach(s); }
 const std::vector<NodeId>& ready_tasks(const State& s) { return A::ready_of(s); }
+
+bool is_needed(const State& s, NodeId x) { return A::need(s, x); }
+
+const std::vector<NodeId>& State::discard_candidates() const noexcept {
+    static const std::vector<NodeId> none;
+    return candidates_ ? *candidates_ : none;
+}
 
 bool discarded(const State& s, NodeId x) { return s.status(x) == Status::pending && !A::need(s, x); }
 

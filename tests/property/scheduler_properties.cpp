@@ -9,6 +9,8 @@
 #include <hrcplan/scheduler.hpp>
 
 #include <gtest/gtest.h>
+#include <algorithm>
+#include <set>
 #include <rapidcheck/gtest.h>
 
 namespace {
@@ -399,6 +401,40 @@ RC_GTEST_PROP(SchedulerTransitions, OldStatesNeverChange, ()) {
     }
     for (const auto& [state, seen] : kept)
         RC_ASSERT(statuses(state) == seen);
+}
+
+} // namespace
+
+namespace {
+
+// What a driver reports as discarded (hrcplan run) it finds among the core's
+// candidates: every task discarded after a transition and not before is one.
+void check_candidates(const State& before, const State& after) {
+    std::set<NodeId> c(after.discard_candidates().begin(), after.discard_candidates().end());
+    for (NodeId x = 0; x < after.node_count(); ++x) {
+        bool was = x < before.node_count() && discarded(before, x);
+        if (discarded(after, x) && !was)
+            RC_ASSERT(c.count(x) == 1u);
+    }
+}
+
+RC_GTEST_PROP(SchedulerTransitions, EveryNewDiscardIsAmongTheTransitionsCandidates, ()) {
+    GeneratedJob g = small_job();
+    Checks c;
+    c.failures = true;
+    c.losses = true;
+    Scenario sc = gen_scenario(g.job);
+    Outcome o = drive(g.job, sc, c);
+    State s = start(g.job, sc, StartOptions{6}).value();
+    // at the start: every discarded task
+    for (NodeId x = 0; x < s.node_count(); ++x)
+        if (discarded(s, x))
+            RC_ASSERT(std::count(s.discard_candidates().begin(), s.discard_candidates().end(), x) >= 1);
+    for (const Op& op : o.ops) {
+        State next = op.schedule ? schedule(s).state : observe(s, op.event).value();
+        check_candidates(s, next);
+        s = std::move(next);
+    }
 }
 
 } // namespace

@@ -56,7 +56,7 @@ public:
 
 private:
     void emit(const nlohmann::json& j) { sink_(j); }
-    void report(const State& before, const Scheduled& after, bool first);
+    void report(const State& before, const std::vector<NodeId>& observed, const Scheduled& after, bool first);
 
     Sink sink_;
     std::optional<Job> job_;

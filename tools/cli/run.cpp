@@ -15,6 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -156,16 +157,28 @@ Driver::~Driver() {
 bool Driver::finished() const { return cur_ && hrcplan::finished(cur_->state); }
 
 // what changed between two states, as output lines
-void Driver::report(const State& before, const Scheduled& after, bool first) {
+void Driver::report(const State& before, const std::vector<NodeId>& observed, const Scheduled& after, bool first) {
     const State& s = after.state;
     for (NodeId x = static_cast<NodeId>(first ? 0 : before.node_count()); x < s.node_count(); ++x)
         if (x >= s.job().top_level_count())
             emit({{"event", "recovery"},
                   {"task", std::string(node_name(s, x))},
                   {"serves", std::string(node_name(s, s.graph().nodes[x].serves))}});
-    for (NodeId x = 0; x < s.node_count(); ++x) {
+    // what the two transitions may have discarded (the core's candidates), in
+    // node order: O(what changed), not O(n), per event
+    std::vector<NodeId> maybe;
+    if (first) {
+        for (NodeId x = 0; x < s.node_count(); ++x)
+            maybe.push_back(x);
+    } else {
+        maybe = observed;
+        maybe.insert(maybe.end(), s.discard_candidates().begin(), s.discard_candidates().end());
+        std::sort(maybe.begin(), maybe.end());
+        maybe.erase(std::unique(maybe.begin(), maybe.end()), maybe.end());
+    }
+    for (NodeId x : maybe) {
         bool was = !first && x < before.node_count() && discarded(before, x);
-        if (discarded(s, x) && !was)
+        if (x < s.node_count() && discarded(s, x) && !was)
             emit({{"event", "discarded"}, {"task", std::string(node_name(s, x))}, {"why", explain(s, x)}});
     }
     for (const auto& a : after.assignments)
@@ -298,7 +311,7 @@ int Driver::open(const DriverOptions& o, std::ostream& err) {
         if (fresh)
             emit({{"event", "resumed"}, {"events", 0}});
         emit({{"event", "scenario"}, {"scenario", scenario_json(job, sc)}, {"description", describe(job, sc)}});
-        report(started.value(), *cur_, true);
+        report(started.value(), {}, *cur_, true);
     }
     return ok;
 }
@@ -342,7 +355,7 @@ bool Driver::feed(std::string_view text, std::size_t number) {
     }
     ++accepted_;
     Scheduled after = schedule(next.value());
-    report(cur_->state, after, false);
+    report(cur_->state, next.value().discard_candidates(), after, false);
     cur_ = std::move(after);
     return true;
 }
@@ -373,14 +386,53 @@ struct Run : Command {
             }
             return run_mqtt(options, mqtt, o, err);
         }
-        Driver driver([&o](const nlohmann::json& j) { o << j.dump() << "\n" << std::flush; });
-        if (int rc = driver.open(options, err); rc != ok)
+        // Output is flushed whenever hrcplan is about to wait for input: a lone
+        // event's lines go out at once, a burst's in one write (a line is never
+        // held back while hrcplan waits).
+        std::string pending;
+        Driver driver([&pending](const nlohmann::json& j) {
+            pending += j.dump();
+            pending += '\n';
+        });
+        auto flush = [&] {
+            if (!pending.empty()) {
+                o << pending;
+                pending.clear();
+            }
+            o.flush();
+        };
+        if (int rc = driver.open(options, err); rc != ok) {
+            flush();
             return rc;
-        std::string line;
-        std::size_t line_no = 0;
-        while (std::getline(std::cin, line))
-            if (!driver.feed(line, ++line_no))
-                return failed;
+        }
+        flush();
+        std::string in;
+        std::size_t line_no = 0, at = 0;
+        char buf[1 << 16];
+        for (;;) {
+            ssize_t n = ::read(0, buf, sizeof buf);
+            if (n < 0 && errno == EINTR)
+                continue;
+            if (n <= 0)
+                break;
+            in.append(buf, static_cast<std::size_t>(n));
+            for (auto nl = in.find('\n', at); nl != std::string::npos; nl = in.find('\n', at)) {
+                std::string_view line(in.data() + at, nl - at);
+                at = nl + 1;
+                if (!driver.feed(line, ++line_no)) {
+                    flush();
+                    return failed;
+                }
+            }
+            in.erase(0, at);
+            at = 0;
+            flush();
+        }
+        if (!in.empty() && !driver.feed(in, ++line_no)) { // a last line without its newline
+            flush();
+            return failed;
+        }
+        flush();
         return ok;
     }
 };
