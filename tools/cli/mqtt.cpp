@@ -200,7 +200,9 @@ int run_mqtt(const DriverOptions& options, const MqttOptions& mo, std::ostream& 
         ~Free() { mosquitto_destroy(m); }
     } free_mosq{b.mosq};
     mosquitto_int_option(b.mosq, MOSQ_OPT_TCP_NODELAY, 1);
-    mosquitto_max_inflight_messages_set(b.mosq, 0); // no client-side window: latency over a burst
+    // a window of in-flight QoS 1 messages: libmosquitto finds an acknowledged one
+    // by a linear search, so an unbounded window costs O(n^2) under a burst
+    mosquitto_max_inflight_messages_set(b.mosq, 64);
     mosquitto_reconnect_delay_set(b.mosq, 1, 4, true);
     const std::string offline = nlohmann::json{{"status", "offline"}, {"job", job_name}}.dump();
     mosquitto_will_set(b.mosq, status_topic.c_str(), static_cast<int>(offline.size()), offline.data(), 1, true);
