@@ -1,8 +1,13 @@
 #!/usr/bin/env bash
 # The main job on a fresh machine: set up, build, and verify the bundled casing
-# assembly model: every scenario, up to 2 failures or losses a run, I1-I7.
+# assembly model: every scenario, up to 2 failures or losses a run, I1-I7. The
+# review page (verify --html) goes to build/casing-assembly.verify.html.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 "$root/tools/setup.sh"
 HRCPLAN_BUILD_DIR="$root/build" "$root/tools/build.sh" -DHRCPLAN_BUILD_TESTS=OFF -DHRCPLAN_BUILD_BENCHMARKS=OFF > /dev/null
-exec "$root/build/hrcplan" verify "$root/models/casing-assembly.job" "$@"
+report="$root/build/casing-assembly.verify.html"
+rc=0
+"$root/build/hrcplan" verify "$root/models/casing-assembly.job" --html "$report" "$@" || rc=$?
+echo "report: $report"
+exit "$rc"

@@ -267,7 +267,7 @@ TEST(Mqtt, TheCasingJobRunsThroughARealBrokerThatRestartsInTheMiddle) {
 TEST(Mqtt, ARepeatedEventIsAcknowledgedOnceAndBadInputLeavesTheStateAlone) {
     Broker broker;
     const std::string p = "cell/dup" + std::to_string(broker.port);
-    Client monitor(broker.port, "monitor-" + std::to_string(broker.port), {p + "/schedule"});
+    Client monitor(broker.port, "monitor-" + std::to_string(broker.port), {p + "/schedule", p + "/status"});
     Child bridge({binary(), "run", source_path("models/casing-assembly.job"), "--mqtt",
                   "127.0.0.1:" + std::to_string(broker.port), "--topic-prefix", p});
     ASSERT_TRUE(monitor.wait_for(p + "/schedule", [](const auto& j) { return j.value("task", "") == "T1"; }));
@@ -276,8 +276,10 @@ TEST(Mqtt, ARepeatedEventIsAcknowledgedOnceAndBadInputLeavesTheStateAlone) {
     monitor.publish(p + "/events", "not json");
     monitor.publish(p + "/events", R"({"event":"succeeded","task":"T9","id":"b"})");
     ASSERT_TRUE(monitor.wait_for(p + "/schedule", [](const auto& j) { return j.value("id", "") == "b"; }));
-    bridge.kill9();
-    bridge.wait_exit();
+    // SIGTERM ends it cleanly: exit 0, and it says it is offline before it goes
+    kill(bridge.pid, SIGTERM);
+    EXPECT_EQ(bridge.wait_exit(), 0);
+    EXPECT_TRUE(monitor.wait_for(p + "/status", [](const auto& j) { return j.value("status", "") == "offline"; }));
     std::vector<std::string> kinds;
     for (const auto& l : monitor.on(p + "/schedule"))
         kinds.push_back(nlohmann::json::parse(l).value("event", ""));
