@@ -152,3 +152,45 @@ TEST(Pictures, TheGanttChartHasALanePerActorAndMarksFailuresRecoveriesAndAbsence
 }
 
 } // namespace
+
+namespace {
+
+// the cells of the scenarios-by-property table, row by row
+std::vector<std::string> property_rows(const std::string& html) {
+    std::vector<std::string> rows;
+    auto table = html.substr(html.find("<table id=\"properties\">"));
+    table = table.substr(0, table.find("</table>"));
+    std::regex row(R"re(<tr><td>[^<]*</td>((<td class="(holds|fails|unknown)">[^<]*</td>)+)</tr>)re");
+    for (std::sregex_iterator it(table.begin(), table.end(), row), end; it != end; ++it) {
+        std::string cells;
+        std::string r = (*it)[1];
+        std::regex cell(R"re(class="(holds|fails|unknown)")re");
+        for (std::sregex_iterator c(r.begin(), r.end(), cell), e; c != e; ++c)
+            cells += (*c)[1] == "holds" ? "+" : (*c)[1] == "fails" ? "x" : "-";
+        rows.push_back(cells);
+    }
+    return rows;
+}
+
+TEST(Report, TheHtmlPageSaysWhatEachEngineEstablished) {
+    std::string page = temp("explore.html");
+    auto r = cli_run({"verify", source_path("models/broken-runtime/failure-then-loss.job"), "--engine", "explore",
+                      "--html", page});
+    ASSERT_EQ(r.code, 1) << r.err;
+    std::string html = slurp(page);
+    EXPECT_NE(html.find("<div id=\"verdict\" class=\"verdict failed\">verdict: a property fails</div>"),
+              std::string::npos);
+    // I7 fails in the first scenario (the rest not established); all hold in the second
+    EXPECT_EQ(property_rows(html), (std::vector<std::string>{"------x", "+++++++"}));
+    EXPECT_NE(html.find("succeeded(T1)"), std::string::npos);
+    EXPECT_EQ(html.find("<script"), std::string::npos); // self-contained, nothing to run
+    EXPECT_EQ(html.find("http://"), html.find("http://www.w3.org")); // nothing fetched: only SVG's namespace
+
+    // SPIN alone checks one model: where it stopped, nothing else is established
+    auto s = cli_run({"verify", source_path("models/broken-runtime/failure-then-loss.job"), "--engine", "spin",
+                      "--html", page});
+    ASSERT_EQ(s.code, 1) << s.err;
+    EXPECT_EQ(property_rows(slurp(page)), (std::vector<std::string>{"------x", "-------"}));
+}
+
+} // namespace

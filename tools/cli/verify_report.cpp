@@ -207,6 +207,17 @@ std::string verify_html(const Job& job, const VerifyReport& r) {
             if (e.cex && !failed)
                 failed = e.cex->property;
         }
+        // SPIN's one model: its search stops at the first violation, in some scenario
+        if (r.spin) {
+            complete = complete && r.spin->complete;
+            if (!r.spin->holds) {
+                const auto& c = r.spin->counterexample;
+                if (c && describe(job, c->scenario) == describe(job, row.scenario) && !failed)
+                    failed = c->property;
+                else if (row.runs.empty())
+                    complete = false; // not established for this scenario
+            }
+        }
         for (auto p : props) {
             if (failed && *failed == p)
                 o << "<td class=\"fails\">&#10007;</td>";
