@@ -12,5 +12,6 @@ target_link_libraries(verify_bench PRIVATE hrcplan::verify benchmark::benchmark)
 target_compile_definitions(verify_bench PRIVATE HRCPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_executable(run_bench run_bench.cpp)
 target_link_libraries(run_bench PRIVATE hrcplan_cli benchmark::benchmark)
+target_include_directories(run_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 target_compile_definitions(run_bench PRIVATE HRCPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   HRCPLAN_BINARY="$<TARGET_FILE:hrcplan>")

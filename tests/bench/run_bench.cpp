@@ -8,6 +8,7 @@
 // through the same broker (publish, receive it back). Figures are counters:
 // events_per_second, median_us, p99_us, and ratios against the reference.
 #include "cli/driver.hpp"
+#include "loopback.hpp"
 
 #include <hrcplan/parse.hpp>
 #include <hrcplan/scheduler.hpp>
@@ -22,10 +23,8 @@
 #include <filesystem>
 #include <fstream>
 #include <mutex>
-#include <netinet/in.h>
 #include <queue>
 #include <sstream>
-#include <sys/socket.h>
 #include <sys/wait.h>
 #include <thread>
 #include <unistd.h>
@@ -325,20 +324,8 @@ void BM_StdinLatency(benchmark::State& state) {
 
 // ------------------------------------------------------ over MQTT
 
-int free_port() {
-    int s = socket(AF_INET, SOCK_STREAM, 0);
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    bind(s, reinterpret_cast<sockaddr*>(&a), sizeof a);
-    socklen_t len = sizeof a;
-    getsockname(s, reinterpret_cast<sockaddr*>(&a), &len);
-    close(s);
-    return ntohs(a.sin_port);
-}
-
 struct Broker {
-    int port = free_port();
+    int port = hrcplan::testing::free_port();
     fs::path dir = fs::temp_directory_path() / ("hrcplan-bench-mqtt-" + std::to_string(getpid()));
     pid_t pid = -1;
     Broker() {
@@ -351,7 +338,8 @@ struct Broker {
             execlp("mosquitto", "mosquitto", "-c", (dir / "m.conf").c_str(), static_cast<char*>(nullptr));
             _exit(127);
         }
-        std::this_thread::sleep_for(std::chrono::milliseconds(300));
+        for (int i = 0; i < 200 && !hrcplan::testing::port_open(port); ++i)
+            std::this_thread::sleep_for(std::chrono::milliseconds(25));
     }
     ~Broker() {
         kill(pid, SIGTERM);

@@ -3,6 +3,7 @@
 // drives the casing job through `hrcplan run --mqtt`, restarts the broker in the
 // middle, and checks that what comes out is exactly what the same events give
 // over standard input.
+#include "loopback.hpp"
 #include "run_support.hpp"
 
 #include <mosquitto.h>
@@ -13,8 +14,6 @@
 #include <fstream>
 #include <mutex>
 #include <set>
-#include <netinet/in.h>
-#include <sys/socket.h>
 #include <thread>
 
 using namespace hrcplan;
@@ -24,31 +23,6 @@ using namespace std::chrono_literals;
 namespace {
 
 namespace fs = std::filesystem;
-
-// A port nobody listens on now (the kernel's choice for port 0).
-int free_port() {
-    int s = socket(AF_INET, SOCK_STREAM, 0);
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    a.sin_port = 0;
-    bind(s, reinterpret_cast<sockaddr*>(&a), sizeof a);
-    socklen_t len = sizeof a;
-    getsockname(s, reinterpret_cast<sockaddr*>(&a), &len);
-    close(s);
-    return ntohs(a.sin_port);
-}
-
-bool port_open(int port) {
-    int s = socket(AF_INET, SOCK_STREAM, 0);
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    a.sin_port = htons(static_cast<uint16_t>(port));
-    bool ok = connect(s, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0;
-    close(s);
-    return ok;
-}
 
 // mosquitto on 127.0.0.1:port, persistent, in a directory of its own.
 struct Broker {

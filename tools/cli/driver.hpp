@@ -27,6 +27,15 @@ using Sink = std::function<void(const nlohmann::json&)>;
 Result<Event> parse_event(const nlohmann::json& j);
 nlohmann::json to_json(const Event& e);
 
+/// What a transition (an observed event, then schedule()) brought: the recovery
+/// copies it inserted and the tasks it discarded, in node order. `observed` is
+/// the discard candidates of the state observe() returned; `first`: everything
+/// in `after` is new (the start of a run).
+struct Changes {
+    std::vector<NodeId> recovery, discarded;
+};
+Changes changes(const State& before, const std::vector<NodeId>& observed, const State& after, bool first);
+
 struct DriverOptions {
     std::string file;
     ScenarioOptions scenario;

@@ -43,7 +43,6 @@ struct Bridge {
     std::condition_variable cv;
     std::deque<std::string> inbox;
     bool connected = false;
-    int connects = 0;
     std::size_t unacked = 0; ///< QoS 1 publishes without their PUBACK yet
     std::string events_topic;
     std::ostream* err = nullptr;
@@ -73,7 +72,6 @@ extern "C" void on_connect(mosquitto* mosq, void* self, int rc) {
     mosquitto_subscribe(mosq, nullptr, b->events_topic.c_str(), 1);
     std::lock_guard lock(b->m);
     b->connected = true;
-    ++b->connects;
     b->cv.notify_all();
 }
 

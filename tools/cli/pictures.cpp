@@ -91,13 +91,39 @@ std::string template_name(const std::string& node) {
 
 } // namespace
 
+TraceMarks::TraceMarks(const Job& job) : job_(job) {
+    for (TaskId t = 0; t < job.task_count(); ++t)
+        known_[job.qualified_id(t)] = t;
+}
+
+bool TraceMarks::apply(const std::string& kind, const std::string& node) {
+    using O = verify::TaskMark::Outcome;
+    std::string name = template_name(node);
+    auto t = known_.find(name);
+    if (t == known_.end())
+        return false;
+    auto& m = marks_[name];
+    if (kind == "start" || kind == "running") {
+        if (m.outcome != O::done)
+            m.outcome = O::running;
+    } else if (kind == "succeeded") {
+        m.outcome = O::done;
+    } else if (kind == "failed") {
+        m.outcome = O::failed;
+        m.failed_once = true;
+    } else if (kind == "discarded") {
+        m.outcome = O::discarded;
+    } else if (kind == "recovery") {
+        m.recovery = true;
+    }
+    if (!job_.is_top_level(t->second))
+        m.recovery = true; // a recovery block's task ran: a failure brought it in
+    return true;
+}
+
 std::optional<std::map<std::string, verify::TaskMark>> marks_from_trace(const Job& job, const std::string& file,
                                                                         const std::string& text, std::ostream& err) {
-    using O = verify::TaskMark::Outcome;
-    std::map<std::string, verify::TaskMark> marks;
-    std::map<std::string, TaskId> known;
-    for (TaskId t = 0; t < job.task_count(); ++t)
-        known[job.qualified_id(t)] = t;
+    TraceMarks marks(job);
     std::istringstream in(text);
     std::string line;
     std::size_t n = 0;
@@ -107,27 +133,8 @@ std::optional<std::map<std::string, verify::TaskMark>> marks_from_trace(const Jo
         bad = true;
     };
     auto apply = [&](const std::string& kind, const std::string& node, std::size_t col) {
-        std::string name = template_name(node);
-        if (!known.count(name)) {
+        if (!marks.apply(kind, node))
             fail(col, "the job has no task '" + node + "'");
-            return;
-        }
-        auto& m = marks[name];
-        if (kind == "start" || kind == "running") {
-            if (m.outcome != O::done)
-                m.outcome = O::running;
-        } else if (kind == "succeeded") {
-            m.outcome = O::done;
-        } else if (kind == "failed") {
-            m.outcome = O::failed;
-            m.failed_once = true;
-        } else if (kind == "discarded") {
-            m.outcome = O::discarded;
-        } else if (kind == "recovery") {
-            m.recovery = true;
-        }
-        if (!job.is_top_level(known[name]))
-            m.recovery = true; // a recovery block's task ran: a failure brought it in
     };
     while (std::getline(in, line)) {
         ++n;
@@ -150,25 +157,21 @@ std::optional<std::map<std::string, verify::TaskMark>> marks_from_trace(const Jo
         // replay's plain form: START END ACTOR TASK, an attempt that succeeded
         std::istringstream f(line);
         std::string start, end, actor, task;
-        double a = 0, b = 0;
         if (!(f >> start >> end >> actor >> task)) {
             fail(first + 1, "expected a JSON object or START END ACTOR TASK");
             continue;
         }
         try {
-            a = std::stod(start);
-            b = std::stod(end);
+            static_cast<void>(std::stod(start) + std::stod(end)); // only their form matters here
         } catch (const std::exception&) {
             fail(first + 1, "START and END must be numbers");
             continue;
         }
-        (void)a;
-        (void)b;
         apply("succeeded", task, line.find(task, first) + 1);
     }
     if (bad)
         return std::nullopt;
-    return marks;
+    return marks.marks();
 }
 
 namespace {

@@ -16,6 +16,22 @@ namespace hrcplan::cli {
 /// Runs Graphviz's `dot -Tsvg` on a graph; nullopt and `why` when it fails.
 std::optional<std::string> graphviz_svg(const std::string& dot, std::string& why);
 
+/// Marks built from a run's events, one at a time: `kind` is start, running,
+/// succeeded, failed, discarded or recovery; `node` a task or a recovery copy
+/// (`T4.restore1.ask` counts for `T4.restore.ask`). apply() is false for a name
+/// that is not the job's.
+class TraceMarks {
+public:
+    explicit TraceMarks(const Job& job);
+    bool apply(const std::string& kind, const std::string& node);
+    [[nodiscard]] const std::map<std::string, verify::TaskMark>& marks() const { return marks_; }
+
+private:
+    const Job& job_;
+    std::map<std::string, TaskId> known_;
+    std::map<std::string, verify::TaskMark> marks_;
+};
+
 /// What happened to each task in a trace: JSON lines (`simulate --json`, the
 /// output or journal of `hrcplan run`, replay's traces) or replay's plain
 /// `START END ACTOR TASK` lines. Recovery copies (`T4.restore1.ask`) count for

@@ -157,30 +157,40 @@ Driver::~Driver() {
 bool Driver::finished() const { return cur_ && hrcplan::finished(cur_->state); }
 
 // what changed between two states, as output lines
-void Driver::report(const State& before, const std::vector<NodeId>& observed, const Scheduled& after, bool first) {
-    const State& s = after.state;
-    for (NodeId x = static_cast<NodeId>(first ? 0 : before.node_count()); x < s.node_count(); ++x)
-        if (x >= s.job().top_level_count())
-            emit({{"event", "recovery"},
-                  {"task", std::string(node_name(s, x))},
-                  {"serves", std::string(node_name(s, s.graph().nodes[x].serves))}});
+Changes changes(const State& before, const std::vector<NodeId>& observed, const State& after, bool first) {
+    Changes c;
+    for (NodeId x = static_cast<NodeId>(first ? 0 : before.node_count()); x < after.node_count(); ++x)
+        if (x >= after.job().top_level_count())
+            c.recovery.push_back(x);
     // what the two transitions may have discarded (the core's candidates), in
     // node order: O(what changed), not O(n), per event
     std::vector<NodeId> maybe;
     if (first) {
-        for (NodeId x = 0; x < s.node_count(); ++x)
+        for (NodeId x = 0; x < after.node_count(); ++x)
             maybe.push_back(x);
     } else {
         maybe = observed;
-        maybe.insert(maybe.end(), s.discard_candidates().begin(), s.discard_candidates().end());
+        maybe.insert(maybe.end(), after.discard_candidates().begin(), after.discard_candidates().end());
         std::sort(maybe.begin(), maybe.end());
         maybe.erase(std::unique(maybe.begin(), maybe.end()), maybe.end());
     }
     for (NodeId x : maybe) {
         bool was = !first && x < before.node_count() && discarded(before, x);
-        if (x < s.node_count() && discarded(s, x) && !was)
-            emit({{"event", "discarded"}, {"task", std::string(node_name(s, x))}, {"why", explain(s, x)}});
+        if (x < after.node_count() && discarded(after, x) && !was)
+            c.discarded.push_back(x);
     }
+    return c;
+}
+
+void Driver::report(const State& before, const std::vector<NodeId>& observed, const Scheduled& after, bool first) {
+    const State& s = after.state;
+    Changes c = changes(before, observed, s, first);
+    for (NodeId x : c.recovery)
+        emit({{"event", "recovery"},
+              {"task", std::string(node_name(s, x))},
+              {"serves", std::string(node_name(s, s.graph().nodes[x].serves))}});
+    for (NodeId x : c.discarded)
+        emit({{"event", "discarded"}, {"task", std::string(node_name(s, x))}, {"why", explain(s, x)}});
     for (const auto& a : after.assignments)
         emit({{"event", "start"},
               {"task", std::string(node_name(s, a.task))},

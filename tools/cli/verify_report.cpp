@@ -1,12 +1,12 @@
 // verify --html: the deployment review page.
 #include "cli/verify_report.hpp"
 
+#include "cli/driver.hpp"
 #include "cli/pictures.hpp"
 #include "cli/scenario_options.hpp"
 
 #include <hrcplan/scheduler.hpp>
 
-#include <nlohmann/json.hpp>
 
 #include <chrono>
 #include <ctime>
@@ -45,7 +45,7 @@ struct Step {
 };
 
 // the counterexample through the core, step by step, and as trace lines for the graph
-std::vector<Step> replay(const Job& job, const verify::Counterexample& c, int max_failures, std::string& trace,
+std::vector<Step> replay(const Job& job, const verify::Counterexample& c, int max_failures, TraceMarks& marks,
                          std::optional<std::string>& end) {
     std::vector<Step> steps;
     auto started = start(job, c.scenario, StartOptions{max_failures});
@@ -53,46 +53,38 @@ std::vector<Step> replay(const Job& job, const verify::Counterexample& c, int ma
         end = started.error().message;
         return steps;
     }
-    auto line = [&](const char* kind, std::string_view task) {
-        trace += nlohmann::json{{"event", kind}, {"task", std::string(task)}}.dump() + "\n";
-    };
-    auto record = [&](const State& before, const Scheduled& after, bool first, Step step) {
+    auto record = [&](const State& before, const std::vector<NodeId>& observed, const Scheduled& after, bool first,
+                      Step step) {
         const State& s = after.state;
-        for (NodeId x = static_cast<NodeId>(first ? 0 : before.node_count()); x < s.node_count(); ++x)
-            if (x >= s.job().top_level_count()) {
-                step.recovery.emplace_back(node_name(s, x));
-                line("recovery", node_name(s, x));
-            }
-        for (NodeId x = 0; x < s.node_count(); ++x)
-            if (discarded(s, x) && !(!first && x < before.node_count() && discarded(before, x))) {
-                step.discarded.emplace_back(node_name(s, x));
-                line("discarded", node_name(s, x));
-            }
+        Changes ch = changes(before, observed, s, first);
+        for (NodeId x : ch.recovery) {
+            step.recovery.emplace_back(node_name(s, x));
+            marks.apply("recovery", step.recovery.back());
+        }
+        for (NodeId x : ch.discarded) {
+            step.discarded.emplace_back(node_name(s, x));
+            marks.apply("discarded", step.discarded.back());
+        }
         for (const auto& a : after.assignments) {
             step.started.push_back(std::string(node_name(s, a.task)) + " on " + s.job().actor(a.actor).name);
-            line("start", node_name(s, a.task));
+            marks.apply("start", std::string(node_name(s, a.task)));
         }
         steps.push_back(std::move(step));
     };
     Scheduled cur = schedule(started.value());
-    record(started.value(), cur, true, Step{"(start)", {}, {}, {}, true, ""});
+    record(started.value(), {}, cur, true, Step{"(start)", {}, {}, {}, true, ""});
     for (const Event& e : c.events) {
         auto next = observe(cur.state, e);
         if (!next.ok()) {
             steps.push_back(Step{describe(e), {}, {}, {}, false, next.error().message});
             break;
         }
-        std::visit(
-            [&](const auto& x) {
-                using T = std::decay_t<decltype(x)>;
-                if constexpr (std::is_same_v<T, Succeeded>)
-                    line("succeeded", x.task);
-                else if constexpr (std::is_same_v<T, Failed>)
-                    line("failed", x.task);
-            },
-            e);
+        if (const auto* x = std::get_if<Succeeded>(&e))
+            marks.apply("succeeded", x->task);
+        else if (const auto* f = std::get_if<Failed>(&e))
+            marks.apply("failed", f->task);
         Scheduled after = schedule(next.value());
-        record(cur.state, after, false, Step{describe(e), {}, {}, {}, true, ""});
+        record(cur.state, next.value().discard_candidates(), after, false, Step{describe(e), {}, {}, {}, true, ""});
         cur = std::move(after);
     }
     if (finished(cur.state))
@@ -250,9 +242,9 @@ std::string verify_html(const Job& job, const VerifyReport& r) {
         o << "<p id=\"no-counterexample\">None: every property holds in every run the engines explored.</p>\n";
     int n = 0;
     for (const auto& [engine, c] : cexes) {
-        std::string trace;
+        TraceMarks marks(job);
         std::optional<std::string> end;
-        auto steps = replay(job, *c, r.max_failures, trace, end);
+        auto steps = replay(job, *c, r.max_failures, marks, end);
         o << "<div class=\"cex\" id=\"cex" << n++ << "\"><p><b>" << h(engine) << "</b>, scenario "
           << h(describe(job, c->scenario)) << ": <span class=\"fails\">" << verify::to_string(c->property)
           << "</span> (" << h(verify::describe(c->property)) << ") fails: " << h(c->message) << "</p>\n"
@@ -288,13 +280,9 @@ std::string verify_html(const Job& job, const VerifyReport& r) {
         if (end)
             o << "<li class=\"end\"><div class=\"step\">end</div>" << h(*end) << "</li>\n";
         o << "</ol>\n";
-        std::ostringstream ignore;
-        auto marks = marks_from_trace(job, "counterexample", trace, ignore);
-        if (marks) {
-            verify::DotOptions d;
-            d.marks = std::move(*marks);
-            o << "<div class=\"graph\">" << inline_svg(verify::export_dot(job, d)) << "</div>\n";
-        }
+        verify::DotOptions d;
+        d.marks = marks.marks();
+        o << "<div class=\"graph\">" << inline_svg(verify::export_dot(job, d)) << "</div>\n";
         o << "</div>\n";
     }
 
