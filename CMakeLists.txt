@@ -62,6 +62,7 @@ add_library(hrcplan_verify
   verify/relevance.cpp
   verify/replay.cpp
   verify/explore.cpp
+  verify/failure_sets.cpp
   verify/promela.cpp
   verify/spin.cpp)
 add_library(hrcplan::verify ALIAS hrcplan_verify)

@@ -202,6 +202,36 @@ std::vector<ScenarioVerdict> scenario_verdicts(const Job& job, bool smt2, unsign
     return out;
 }
 
+namespace {
+
+// SEMANTICS.md 5: a restore path runs before a retry. Without retries, a
+// restorable failure goes to the correct path (or fails the task); only the loss
+// of an optional actor mid-task still restores and retries it.
+void check_unused_restore(const Job& job, Diagnostics& d) {
+    for (TaskId t = 0; t < job.task_count(); ++t) {
+        if (job.restore_block(t) == no_block || job.retries(t) > 0)
+            continue;
+        bool losable = false;
+        for (ActorId a = 0; a < job.actor_count(); ++a)
+            if (job.actor(a).optional) {
+                Scenario all;
+                all.present.assign(job.actor_count(), true);
+                all.level.assign(job.actor_count(), 0);
+                for (ActorId b = 0; b < job.actor_count(); ++b)
+                    all.level[b] = job.actor(b).max_level;
+                losable = losable || can_take(job, t, a, all);
+            }
+        d.warning("restore-without-retries",
+                  "the restore path of " + job.qualified_id(t) + " " +
+                      (losable ? "runs only when its optional actor is lost mid-task: " : "can never run: ") +
+                      job.qualified_id(t) + " has no retries, so a restorable failure goes to its correct path or "
+                                            "fails it (add `retries N`)",
+                  job.pos(t));
+    }
+}
+
+} // namespace
+
 Diagnostics check_job(const Job& job) {
     Diagnostics d;
     if (job.final_task() == no_task)
@@ -224,6 +254,7 @@ Diagnostics check_job(const Job& job) {
                           job.pos(t));
     check_scenarios(job, d);
     check_recovery(job, d);
+    check_unused_restore(job, d);
     return d;
 }
 

@@ -113,22 +113,27 @@ std::size_t done_count(const State& x) {
     return d;
 }
 
-// SEMANTICS.md 9: a non-restorable failure only where the job handles it: the
-// task declares a correct path, or it sits in an exclusive set of a choice point
-// whose other alternative is still achievable (another path can replace it)
-bool can_fail_non_restorably(const State& s, NodeId x, const std::vector<bool>& ach) {
-    const Job& job = s.job();
-    if (job.correct_block(origin(s, x)) != no_block)
+} // namespace
+
+bool handles_non_restorable(const State& s, NodeId x) {
+    if (s.job().correct_block(origin(s, x)) != no_block)
         return true;
+    // the job can still finish without x: every goal achievable with x failed
     const detail::Graph& g = s.graph();
-    for (auto [c, i] : g.exclusive_in(x)) {
-        const auto& cp = g.choices[c];
-        for (std::size_t j = 0; j < cp.alternatives.size(); ++j)
-            if (j != i && evaluate(FormulaView(&g.formulas[cp.alternatives[j]]), [&](NodeId u) { return bool(ach[u]); }))
-                return true;
+    std::vector<bool> ach(s.node_count(), false);
+    for (NodeId y : g.topo) {
+        Status st = s.status(y);
+        ach[y] = y != x && (st == Status::done ||
+                            (st != Status::failed && admissible(s.job(), g.nodes[y].origin, s.scenario()) &&
+                             evaluate(g.formula(y), [&](NodeId u) { return bool(ach[u]); })));
     }
-    return false;
+    for (NodeId goal : goals(s))
+        if (!ach[goal])
+            return false;
+    return true;
 }
+
+namespace {
 
 // I1, I4, I5 for one start, on its exact pre-state
 std::optional<std::pair<Property, std::string>> check_start(const State& pre, const Assignment& a) {
@@ -163,10 +168,39 @@ std::optional<std::pair<Property, std::string>> check_start(const State& pre, co
             const int L = sc.level[a.actor];
             for (NodeId e : pre.graph().equivalents(t)) {
                 int le = job.level(origin(pre, e));
-                if (needed[e] && ach[e] && job.level(o) < le && le <= L)
+                if (job.is_human_task(origin(pre, e)) && needed[e] && ach[e] && job.level(o) < le && le <= L)
                     return bad(Property::level_rule, "the equivalent " + name(pre, e) + " needs level " +
                                                          std::to_string(le) + ", which " + job.actor(a.actor).name +
                                                          " has (level " + std::to_string(L) + ")");
+            }
+            // across the team: no ready, higher-level equivalent that another free
+            // human could take now under the paper's rule (SEMANTICS.md 4)
+            for (NodeId e : pre.graph().equivalents(t)) {
+                const TaskId eo = origin(pre, e);
+                const int le = job.level(eo);
+                if (!job.is_human_task(eo) || !needed[e] || !ach[e] || le <= job.level(o) ||
+                    !evaluate(pre.graph().formula(e), [&](NodeId u) { return pre.status(u) == Status::done; }))
+                    continue;
+                bool free_resources = true;
+                for (ResourceId r : job.resources(eo))
+                    free_resources = free_resources && pre.holder(r) == no_node;
+                if (!free_resources)
+                    continue;
+                for (ActorId b = 0; b < job.actor_count(); ++b) {
+                    if (b == a.actor || job.actor(b).kind != ActorKind::human || pre.busy_with(b) != no_node ||
+                        !can_take(job, eo, b, sc))
+                        continue;
+                    bool paper_rule = true;
+                    for (NodeId f : pre.graph().equivalents(e)) {
+                        const int lf = job.level(origin(pre, f));
+                        paper_rule = paper_rule && !(job.is_human_task(origin(pre, f)) && needed[f] && ach[f] &&
+                                                     le < lf && lf <= sc.level[b]);
+                    }
+                    if (paper_rule)
+                        return bad(Property::level_rule, "the equivalent " + name(pre, e) + " (level " +
+                                                             std::to_string(le) + ") could start on " +
+                                                             job.actor(b).name + ", who suits it better");
+                }
             }
         }
     }
@@ -236,7 +270,6 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
             return result;
         add(std::move(*first), 0, 0, std::nullopt);
     }
-    const TaskId final_task = job.final_task();
     while (!queue.empty() && !result.violation) {
         if (nodes.size() > options.max_states) {
             result.complete = false;
@@ -255,10 +288,10 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
                 ++result.finished;
                 continue;
             }
-            std::vector<bool> ach = achievable_tasks(cur);
-            if (ach[final_task])
+            if (final_achievable(cur))
                 violate(Property::progress,
-                        "nothing runs and nothing can start, though the final task " + std::string(job.id(final_task)) +
+                        "nothing runs and nothing can start, though the final task " +
+                            std::string(job.id(job.final_task())) +
                             " is still achievable: " + blocked(cur).value_or("deadlock"),
                         path(i));
             else
@@ -266,7 +299,6 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
             break;
         }
         const bool budget = budget_used(cur, s) < options.max_failures;
-        const std::vector<bool> ach_now = achievable_tasks(cur);
         std::vector<Event> moves;
         for (NodeId x : running) {
             std::string n = name(cur, x);
@@ -275,14 +307,14 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
                 continue;
             if (cur.run(x).failures < job.retries(origin(cur, x)))
                 moves.push_back(Failed{n, FailureKind::restorable});
-            if (can_fail_non_restorably(cur, x, ach_now))
+            if (handles_non_restorable(cur, x))
                 moves.push_back(Failed{n, FailureKind::non_restorable});
         }
         if (budget && options.actor_loss)
             for (ActorId a = 0; a < job.actor_count(); ++a)
                 if (job.actor(a).optional && cur.scenario().present[a])
                     moves.push_back(ActorLost{job.actor(a).name});
-        const bool final_achievable = ach_now[final_task];
+        const bool achievable_before = final_achievable(cur);
         const auto progress = std::pair(budget_used(cur, s), done_count(cur)); // I6's ranking before the move
         for (const Event& ev : moves) {
             ++result.transitions;
@@ -297,8 +329,7 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
                 break;
             }
             // I2: a failure the job's recovery paths cover keeps the final task achievable
-            if (const auto* f = std::get_if<Failed>(&ev); f && final_achievable &&
-                                                          !achievable_tasks(next.value())[final_task]) {
+            if (const auto* f = std::get_if<Failed>(&ev); f && achievable_before && !final_achievable(next.value())) {
                 auto x = find_node(cur, f->task);
                 TaskId o = origin(cur, *x);
                 BlockId b = f->kind == FailureKind::restorable ? job.restore_block(o) : job.correct_block(o);

@@ -27,24 +27,32 @@ struct Blockers {
     std::vector<bool> visited;
     std::set<TaskId> inadmissible;
 
-    void task(TaskId t) {
-        if (visited[t])
-            return;
-        visited[t] = true;
-        if (!admissible(job, t, s)) {
-            inadmissible.insert(t);
-            return;
+    std::vector<TaskId> stack; ///< tasks to visit: the walk is iterative (deep chains)
+
+    void task(TaskId first) {
+        stack.push_back(first);
+        while (!stack.empty()) {
+            TaskId t = stack.back();
+            stack.pop_back();
+            if (visited[t])
+                continue;
+            visited[t] = true;
+            if (!admissible(job, t, s)) {
+                inadmissible.insert(t);
+                continue;
+            }
+            formula(job.precedence(t));
         }
-        formula(job.precedence(t));
     }
 
+    // recursion over one formula only: the parser bounds a formula's depth
     void formula(FormulaView f) {
         switch (f.kind()) {
         case FormulaView::Kind::truth:
             return;
         case FormulaView::Kind::ref:
             if (!ok[f.task()])
-                task(f.task());
+                stack.push_back(f.task());
             return;
         case FormulaView::Kind::all:
         case FormulaView::Kind::any: // every operand of a failed `|` failed: all are to blame
@@ -59,7 +67,7 @@ struct Blockers {
 } // namespace
 
 std::vector<std::string> blocking_reasons(const Job& job, const Scenario& s, const std::vector<bool>& achievable) {
-    Blockers b{job, s, achievable, std::vector<bool>(job.top_level_count(), false), {}};
+    Blockers b{job, s, achievable, std::vector<bool>(job.top_level_count(), false), {}, {}};
     b.task(job.final_task());
     std::vector<std::string> out;
     for (TaskId t : b.inadmissible)

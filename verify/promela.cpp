@@ -86,8 +86,17 @@ struct Builder {
                 m.choices.push_back({owner, at, u});
                 m.f.push_back({F_OR, 0, 0, c, M_CORR, u});
                 m.f.push_back({F_REF, u, at + 2, 255, M_PLAIN, 0});
-                m.f.push_back({F_REF, last_correct(u), at + 3, 255, M_PLAIN, 0});
-                m.f[at].end = at + 3;
+                const std::vector<int> exits = correct_exits(u);
+                if (exits.size() > 1) {
+                    const int conj = at + 2;
+                    m.f.push_back({F_AND, 0, 0, 255, M_PLAIN, 0});
+                    for (int e : exits)
+                        m.f.push_back({F_REF, e, static_cast<int>(m.f.size()) + 1, 255, M_PLAIN, 0});
+                    m.f[static_cast<std::size_t>(conj)].end = static_cast<int>(m.f.size());
+                } else {
+                    m.f.push_back({F_REF, exits.front(), at + 3, 255, M_PLAIN, 0});
+                }
+                m.f[at].end = static_cast<int>(m.f.size());
                 return;
             }
             m.f.push_back({F_REF, u, at + 1, 255, M_PLAIN, 0});
@@ -127,7 +136,16 @@ struct Builder {
         return at;
     }
 
-    int last_correct(int t) { return correct_copy.at(static_cast<TaskId>(t)).back(); }
+    // the copies of a block's exits (SEMANTICS.md 5: the served task waits for every one)
+    std::vector<int> exits_of(BlockId b, const std::vector<int>& ids) const {
+        std::vector<int> out;
+        for (TaskId x : job.block_exits(b))
+            out.push_back(ids.at(x - job.block(b).first));
+        return out;
+    }
+    std::vector<int> correct_exits(int t) const {
+        return exits_of(job.correct_block(static_cast<TaskId>(t)), correct_copy.at(static_cast<TaskId>(t)));
+    }
 
     std::vector<int> add_block(BlockId b, int served, int cond_kind, int k) {
         const Block& blk = job.block(b);
@@ -163,7 +181,8 @@ struct Builder {
         for (TaskId t = 0; t < n; ++t) {
             std::vector<std::pair<int, int>> gates;
             for (int k = 1; k <= K && job.restore_block(t) != no_block; ++k)
-                gates.emplace_back(restore_copy[{t, k}].back(), restore_copy[{t, k}].front());
+                for (int e : exits_of(job.restore_block(t), restore_copy[{t, k}]))
+                    gates.emplace_back(e, restore_copy[{t, k}].front());
             m.nodes[t].root = emit(job.precedence(t), static_cast<int>(t), top, gates);
         }
         auto block_formulas = [&](const std::vector<int>& ids, BlockId b, int first_from) {
@@ -201,17 +220,28 @@ struct Builder {
                 if (m.f[static_cast<std::size_t>(i)].kind == F_REF)
                     deps[static_cast<std::size_t>(x)].insert(m.f[static_cast<std::size_t>(i)].ref);
         }
+        // depth-first post-order with an explicit stack (deep chains)
         std::vector<int> state(static_cast<std::size_t>(N), 0);
-        std::function<void(int)> visit = [&](int x) {
-            if (state[static_cast<std::size_t>(x)])
-                return;
-            state[static_cast<std::size_t>(x)] = 1;
-            for (int u : deps[static_cast<std::size_t>(x)])
-                visit(u);
-            m.topo.push_back(x);
-        };
-        for (int x = 0; x < N; ++x)
-            visit(x);
+        for (int root = 0; root < N; ++root) {
+            if (state[static_cast<std::size_t>(root)])
+                continue;
+            std::vector<std::pair<int, std::set<int>::const_iterator>> stack;
+            state[static_cast<std::size_t>(root)] = 1;
+            stack.emplace_back(root, deps[static_cast<std::size_t>(root)].begin());
+            while (!stack.empty()) {
+                auto& [x, it] = stack.back();
+                if (it == deps[static_cast<std::size_t>(x)].end()) {
+                    m.topo.push_back(x);
+                    stack.pop_back();
+                    continue;
+                }
+                int u = *it++;
+                if (!state[static_cast<std::size_t>(u)]) {
+                    state[static_cast<std::size_t>(u)] = 1;
+                    stack.emplace_back(u, deps[static_cast<std::size_t>(u)].begin());
+                }
+            }
+        }
     }
 };
 
@@ -258,6 +288,30 @@ std::string export_promela(const Job& job, const PromelaOptions& options) {
       << "\n#define NTOP " << n << "\n#define K " << options.max_failures << "\n#define FINAL "
       << job.final_task() << "\n#define LOSS " << (options.actor_loss ? 1 : 0) << "\n#define NSC " << space.size()
       << "\n";
+    // the real choice points (C is at least 1: Promela has no empty arrays)
+    o << "#define NCH " << m.choices.size() << "\n";
+    // the goals (SEMANTICS.md 5): the final task, or the exits of its correction
+    std::vector<int> final_exits;
+    if (job.correct_block(job.final_task()) != no_block)
+        final_exits = b.correct_exits(static_cast<int>(job.final_task()));
+    auto all_of_exits = [&](const std::string& pre, const std::string& post) {
+        std::string t;
+        for (int e : final_exits)
+            t += " && " + pre + std::to_string(e) + post;
+        return t;
+    };
+    if (final_exits.empty()) {
+        o << "#define GOAL_ACH (ach[FINAL])\n#define GOAL_DONE (st[FINAL] == 2)\n";
+    } else {
+        o << "#define GOAL_ACH ((!corr[FINAL] && ach[FINAL]) || (corr[FINAL]" << all_of_exits("ach[", "]") << "))\n"
+          << "#define GOAL_DONE (st[FINAL] == 2 || (corr[FINAL]" << all_of_exits("st[", "] == 2") << "))\n";
+    }
+    // (before the status names are defined: 0 pending, 1 running)
+    o << "inline goals_needed() {\n  need[FINAL] = (st[FINAL] == 0); use[FINAL] = (st[FINAL] == 1)";
+    for (int e : final_exits)
+        o << ";\n  if :: corr[FINAL] -> need[" << e << "] = (st[" << e << "] == 0); use[" << e << "] = (st[" << e
+          << "] == 1) :: else -> skip fi";
+    o << "\n}\n";
     o << "#define BUDGET ((failures";
     for (ActorId a = 0; a < A; ++a)
         if (job.actor(a).optional)
@@ -295,13 +349,14 @@ hidden byte  a_human[A]; hidden byte a_optional[A];
 byte start_present[A]; /* the scenario's actors: part of the state, so that scenarios never merge */
 
 /* ---- derived, recomputed in every step (not stored) */
-hidden byte  on_[N]; hidden byte ach[N]; hidden byte need[N]; hidden byte fon[F];
+hidden byte  on_[N]; hidden byte ach[N]; hidden byte need[N]; hidden byte use[N]; hidden byte fon[F];
 hidden byte  vd[F]; hidden byte va[F]; hidden byte live[F];
 hidden byte lab[N]; hidden byte excl[C * N]; hidden byte entry[C * N]; hidden byte alive[C];
 hidden int  held;   /* resources held */
 hidden byte busy[A]; /* node + 1 */
 hidden int qi, qj, qx, qy, qc, qa, qt, qr, cnt, pick, pickact, altn, alt, ok, changed, round, lost;
 hidden byte waive, found, any;
+hidden int qc2, qx2, qb, ok2, ok3;
 
 inline who_ok(node, actor) {
   ok = (who_kind[node] == 0 && who_actor[node] == actor) || (who_kind[node] == 1 && a_human[actor]) ||
@@ -343,7 +398,7 @@ inline activate() {
     fi
   }
   for (qc : 0 .. C-1) {
-    alive[qc] = fon[chat[qc]] && (fmode[chat[qc]] != 2 || corr[fcond[chat[qc]]])
+    alive[qc] = (qc < NCH) && fon[chat[qc]] && (fmode[chat[qc]] != 2 || corr[fcond[chat[qc]]])
   }
 }
 
@@ -407,9 +462,9 @@ inline values() {
 /* SEMANTICS.md 4: Needed, dependents first; an undecided choice makes needed its
    achievable alternatives only (every one when none is) */
 inline needed() {
-  for (qx : 0 .. N-1) { need[qx] = 0 }
+  for (qx : 0 .. N-1) { need[qx] = 0; use[qx] = 0 }
   for (qi : 0 .. F-1) { live[qi] = 0 }
-  need[FINAL] = (st[FINAL] == PENDING);
+  goals_needed();
   qt = N - 1;
   do
   :: qt >= 0 ->
@@ -420,7 +475,9 @@ inline needed() {
         for (qi : froot[qx] .. fend[froot[qx]] - 1) {
           if
           :: live[qi] && fon[qi] && fk[qi] == 1 && !(fmode[qi] == 1 && !on_[fcond[qi]]) ->
-             if :: st[fref[qi]] == PENDING -> need[fref[qi]] = 1 :: else -> skip fi
+             if :: st[fref[qi]] == PENDING -> need[fref[qi]] = 1
+                :: st[fref[qi]] == RUNNING -> use[fref[qi]] = 1   /* a running task still of use */
+                :: else -> skip fi
           :: live[qi] && fon[qi] && fk[qi] == 2 ->
              qj = qi + 1; do :: qj < fend[qi] -> live[qj] = 1; qj = fend[qj] :: else -> break od
           :: live[qi] && fon[qi] && fk[qi] == 3 ->
@@ -534,6 +591,53 @@ inline level_rule(node, lv) {
   }
 }
 
+/* the paper's rule for node2 on a human of level lv2 (a second copy, for team_rule): ok2 */
+inline paper_rule2(node2, lv2) {
+  ok2 = 1;
+  for (qc2 : 0 .. C-1) {
+    if
+    :: alive[qc2] && excl[qc2 * N + node2] != 0 ->
+       for (qx2 : 0 .. N-1) {
+         if
+         :: excl[qc2 * N + qx2] != 0 && excl[qc2 * N + qx2] != excl[qc2 * N + node2] && entry[qc2 * N + qx2] &&
+            human_task[qx2] && need[qx2] && ach[qx2] && tlevel[node2] < tlevel[qx2] && tlevel[qx2] <= lv2 -> ok2 = 0
+         :: else -> skip
+         fi
+       }
+    :: else -> skip
+    fi
+  }
+}
+
+/* the level rule across the team (SEMANTICS.md 4): ok = 0 when a ready, needed,
+   achievable equivalent of a higher level could start now on another free human
+   whom the paper's rule lets take it (busy and held are fresh) */
+inline team_rule(node, actor) {
+  for (qc : 0 .. C-1) {
+    if
+    :: ok && alive[qc] && excl[qc * N + node] != 0 ->
+       for (qx : 0 .. N-1) {
+         if
+         :: ok && excl[qc * N + qx] != 0 && excl[qc * N + qx] != excl[qc * N + node] && entry[qc * N + qx] &&
+            human_task[qx] && need[qx] && ach[qx] && tlevel[node] < tlevel[qx] && st[qx] == PENDING &&
+            vd[froot[qx]] && (held & tres[qx]) == 0 ->
+            for (qb : 0 .. A-1) {
+              if
+              :: ok && qb != actor && a_human[qb] && busy[qb] == 0 ->
+                 ok3 = (who_kind[qx] == 0 && who_actor[qx] == qb) || who_kind[qx] == 1;
+                 ok3 = ok3 && present[qb] && level[qb] >= tlevel[qx];
+                 if :: ok3 -> paper_rule2(qx, level[qb]); if :: ok2 -> ok = 0 :: else -> skip fi :: else -> skip fi
+              :: else -> skip
+              fi
+            }
+         :: else -> skip
+         fi
+       }
+    :: else -> skip
+    fi
+  }
+}
+
 /* the first startable node in scan order and its actor, or pick = NONE */
 inline next_start() {
   pick = NONE;
@@ -551,7 +655,7 @@ inline next_start() {
          :: pick == NONE && busy[qa] == 0 ->
             who_ok(qy, qa);
             if
-            :: ok && a_human[qa] && !waive -> level_rule(qy, level[qa])
+            :: ok && a_human[qa] && !waive -> level_rule(qy, level[qa]); team_rule(qy, qa)
             :: else -> skip
             fi;
             if :: ok -> pick = qy; pickact = qa :: else -> skip fi
@@ -570,7 +674,7 @@ inline start_it() {
   assert(present[pickact] && busy[pickact] == 0);        /* I4: actor */
   assert((held & tres[pick]) == 0);                      /* I4: resources */
   assert(need[pick]);                                    /* I1 */
-  if :: a_human[pickact] && !waive -> level_rule(pick, level[pickact]); assert(ok) /* I5 */ :: else -> skip fi;
+  if :: a_human[pickact] && !waive -> level_rule(pick, level[pickact]); team_rule(pick, pickact); assert(ok) /* I5 */ :: else -> skip fi;
   st[pick] = RUNNING; act[pick] = pickact + 1;
   /* the choices it is exclusive to, when they may be decided */
   for (qc : 0 .. C-1) {
@@ -658,7 +762,7 @@ inline step() {
      dv = 1; nx = 8
   :: !dv && ph == 3 ->
      /* SEMANTICS.md 5: restore and retry, correct around, or fail (flost: the actor left) */
-     before = ach[FINAL];
+     before = GOAL_ACH;
      covered = !flost && ((frest && has_restore[fnode]) || (!frest && has_correct[fnode]));
      act[fnode] = 0;
      failures++;
@@ -726,11 +830,15 @@ inline step() {
      }
      dv = 1; nx = 7
   :: !dv && ph == 7 ->
-     i2bad = before && covered && !ach[FINAL];
+     i2bad = before && covered && !GOAL_ACH;
      assert(!i2bad);                                   /* I2 */
      waive = 0; ph = 9
   :: !dv && ph == 8 -> waive = 0; ph = 9
   :: !dv && ph == 9 ->
+     /* SEMANTICS.md 4: running tasks of no more use are abandoned (derived data is fresh) */
+     for (qx : 0 .. N-1) {
+       if :: st[qx] == RUNNING && !use[qx] -> printf("ABANDON %d\n", qx); st[qx] = PENDING; act[qx] = 0 :: else -> skip fi
+     }
      next_start();
      if
      :: pick != NONE -> start_it(); waive = 0; dv = 1; nx = 9
@@ -739,34 +847,24 @@ inline step() {
         if :: cnt == 0 && !waive -> waive = 1 :: else -> ph = 10 fi
      fi
   :: !dv && ph == 10 ->
-     fin = (st[FINAL] == DONE);
+     fin = GOAL_DONE;
      cnt = 0; for (qx : 0 .. N-1) { if :: st[qx] == RUNNING -> cnt++ :: else -> skip fi };
      ended = (cnt == 0);
-     /* which running tasks the environment may fail non-restorably (SEMANTICS.md 9) */
+     if
+     :: ended -> assert(fin || !GOAL_ACH); /* I3: no deadlock */ assert(fin) /* I7: resilience */
+     :: else -> skip
+     fi;
+     /* which running tasks the environment may fail non-restorably (SEMANTICS.md 9):
+        those with a correct path, and those the job can finish without */
      for (qy : 0 .. N-1) {
        ok = 0;
        if
-       :: st[qy] == RUNNING ->
-          ok = has_correct[qy];
-          for (qc : 0 .. C-1) {
-            if
-            :: alive[qc] && excl[qc * N + qy] != 0 ->
-               qj = chat[qc] + 1; cnt = 0;
-               do
-               :: qj < fend[chat[qc]] -> if :: cnt + 1 != excl[qc * N + qy] && va[qj] -> ok = 1 :: else -> skip fi; cnt++; qj = fend[qj]
-               :: else -> break
-               od
-            :: else -> skip
-            fi
-          }
+       :: st[qy] == RUNNING && has_correct[qy] -> ok = 1
+       :: st[qy] == RUNNING && !has_correct[qy] -> st[qy] = FAILED; achievable(); ok = GOAL_ACH; st[qy] = RUNNING
        :: else -> skip
        fi;
        nrok[qy] = ok
      }
-     if
-     :: ended -> assert(fin || !ach[FINAL]); /* I3: no deadlock */ assert(fin) /* I7: resilience */
-     :: else -> skip
-     fi;
      ph = 0
   od;
   mv = 0; mx = 0
@@ -818,8 +916,12 @@ inline step() {
         int count = 0;
         while (std::getline(lines, line)) {
             o << line << "\n";
-            if (++count % 150 == 0)
+            // SPIN bounds a d_step's statements: a new one every 600 or so
+            count += static_cast<int>(std::count(line.begin(), line.end(), ';'));
+            if (count >= 600) {
+                count = 0;
                 o << "    skip\n  };\n  d_step {\n    skip;\n";
+            }
         }
     }
     o << "    skip\n  }\n  };\n";

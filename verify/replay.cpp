@@ -71,10 +71,12 @@ struct Facts {
     std::vector<int> at;
     std::vector<Ms> start, end;
     std::vector<ActorId> actor;
+    std::vector<char> abandoned;
 
     Facts(const Job& job, const std::vector<TraceEntry>& trace) {
         const std::size_t n = job.top_level_count();
         at.assign(n, -1);
+        abandoned.assign(n, 0);
         start.assign(n, 0);
         end.assign(n, 0);
         actor.assign(n, 0);
@@ -84,9 +86,13 @@ struct Facts {
             start[t] = ms(trace[k].start);
             end[t] = ms(trace[k].end);
             actor[t] = trace[k].actor;
+            abandoned[t] = trace[k].abandoned;
         }
     }
-    bool done(TaskId t) const { return at[t] >= 0; }
+    /// ran to its end and succeeded
+    bool done(TaskId t) const { return at[t] >= 0 && !abandoned[t]; }
+    /// in the trace: done, or abandoned
+    bool ran(TaskId t) const { return at[t] >= 0; }
     // the pair (later, earlier) by (start, id)
     std::vector<TaskId> pair(TaskId t, TaskId u) const {
         return std::tie(start[t], t) > std::tie(start[u], u) ? std::vector{t, u} : std::vector{u, t};
@@ -219,7 +225,7 @@ TraceVerdict check_trace(const Job& job, const Scenario& s, const std::vector<Tr
     for (const TraceEntry& e : trace) {
         TaskId t = e.task;
         ActorId a = e.actor;
-        if (f.end[t] - f.start[t] != ms(job.duration(t)))
+        if (e.abandoned ? f.end[t] - f.start[t] > ms(job.duration(t)) : f.end[t] - f.start[t] != ms(job.duration(t)))
             out.push_back(w.duration(t));
         if (!s.present[a])
             out.push_back(w.absent(t));
@@ -289,9 +295,13 @@ TraceVerdict z3_check_trace(const Job& job, const Scenario& s, const std::vector
     }
     // ---- the facts: the trace and the scenario, hard
     z3::expr_vector facts(c);
+    std::vector<z3::expr> ab; // abandoned: in the trace, holding actor and resources, not done
+    for (TaskId t = 0; t < n; ++t)
+        ab.push_back(c.bool_const(("abandoned_" + std::string(job.id(t))).c_str()));
     for (TaskId t = 0; t < n; ++t) {
         facts.push_back(f.done(t) ? x[t] : !x[t]);
-        if (f.done(t)) {
+        facts.push_back(f.ran(t) && f.abandoned[t] ? ab[t] : !ab[t]);
+        if (f.ran(t)) {
             facts.push_back(st[t] == c.int_val(f.start[t]));
             facts.push_back(en[t] == c.int_val(f.end[t]));
             facts.push_back(act[t] == c.int_val(static_cast<int>(f.actor[t])));
@@ -311,7 +321,10 @@ TraceVerdict z3_check_trace(const Job& job, const Scenario& s, const std::vector
         in_trace.push_back(e.task);
     // encode_durations
     for (TaskId t : in_trace)
-        rule(z3::implies(x[t], en[t] - st[t] == c.int_val(ms(job.duration(t)))), w.duration(t));
+        rule(z3::implies(x[t], en[t] - st[t] == c.int_val(ms(job.duration(t)))) &&
+                 z3::implies(ab[t], en[t] - st[t] <= c.int_val(ms(job.duration(t)))),
+             w.duration(t));
+    auto ran = [&](TaskId t) { return x[t] || ab[t]; };
     // encode_availability, encode_actors (who may take it), encode_levels
     for (TaskId t : in_trace) {
         z3::expr_vector here(c), mine(c), levels(c);
@@ -322,9 +335,9 @@ TraceVerdict z3_check_trace(const Job& job, const Scenario& s, const std::vector
             if (is_human(job, a))
                 levels.push_back(z3::implies(is(t, a), level[a] >= c.int_val(job.level(t))));
         }
-        rule(z3::implies(x[t], z3::mk_and(here)), w.absent(t));
-        rule(z3::implies(x[t], z3::mk_or(mine)), w.wrong(t));
-        rule(z3::implies(x[t], z3::mk_and(levels)), w.level(t));
+        rule(z3::implies(ran(t), z3::mk_and(here)), w.absent(t));
+        rule(z3::implies(ran(t), z3::mk_or(mine)), w.wrong(t));
+        rule(z3::implies(ran(t), z3::mk_and(levels)), w.level(t));
     }
     // encode_precedence: a ref u reads as (x_u and e_u <= s_t)
     std::function<z3::expr(FormulaView, TaskId)> formula = [&](FormulaView g, TaskId t) -> z3::expr {
@@ -342,15 +355,15 @@ TraceVerdict z3_check_trace(const Job& job, const Scenario& s, const std::vector
         return c.bool_val(true);
     };
     for (TaskId t : in_trace)
-        rule(z3::implies(x[t], formula(job.precedence(t), t)), w.precedence(t));
+        rule(z3::implies(ran(t), formula(job.precedence(t), t)), w.precedence(t));
     // encode_actors (one at a time), encode_resources
     for (std::size_t i = 0; i < in_trace.size(); ++i)
         for (std::size_t j = i + 1; j < in_trace.size(); ++j) {
             TaskId t = in_trace[i], u = in_trace[j];
-            rule(z3::implies(x[t] && x[u] && act[t] == act[u], disjoint(t, u)), w.actor_busy(t, u));
+            rule(z3::implies(ran(t) && ran(u) && act[t] == act[u], disjoint(t, u)), w.actor_busy(t, u));
             for (ResourceId r : job.resources(t))
                 if (uses(job, u, r))
-                    rule(z3::implies(x[t] && x[u], disjoint(t, u)), w.resource_busy(t, u, r));
+                    rule(z3::implies(ran(t) && ran(u), disjoint(t, u)), w.resource_busy(t, u, r));
         }
     // encode_choices: no alternative worked on beside another when the schedule is
     // a plan without it; the plan without it as x'_u = x_u and u not in E(o,j)

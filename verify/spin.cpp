@@ -11,9 +11,17 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <regex>
 #include <sstream>
+#include <cerrno>
+#include <cstring>
+#include <fcntl.h>
+#include <spawn.h>
 #include <sys/wait.h>
+#include <unistd.h>
+
+extern char** environ;
 
 namespace hrcplan::verify {
 
@@ -27,23 +35,98 @@ struct Ran {
     std::string out;
 };
 
-// Runs a shell command in `dir`, stdout and stderr together.
-Ran run(const std::string& dir, const std::string& cmd) {
-    std::string full = "cd '" + dir + "' && " + cmd + " 2>&1";
+// Runs a program from an argument vector (no shell: paths may hold any
+// character) in `dir`, stdout and stderr together.
+Ran run(const std::string& dir, const std::vector<std::string>& argv) {
     Ran r;
-    FILE* p = popen(full.c_str(), "r");
-    if (!p)
+    int fd[2];
+    if (::pipe(fd) != 0) {
+        r.out = std::string("pipe: ") + std::strerror(errno);
         return r;
+    }
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addclose(&actions, fd[0]);
+    posix_spawn_file_actions_adddup2(&actions, fd[1], 1);
+    posix_spawn_file_actions_adddup2(&actions, fd[1], 2);
+    posix_spawn_file_actions_addclose(&actions, fd[1]);
+    posix_spawn_file_actions_addchdir_np(&actions, dir.c_str());
+    std::vector<char*> args;
+    for (const auto& a : argv)
+        args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    pid_t pid = 0;
+    int rc = posix_spawnp(&pid, args[0], &actions, nullptr, args.data(), environ);
+    posix_spawn_file_actions_destroy(&actions);
+    ::close(fd[1]);
+    if (rc != 0) {
+        ::close(fd[0]);
+        r.out = "cannot run " + argv[0] + ": " + std::strerror(rc);
+        return r;
+    }
     std::array<char, 4096> buf{};
-    while (std::size_t n = std::fread(buf.data(), 1, buf.size(), p))
-        r.out.append(buf.data(), n);
-    int status = pclose(p);
+    for (;;) {
+        ssize_t n = ::read(fd[0], buf.data(), buf.size());
+        if (n < 0 && errno == EINTR)
+            continue;
+        if (n <= 0)
+            break;
+        r.out.append(buf.data(), static_cast<std::size_t>(n));
+    }
+    ::close(fd[0]);
+    int status = 0;
+    while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+    }
     r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
     return r;
 }
 
+// An executable named `tool` in a directory of PATH.
 bool on_path(const std::string& tool) {
-    return std::system(("command -v " + tool + " >/dev/null 2>&1").c_str()) == 0;
+    const char* path = std::getenv("PATH");
+    std::istringstream dirs(path ? path : "/usr/bin:/bin");
+    std::string d;
+    while (std::getline(dirs, d, ':'))
+        if (!d.empty() && ::access((fs::path(d) / tool).c_str(), X_OK) == 0)
+            return true;
+    return false;
+}
+
+// The size of the model's state vector, in bytes, from its declarations (for
+// pan's VECTORSZ): every byte, short and int array and scalar that is not hidden.
+std::size_t state_vector_bytes(const std::string& model) {
+    std::size_t bytes = 64; // pan's own bookkeeping
+    std::istringstream in(model);
+    std::string line;
+    std::map<std::string, std::size_t> defines;
+    std::regex define("^#define ([A-Z_]+) ([0-9]+)$");
+    std::regex decl("(bit|byte|short|int)\\s+([a-z_]+)(\\[([A-Z0-9_ *]+)\\])?;");
+    while (std::getline(in, line)) {
+        std::smatch m;
+        if (std::regex_match(line, m, define)) {
+            defines[m[1]] = std::stoul(m[2]);
+            continue;
+        }
+        if (line.rfind("hidden", 0) == 0 || line.rfind("inline", 0) == 0 || line.rfind("  ", 0) == 0)
+            continue;
+        for (auto it = std::sregex_iterator(line.begin(), line.end(), decl); it != std::sregex_iterator(); ++it) {
+            const auto& d = *it;
+            std::size_t count = 1;
+            if (d[4].matched) {
+                count = 1;
+                std::istringstream dims(d[4].str());
+                std::string factor;
+                while (std::getline(dims, factor, '*')) {
+                    factor.erase(0, factor.find_first_not_of(' '));
+                    factor.erase(factor.find_last_not_of(' ') + 1);
+                    count *= defines.count(factor) ? defines[factor] : std::strtoul(factor.c_str(), nullptr, 10);
+                }
+            }
+            std::string type = d[1];
+            bytes += type == "int" ? 4 * count : type == "short" ? 2 * count : count; // bits take a byte each, at most
+        }
+    }
+    return bytes;
 }
 
 std::size_t number_before(const std::string& out, const std::string& what) {
@@ -137,10 +220,26 @@ SpinResult spin_verify(const Job& job, const std::vector<Scenario>& scenarios, c
         return result;
     }
     bool temporary = options.work_dir.empty();
-    fs::path dir = temporary ? fs::temp_directory_path() / ("hrcplan-spin-" + std::to_string(::getpid()) + "-" +
-                                                             std::to_string(Clock::now().time_since_epoch().count()))
-                             : fs::path(options.work_dir);
-    fs::create_directories(dir);
+    fs::path dir;
+    if (temporary) {
+        // a fresh private directory (mkdtemp), not a predictable name
+        std::string templ = (fs::temp_directory_path() / "hrcplan-spin-XXXXXX").string();
+        if (!::mkdtemp(templ.data())) {
+            result.complete = false;
+            result.note = "cannot make a temporary directory: " + std::string(std::strerror(errno));
+            return result;
+        }
+        dir = templ;
+    } else {
+        dir = fs::path(options.work_dir);
+        std::error_code ec;
+        fs::create_directories(dir, ec);
+        if (ec) {
+            result.complete = false;
+            result.note = "cannot make " + dir.string() + ": " + ec.message();
+            return result;
+        }
+    }
     PromelaOptions po;
     po.max_failures = options.max_failures;
     po.actor_loss = options.actor_loss;
@@ -156,32 +255,43 @@ SpinResult spin_verify(const Job& job, const std::vector<Scenario>& scenarios, c
         return result;
     };
     auto t0 = Clock::now();
-    Ran a = run(dir.string(), "spin -a model.pml");
+    Ran a = run(dir.string(), {"spin", "-a", "model.pml"});
     if (a.code != 0)
         return fail("spin -a failed", a);
     // -O1 builds in half the time of -O2, which pays on small models; on large ones
     // -O2 searches five times faster (gearbox: 57 s against 11 s, tests/bench/verify_bench)
-    const char* level = !options.optimize ? " -O0" : job.top_level_count() <= 20 ? " -O1" : " -O2";
-    const std::string mem = std::string(level) + " -DMEMLIM=" + std::to_string(options.memory_mb);
-    Ran cs = run(dir.string(), "cc -w -DNOCLAIM -DSAFETY -DCOLLAPSE" + mem + " -o pan_safety pan.c");
+    const char* level = !options.optimize ? "-O0" : job.top_level_count() <= 20 ? "-O1" : "-O2";
+    // pan's state vector holds 1024 bytes by default: size it from the model
+    const std::size_t vector = std::max<std::size_t>(1024, 2 * state_vector_bytes(model));
+    std::vector<std::string> cc{"cc", "-w", level, "-DMEMLIM=" + std::to_string(options.memory_mb),
+                                "-DVECTORSZ=" + std::to_string(vector)};
+    auto compile = [&](std::vector<std::string> flags, const std::string& out) {
+        std::vector<std::string> args = cc;
+        args.insert(args.end(), flags.begin(), flags.end());
+        args.insert(args.end(), {"-o", out, "pan.c"});
+        return run(dir.string(), args);
+    };
+    Ran cs = compile({"-DNOCLAIM", "-DSAFETY", "-DCOLLAPSE"}, "pan_safety");
     if (cs.code != 0)
         return fail("compiling pan.c failed", cs);
     Ran cl;
     if (options.liveness) {
-        cl = run(dir.string(), "cc -w -DCOLLAPSE" + mem + " -o pan_live pan.c");
+        cl = compile({"-DCOLLAPSE"}, "pan_live");
         if (cl.code != 0)
             return fail("compiling pan.c for liveness failed", cl);
     }
     result.compile_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
     // -w22: a 32 MB hash table (the default 128 MB costs more to clear than small models take to search)
-    const std::string depth = " -w22 -m" + std::to_string(options.max_depth);
+    const std::string depth = "-m" + std::to_string(options.max_depth);
     auto t1 = Clock::now();
-    std::vector<std::pair<std::string, std::string>> searches{{"safety", "./pan_safety" + depth}};
+    std::vector<std::pair<std::string, std::vector<std::string>>> searches{{"safety", {"./pan_safety", "-w22", depth}}};
     if (options.liveness)
         for (const char* ltl : {"recovery", "termination", "resilience"})
-            searches.emplace_back(ltl, "./pan_live -a -f -N " + std::string(ltl) + depth);
+            searches.push_back({ltl, {"./pan_live", "-a", "-f", "-N", ltl, "-w22", depth}});
     for (const auto& [name, cmd] : searches) {
         Ran p = run(dir.string(), cmd);
+        if (p.out.find("VECTORSZ too small") != std::string::npos)
+            return fail("pan's state vector is too small for this model (" + name + ")", p);
         PanReport rep = parse_pan(p.out);
         if (!rep.parsed)
             return fail("pan's report could not be read (" + name + ")", p);
@@ -202,7 +312,7 @@ SpinResult spin_verify(const Job& job, const std::vector<Scenario>& scenarios, c
         result.holds = false;
         result.failed_search = name;
         // the trail, replayed: the scenario and the events the model printed
-        Ran t = run(dir.string(), "spin -t -T model.pml");
+        Ran t = run(dir.string(), {"spin", "-t", "-T", "model.pml"});
         Counterexample cex;
         cex.property = property_of(rep.violation, name);
         cex.message = "SPIN, " + name + " search: " + (rep.violation.empty() ? "acceptance cycle" : rep.violation);
@@ -230,6 +340,8 @@ SpinResult spin_verify(const Job& job, const std::vector<Scenario>& scenarios, c
                                                                                 : FailureKind::non_restorable});
             }
         }
+        if (cex.scenario.present.empty()) // no trail to replay: nothing was established
+            return fail("SPIN reported an error without a trail that names a scenario (" + name + ")", t);
         result.counterexample = std::move(cex);
         break;
     }

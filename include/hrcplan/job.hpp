@@ -206,6 +206,10 @@ public:
     [[nodiscard]] BlockId block_of(TaskId t) const; ///< no_block for top-level tasks
     [[nodiscard]] std::size_t block_count() const noexcept;
     [[nodiscard]] const Block& block(BlockId b) const;
+    /// The exits of a recovery block: its tasks that no other task of the block
+    /// names (SEMANTICS.md 5), in block order. The task the block serves waits for
+    /// every one of them. O(block size + its formulas).
+    [[nodiscard]] std::vector<TaskId> block_exits(BlockId b) const;
 
     [[nodiscard]] std::size_t resource_count() const noexcept;
     [[nodiscard]] std::string_view resource_name(ResourceId r) const;

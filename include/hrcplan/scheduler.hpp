@@ -8,6 +8,7 @@
 #include <hrcplan/state.hpp>
 
 #include <optional>
+#include <span>
 #include <string>
 #include <variant>
 #include <vector>
@@ -61,8 +62,15 @@ struct Scheduled {
 /// error naming why. O(n), plus the graph copy of a recovery.
 [[nodiscard]] Result<State> observe(const State& state, const Event& event);
 
-/// The final task is done.
+/// The job is finished: the final task is done, or, when it failed and its
+/// correct path went around it, every exit of that path is done.
 [[nodiscard]] bool finished(const State& state);
+
+/// Every goal (the final task, or the exits of its correction) is achievable.
+[[nodiscard]] bool final_achievable(const State& state);
+
+/// What finishes the job: the final task, or the exits of its correction.
+[[nodiscard]] std::span<const NodeId> goals(const State& state);
 
 /// Why the job cannot go on, when it cannot: the final task is not achievable
 /// (with the tasks and rules that block it), or nothing runs and nothing can start.

@@ -38,6 +38,7 @@ struct TaskRun {
     std::uint8_t corrections = 0;  ///< correct paths inserted for it
     std::uint8_t failures = 0;     ///< restorable failures so far
     std::uint8_t needed = 0;       ///< derived (SEMANTICS.md 4), kept up to date by the transitions
+    std::uint8_t abandons = 0;     ///< times it was abandoned while it ran (for explanations)
     ActorId actor = no_actor;      ///< while running
     friend bool operator==(const TaskRun&, const TaskRun&) = default;
 };
@@ -56,6 +57,18 @@ struct StartOptions {
     /// The job's failure bound: past it, no recovery path is inserted any more and
     /// a failed task stays failed, so that every run is finite.
     int max_failures = 16;
+};
+
+/// A running task that stopped being of use (another alternative finished first,
+/// a choice was decided or re-opened against it): the actor is freed and the task
+/// is pending again, discarded (SEMANTICS.md 4).
+struct Abandonment {
+    NodeId task = no_node;
+    ActorId actor = no_actor;
+    /// In schedule(): how many of its assignments were made before this
+    /// abandonment (the start that made the task useless is among them); 0 in observe().
+    std::uint32_t after_starts = 0;
+    friend bool operator==(const Abandonment&, const Abandonment&) = default;
 };
 
 class State {
@@ -77,6 +90,9 @@ public:
     /// discarded now that were not before; check each with discarded(). Lets a
     /// driver report discards in O(what changed) instead of O(n) per event.
     [[nodiscard]] const std::vector<NodeId>& discard_candidates() const noexcept;
+    /// The running tasks that the transition which made this state abandoned, in
+    /// the order it did: the cell must stop them; their actors are free.
+    [[nodiscard]] const std::vector<Abandonment>& abandoned() const noexcept;
 
     /// Bytes of this state not already in `seen` (which it then joins): summed over
     /// many states, what keeping all of them costs, structural sharing included.
@@ -103,6 +119,7 @@ private:
     std::shared_ptr<const std::vector<bool>> achievable_;
     std::shared_ptr<const std::vector<NodeId>> ready_; ///< pending, needed, precedence met; scan order
     std::shared_ptr<std::vector<NodeId>> candidates_;  ///< of this state's transition; see discard_candidates()
+    std::shared_ptr<std::vector<Abandonment>> abandoned_; ///< of this state's transition; see abandoned()
 };
 
 // ------------------------------------------------------------------- events

@@ -55,20 +55,28 @@ struct Blockers {
     std::vector<bool> visited;
     std::set<NodeId> failed, inadmissible;
 
-    void task(NodeId x) {
-        if (visited[x])
-            return;
-        visited[x] = true;
-        if (s.status(x) == Status::failed) {
-            failed.insert(x);
-            return;
+    std::vector<NodeId> stack; ///< tasks to visit: the walk is iterative (deep chains)
+
+    void task(NodeId first) {
+        stack.push_back(first);
+        while (!stack.empty()) {
+            NodeId x = stack.back();
+            stack.pop_back();
+            if (visited[x])
+                continue;
+            visited[x] = true;
+            if (s.status(x) == Status::failed) {
+                failed.insert(x);
+                continue;
+            }
+            if (!admissible(s.job(), s.graph().nodes[x].origin, s.scenario())) {
+                inadmissible.insert(x);
+                continue;
+            }
+            formula(s.graph().formula(x));
         }
-        if (!admissible(s.job(), s.graph().nodes[x].origin, s.scenario())) {
-            inadmissible.insert(x);
-            return;
-        }
-        formula(s.graph().formula(x));
     }
+    // recursion over one formula only: the parser bounds a formula's depth
     void formula(FormulaView f) {
         auto ok = [&](FormulaView op) { return evaluate(op, [&](TaskId u) { return bool(ach[u]); }); };
         switch (f.kind()) {
@@ -76,7 +84,7 @@ struct Blockers {
             return;
         case FormulaView::Kind::ref:
             if (!ach[f.task()])
-                task(f.task());
+                stack.push_back(f.task());
             return;
         case FormulaView::Kind::all:
         case FormulaView::Kind::any:
@@ -127,15 +135,23 @@ std::optional<std::string> blocked(const State& s) {
         return std::nullopt;
     const auto& g = s.graph();
     std::vector<bool> ach = achievable_tasks(s);
-    if (!ach[g.final]) {
-        Blockers b{s, ach, std::vector<bool>(g.nodes.size(), false), {}, {}};
-        b.task(g.final);
+    if (!final_achievable(s)) {
+        Blockers b{s, ach, std::vector<bool>(g.nodes.size(), false), {}, {}, {}};
+        std::string what;
+        for (NodeId goal : g.goals)
+            if (!ach[goal]) {
+                b.task(goal);
+                what += (what.empty() ? "" : ", ") + g.nodes[goal].name;
+            }
         std::string why;
         for (NodeId x : b.failed)
             why += (why.empty() ? "" : "; ") + g.nodes[x].name + " failed";
         for (NodeId x : b.inadmissible)
             why += (why.empty() ? "" : "; ") + reason_for(s, x);
-        return "final task " + g.nodes[g.final].name + " cannot be reached" + (why.empty() ? "" : ": " + why);
+        std::string subject = g.goals.size() == 1 && g.goals.front() == g.final
+                                  ? "final task " + g.nodes[g.final].name
+                                  : "the correction of final task " + g.nodes[g.final].name + " (" + what + ")";
+        return subject + " cannot be reached" + (why.empty() ? "" : ": " + why);
     }
     // something runs: not stuck (every running task has its actor; O(actors))
     for (ActorId a = 0; a < s.job().actor_count(); ++a)
@@ -171,7 +187,7 @@ std::string explain(const State& s, NodeId x) {
     auto need = [&](NodeId y) { return is_needed(s, y); }; // O(log n) each: explain runs per discard
     std::vector<bool> ach = achievable_tasks(s);
     if (!need(x) && !ach[x]) {
-        Blockers b{s, ach, std::vector<bool>(g.nodes.size(), false), {}, {}};
+        Blockers b{s, ach, std::vector<bool>(g.nodes.size(), false), {}, {}, {}};
         b.task(x);
         std::string why;
         for (NodeId y : b.failed)
@@ -180,6 +196,8 @@ std::string explain(const State& s, NodeId x) {
             why += (why.empty() ? "" : "; ") + reason_for(s, y);
         return name + " is discarded: it cannot be achieved" + (why.empty() ? "" : " (" + why + ")");
     }
+    const std::string abandoned =
+        s.run(x).abandons > 0 ? " (it was abandoned while it ran: it was no longer of use)" : "";
     if (!need(x)) {
         for (auto [c, i] : g.exclusive_in(x)) {
             const Decision& d = s.decision(c);
@@ -188,13 +206,14 @@ std::string explain(const State& s, NodeId x) {
             const detail::ChoicePoint& cp = g.choices[c];
             std::string chosen = formula_text(g, FormulaView(&g.formulas[cp.alternatives[d.alternative]]), true);
             return name + " is discarded: the choice " + formula_text(g, FormulaView(&g.formulas[cp.at])) + " of " +
-                   g.nodes[cp.owner].name + " was decided for " + chosen + cause_text(s, d, chosen);
+                   g.nodes[cp.owner].name + " was decided for " + chosen + cause_text(s, d, chosen) + abandoned;
         }
         std::string users;
         for (NodeId d : g.dependents_of(x))
             if (s.status(d) != Status::pending)
                 users += (users.empty() ? "" : ", ") + g.nodes[d].name + " (" + std::string(to_string(s.status(d))) + ")";
-        return name + " is discarded: no task still waiting needs it" + (users.empty() ? "" : "; its users: " + users);
+        return name + " is discarded: no task still waiting needs it" + (users.empty() ? "" : "; its users: " + users) +
+               abandoned;
     }
     if (auto a = startable(s, x))
         return name + " is startable on " + job.actor(*a).name;
@@ -226,6 +245,13 @@ std::string explain(const State& s, NodeId x) {
                 return name + " waits: " + g.nodes[e].name + " (level " + std::to_string(job.level(eo)) +
                        ") suits operator " + job.actor(a).name + " at level " + std::to_string(level) + " better";
         }
+        if (job.actor(a).kind == ActorKind::human)
+            if (auto better = detail::better_suited_human(s, x, a))
+                return name + " waits: its equivalent " + g.nodes[better->first].name + " (level " +
+                       std::to_string(job.level(g.nodes[better->first].origin)) + ") goes first to operator " +
+                       job.actor(better->second).name + " at level " +
+                       std::to_string(s.scenario().level[better->second]) + ", who suits it better than " +
+                       job.actor(a).name;
     }
     if (!busy.empty())
         return name + " waits: " + busy;

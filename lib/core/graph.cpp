@@ -122,6 +122,7 @@ Graph initial_graph(const Job& job) {
         assign_choice_ids(g, g.nodes[t].formula);
     }
     g.final = job.final_task();
+    g.goals = {g.final};
     analyse(job, g);
     return g;
 }
@@ -243,6 +244,13 @@ void analyse(const Job& job, Graph& g) {
     g.by_name.clear(); // recovery copies only: the job finds its own tasks
     for (NodeId x = static_cast<NodeId>(job.top_level_count()); x < n; ++x)
         g.by_name.emplace(g.nodes[x].name, x);
+}
+
+std::vector<NodeId> block_exit_copies(const Job& job, BlockId b, const std::vector<NodeId>& ids) {
+    std::vector<NodeId> out;
+    for (TaskId x : job.block_exits(b))
+        out.push_back(ids.at(x - job.block(b).first));
+    return out;
 }
 
 std::uint32_t copy_formula(Graph& g, std::uint32_t root) {

@@ -115,6 +115,20 @@ BlockId Job::correct_block(TaskId t) const { return data_->tasks.at(t).correct; 
 BlockId Job::block_of(TaskId t) const { return data_->tasks.at(t).block; }
 std::size_t Job::block_count() const noexcept { return data_->blocks.size(); }
 const Block& Job::block(BlockId b) const { return data_->blocks.at(b); }
+std::vector<TaskId> Job::block_exits(BlockId b) const {
+    const Block& blk = block(b);
+    std::vector<char> named(blk.count, 0);
+    for (TaskId x = blk.first; x < blk.first + blk.count; ++x)
+        for_each_ref(precedence(x), [&](TaskId u) {
+            if (u >= blk.first && u < blk.first + blk.count)
+                named[u - blk.first] = 1;
+        });
+    std::vector<TaskId> exits;
+    for (std::uint32_t i = 0; i < blk.count; ++i)
+        if (!named[i])
+            exits.push_back(blk.first + i);
+    return exits;
+}
 std::size_t Job::resource_count() const noexcept { return data_->resources.size(); }
 std::string_view Job::resource_name(ResourceId r) const { return data_->resources.at(r); }
 std::span<const TaskId> Job::topological_order() const noexcept { return data_->topo; }

@@ -37,7 +37,20 @@ struct StateAccess {
     static std::shared_ptr<const std::vector<NodeId>>& ready(State& s) { return s.ready_; }
     // the transition's discard candidates: reset when a transition begins, then
     // appended to (the vector is this state's own until the transition ends)
-    static void new_transition(State& s) { s.candidates_.reset(); }
+    static void new_transition(State& s) {
+        s.candidates_.reset();
+        s.abandoned_.reset();
+    }
+    static void stamp_abandoned(State& s, std::size_t from, std::size_t starts) {
+        if (s.abandoned_)
+            for (std::size_t i = from; i < s.abandoned_->size(); ++i)
+                (*s.abandoned_)[i].after_starts = static_cast<std::uint32_t>(starts);
+    }
+    static void abandoned(State& s, Abandonment a) {
+        if (!s.abandoned_)
+            s.abandoned_ = std::make_shared<std::vector<Abandonment>>();
+        s.abandoned_->push_back(a);
+    }
     static void candidate(State& s, NodeId x) {
         if (!s.candidates_)
             s.candidates_ = std::make_shared<std::vector<NodeId>>();
@@ -197,10 +210,11 @@ std::vector<bool> compute_needed(const State& s, const std::vector<bool>& ach) {
     const auto& g = graph_of(s);
     std::vector<bool> need(g.nodes.size(), false);
     std::vector<NodeId> stack;
-    if (s.status(g.final) == Status::pending) {
-        need[g.final] = true;
-        stack.push_back(g.final);
-    }
+    for (NodeId goal : g.goals)
+        if (s.status(goal) == Status::pending && !need[goal]) {
+            need[goal] = true;
+            stack.push_back(goal);
+        }
     while (!stack.empty()) {
         NodeId d = stack.back();
         stack.pop_back();
@@ -227,6 +241,34 @@ bool level_rule(const State& s, NodeId x, int level) {
     return true;
 }
 
+bool resources_free(const State& s, NodeId x) {
+    for (ResourceId r : s.job().resources(graph_of(s).nodes[x].origin))
+        if (s.holder(r) != no_node)
+            return false;
+    return true;
+}
+
+// The level rule across a team (SEMANTICS.md 4): human a may not start x while
+// a needed, achievable, ready equivalent e of a higher level could start now on
+// another free human b that the paper's rule lets take it. With one human this
+// never applies, and the rule is exactly Algorithm 2.
+std::optional<std::pair<NodeId, ActorId>> better_suited(const State& s, NodeId x, ActorId a) {
+    const auto& g = graph_of(s);
+    const Job& job = s.job();
+    int own = job.level(g.nodes[x].origin);
+    for (NodeId e : g.equivalents(x)) {
+        TaskId eo = g.nodes[e].origin;
+        if (!job.is_human_task(eo) || job.level(eo) <= own || s.status(e) != Status::pending || !A::need(s, e) ||
+            !A::ach(s)[e] || !holds_on_done(s, g.formula(e)) || !resources_free(s, e))
+            continue;
+        for (ActorId b = 0; b < job.actor_count(); ++b)
+            if (b != a && job.actor(b).kind == ActorKind::human && s.busy_with(b) == no_node &&
+                can_take(job, eo, b, s.scenario()) && level_rule(s, e, s.scenario().level[b]))
+                return std::pair{e, b};
+    }
+    return std::nullopt;
+}
+
 std::optional<ActorId> pick_actor(const State& s, NodeId x, bool waive_level_rule = false) {
     const auto& g = graph_of(s);
     const Job& job = s.job();
@@ -239,7 +281,8 @@ std::optional<ActorId> pick_actor(const State& s, NodeId x, bool waive_level_rul
     for (ActorId a = 0; a < job.actor_count(); ++a) {
         if (s.busy_with(a) != no_node || !can_take(job, o, a, s.scenario()))
             continue;
-        if (!waive_level_rule && job.actor(a).kind == ActorKind::human && !level_rule(s, x, s.scenario().level[a]))
+        if (!waive_level_rule && job.actor(a).kind == ActorKind::human &&
+            (!level_rule(s, x, s.scenario().level[a]) || better_suited(s, x, a)))
             continue;
         return a;
     }
@@ -303,10 +346,16 @@ bool in_needed_position(const State& s, FormulaView f, NodeId u) {
     return false;
 }
 
+bool is_goal(const detail::Graph& g, NodeId u) {
+    return std::find(g.goals.begin(), g.goals.end(), u) != g.goals.end();
+}
+
+// A pending or running task is of use while it is a goal, or a pending needed
+// task names it where Needed propagates.
 bool has_needed_source(const State& s, NodeId u) {
     const auto& g = graph_of(s);
-    if (u == g.final)
-        return s.status(u) == Status::pending;
+    if (is_goal(g, u))
+        return true;
     for (NodeId d : g.dependents_of(u))
         if (s.status(d) == Status::pending && A::need(s, d) && in_needed_position(s, g.formula(d), u))
             return true;
@@ -370,6 +419,28 @@ void recheck(State& s, const std::vector<NodeId>& candidates) {
     A::ready(s) = std::make_shared<const std::vector<NodeId>>(std::move(ready));
 }
 
+void release(State& s, NodeId x);
+
+// SEMANTICS.md 4: a running task of no more use is abandoned: its actor and
+// resources are freed and it is pending (discarded) again. Running tasks
+// propagate no Needed, so nothing else changes. O(actors x dependents).
+void abandon_unused(State& s) {
+    for (ActorId a = 0; a < s.job().actor_count(); ++a) {
+        NodeId x = s.busy_with(a);
+        if (x == no_node || has_needed_source(s, x))
+            continue;
+        release(s, x);
+        TaskRun run = s.run(x);
+        run.status = Status::pending;
+        run.actor = no_actor;
+        run.needed = 0;
+        if (run.abandons < 255)
+            ++run.abandons;
+        A::tasks(s) = A::tasks(s).set(x, run);
+        A::abandoned(s, Abandonment{x, a});
+    }
+}
+
 // The refs of the alternatives of choice c other than i: what deciding c for i
 // may discard.
 void losers(const State& s, std::uint32_t c, std::int32_t i, std::vector<NodeId>& out) {
@@ -402,32 +473,41 @@ void install_graph(State& s, detail::Graph g, const std::vector<std::pair<std::u
     A::graph(s) = std::make_shared<const detail::Graph>(std::move(g));
 }
 
-// φ & last, as a new formula (existing choice points keep their ids).
-std::uint32_t and_with(detail::Graph& g, std::uint32_t root, NodeId last) {
+void push_node(detail::Graph& g, FormulaNode node, std::uint32_t choice = 0xFFFFFFFFu) {
+    g.formulas.push_back(node);
+    g.choice_at.push_back(choice);
+}
+
+// The conjunction of the exits (a ref when there is one), appended to g.formulas.
+void push_exits(detail::Graph& g, const std::vector<NodeId>& exits) {
+    if (exits.size() > 1)
+        push_node(g, FormulaNode::make(FormulaNode::Kind::all, static_cast<std::uint32_t>(exits.size()) + 1));
+    for (NodeId e : exits)
+        push_node(g, FormulaNode::make(FormulaNode::Kind::ref, e));
+}
+
+// φ & exit1 & ... & exitk, as a new formula (existing choice points keep their ids).
+std::uint32_t and_with(detail::Graph& g, std::uint32_t root, const std::vector<NodeId>& exits) {
     FormulaNode top = g.formulas[root];
     auto at = static_cast<std::uint32_t>(g.formulas.size());
-    auto ref = FormulaNode::make(FormulaNode::Kind::ref, last);
     if (top.kind() == FormulaNode::Kind::truth) {
-        g.formulas.push_back(ref);
-        g.choice_at.push_back(0xFFFFFFFFu);
+        push_exits(g, exits);
         return at;
     }
     std::uint32_t size = FormulaView(&g.formulas[root]).size();
     bool flatten = top.kind() == FormulaNode::Kind::all;
-    g.formulas.push_back(FormulaNode::make(FormulaNode::Kind::all, flatten ? size + 1 : size + 2));
-    g.choice_at.push_back(0xFFFFFFFFu);
-    for (std::uint32_t i = flatten ? 1 : 0; i < size; ++i) {
-        g.formulas.push_back(g.formulas[root + i]);
-        g.choice_at.push_back(g.choice_at[root + i]);
-    }
-    g.formulas.push_back(ref);
-    g.choice_at.push_back(0xFFFFFFFFu);
+    auto k = static_cast<std::uint32_t>(exits.size());
+    push_node(g, FormulaNode::make(FormulaNode::Kind::all, flatten ? size + k : size + 1 + k));
+    for (std::uint32_t i = flatten ? 1 : 0; i < size; ++i)
+        push_node(g, g.formulas[root + i], g.choice_at[root + i]);
+    for (NodeId e : exits)
+        push_node(g, FormulaNode::make(FormulaNode::Kind::ref, e));
     return at;
 }
 
-// A copy of the formula at `old` with every ref to t replaced by (t | last), each
-// a new choice point whose id is appended to `made`.
-std::uint32_t replace_ref(detail::Graph& g, std::uint32_t old, NodeId t, NodeId last,
+// A copy of the formula at `old` with every ref to t replaced by
+// (t | exit1 & ... & exitk), each a new choice point whose id is appended to `made`.
+std::uint32_t replace_ref(detail::Graph& g, std::uint32_t old, NodeId t, const std::vector<NodeId>& exits,
                           std::vector<std::uint32_t>& made) {
     FormulaNode node = g.formulas[old];
     auto at = static_cast<std::uint32_t>(g.formulas.size());
@@ -442,15 +522,14 @@ std::uint32_t replace_ref(detail::Graph& g, std::uint32_t old, NodeId t, NodeId 
             g.choice_at.push_back(0xFFFFFFFFu);
             return at;
         }
-        g.formulas.push_back(FormulaNode::make(FormulaNode::Kind::any, 3));
-        g.choice_at.push_back(static_cast<std::uint32_t>(g.choices.size()));
+        push_node(g, FormulaNode::make(FormulaNode::Kind::any,
+                                       2 + static_cast<std::uint32_t>(exits.size()) + (exits.size() > 1 ? 1 : 0)),
+                  static_cast<std::uint32_t>(g.choices.size()));
         made.push_back(static_cast<std::uint32_t>(g.choices.size()));
         g.choices.emplace_back();
         g.choices.back().corrects = t;
-        g.formulas.push_back(FormulaNode::make(FormulaNode::Kind::ref, t));
-        g.choice_at.push_back(0xFFFFFFFFu);
-        g.formulas.push_back(FormulaNode::make(FormulaNode::Kind::ref, last));
-        g.choice_at.push_back(0xFFFFFFFFu);
+        push_node(g, FormulaNode::make(FormulaNode::Kind::ref, t));
+        push_exits(g, exits);
         return at;
     case FormulaNode::Kind::all:
     case FormulaNode::Kind::any: {
@@ -460,7 +539,7 @@ std::uint32_t replace_ref(detail::Graph& g, std::uint32_t old, NodeId t, NodeId 
         g.formulas.push_back(node);
         g.choice_at.push_back(g.choice_at[old]);
         for (std::uint32_t c : children)
-            replace_ref(g, c, t, last, made);
+            replace_ref(g, c, t, exits, made);
         auto size = static_cast<std::uint32_t>(g.formulas.size() - at);
         g.formulas[at] = FormulaNode::make(node.kind(), size);
         return at;
@@ -490,7 +569,7 @@ void fail(State& s, NodeId x, FailureKind kind, bool lost = false) {
             ++run.restores;
             detail::Graph g = graph_of(s);
             auto ids = detail::insert_block(job, g, b, x, run.restores, 0);
-            g.nodes[x].formula = and_with(g, g.nodes[x].formula, ids.back());
+            g.nodes[x].formula = and_with(g, g.nodes[x].formula, detail::block_exit_copies(job, b, ids));
             detail::analyse(job, g);
             install_graph(s, std::move(g), {});
         }
@@ -503,11 +582,16 @@ void fail(State& s, NodeId x, FailureKind kind, bool lost = false) {
         ++run.corrections;
         detail::Graph g = graph_of(s);
         auto ids = detail::insert_block(job, g, b, x, run.corrections, g.nodes[x].formula);
-        NodeId last = ids.back();
+        const std::vector<NodeId> exits = detail::block_exit_copies(job, b, ids);
         std::vector<std::uint32_t> made;
         std::vector<NodeId> users(g.dependents_of(x).begin(), g.dependents_of(x).end());
         for (NodeId user : users)
-            g.nodes[user].formula = replace_ref(g, g.nodes[user].formula, x, last, made);
+            g.nodes[user].formula = replace_ref(g, g.nodes[user].formula, x, exits, made);
+        // a goal corrected: the job finishes when the correction's exits are done
+        if (auto it = std::find(g.goals.begin(), g.goals.end(), x); it != g.goals.end()) {
+            g.goals.erase(it);
+            g.goals.insert(g.goals.end(), exits.begin(), exits.end());
+        }
         detail::analyse(job, g);
         std::vector<std::pair<std::uint32_t, Decision>> preset;
         for (std::uint32_t c : made)
@@ -658,6 +742,7 @@ void start_task(State& s, NodeId x, ActorId actor) {
             losers(s, c, static_cast<std::int32_t>(i), candidates);
         }
     recheck(s, candidates);
+    abandon_unused(s);
 }
 
 // x is done: its dependents may become ready, and choices they own may be
@@ -693,6 +778,7 @@ void completed(State& s, NodeId x) {
     }
     A::ready(s) = std::make_shared<const std::vector<NodeId>>(std::move(ready));
     recheck(s, candidates);
+    abandon_unused(s);
 }
 } // namespace
 
@@ -731,8 +817,10 @@ Scheduled schedule(const State& in) {
     // can make an earlier task startable (it may discard the better-suited
     // equivalent that held it back by the level rule).
     while (auto next = next_start(s)) {
+        std::size_t before = s.abandoned().size();
         start_task(s, next->task, next->actor);
         out.assignments.push_back(*next);
+        A::stamp_abandoned(s, before, out.assignments.size());
     }
     if (!out.assignments.empty())
         ++A::step(s);
@@ -748,6 +836,7 @@ std::optional<Scheduled> schedule_step(const State& in) {
     Scheduled out{in, {*next}};
     A::new_transition(out.state);
     start_task(out.state, next->task, next->actor);
+    A::stamp_abandoned(out.state, 0, 1);
     ++A::step(out.state);
     return out;
 }
@@ -822,12 +911,32 @@ Result<State> observe(const State& in, const Event& event) {
     if (!visitor.fast) { // failures, actors, levels: choices may re-open, achievability changes
         normalize(s);
         refresh(s);
+        abandon_unused(s);
     }
     ++A::step(s);
     return s;
 }
 
-bool finished(const State& s) { return s.status(graph_of(s).final) == Status::done; }
+bool finished(const State& s) {
+    for (NodeId goal : graph_of(s).goals)
+        if (s.status(goal) != Status::done)
+            return false;
+    return true;
+}
+
+bool final_achievable(const State& s) {
+    for (NodeId goal : graph_of(s).goals)
+        if (!A::ach(s)[goal])
+            return false;
+    return true;
+}
+
+std::span<const NodeId> goals(const State& s) { return graph_of(s).goals; }
+
+const std::vector<Abandonment>& State::abandoned() const noexcept {
+    static const std::vector<Abandonment> none;
+    return abandoned_ ? *abandoned_ : none;
+}
 
 std::vector<bool> needed_tasks(const State& s) {
     std::vector<bool> out(s.node_count());
@@ -863,5 +972,11 @@ std::optional<NodeId> find_node(const State& s, std::string_view name) { return 
 TaskId origin(const State& s, NodeId x) { return graph_of(s).nodes.at(x).origin; }
 
 const std::vector<NodeId>& scan_order(const State& s) { return graph_of(s).order; }
+
+namespace detail {
+std::optional<std::pair<NodeId, ActorId>> better_suited_human(const State& s, NodeId x, ActorId a) {
+    return better_suited(s, x, a);
+}
+} // namespace detail
 
 } // namespace hrcplan

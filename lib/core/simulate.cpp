@@ -43,18 +43,27 @@ public:
         for (std::size_t events = 0; events < script_.max_events; ++events) {
             Scheduled sched = schedule(state_);
             state_ = std::move(sched.state);
-            for (const Assignment& a : sched.assignments) {
+            const auto& abandoned = state_.abandoned();
+            std::size_t next_abandoned = 0;
+            for (std::size_t k = 0; k < sched.assignments.size(); ++k) {
+                const Assignment& a = sched.assignments[k];
                 const Job& job = state_.job();
                 NodeId x = a.task;
                 double d = job.duration(origin(state_, x));
                 running_.push_back({x, a.actor, now_, now_ + d});
                 record("start", std::string(node_name(state_, x)), job.actor(a.actor).name,
                        std::string(job.description(origin(state_, x))));
+                while (next_abandoned < abandoned.size() && abandoned[next_abandoned].after_starts <= k + 1)
+                    abandon(abandoned[next_abandoned++]);
             }
+            while (next_abandoned < abandoned.size())
+                abandon(abandoned[next_abandoned++]);
             report_changes(need, decisions);
             if (finished(state_)) {
-                record("finished", std::string(node_name(state_, state_.graph().final)), "",
-                       "the final task is done");
+                const auto& g = state_.graph();
+                record("finished", std::string(node_name(state_, g.final)), "",
+                       state_.status(g.final) == Status::done ? "the final task is done"
+                                                              : "the correction of the final task is done");
                 summary_.finished = true;
                 break;
             }
@@ -172,6 +181,8 @@ private:
         }
         state_ = std::move(r).value();
         record(e.join ? "actor_joined" : "actor_lost", "", e.actor, e.actor + (e.join ? " joins" : " is lost"));
+        for (const Abandonment& ab : state_.abandoned())
+            abandon(ab);
         if (busy != no_node) {
             for (std::size_t i = 0; i < running_.size(); ++i)
                 if (running_[i].node == busy) {
@@ -209,12 +220,31 @@ private:
         const std::string& actor = summary_.actors[r.actor].name;
         if (outcome) {
             waste(r, r.end - r.start);
-            record("failed", name, actor, std::string(to_string(*outcome)) + " failure");
+            bool bound = state_.failures() > state_.options().max_failures;
+            record("failed", name, actor,
+                   std::string(to_string(*outcome)) + " failure" +
+                       (bound ? " (failure bound " + std::to_string(state_.options().max_failures) +
+                                    " reached: no recovery)"
+                              : ""));
             report_recovery(r.node, nodes_before);
         } else {
             ++summary_.actors[r.actor].tasks;
             record("succeeded", name, actor, "");
         }
+        for (const Abandonment& ab : state_.abandoned())
+            abandon(ab);
+    }
+
+    // A running task of no more use: its actor stops; the time so far is wasted.
+    void abandon(const Abandonment& ab) {
+        for (std::size_t i = 0; i < running_.size(); ++i)
+            if (running_[i].node == ab.task) {
+                waste(running_[i], now_ - running_[i].start);
+                running_.erase(running_.begin() + static_cast<std::ptrdiff_t>(i));
+                break;
+            }
+        record("abandoned", std::string(node_name(state_, ab.task)), state_.job().actor(ab.actor).name,
+               explain(state_, ab.task));
     }
 
     void report_recovery(NodeId failed, std::size_t nodes_before) {

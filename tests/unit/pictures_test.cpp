@@ -190,7 +190,7 @@ TEST(Report, TheHtmlPageSaysWhatEachEngineEstablished) {
     auto s = cli_run({"verify", source_path("models/broken-runtime/failure-then-loss.job"), "--engine", "spin",
                       "--html", page});
     ASSERT_EQ(s.code, 1) << s.err;
-    EXPECT_EQ(property_rows(slurp(page)), (std::vector<std::string>{"------x", "-------"}));
+    EXPECT_EQ(property_rows(slurp(page)), (std::vector<std::string>{"------x", "-------"})) << s.out;
 }
 
 } // namespace

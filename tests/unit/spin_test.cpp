@@ -28,7 +28,7 @@ TEST(Spin, IsInstalled) { EXPECT_FALSE(verify::spin_missing().has_value()) << *v
 
 // gearbox-assembly is verified by the ctest model.verify_gearbox (it takes minutes)
 TEST(Spin, GoodModelsVerifyCleanAndBothEnginesAgree) {
-    for (const auto& dir : {"models", "models/impossible"})
+    for (const auto& dir : {"models", "models/impossible", "models/regressions"})
         for (const auto& file : jobs_in(dir)) {
             if (file.find("gearbox") != std::string::npos)
                 continue;
@@ -73,7 +73,7 @@ TEST(Spin, VerifyBothEnginesOnTheReadmeModel) {
     std::ostringstream out, err;
     int code = cli::run({"verify", source_path("models/casing-assembly.job")}, out, err);
     EXPECT_EQ(code, 0) << out.str() << err.str();
-    EXPECT_NE(out.str().find("spin, every scenario in one model: 640 states (the explorer's 638 + 2)"),
+    EXPECT_NE(out.str().find("spin, every scenario in one model: 634 states (the explorer's 632 + 2)"),
               std::string::npos)
         << out.str();
     EXPECT_NE(out.str().find("(explore and SPIN agree)"), std::string::npos);
@@ -97,6 +97,47 @@ TEST(Spin, ExportsArePlainText) {
     std::ostringstream q, qerr;
     ASSERT_EQ(cli::run({"export", source_path("models/casing-assembly.job"), "--format", "smt2"}, q, qerr), 0);
     EXPECT_NE(q.str().find("declare-fun"), std::string::npos);
+}
+
+// issue 11, 1: a job with no `|` has no choice point in the model (there was a
+// dummy one, which made an `&` a choice and let SPIN fail B non-restorably)
+TEST(Spin, AJobWithoutAChoiceHasNoChoicePointInTheModel) {
+    std::ostringstream out, err;
+    ASSERT_EQ(cli::run({"export", source_path("models/regressions/forward-and.job")}, out, err), 0);
+    EXPECT_NE(out.str().find("#define NCH 0\n"), std::string::npos);
+}
+
+// issue 11, 9: SPIN runs from argument vectors, so a work directory may hold any character
+TEST(Spin, AWorkDirectoryWithAQuoteInItsName) {
+    auto dir = std::filesystem::temp_directory_path() / ("hrcplan it's \"quoted\" " + std::to_string(::getpid()));
+    std::ostringstream out, err;
+    int code = cli::run({"verify", source_path("models/regressions/forward-and.job"), "--engine", "spin", "--work-dir",
+                         dir.string()},
+                        out, err);
+    EXPECT_EQ(code, 0) << out.str() << err.str();
+    EXPECT_NE(out.str().find("7 states"), std::string::npos) << out.str();
+    EXPECT_TRUE(std::filesystem::exists(dir / "model.pml"));
+    std::filesystem::remove_all(dir);
+}
+
+// issue 15: a model past pan's default state vector (1024 bytes): sized from the model
+TEST(Spin, ALongChainFitsPansStateVector) {
+    std::string text = "job \"chain\"\nactor H human\nactor R robot\ntask T0 \"t\" by R\n";
+    const int n = 220;
+    for (int i = 1; i < n; ++i)
+        text += "task T" + std::to_string(i) + " \"t\" by H after T" + std::to_string(i - 1) + "\n";
+    text += "task F \"f\" by H after T" + std::to_string(n - 1) + " final\n";
+    Job job = parse_ok(text);
+    verify::SpinOptions so;
+    so.optimize = false;
+    so.liveness = false;
+    auto spin = verify::spin_verify(job, {}, so);
+    ASSERT_TRUE(spin.complete) << spin.note;
+    EXPECT_TRUE(spin.holds);
+    std::size_t states = 0;
+    for (const auto& s : scenario_space(job))
+        states += verify::explore(job, s).states;
+    EXPECT_EQ(spin.states, states + 2);
 }
 
 } // namespace

@@ -38,7 +38,7 @@ std::vector<std::string> jobs_in(const std::string& dir) {
 }
 
 TEST(Verify, EveryGoodModelVerifiesClean) {
-    for (const auto& dir : {"models", "models/impossible"})
+    for (const auto& dir : {"models", "models/impossible", "models/regressions"})
         for (const auto& file : jobs_in(dir)) {
             auto r = cli_run({"verify", file, "--engine", "explore"});
             EXPECT_EQ(r.code, 0) << file << "\n" << r.out << r.err;

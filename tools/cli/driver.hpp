@@ -65,7 +65,9 @@ public:
 
 private:
     void emit(const nlohmann::json& j) { sink_(j); }
-    void report(const State& before, const std::vector<NodeId>& observed, const Scheduled& after, bool first);
+    /// `observed`: the state observe() returned (its discard candidates and
+    /// abandonments), none at the start of a run.
+    void report(const State& before, const State* observed, const Scheduled& after, bool first);
 
     Sink sink_;
     std::optional<Job> job_;

@@ -111,7 +111,7 @@ bool TraceMarks::apply(const std::string& kind, const std::string& node) {
     } else if (kind == "failed") {
         m.outcome = O::failed;
         m.failed_once = true;
-    } else if (kind == "discarded") {
+    } else if (kind == "discarded" || kind == "abandoned") {
         m.outcome = O::discarded;
     } else if (kind == "recovery") {
         m.recovery = true;
@@ -148,8 +148,8 @@ std::optional<std::map<std::string, verify::TaskMark>> marks_from_trace(const Jo
                 continue;
             }
             std::string kind = j.value("event", "");
-            static const std::set<std::string> with_task{"start", "running", "succeeded", "failed", "discarded",
-                                                         "recovery"};
+            static const std::set<std::string> with_task{"start",     "running",  "succeeded", "failed",
+                                                         "discarded", "recovery", "abandoned"};
             if (with_task.count(kind) && j.contains("task") && j["task"].is_string())
                 apply(kind, j["task"].get<std::string>(), first + 1);
             continue; // scenario, choice, summary, accepted, finished...: nothing to colour
@@ -240,6 +240,12 @@ std::string gantt_svg(const Job& job, const std::vector<TraceEvent>& events, dou
                                                                          e.description.find("non_") != std::string::npos
                                                                      ? "non-restorable"
                                                                      : "restorable")});
+        } else if (e.kind == "abandoned" && open.count(e.task)) {
+            // of no more use: the actor stopped, the time so far is wasted (drawn as interrupted)
+            auto [l, t0] = open[e.task];
+            bars.push_back({l, t0, e.time, e.task, descr[e.task], "interrupted"});
+            open.erase(e.task);
+            marks.push_back({e.time, "loss", e.task + " abandoned"});
         } else if (e.kind == "recovery") {
             // "restore path for T4: Ask ..." -> "restore path for T4", once per time
             std::string what = e.description.substr(0, e.description.find(':'));

@@ -117,7 +117,7 @@ ReadTrace read_trace(const Job& job, const std::string& text) {
                     else
                         r.diagnostics.error("trace-scenario", "the scenario names an actor the job does not have",
                                             at(begin + first));
-                } else if (event == "start" || event == "succeeded") {
+                } else if (event == "start" || event == "succeeded" || event == "abandoned") {
                     auto t = job.find(str("task"));
                     bool timed = j.contains("time") && j["time"].is_number() && j["time"].get<double>() >= 0;
                     if (!t || !timed) {
@@ -139,11 +139,14 @@ ReadTrace read_trace(const Job& job, const std::string& text) {
                             start_offset[*t] = begin + first;
                         }
                     } else if (auto it = open.find(*t); it == open.end()) {
-                        r.diagnostics.error("trace-order", str("task") + " succeeds without having started",
+                        r.diagnostics.error("trace-order",
+                                            str("task") + (event == "abandoned" ? " is abandoned" : " succeeds") +
+                                                " without having started",
                                             at(begin + first));
                     } else {
                         verify::TraceEntry e = it->second;
                         e.end = j["time"].get<double>();
+                        e.abandoned = event == "abandoned";
                         open.erase(it);
                         add(e, begin + first);
                     }
@@ -156,8 +159,10 @@ ReadTrace read_trace(const Job& job, const std::string& text) {
                 // choice, discarded, finished, summary and unknown events say nothing about the schedule
             } else {
                 auto w = words(line);
-                if (w.size() != 4) {
-                    r.diagnostics.error("trace-syntax", "expected START END ACTOR TASK", at(begin + first));
+                const bool abandoned = w.size() == 5 && w[4].first == "abandoned";
+                if (w.size() != 4 && !abandoned) {
+                    r.diagnostics.error("trace-syntax", "expected START END ACTOR TASK [abandoned]",
+                                        at(begin + first));
                 } else {
                     auto s = number(w[0].first), e = number(w[1].first);
                     auto a = job.find_actor(w[2].first);
@@ -174,7 +179,7 @@ ReadTrace read_trace(const Job& job, const std::string& text) {
                         r.diagnostics.error("trace-task", "the job has no top-level task '" + w[3].first + "'",
                                             at(begin + w[3].second));
                     else
-                        add({*t, *a, *s, *e, line_no}, begin + first);
+                        add({*t, *a, *s, *e, line_no, abandoned}, begin + first);
                 }
             }
         }

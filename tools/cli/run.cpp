@@ -182,20 +182,43 @@ Changes changes(const State& before, const std::vector<NodeId>& observed, const 
     return c;
 }
 
-void Driver::report(const State& before, const std::vector<NodeId>& observed, const Scheduled& after, bool first) {
+void Driver::report(const State& before, const State* observed, const Scheduled& after, bool first) {
     const State& s = after.state;
-    Changes c = changes(before, observed, s, first);
+    static const std::vector<NodeId> none;
+    Changes c = changes(before, observed ? observed->discard_candidates() : none, s, first);
+    // a running task of no more use: the cell stops it, its actor is free
+    auto abandoned = [&](const Abandonment& a) {
+        emit({{"event", "abandoned"},
+              {"task", std::string(node_name(s, a.task))},
+              {"actor", s.job().actor(a.actor).name},
+              {"why", explain(s, a.task)}});
+    };
+    if (observed) {
+        if (observed->failures() > observed->options().max_failures && observed->failures() > before.failures())
+            emit({{"event", "failure_bound"},
+                  {"why", "the failure bound " + std::to_string(observed->options().max_failures) +
+                              " is reached: no recovery path is inserted any more"}});
+        for (const Abandonment& a : observed->abandoned())
+            abandoned(a);
+    }
     for (NodeId x : c.recovery)
         emit({{"event", "recovery"},
               {"task", std::string(node_name(s, x))},
               {"serves", std::string(node_name(s, s.graph().nodes[x].serves))}});
     for (NodeId x : c.discarded)
         emit({{"event", "discarded"}, {"task", std::string(node_name(s, x))}, {"why", explain(s, x)}});
-    for (const auto& a : after.assignments)
+    std::size_t next_abandoned = 0;
+    for (std::size_t k = 0; k < after.assignments.size(); ++k) {
+        const auto& a = after.assignments[k];
         emit({{"event", "start"},
               {"task", std::string(node_name(s, a.task))},
               {"actor", s.job().actor(a.actor).name},
               {"description", std::string(s.job().description(origin(s, a.task)))}});
+        while (next_abandoned < s.abandoned().size() && s.abandoned()[next_abandoned].after_starts <= k + 1)
+            abandoned(s.abandoned()[next_abandoned++]);
+    }
+    while (next_abandoned < s.abandoned().size())
+        abandoned(s.abandoned()[next_abandoned++]);
     if (hrcplan::finished(s))
         emit({{"event", "finished"}, {"task", std::string(s.job().id(s.job().final_task()))}});
     else if (auto why = blocked(s))
@@ -262,6 +285,17 @@ int Driver::open(const DriverOptions& o, std::ostream& err) {
         }
         if (!header)
             fresh = true; // killed before its header was on disk: nothing was accepted
+        // a resumed run goes on in the journal's scenario; asking for another is an error
+        if (header && (!o.scenario.levels.empty() || !o.scenario.without.empty())) {
+            auto asked = o.scenario.scenario(job);
+            if (!asked.ok() || !(asked.value() == sc)) {
+                err << "hrcplan: --resume goes on in the journal's scenario (" << describe(job, sc)
+                    << "); --level/--without ask for "
+                    << (asked.ok() ? describe(job, asked.value()) : asked.error().message)
+                    << ": leave them out, or start a new journal\n";
+                return usage;
+            }
+        }
     }
     if (!o.resume || fresh) {
         auto s = o.scenario.scenario(job);
@@ -321,7 +355,7 @@ int Driver::open(const DriverOptions& o, std::ostream& err) {
         if (fresh)
             emit({{"event", "resumed"}, {"events", 0}});
         emit({{"event", "scenario"}, {"scenario", scenario_json(job, sc)}, {"description", describe(job, sc)}});
-        report(started.value(), {}, *cur_, true);
+        report(started.value(), nullptr, *cur_, true);
     }
     return ok;
 }
@@ -365,7 +399,7 @@ bool Driver::feed(std::string_view text, std::size_t number) {
     }
     ++accepted_;
     Scheduled after = schedule(next.value());
-    report(cur_->state, next.value().discard_candidates(), after, false);
+    report(cur_->state, &next.value(), after, false);
     cur_ = std::move(after);
     return true;
 }

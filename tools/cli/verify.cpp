@@ -9,6 +9,7 @@
 
 #include <hrcplan/verify/checks.hpp>
 #include <hrcplan/verify/explore.hpp>
+#include <hrcplan/verify/failure_sets.hpp>
 #include <hrcplan/verify/spin.hpp>
 
 #include <nlohmann/json.hpp>
@@ -16,6 +17,7 @@
 #include <chrono>
 #include <fstream>
 #include <iomanip>
+#include <map>
 #include <ostream>
 #include <sstream>
 
@@ -100,14 +102,20 @@ struct Verify : Command {
                     explore_holds = explore_holds && e.holds;
                 }
         bool states_agree = true;
+        bool spin_ran = false;
         if (use_spin) {
             verify::SpinOptions so;
             so.max_failures = max_failures;
             so.actor_loss = !no_loss;
             so.work_dir = work_dir;
             spin = verify::spin_verify(job, space, so);
-            all_hold = all_hold && spin->holds;
-            all_complete = all_complete && spin->complete;
+            // SPIN that could not run (a model beyond its limits, a compile error)
+            // established nothing: with the explorer beside it, the explorer decides
+            spin_ran = spin->complete || spin->states > 0;
+            if (spin_ran || !use_explore) {
+                all_hold = all_hold && spin->holds;
+                all_complete = all_complete && spin->complete;
+            }
             if (use_explore && spin->complete) {
                 disagree = disagree || spin->holds != explore_holds;
                 // where both hold, SPIN stores the explorer's states plus two (README)
@@ -116,14 +124,26 @@ struct Verify : Command {
             }
         }
         auto spof = verify::single_points_of_failure(job);
-        const bool ok_verdict = all_hold && all_complete && !disagree && !(strict && !spof.empty());
+        std::vector<verify::FailureSetsResult> failure_sets;
+        std::size_t failure_set_count = 0;
+        bool failure_sets_complete = true;
+        for (const Scenario& s : space) {
+            failure_sets.push_back(verify::minimal_failure_sets(job, s, eo));
+            failure_set_count += failure_sets.back().sets.size();
+            failure_sets_complete = failure_sets_complete && failure_sets.back().complete;
+        }
+        const bool findings = !spof.empty() || failure_set_count > 0;
+        const bool ok_verdict = all_hold && all_complete && !disagree && !(strict && findings);
         const std::string verdict_words =
             std::string(ok_verdict       ? "all properties hold in every scenario"
                         : !all_complete ? "unknown: a search was incomplete"
                         : !all_hold     ? "a property fails"
                         : disagree      ? "the engines disagree"
-                                        : "single points of failure (--strict)") +
-            (use_explore && use_spin && !disagree ? " (explore and SPIN agree)" : "");
+                                        : "single points of failure or failure sets (--strict)") +
+            (use_explore && use_spin && spin->complete && !disagree ? " (explore and SPIN agree)"
+             : use_explore && use_spin && !spin_ran
+                 ? " (only the explorer decided: SPIN did not run: " + spin->note + ")"
+                 : "");
         if (!html.empty()) {
             VerifyReport rep;
             rep.file = file;
@@ -140,6 +160,7 @@ struct Verify : Command {
             rep.all_complete = all_complete;
             rep.verdict_ok = ok_verdict;
             rep.single_points = spof;
+            rep.failure_sets = failure_sets;
             rep.verdict = verdict_words;
             std::ofstream f(html);
             f << verify_html(job, rep);
@@ -174,6 +195,19 @@ struct Verify : Command {
                 sp.push_back({{"task", std::string(job.id(p.task))},
                               {"scenario", describe(job, p.scenario)},
                               {"why", p.why}});
+            nlohmann::json fs = nlohmann::json::array();
+            for (const auto& r : failure_sets)
+                for (const auto& set : r.sets) {
+                    nlohmann::json atoms = nlohmann::json::array(), events = nlohmann::json::array();
+                    for (const auto& a : set.atoms)
+                        atoms.push_back(verify::describe(job, a));
+                    for (const auto& ev : set.events)
+                        events.push_back(describe(ev));
+                    fs.push_back({{"scenario", describe(job, r.scenario)},
+                                  {"failures", atoms},
+                                  {"events", events},
+                                  {"why", set.blocked}});
+                }
             nlohmann::json jspin = nullptr;
             if (spin) {
                 jspin = {{"holds", spin->holds},           {"complete", spin->complete},
@@ -203,6 +237,8 @@ struct Verify : Command {
                                   {"engines_agree", !disagree},
                                   {"scenarios", js},
                                   {"single_points_of_failure", sp},
+                                  {"failure_sets", fs},
+                                  {"failure_sets_complete", failure_sets_complete},
                                   {"verdict", ok_verdict ? "ok" : "failed"}}
                        .dump(2)
                 << "\n";
@@ -294,6 +330,42 @@ struct Verify : Command {
             for (const auto& p : spof)
                 out << "  " << job.id(p.task) << ", scenario " << describe(job, p.scenario) << ": " << p.why << "\n";
         }
+        if (failure_set_count == 0)
+            out << "minimal failure sets (up to " << max_failures << "): none"
+                << (failure_sets_complete ? "" : " found (the search was incomplete)") << "\n";
+        else {
+            out << "minimal failure sets (up to " << max_failures << " failures of any kind that block the job"
+                << (strict ? "; errors with --strict" : "; findings, errors with --strict") << "):\n";
+            // each set once, with the scenarios where it blocks (smallest sets first)
+            std::vector<std::pair<std::vector<verify::FailureAtom>, std::vector<std::size_t>>> grouped;
+            std::map<std::vector<verify::FailureAtom>, std::size_t> at;
+            std::map<std::vector<verify::FailureAtom>, std::string> why;
+            for (std::size_t i = 0; i < failure_sets.size(); ++i)
+                for (const auto& set : failure_sets[i].sets) {
+                    auto [it, fresh] = at.emplace(set.atoms, grouped.size());
+                    if (fresh) {
+                        grouped.push_back({set.atoms, {}});
+                        why[set.atoms] = set.blocked;
+                    }
+                    grouped[it->second].second.push_back(i);
+                }
+            std::stable_sort(grouped.begin(), grouped.end(),
+                             [](const auto& a, const auto& b) { return a.first.size() < b.first.size(); });
+            for (const auto& [atoms, where] : grouped) {
+                std::string text;
+                for (const auto& a : atoms)
+                    text += (text.empty() ? "" : ", ") + verify::describe(job, a);
+                std::string scenarios;
+                if (where.size() == failure_sets.size() && failure_sets.size() > 1)
+                    scenarios = "every scenario";
+                else
+                    for (std::size_t i : where)
+                        scenarios += (scenarios.empty() ? "scenario " : "; ") + describe(job, failure_sets[i].scenario);
+                out << "  {" << text << "}, " << scenarios << ": " << why[atoms] << "\n";
+            }
+            if (!failure_sets_complete)
+                out << "  (a search was incomplete: there may be more)\n";
+        }
         if (disagree)
             out << "\nTHE ENGINES DISAGREE: one of them is wrong; please report it\n";
         out << "\nverdict: " << verdict_words << "\n";
@@ -312,7 +384,7 @@ std::unique_ptr<Command> add_verify(CLI::App& app) {
     cmd->app->add_option("--max-failures", cmd->max_failures, "K: failures and losses of one run (default 2)")
         ->check(CLI::Range(0, 8));
     cmd->app->add_flag("--no-actor-loss", cmd->no_loss, "optional actors stay for the whole run");
-    cmd->app->add_flag("--strict", cmd->strict, "single points of failure are errors");
+    cmd->app->add_flag("--strict", cmd->strict, "single points of failure and minimal failure sets are errors");
     cmd->app->add_flag("--json", cmd->json, "write the report as JSON");
     cmd->only.add_to(*cmd->app);
     cmd->app->add_option("--work-dir", cmd->work_dir, "keep SPIN's files here (model.pml, pan.c, trails)");

@@ -53,10 +53,10 @@ std::vector<Step> replay(const Job& job, const verify::Counterexample& c, int ma
         end = started.error().message;
         return steps;
     }
-    auto record = [&](const State& before, const std::vector<NodeId>& observed, const Scheduled& after, bool first,
-                      Step step) {
+    auto record = [&](const State& before, const State* observed, const Scheduled& after, bool first, Step step) {
         const State& s = after.state;
-        Changes ch = changes(before, observed, s, first);
+        static const std::vector<NodeId> none;
+        Changes ch = changes(before, observed ? observed->discard_candidates() : none, s, first);
         for (NodeId x : ch.recovery) {
             step.recovery.emplace_back(node_name(s, x));
             marks.apply("recovery", step.recovery.back());
@@ -65,14 +65,27 @@ std::vector<Step> replay(const Job& job, const verify::Counterexample& c, int ma
             step.discarded.emplace_back(node_name(s, x));
             marks.apply("discarded", step.discarded.back());
         }
-        for (const auto& a : after.assignments) {
+        std::size_t next_abandoned = 0;
+        auto abandon = [&](const Abandonment& a) {
+            step.started.push_back(std::string(node_name(s, a.task)) + " abandoned by " + s.job().actor(a.actor).name);
+            marks.apply("abandoned", std::string(node_name(s, a.task)));
+        };
+        if (observed)
+            for (const Abandonment& a : observed->abandoned())
+                abandon(a);
+        for (std::size_t k = 0; k < after.assignments.size(); ++k) {
+            const auto& a = after.assignments[k];
             step.started.push_back(std::string(node_name(s, a.task)) + " on " + s.job().actor(a.actor).name);
             marks.apply("start", std::string(node_name(s, a.task)));
+            while (next_abandoned < s.abandoned().size() && s.abandoned()[next_abandoned].after_starts <= k + 1)
+                abandon(s.abandoned()[next_abandoned++]);
         }
+        while (next_abandoned < s.abandoned().size())
+            abandon(s.abandoned()[next_abandoned++]);
         steps.push_back(std::move(step));
     };
     Scheduled cur = schedule(started.value());
-    record(started.value(), {}, cur, true, Step{"(start)", {}, {}, {}, true, ""});
+    record(started.value(), nullptr, cur, true, Step{"(start)", {}, {}, {}, true, ""});
     for (const Event& e : c.events) {
         auto next = observe(cur.state, e);
         if (!next.ok()) {
@@ -83,8 +96,11 @@ std::vector<Step> replay(const Job& job, const verify::Counterexample& c, int ma
             marks.apply("succeeded", x->task);
         else if (const auto* f = std::get_if<Failed>(&e))
             marks.apply("failed", f->task);
+        else if (const auto* l = std::get_if<ActorLost>(&e)) // its running task fails restorably
+            if (auto a = job.find_actor(l->actor); a && cur.state.busy_with(*a) != no_node)
+                marks.apply("failed", std::string(node_name(cur.state, cur.state.busy_with(*a))));
         Scheduled after = schedule(next.value());
-        record(cur.state, next.value().discard_candidates(), after, false, Step{describe(e), {}, {}, {}, true, ""});
+        record(cur.state, &next.value(), after, false, Step{describe(e), {}, {}, {}, true, ""});
         cur = std::move(after);
     }
     if (finished(cur.state))
@@ -296,6 +312,33 @@ std::string verify_html(const Job& job, const VerifyReport& r) {
         for (const auto& p : r.single_points)
             o << "<tr><td>" << h(job.id(p.task)) << "</td><td>" << h(describe(job, p.scenario)) << "</td><td>"
               << h(p.why) << "</td></tr>\n";
+        o << "</table>\n";
+    }
+    o << "<h2>Minimal failure sets</h2>\n";
+    std::size_t sets = 0;
+    bool sets_complete = true;
+    for (const auto& fs : r.failure_sets) {
+        sets += fs.sets.size();
+        sets_complete = sets_complete && fs.complete;
+    }
+    if (sets == 0)
+        o << "<p id=\"failure-sets\">None: no " << r.max_failures
+          << " failures of any kind block the job" << (sets_complete ? "" : " (the search was incomplete)")
+          << ".</p>\n";
+    else {
+        o << "<p>Each set of failures together blocks the job, and no smaller part of it does: the job's minimal "
+             "cut sets, failures of any kind included"
+          << (r.strict ? " (errors: --strict)" : " (findings; errors with --strict)")
+          << (sets_complete ? "" : "; a search was incomplete, so there may be more") << ".</p>\n"
+          << "<table id=\"failure-sets\"><tr><th>failures</th><th>scenario</th><th>why</th></tr>\n";
+        for (const auto& fs : r.failure_sets)
+            for (const auto& set : fs.sets) {
+                std::string atoms;
+                for (const auto& a : set.atoms)
+                    atoms += (atoms.empty() ? "" : ", ") + verify::describe(job, a);
+                o << "<tr><td>" << h(atoms) << "</td><td>" << h(describe(job, fs.scenario)) << "</td><td>"
+                  << h(set.blocked) << "</td></tr>\n";
+            }
         o << "</table>\n";
     }
     o << "</body>\n</html>\n";

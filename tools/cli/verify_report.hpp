@@ -3,6 +3,7 @@
 #pragma once
 
 #include <hrcplan/verify/explore.hpp>
+#include <hrcplan/verify/failure_sets.hpp>
 #include <hrcplan/verify/spin.hpp>
 
 #include <optional>
@@ -40,6 +41,7 @@ struct VerifyReport {
     bool disagree = false;
     bool all_hold = true, all_complete = true, verdict_ok = true;
     std::vector<verify::SinglePoint> single_points;
+    std::vector<verify::FailureSetsResult> failure_sets; ///< per scenario
     std::string verdict; ///< the text line's words
 };
 

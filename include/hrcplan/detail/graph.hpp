@@ -7,6 +7,7 @@
 #include <hrcplan/job.hpp>
 #include <hrcplan/state.hpp>
 
+#include <optional>
 #include <span>
 #include <string>
 #include <unordered_map>
@@ -50,6 +51,10 @@ struct Graph {
     std::vector<NodeId> equivalents_of_nodes;
     std::unordered_map<std::string, NodeId> by_name; ///< recovery copies (top-level: Job::find)
     NodeId final = no_node;
+    /// What finishes the job: every goal done (SEMANTICS.md 5). At first the final
+    /// task; when a goal fails and its correct path goes around it, the exits of
+    /// that path replace it.
+    std::vector<NodeId> goals;
 
     [[nodiscard]] FormulaView formula(NodeId n) const { return FormulaView(&formulas[nodes[n].formula]); }
     [[nodiscard]] std::uint32_t offset(FormulaView f) const {
@@ -69,6 +74,11 @@ struct Graph {
 /// The graph of a job before any failure. O(n + formula nodes + exclusive regions).
 [[nodiscard]] Graph initial_graph(const Job& job);
 
+/// The team clause of the level rule (SEMANTICS.md 4): a needed, achievable,
+/// ready equivalent of x with a higher level that another free human b could start
+/// now; (e, b), or nothing.
+[[nodiscard]] std::optional<std::pair<NodeId, ActorId>> better_suited_human(const State& s, NodeId x, ActorId a);
+
 /// Recomputes order, topological order, dependents, choice points (keeping the
 /// ids of existing ones) and exclusive sets after the graph changed.
 void analyse(const Job& job, Graph& g);
@@ -79,6 +89,9 @@ void analyse(const Job& job, Graph& g);
 /// Returns the ids of the copies, in block order.
 std::vector<NodeId> insert_block(const Job& job, Graph& g, BlockId b, NodeId served, int k,
                                  std::uint32_t first_formula);
+
+/// The copies (`ids`, as insert_block returns them) of block b's exits.
+[[nodiscard]] std::vector<NodeId> block_exit_copies(const Job& job, BlockId b, const std::vector<NodeId>& ids);
 
 /// Appends a copy of the subtree at `root` to g.formulas, its `|` nodes new
 /// choice points. Returns the new root.

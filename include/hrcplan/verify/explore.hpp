@@ -56,12 +56,18 @@ struct ExploreResult {
 };
 
 /// Every run of the core from `s`, breadth first. The environment (SEMANTICS.md 9,
-/// with the decisions the README documents): a running task succeeds; fails
+/// with the decisions docs/semantics.md documents): a running task succeeds; fails
 /// restorably when it has retries (the job handles it); fails non-restorably when
-/// it declares a correct path or sits in an exclusive set of a choice point;
+/// handles_non_restorable();
 /// an optional present actor is lost while something runs. Failures and losses
 /// together stay within K.
 [[nodiscard]] ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& options = {});
+
+/// SEMANTICS.md 9: the job handles a non-restorable failure of running task x
+/// when x declares a correct path, or when the job can still finish without x
+/// (every goal stays achievable with x failed). Only such failures are the
+/// environment's moves for I7; the others are failure-set findings.
+[[nodiscard]] bool handles_non_restorable(const State& s, NodeId x);
 
 /// The abstraction of a state that the explorer hashes: the graph's recovery
 /// copies (by name), per node status, actor, failures, restores and corrections,

@@ -14,12 +14,16 @@
 
 namespace hrcplan::verify {
 
-/// One task run of a nominal schedule: it starts, it ends, it succeeds.
+/// One task run of a nominal schedule: it starts, it ends, it succeeds (or is abandoned).
 struct TraceEntry {
     TaskId task = no_task;
     ActorId actor = 0;
     double start = 0, end = 0;
     std::size_t line = 0; ///< where it came from, for messages (0: unknown)
+    /// Stopped at `end` because it was of no more use (SEMANTICS.md 4): it held
+    /// its actor and resources and needed its precedence to start, but it is not
+    /// done, and it may end before its duration is over.
+    bool abandoned = false;
 };
 
 /// The rules a schedule can break, in the order they are reported when two
