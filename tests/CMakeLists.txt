@@ -41,7 +41,8 @@ hrcplan_test(property_tests property
   property/job_properties.cpp
   property/scheduler_properties.cpp
   property/z3_properties.cpp
-  property/replay_properties.cpp)
+  property/replay_properties.cpp
+  property/failure_sets_properties.cpp)
 
 # The hrcplan binary itself, as a user runs it: exit codes.
 add_test(NAME cli.check_models COMMAND hrcplan check

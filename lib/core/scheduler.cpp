@@ -438,6 +438,7 @@ void abandon_unused(State& s) {
             ++run.abandons;
         A::tasks(s) = A::tasks(s).set(x, run);
         A::abandoned(s, Abandonment{x, a});
+        A::candidate(s, x); // discarded now
     }
 }
 

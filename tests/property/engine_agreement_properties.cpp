@@ -24,6 +24,18 @@ RC_GTEST_PROP(EngineAgreement, SpinAndTheExplorerAgreeOnGeneratedJobs, ()) {
     o.feasible = true;
     o.recovery = true;
     o.recovery_every = 3;
+    // shapes the first generator never made (issue 11): jobs without any `|`,
+    // and recovery paths of every shape, one on the first task
+    const int shape = *rc::gen::weightedElement<int>({{2, 0}, {1, 1}, {1, 2}});
+    if (shape == 1) {
+        o.choices = false;
+        o.max_tasks = 8;
+    }
+    if (shape >= 1) {
+        o.block_shapes = true;
+        o.recover_first = true;
+    }
+    RC_TAG(shape == 0 ? "choices" : shape == 1 ? "no choice" : "recovery of every shape");
     GeneratedJob g = *gen_job(o);
     RC_PRE(!verify::promela_unsupported(g.job, 2));
     auto space = scenario_space(g.job, 8);

@@ -28,6 +28,14 @@ struct GenOptions {
     bool tree = false;
     /// One task in `recovery_every` gets a recovery section.
     int recovery_every = 6;
+    /// `|` in precedence formulas; without, `feasible` jobs use only the
+    /// mandatory actors at level 1 (no alternative to fall back on).
+    bool choices = true;
+    /// Recovery paths of every shape: chains, a fork (two exits), a diamond,
+    /// independent tasks; otherwise chains of one or two.
+    bool block_shapes = false;
+    /// The first task always gets a recovery section (its formula is `true`).
+    bool recover_first = false;
 };
 
 /// A generated job spec and the job built from it.
@@ -46,8 +54,9 @@ struct ActorInfo {
 };
 
 /// With `consume`, a task picked is taken out of `earlier` (tree-shaped jobs).
-inline FormulaSpec gen_formula(std::vector<std::string>& earlier, int depth, bool consume = false) {
-    int choice = *rc::gen::inRange(0, depth > 0 ? 10 : 7);
+inline FormulaSpec gen_formula(std::vector<std::string>& earlier, int depth, bool consume = false,
+                               bool choices = true) {
+    int choice = *rc::gen::inRange(0, depth > 0 ? (choices ? 10 : 9) : 7);
     if (earlier.empty() || choice == 0)
         return FormulaSpec::truth();
     if (choice < 7) {
@@ -60,12 +69,13 @@ inline FormulaSpec gen_formula(std::vector<std::string>& earlier, int depth, boo
     int n = *rc::gen::inRange(2, 4);
     std::vector<FormulaSpec> ops;
     for (int k = 0; k < n; ++k)
-        ops.push_back(gen_formula(earlier, depth - 1, consume));
+        ops.push_back(gen_formula(earlier, depth - 1, consume, choices));
     return choice < 9 ? FormulaSpec::all(std::move(ops)) : FormulaSpec::any(std::move(ops));
 }
 
 inline TaskSpec gen_task(const std::string& id, const std::vector<ActorInfo>& actors,
-                         std::vector<std::string> earlier, bool safe_only, std::vector<std::string>* pool = nullptr) {
+                         std::vector<std::string> earlier, bool safe_only, std::vector<std::string>* pool = nullptr,
+                         bool choices = true) {
     TaskSpec t;
     t.id = id;
     t.description = "Task " + id;
@@ -107,9 +117,9 @@ inline TaskSpec gen_task(const std::string& id, const std::vector<ActorInfo>& ac
         t.uses.erase(std::unique(t.uses.begin(), t.uses.end()), t.uses.end());
     }
     if (pool && !pool->empty())
-        t.after = gen_formula(*pool, 2, true);
+        t.after = gen_formula(*pool, 2, true, choices);
     else if (!pool && !earlier.empty())
-        t.after = gen_formula(earlier, 2);
+        t.after = gen_formula(earlier, 2, false, choices);
     return t;
 }
 
@@ -142,26 +152,38 @@ inline JobSpec gen_job_spec(const GenOptions& o) {
         spec.actors.push_back(s);
     }
     int n = *rc::gen::inRange(o.min_tasks, o.max_tasks + 1);
+    // without choices, a feasible job has nothing to fall back on: every task is
+    // for the mandatory actors at level 1
+    const bool all_safe = o.feasible && !o.choices;
     std::vector<std::string> earlier, unused;
     for (int i = 0; i < n; ++i) {
         std::string id = "T" + std::to_string(i + 1);
-        TaskSpec t = detail::gen_task(id, actors, earlier, false, o.tree ? &unused : nullptr);
+        TaskSpec t = detail::gen_task(id, actors, earlier, all_safe, o.tree ? &unused : nullptr, o.choices);
         bool last = i == n - 1;
-        if (o.recovery && !last && *rc::gen::inRange(0, o.recovery_every) == 0) {
+        bool recover = o.recovery && !last && (*rc::gen::inRange(0, o.recovery_every) == 0 || (o.recover_first && i == 0));
+        if (recover) {
             t.has_recovery = true;
             t.retries = *rc::gen::inRange(0, 3);
             auto block = [&](const char* prefix) {
                 std::vector<TaskSpec> b;
-                std::vector<std::string> local;
-                int k = *rc::gen::inRange(1, 3);
-                for (int j = 0; j < k; ++j) {
-                    std::string lid = std::string(prefix) + std::to_string(j);
-                    TaskSpec r = detail::gen_task(lid, actors, {}, o.feasible);
-                    if (!local.empty())
-                        r.after = FormulaSpec::ref(local.back());
-                    local.push_back(lid);
-                    b.push_back(std::move(r));
-                }
+                auto task = [&](int j) {
+                    TaskSpec r = detail::gen_task(std::string(prefix) + std::to_string(j), actors, {}, o.feasible);
+                    r.after.reset();
+                    return r;
+                };
+                // 0 chain, 1 fork (two exits), 2 diamond, 3 independent tasks
+                int shape = o.block_shapes ? *rc::gen::inRange(0, 4) : 0;
+                int k = shape == 0 ? *rc::gen::inRange(1, o.block_shapes ? 4 : 3) : shape == 2 ? 4 : 3;
+                for (int j = 0; j < k; ++j)
+                    b.push_back(task(j));
+                auto name = [&](int j) { return std::string(prefix) + std::to_string(j); };
+                for (int j = 1; j < k; ++j)
+                    if (shape == 0)
+                        b[static_cast<std::size_t>(j)].after = FormulaSpec::ref(name(j - 1));
+                    else if (shape == 1 || (shape == 2 && j < 3))
+                        b[static_cast<std::size_t>(j)].after = FormulaSpec::ref(name(0));
+                if (shape == 2)
+                    b[3].after = FormulaSpec::all({FormulaSpec::ref(name(1)), FormulaSpec::ref(name(2))});
                 return b;
             };
             int which = *rc::gen::inRange(0, 3);
@@ -172,7 +194,11 @@ inline JobSpec gen_job_spec(const GenOptions& o) {
         }
         if (last) {
             t.final = true;
-            if (o.feasible) { // an alternative that the poorest scenario can always take
+            if (o.feasible && all_safe) { // the final task itself for the mandatory operator
+                t.who = WhoSpec{};
+                t.who.actor = "H0";
+                t.level.reset();
+            } else if (o.feasible) { // an alternative that the poorest scenario can always take
                 t.who = WhoSpec{};
                 t.who.actor = "H0";
                 t.level.reset();

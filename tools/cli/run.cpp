@@ -205,8 +205,14 @@ void Driver::report(const State& before, const State* observed, const Scheduled&
         emit({{"event", "recovery"},
               {"task", std::string(node_name(s, x))},
               {"serves", std::string(node_name(s, s.graph().nodes[x].serves))}});
+    auto was_abandoned = [&](NodeId x) {
+        auto is = [x](const Abandonment& a) { return a.task == x; };
+        return std::any_of(s.abandoned().begin(), s.abandoned().end(), is) ||
+               (observed && std::any_of(observed->abandoned().begin(), observed->abandoned().end(), is));
+    };
     for (NodeId x : c.discarded)
-        emit({{"event", "discarded"}, {"task", std::string(node_name(s, x))}, {"why", explain(s, x)}});
+        if (!was_abandoned(x)) // said by its `abandoned` line
+            emit({{"event", "discarded"}, {"task", std::string(node_name(s, x))}, {"why", explain(s, x)}});
     std::size_t next_abandoned = 0;
     for (std::size_t k = 0; k < after.assignments.size(); ++k) {
         const auto& a = after.assignments[k];
