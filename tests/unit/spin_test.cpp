@@ -39,7 +39,9 @@ TEST(Spin, GoodModelsVerifyCleanAndBothEnginesAgree) {
                 EXPECT_FALSE(r.violation) << file;
                 states += r.states;
             }
-            auto spin = verify::spin_verify(job, {});
+            verify::SpinOptions so;
+            so.optimize = false; // small models: building pan.c costs more than searching
+            auto spin = verify::spin_verify(job, {}, so);
             EXPECT_TRUE(spin.complete) << file << ": " << spin.note;
             EXPECT_TRUE(spin.holds) << file << (spin.counterexample ? ": " + spin.counterexample->message : "");
             EXPECT_EQ(spin.states, states + 2) << file; // the same abstraction (README)
