@@ -181,8 +181,6 @@ private:
         }
         state_ = std::move(r).value();
         record(e.join ? "actor_joined" : "actor_lost", "", e.actor, e.actor + (e.join ? " joins" : " is lost"));
-        for (const Abandonment& ab : state_.abandoned())
-            abandon(ab);
         if (busy != no_node) {
             for (std::size_t i = 0; i < running_.size(); ++i)
                 if (running_[i].node == busy) {
@@ -193,6 +191,8 @@ private:
             record("failed", std::string(node_name(state_, busy)), e.actor, "restorable: its actor was lost");
             report_recovery(busy, nodes_before);
         }
+        for (const Abandonment& ab : state_.abandoned())
+            abandon(ab);
     }
 
     void waste(const Running& r, double time) {

@@ -8,6 +8,7 @@
 #include "test_util.hpp"
 
 #include "cli/commands.hpp"
+#include "cli/pictures.hpp"
 
 #include <hrcplan/scheduler.hpp>
 #include <hrcplan/simulate.hpp>
@@ -305,6 +306,37 @@ TEST(Abandon, RunTellsTheCellToStopTheAbandonedTask) {
     EXPECT_LT(x, a);
 }
 
+TEST(Abandon, AnActorLossThatReopensAChoiceAbandonsWhatOnlyTheLostWayNeeded) {
+    Job job = regression("loss-abandons");
+    SimulationScript script;
+    script.losses.push_back({"R", 1.0});
+    Simulation sim = simulate_ok(job, full_scenario(job), script);
+    ASSERT_TRUE(sim.summary.finished) << sim.summary.blocked;
+    auto it = std::find_if(sim.events.begin(), sim.events.end(), [](const TraceEvent& e) { return e.kind == "abandoned"; });
+    ASSERT_NE(it, sim.events.end());
+    EXPECT_EQ(it->task, "P");
+    EXPECT_EQ(it->actor, "H");
+    EXPECT_EQ(it->time, 1);
+    EXPECT_EQ(sim.summary.makespan, 4); // B at 1-3, F at 3-4: P's 5 units are not waited for
+    EXPECT_EQ(sim.summary.actors[*job.find_actor("H")].wasted, 1);
+}
+
+TEST(Abandon, TheGanttChartAndTheTracePictureShowTheAbandonment) {
+    Job job = regression("abandon");
+    Simulation sim = simulate_ok(job, full_scenario(job));
+    std::string svg = cli::gantt_svg(job, sim.events, sim.summary.makespan, "abandon");
+    auto bar = svg.find("class=\"bar interrupted\" data-task=\"A\"");
+    EXPECT_NE(bar, std::string::npos) << svg.substr(0, 2000);
+    EXPECT_NE(svg.find("A abandoned"), std::string::npos);
+    // run's output as a trace: A ends discarded, not running
+    auto out = cli_run({"simulate", source_path("models/regressions/abandon.job"), "--json"});
+    std::ostringstream err;
+    auto marks = cli::marks_from_trace(job, "sim.json", out.out, err);
+    ASSERT_TRUE(marks) << err.str();
+    EXPECT_EQ(marks->at("A").outcome, verify::TaskMark::Outcome::discarded);
+    EXPECT_EQ(marks->at("X").outcome, verify::TaskMark::Outcome::done);
+}
+
 // ----------------------------------------------------------- 6. the team rule
 
 TEST(TeamLevelRule, TheExpertTakesTheExpertWayAndTheNoviceWayIsDiscarded) {
@@ -384,6 +416,24 @@ TEST(Warnings, ARestorePathOnATaskWithoutRetriesIsWarnedAbout) {
     EXPECT_NE(messages[1].find("runs only when its optional actor is lost"), std::string::npos) << messages[1];
 }
 
+TEST(Warnings, RunSaysWhenTheFailureBoundStopsARecovery) {
+    Child c({binary(), "run", source_path("models/casing-assembly.job"), "--max-failures", "0"});
+    c.send("{\"event\":\"succeeded\",\"task\":\"T1\"}");
+    c.send("{\"event\":\"failed\",\"task\":\"T2\",\"kind\":\"restorable\"}");
+    c.close_input();
+    auto lines = c.lines();
+    c.wait_exit();
+    bool bound = false;
+    for (const auto& l : lines) {
+        auto j = nlohmann::json::parse(l);
+        if (j["event"] == "failure_bound") {
+            bound = true;
+            EXPECT_NE(j["why"].get<std::string>().find("failure bound 0 is reached"), std::string::npos);
+        }
+    }
+    EXPECT_TRUE(bound);
+}
+
 TEST(Warnings, AFailurePastTheBoundSaysSo) {
     Job job = parse_ok("job \"x\"\nactor H human\ntask A \"a\" by H retries 5\ntask F \"f\" by H after A final\n");
     SimulationScript script;
@@ -459,6 +509,14 @@ TEST(FailureSets, VerifyListsThemAsFindingsAndStrictMakesThemErrors) {
         b = b || set["failures"] == nlohmann::json::array({"B non_restorable"});
     EXPECT_TRUE(b) << j["failure_sets"].dump();
     EXPECT_TRUE(j["failure_sets_complete"].get<bool>());
+    std::string page =
+        (std::filesystem::temp_directory_path() / ("hrcplan-sets-" + std::to_string(::getpid()) + ".html")).string();
+    ASSERT_EQ(cli_run({"verify", file, "--engine", "explore", "--html", page}).code, 0);
+    std::string html = slurp(page);
+    std::filesystem::remove(page);
+    auto table = html.find("<table id=\"failure-sets\">");
+    ASSERT_NE(table, std::string::npos);
+    EXPECT_NE(html.find("<tr><td>B non_restorable</td>", table), std::string::npos);
 }
 
 // --------------------------------------------------------- 9. smaller defects

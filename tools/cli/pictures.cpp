@@ -6,8 +6,10 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fcntl.h>
 #include <filesystem>
@@ -42,8 +44,13 @@ std::string xml_escape(std::string_view s) {
 std::optional<std::string> graphviz_svg(const std::string& dot, std::string& why) {
     namespace fs = std::filesystem;
     std::error_code ec;
-    fs::path dir = fs::temp_directory_path(ec) / ("hrcplan-dot-" + std::to_string(getpid()));
-    fs::create_directories(dir, ec);
+    // a fresh private directory (mkdtemp): a predictable name could be taken over
+    std::string templ = (fs::temp_directory_path(ec) / "hrcplan-dot-XXXXXX").string();
+    if (!::mkdtemp(templ.data())) {
+        why = std::string("cannot make a temporary directory: ") + std::strerror(errno);
+        return std::nullopt;
+    }
+    fs::path dir = templ;
     fs::path in = dir / "graph.dot", out = dir / "graph.svg", log = dir / "dot.log";
     std::ofstream(in) << dot;
     posix_spawn_file_actions_t actions;
@@ -377,7 +384,7 @@ std::string gantt_svg(const Job& job, const std::vector<TraceEvent>& events, dou
     const std::vector<std::pair<std::string, std::string>> legend{{"#81c784", "succeeded"},
                                                                   {"#e57373", "failed"},
                                                                   {"#7fa7e0", "recovery task"},
-                                                                  {"#f5b041", "interrupted (actor lost)"},
+                                                                  {"#f5b041", "interrupted (actor lost, or abandoned)"},
                                                                   {"#fff3b0", "running at the end"},
                                                                   {"url(#away)", "actor absent"}};
     for (const auto& [fill, text] : legend) {
