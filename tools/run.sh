@@ -5,7 +5,8 @@
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 "$root/tools/setup.sh"
-HRCPLAN_BUILD_DIR="$root/build" "$root/tools/build.sh" -DHRCPLAN_BUILD_TESTS=OFF -DHRCPLAN_BUILD_BENCHMARKS=OFF > /dev/null
+# only the command line (the same flags as tools/test.sh, which then builds the rest)
+HRCPLAN_BUILD_DIR="$root/build" HRCPLAN_BUILD_TARGET=hrcplan "$root/tools/build.sh" -DHRCPLAN_WERROR=ON > /dev/null
 report="$root/build/casing-assembly.verify.html"
 rc=0
 "$root/build/hrcplan" verify "$root/models/casing-assembly.job" --html "$report" "$@" || rc=$?

@@ -9,16 +9,19 @@ root="$(cd "$(dirname "$0")/.." && pwd)"
 export RC_PARAMS="${RC_PARAMS:-max_success=1000}"
 
 echo "== build (RelWithDebInfo, warnings as errors)"
-HRCPLAN_BUILD_DIR="$root/build" "$root/tools/build.sh" -DHRCPLAN_WERROR=ON
+# tests and benchmarks on explicitly: a cache left by another configuration
+# must not turn them off (ctest would then pass with no test at all)
+HRCPLAN_BUILD_DIR="$root/build" "$root/tools/build.sh" -DHRCPLAN_WERROR=ON -DHRCPLAN_BUILD_TESTS=ON \
+  -DHRCPLAN_BUILD_BENCHMARKS=ON
 echo "== tests"
-ctest --test-dir "$root/build" -j2 --output-on-failure --timeout 600
+ctest --test-dir "$root/build" -j2 --output-on-failure --timeout 600 --no-tests=error
 
 if [ "${HRCPLAN_SKIP_SANITIZERS:-0}" != "1" ]; then
   echo "== build (AddressSanitizer + UndefinedBehaviorSanitizer)"
-  HRCPLAN_BUILD_DIR="$root/build-asan" "$root/tools/build.sh" -DHRCPLAN_SANITIZE=ON -DHRCPLAN_BUILD_BENCHMARKS=OFF \
-    -DCMAKE_BUILD_TYPE=Debug
+  HRCPLAN_BUILD_DIR="$root/build-asan" "$root/tools/build.sh" -DHRCPLAN_SANITIZE=ON -DHRCPLAN_BUILD_TESTS=ON \
+    -DHRCPLAN_BUILD_BENCHMARKS=OFF -DCMAKE_BUILD_TYPE=Debug
   echo "== tests under the sanitizers (unit, property, cli)"
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     RC_PARAMS="max_success=200" \
-    ctest --test-dir "$root/build-asan" -j2 --output-on-failure --timeout 900 -L 'unit|property|cli'
+    ctest --test-dir "$root/build-asan" -j2 --output-on-failure --timeout 900 -L 'unit|property|cli' --no-tests=error
 fi
