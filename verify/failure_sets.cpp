@@ -15,8 +15,8 @@ std::string describe(const Job& job, const FailureAtom& a) {
     switch (a.kind) {
     case FailureAtom::Kind::restorable:
         return job.qualified_id(a.task) + " restorable";
-    case FailureAtom::Kind::non_restorable:
-        return job.qualified_id(a.task) + " non_restorable";
+    case FailureAtom::Kind::non_restorable: // without retries, either kind: the task fails
+        return job.qualified_id(a.task) + (job.retries(a.task) > 0 ? " non_restorable" : " fails");
     case FailureAtom::Kind::loss:
         return job.actor(a.actor).name + " lost";
     }
@@ -108,7 +108,11 @@ FailureSetsResult minimal_failure_sets(const Job& job, const Scenario& s, const 
             moves.push_back({Succeeded{n}, std::nullopt});
             if (!budget)
                 continue;
-            moves.push_back({Failed{n, FailureKind::restorable}, FailureAtom{origin(cur, x), no_actor, FailureAtom::Kind::restorable}});
+            // without retries a restorable failure does what a non-restorable one does
+            // (the same next state): one atom, `T fails`
+            if (job.retries(origin(cur, x)) > 0)
+                moves.push_back({Failed{n, FailureKind::restorable},
+                                 FailureAtom{origin(cur, x), no_actor, FailureAtom::Kind::restorable}});
             moves.push_back({Failed{n, FailureKind::non_restorable},
                              FailureAtom{origin(cur, x), no_actor, FailureAtom::Kind::non_restorable}});
         }

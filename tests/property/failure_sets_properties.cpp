@@ -50,6 +50,11 @@ bool some_run_blocks(const State& s, Atoms budget) {
                                 std::pair{FailureAtom::Kind::non_restorable, FailureKind::non_restorable}})
             if (auto left = without(FailureAtom{origin(s, x), no_actor, kind}); left && then(Failed{n, fk}, *left))
                 return true;
+        // without retries, a restorable failure is the same as a non-restorable one
+        if (job.retries(origin(s, x)) == 0)
+            if (auto left = without(FailureAtom{origin(s, x), no_actor, FailureAtom::Kind::non_restorable});
+                left && then(Failed{n, FailureKind::restorable}, *left))
+                return true;
     }
     for (ActorId a = 0; a < job.actor_count(); ++a)
         if (job.actor(a).optional && s.scenario().present[a])
@@ -80,7 +85,8 @@ RC_GTEST_PROP(FailureSets, AreTheMinimalBlockingMultisetsThatBruteForceFinds, ()
     Atoms atoms;
     for (TaskId t = 0; t < g.job.task_count(); ++t)
         for (auto k : {FailureAtom::Kind::restorable, FailureAtom::Kind::non_restorable})
-            atoms.push_back(FailureAtom{t, no_actor, k});
+            if (k == FailureAtom::Kind::non_restorable || g.job.retries(t) > 0) // see FailureAtom
+                atoms.push_back(FailureAtom{t, no_actor, k});
     for (ActorId a = 0; a < g.job.actor_count(); ++a)
         if (g.job.actor(a).optional && s.present[a])
             atoms.push_back(FailureAtom{no_task, a, FailureAtom::Kind::loss});

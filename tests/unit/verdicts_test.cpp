@@ -467,8 +467,8 @@ TEST(FailureSets, TwoRestorableFailuresOfATaskWithOneRetryBlock) {
                        "task F \"f\" by H after A final\n");
     auto r = verify::minimal_failure_sets(job, full_scenario(job));
     ASSERT_TRUE(r.complete);
-    EXPECT_EQ(set_texts(job, r), (std::vector<std::string>{"A non_restorable", "A restorable, A restorable",
-                                                           "F non_restorable", "F restorable"}));
+    EXPECT_EQ(set_texts(job, r),
+              (std::vector<std::string>{"A non_restorable", "A restorable, A restorable", "F fails"}));
     // each set's run, replayed in the core, ends blocked
     for (const auto& set : r.sets) {
         auto rep = verify::replay_events(job, r.scenario, set.events, 2);
@@ -484,7 +484,7 @@ TEST(FailureSets, TheLossOfAnOptionalActorAndAFailureTogether) {
     auto texts = set_texts(job, r);
     bool pair = false;
     for (const auto& t : texts)
-        pair = pair || (t.find("T2 non_restorable") != std::string::npos && t.find("R lost") != std::string::npos);
+        pair = pair || (t.find("T2 fails") != std::string::npos && t.find("R lost") != std::string::npos);
     EXPECT_TRUE(pair) << ::testing::PrintToString(texts);
     // minimal: no set holds another
     for (const auto& a : r.sets)
@@ -498,7 +498,7 @@ TEST(FailureSets, VerifyListsThemAsFindingsAndStrictMakesThemErrors) {
     auto plain = cli_run({"verify", file, "--engine", "explore"});
     EXPECT_EQ(plain.code, 0) << plain.out;
     EXPECT_NE(plain.out.find("minimal failure sets"), std::string::npos);
-    EXPECT_NE(plain.out.find("{B non_restorable}"), std::string::npos) << plain.out;
+    EXPECT_NE(plain.out.find("{B fails}"), std::string::npos) << plain.out;
     auto strict = cli_run({"verify", file, "--engine", "explore", "--strict"});
     EXPECT_EQ(strict.code, 1);
     auto js = cli_run({"verify", file, "--engine", "explore", "--json"});
@@ -506,7 +506,7 @@ TEST(FailureSets, VerifyListsThemAsFindingsAndStrictMakesThemErrors) {
     ASSERT_TRUE(j["failure_sets"].is_array());
     bool b = false;
     for (const auto& set : j["failure_sets"])
-        b = b || set["failures"] == nlohmann::json::array({"B non_restorable"});
+        b = b || set["failures"] == nlohmann::json::array({"B fails"});
     EXPECT_TRUE(b) << j["failure_sets"].dump();
     EXPECT_TRUE(j["failure_sets_complete"].get<bool>());
     std::string page =
@@ -516,7 +516,7 @@ TEST(FailureSets, VerifyListsThemAsFindingsAndStrictMakesThemErrors) {
     std::filesystem::remove(page);
     auto table = html.find("<table id=\"failure-sets\">");
     ASSERT_NE(table, std::string::npos);
-    EXPECT_NE(html.find("<tr><td>B non_restorable</td>", table), std::string::npos);
+    EXPECT_NE(html.find("<tr><td>B fails</td>", table), std::string::npos);
 }
 
 // --------------------------------------------------------- 9. smaller defects

@@ -18,7 +18,9 @@
 namespace hrcplan::verify {
 
 /// One failure: of a job task (a recovery copy counts as its template task,
-/// `T4.restore.ask`), or the loss of an optional actor.
+/// `T4.restore.ask`), or the loss of an optional actor. A task without retries
+/// has only the non-restorable atom: a restorable failure of it leads to the same
+/// state.
 struct FailureAtom {
     enum class Kind : std::uint8_t { restorable, non_restorable, loss };
     TaskId task = no_task;    ///< for failures
@@ -28,7 +30,8 @@ struct FailureAtom {
     friend auto operator<=>(const FailureAtom&, const FailureAtom&) = default;
 };
 
-/// `T4 restorable`, `T5 non_restorable`, `R lost`.
+/// `T4 restorable`, `T4 non_restorable`, `T5 fails` (a task without retries:
+/// either kind of failure does the same), `R lost`.
 [[nodiscard]] std::string describe(const Job& job, const FailureAtom& a);
 
 struct FailureSet {
