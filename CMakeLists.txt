@@ -45,16 +45,22 @@ add_library(hrcplan_core
   lib/parse/grammar.cpp)
 add_library(hrcplan::core ALIAS hrcplan_core)
 set_target_properties(hrcplan_core PROPERTIES EXPORT_NAME core OUTPUT_NAME hrcplan_core)
+# the one version, from project(): hrcplan/version.hpp and hrcplan --version
+configure_file(cmake/version.hpp.in ${PROJECT_BINARY_DIR}/include/hrcplan/version.hpp @ONLY)
 target_include_directories(hrcplan_core PUBLIC
-  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(hrcplan_core PRIVATE Boost::headers)
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# Boost's headers by directory, not by target: a user of the installed core needs no Boost
+target_include_directories(hrcplan_core SYSTEM PRIVATE ${Boost_INCLUDE_DIRS})
 target_compile_features(hrcplan_core PUBLIC cxx_std_20)
 target_compile_options(hrcplan_core PRIVATE ${HRCPLAN_WARNINGS})
 
 # -------------------------------------------------------------- hrcplan::verify
 # Everything that proves: static checks (Boost.Graph), the Z3 encoding; SPIN later.
-find_path(Z3_INCLUDE_DIR z3++.h REQUIRED)
-find_library(Z3_LIBRARY z3 REQUIRED)
+# Z3 through its pkg-config file (Debian ships no CMake package for it): an
+# imported target, which the installed package finds again the same way
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(Z3 REQUIRED IMPORTED_TARGET z3)
 add_library(hrcplan_verify
   verify/checks.cpp
   verify/feasibility.cpp
@@ -69,8 +75,8 @@ add_library(hrcplan::verify ALIAS hrcplan_verify)
 set_target_properties(hrcplan_verify PROPERTIES EXPORT_NAME verify OUTPUT_NAME hrcplan_verify)
 target_include_directories(hrcplan_verify PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(hrcplan_verify PUBLIC hrcplan_core PRIVATE Boost::headers ${Z3_LIBRARY})
-target_include_directories(hrcplan_verify SYSTEM PRIVATE ${Z3_INCLUDE_DIR})
+target_link_libraries(hrcplan_verify PUBLIC hrcplan_core PRIVATE PkgConfig::Z3)
+target_include_directories(hrcplan_verify SYSTEM PRIVATE ${Boost_INCLUDE_DIRS})
 target_compile_options(hrcplan_verify PRIVATE ${HRCPLAN_WARNINGS})
 
 # ---------------------------------------------------------------- command line
@@ -81,7 +87,6 @@ if(HRCPLAN_BUILD_TOOLS)
     tools/cli/scenario_options.cpp tools/cli/simulate.cpp tools/cli/schedule.cpp tools/cli/replay.cpp
     tools/cli/verify.cpp tools/cli/export.cpp tools/cli/run.cpp tools/cli/mqtt.cpp tools/cli/pictures.cpp
     tools/cli/verify_report.cpp)
-  find_package(PkgConfig REQUIRED)
   pkg_check_modules(MOSQUITTO REQUIRED IMPORTED_TARGET libmosquitto)
   find_package(Threads REQUIRED)
   target_include_directories(hrcplan_cli PUBLIC ${PROJECT_SOURCE_DIR}/tools)
@@ -94,10 +99,22 @@ if(HRCPLAN_BUILD_TOOLS)
 endif()
 
 # -------------------------------------------------------------------- install
-install(TARGETS hrcplan_core hrcplan_verify EXPORT hrcplanTargets
+# one export set per component, so that find_package(hrcplan COMPONENTS core)
+# asks for nothing else (COMPONENTS verify: Z3 through pkg-config)
+install(TARGETS hrcplan_core EXPORT hrcplanCoreTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS hrcplan_verify EXPORT hrcplanVerifyTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/hrcplan DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(EXPORT hrcplanTargets NAMESPACE hrcplan:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hrcplan)
+install(FILES ${PROJECT_BINARY_DIR}/include/hrcplan/version.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/hrcplan)
+install(EXPORT hrcplanCoreTargets NAMESPACE hrcplan:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hrcplan)
+install(EXPORT hrcplanVerifyTargets NAMESPACE hrcplan:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hrcplan)
+# pkg-config, one file a library
+foreach(pc core verify)
+  configure_file(cmake/hrcplan-${pc}.pc.in ${PROJECT_BINARY_DIR}/hrcplan-${pc}.pc @ONLY)
+  install(FILES ${PROJECT_BINARY_DIR}/hrcplan-${pc}.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+endforeach()
+install(FILES LICENSE DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/hrcplan)
 configure_package_config_file(cmake/hrcplanConfig.cmake.in ${PROJECT_BINARY_DIR}/hrcplanConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hrcplan)
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/hrcplanConfigVersion.cmake COMPATIBILITY SameMinorVersion)

@@ -27,7 +27,8 @@ hrcplan_test(unit_tests unit
   unit/run_test.cpp
   unit/mqtt_test.cpp
   unit/pictures_test.cpp
-  unit/verdicts_test.cpp)
+  unit/verdicts_test.cpp
+  unit/package_test.cpp)
 
 # verify --html and the pictures in headless Chromium (label browser: not rerun
 # under the sanitizers, which would check Chromium's time rather than ours)

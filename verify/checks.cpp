@@ -224,8 +224,9 @@ void check_unused_restore(const Job& job, Diagnostics& d) {
         d.warning("restore-without-retries",
                   "the restore path of " + job.qualified_id(t) + " " +
                       (losable ? "runs only when its optional actor is lost mid-task: " : "can never run: ") +
-                      job.qualified_id(t) + " has no retries, so a restorable failure goes to its correct path or "
-                                            "fails it (add `retries N`)",
+                      job.qualified_id(t) + " has no retries, so a restorable failure " +
+                      (job.correct_block(t) != no_block ? "goes to its correct path" : "fails it") +
+                      " (add `retries N`)",
                   job.pos(t));
     }
 }

@@ -88,6 +88,7 @@ std::string state_key(const State& s) {
         k += static_cast<char>(sc.level[a]);
     }
     put(static_cast<std::uint32_t>(s.failures()));
+    put(static_cast<std::uint32_t>(s.loss_failures()));
     return k;
 }
 
@@ -98,12 +99,13 @@ using Clock = std::chrono::steady_clock;
 std::string name(const State& s, NodeId x) { return std::string(node_name(s, x)); }
 
 // failures and losses used so far: the core counts failures; a loss is an
-// optional actor present at the start and absent now
+// optional actor present at the start and absent now; the loss of a busy actor
+// fails its task too, but it is one event (README: the environment)
 int budget_used(const State& s, const Scenario& initial) {
     int lost = 0;
     for (std::size_t a = 0; a < initial.present.size(); ++a)
         lost += initial.present[a] && !s.scenario().present[a];
-    return s.failures() + lost;
+    return s.failures() - s.loss_failures() + lost;
 }
 
 std::size_t done_count(const State& x) {
@@ -368,9 +370,9 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
     return result;
 }
 
-std::vector<SinglePoint> single_points_of_failure(const Job& job) {
+std::vector<SinglePoint> single_points_of_failure(const Job& job, const std::vector<Scenario>& scenarios) {
     std::vector<SinglePoint> out;
-    auto space = scenario_space(job, 4096);
+    auto space = scenarios.empty() ? scenario_space(job, 4096) : scenarios;
     for (TaskId t = 0; t < job.top_level_count(); ++t)
         for (const Scenario& s : space) {
             auto nominal = simulate(job, s, {});

@@ -312,7 +312,7 @@ std::string export_promela(const Job& job, const PromelaOptions& options) {
         o << ";\n  if :: corr[FINAL] -> need[" << e << "] = (st[" << e << "] == 0); use[" << e << "] = (st[" << e
           << "] == 1) :: else -> skip fi";
     o << "\n}\n";
-    o << "#define BUDGET ((failures";
+    o << "#define BUDGET ((failures - lostf";
     for (ActorId a = 0; a < A; ++a)
         if (job.actor(a).optional)
             o << " + (start_present[" << a << "] && !present[" << a << "])";
@@ -333,10 +333,11 @@ byte dec[C];       /* 0 undecided, else alternative + 1 */
 bit  present[A];
 byte level[A];
 byte failures;     /* failures so far (the core's counter) */
+byte lostf;        /* of them, tasks whose actor was lost (a loss is one event of the budget) */
 bit  fin;          /* the final task is done */
 bit  ended;        /* nothing runs any more */
-bit  i2bad;        /* qa covered failure made the final task unachievable */
-bit  nrok[N];      /* derived: running and may fail non-restorably (qa correct path, or qa replacing alternative) */
+bit  i2bad;        /* a covered failure made the final task unachievable */
+bit  nrok[N];      /* derived: running and may fail non-restorably (a correct path, or the job can do without it) */
 
 /* ---- the tables (constant) */
 hidden byte fk[F]; hidden byte fref[F]; hidden short fend[F]; hidden byte fch[F]; hidden byte fmode[F]; hidden byte fcond[F];
@@ -573,7 +574,7 @@ inline exclusive() {
 
 inline derive() { activate(); achievable(); values(); needed(); exclusive() }
 
-/* the level rule for node qy on qa human of level `qr`: ok = 1 when it holds */
+/* the level rule for node `node` on a human of level `lv`: ok = 1 when it holds */
 inline level_rule(node, lv) {
   ok = 1;
   for (qc : 0 .. C-1) {
@@ -702,11 +703,11 @@ bit started;
 hidden byte fnode, frest, flost, dofail, before, covered, sci;
 hidden byte sc_present[NSC * A]; hidden byte sc_level[NSC * A];
 
-/* The step as qa phase machine, so that each piece of the scheduler's code
-   appears once (SPIN bounds the size of qa d_step):
-   1 the move; 2 qa completion's satisfied choices; 3 qa failure; 4-5 normalize
+/* The step as a phase machine, so that each piece of the scheduler's code
+   appears once (SPIN bounds the size of a d_step):
+   1 the move; 2 a completion's satisfied choices; 3 a failure; 4-5 normalize
    (choices satisfied or re-opened, in rounds); 6-7 I2; 8-9 schedule() (one
-   start at qa time, the level rule waived when nothing runs and nothing starts);
+   start at a time, the level rule waived when nothing runs and nothing starts);
    10 the end of the step. `dv`: derive first, then go to phase `nx`. */
 hidden byte ph, nx, dv;
 
@@ -766,6 +767,7 @@ inline step() {
      covered = !flost && ((frest && has_restore[fnode]) || (!frest && has_correct[fnode]));
      act[fnode] = 0;
      failures++;
+     if :: flost -> lostf++ :: else -> skip fi;
      if
      :: failures <= K && frest && (flost || fails[fnode] < retries[fnode]) ->
         if :: !flost -> fails[fnode]++ :: else -> skip fi;
@@ -808,7 +810,7 @@ inline step() {
              qj = chat[qc] + 1; cnt = 0; any = 0;
              do :: qj < fend[chat[qc]] -> if :: cnt + 1 == dec[qc] -> any = va[qj] :: else -> skip fi; cnt++; qj = fend[qj]
                 :: else -> break od;
-             if :: !any && alt != dec[qc] -> dec[qc] = alt; changed = 1 :: else -> skip fi
+             if :: !any -> dec[qc] = 0; changed = 1 :: else -> skip fi   /* re-opened: undecided again */
           :: else -> skip
           fi
        :: else -> skip
@@ -819,7 +821,7 @@ inline step() {
      :: else -> if :: dofail -> ph = 6 :: else -> dv = 1; nx = 8 fi
      fi
   :: !dv && ph == 6 ->
-     /* I2 applies to qa failure event whose recovery path (restore for qa restorable
+     /* I2 applies to a failure event whose recovery path (restore for a restorable
         one, correct for the other) exists and is admissible in the scenario */
      for (qx : 0 .. N-1) {
        if
@@ -952,7 +954,7 @@ end:
   od
 }
 
-/* I2, I6, I7 as LTL (pan -qa -f -N name) */
+/* I2, I6, I7 as LTL (pan -a -f -N name) */
 ltl recovery    { [] !i2bad }
 ltl termination { <> ended }
 ltl resilience  { <> fin }

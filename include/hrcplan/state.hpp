@@ -83,6 +83,13 @@ public:
     [[nodiscard]] NodeId holder(ResourceId r) const { return resource_holder_[r]; }
     [[nodiscard]] const Decision& decision(std::size_t choice) const { return decisions_[choice]; }
     [[nodiscard]] int failures() const noexcept { return failures_; }
+    /// Of failures(), those of a task whose actor was lost while it ran: one loss
+    /// event, counted once by the explorer's budget of failures and losses.
+    [[nodiscard]] int loss_failures() const noexcept { return loss_failures_; }
+    /// The transition that made this state stopped a recovery at the failure
+    /// bound: without the bound, the failed task would have been restored and
+    /// retried, or corrected.
+    [[nodiscard]] bool bound_stopped_recovery() const noexcept { return bound_stopped_; }
     [[nodiscard]] const StartOptions& options() const noexcept { return options_; }
     [[nodiscard]] std::uint64_t step() const noexcept { return step_; }
     /// Tasks that the transition which made this state (start, observe, schedule,
@@ -111,6 +118,8 @@ private:
     PersistentVector<NodeId> resource_holder_;
     PersistentVector<Decision> decisions_;
     int failures_ = 0;
+    int loss_failures_ = 0;
+    bool bound_stopped_ = false; ///< of this state's transition
     StartOptions options_;
     std::uint64_t step_ = 0;
     // Derived data, kept so that the common events cost O(what changes) instead

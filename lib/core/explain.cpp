@@ -125,7 +125,9 @@ std::string describe_choice(const State& s, std::size_t c) {
     std::string text = "the choice " + formula_text(g, FormulaView(&g.formulas[cp.at])) + " of " + g.nodes[cp.owner].name;
     const Decision& d = s.decision(c);
     if (d.alternative < 0)
-        return text + " is undecided";
+        return text + (d.by == DecidedBy::reopened
+                           ? " is open again: the alternative it was decided for can no longer be achieved"
+                           : " is undecided");
     std::string chosen = formula_text(g, FormulaView(&g.formulas[cp.alternatives[d.alternative]]), true);
     return text + " is decided for " + chosen + cause_text(s, d, chosen);
 }

@@ -26,6 +26,8 @@ struct StateAccess {
     static PersistentVector<NodeId>& holders(State& s) { return s.resource_holder_; }
     static PersistentVector<Decision>& decisions(State& s) { return s.decisions_; }
     static int& failures(State& s) { return s.failures_; }
+    static int& loss_failures(State& s) { return s.loss_failures_; }
+    static void bound_stopped(State& s) { s.bound_stopped_ = true; }
     static StartOptions& options(State& s) { return s.options_; }
     static std::uint64_t& step(State& s) { return s.step_; }
     static std::shared_ptr<const std::vector<bool>>& achievable(State& s) { return s.achievable_; }
@@ -38,6 +40,7 @@ struct StateAccess {
     // the transition's discard candidates: reset when a transition begins, then
     // appended to (the vector is this state's own until the transition ends)
     static void new_transition(State& s) {
+        s.bound_stopped_ = false;
         s.candidates_.reset();
         s.abandoned_.reset();
     }
@@ -140,7 +143,8 @@ bool same_graph(const detail::Graph& a, const detail::Graph& b) {
 bool operator==(const State& a, const State& b) {
     return a.job_ == b.job_ && same_graph(*a.graph_, *b.graph_) &&
            *a.scenario_ == *b.scenario_ && a.tasks_ == b.tasks_ && a.actor_task_ == b.actor_task_ &&
-           a.resource_holder_ == b.resource_holder_ && a.decisions_ == b.decisions_ && a.failures_ == b.failures_;
+           a.resource_holder_ == b.resource_holder_ && a.decisions_ == b.decisions_ && a.failures_ == b.failures_ &&
+           a.loss_failures_ == b.loss_failures_;
 }
 
 namespace {
@@ -557,10 +561,16 @@ void fail(State& s, NodeId x, FailureKind kind, bool lost = false) {
     release(s, x);
     int& failures = A::failures(s);
     ++failures;
+    if (lost)
+        ++A::loss_failures(s);
     TaskRun run = s.run(x);
     run.actor = no_actor;
     TaskId o = graph_of(s).nodes[x].origin;
     bool within = failures <= s.options().max_failures;
+    const bool recoverable = (kind == FailureKind::restorable && (lost || run.failures < job.retries(o))) ||
+                             job.correct_block(o) != no_block;
+    if (!within && recoverable)
+        A::bound_stopped(s);
     if (within && kind == FailureKind::restorable && (lost || run.failures < job.retries(o))) {
         if (!lost)
             ++run.failures;
@@ -626,9 +636,11 @@ void normalize(State& s) {
                         break;
                     }
             } else if (!formula_achievable(FormulaView(&g.formulas[cp.alternatives[d.alternative]]), ach)) {
+                // re-opened: undecided again, so that the next start (by the level
+                // rule) or completion decides it, not the formula's writing order
                 for (std::size_t i = 0; i < cp.alternatives.size(); ++i)
                     if (formula_achievable(FormulaView(&g.formulas[cp.alternatives[i]]), ach)) {
-                        next = Decision{static_cast<std::int32_t>(i), DecidedBy::reopened, no_node};
+                        next = Decision{-1, DecidedBy::reopened, no_node};
                         break;
                     }
             }

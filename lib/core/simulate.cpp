@@ -67,6 +67,13 @@ public:
                 summary_.finished = true;
                 break;
             }
+            // blocked as soon as the goals cannot be reached (unless an actor is to join):
+            // what still runs cannot help, and the run ends there
+            if (!final_achievable(state_) && !join_ahead()) {
+                summary_.blocked = blocked(state_).value_or("the final task cannot be reached");
+                record("blocked", "", "", summary_.blocked);
+                break;
+            }
             double next_end = std::numeric_limits<double>::infinity();
             std::size_t next = running_.size();
             for (std::size_t i = 0; i < running_.size(); ++i)
@@ -113,8 +120,8 @@ private:
         std::vector<Decision> now_decisions = decisions_of(state_);
         for (std::size_t c = 0; c < now_decisions.size(); ++c) {
             Decision before = c < decisions.size() ? decisions[c] : Decision{};
-            if (now_decisions[c].alternative >= 0 && !(now_decisions[c] == before) &&
-                now_decisions[c].by != DecidedBy::correction)
+            if ((now_decisions[c].alternative >= 0 || now_decisions[c].by == DecidedBy::reopened) &&
+                !(now_decisions[c] == before) && now_decisions[c].by != DecidedBy::correction)
                 record("choice", "", "", describe_choice(state_, c));
         }
         decisions = std::move(now_decisions);
@@ -188,11 +195,23 @@ private:
                     running_.erase(running_.begin() + static_cast<std::ptrdiff_t>(i));
                     break;
                 }
-            record("failed", std::string(node_name(state_, busy)), e.actor, "restorable: its actor was lost");
+            record("failed", std::string(node_name(state_, busy)), e.actor,
+                   std::string("restorable: its actor was lost") +
+                       (state_.bound_stopped_recovery()
+                            ? " (failure bound " + std::to_string(state_.options().max_failures) +
+                                  " reached: no recovery)"
+                            : ""));
             report_recovery(busy, nodes_before);
         }
         for (const Abandonment& ab : state_.abandoned())
             abandon(ab);
+    }
+
+    bool join_ahead() const {
+        for (std::size_t i = next_external_; i < externals_.size(); ++i)
+            if (externals_[i].join)
+                return true;
+        return false;
     }
 
     void waste(const Running& r, double time) {
@@ -220,7 +239,7 @@ private:
         const std::string& actor = summary_.actors[r.actor].name;
         if (outcome) {
             waste(r, r.end - r.start);
-            bool bound = state_.failures() > state_.options().max_failures;
+            bool bound = state_.bound_stopped_recovery();
             record("failed", name, actor,
                    std::string(to_string(*outcome)) + " failure" +
                        (bound ? " (failure bound " + std::to_string(state_.options().max_failures) +

@@ -3,6 +3,7 @@
 #include <hrcplan/parse.hpp>
 #include <hrcplan/print.hpp>
 #include <hrcplan/verify/checks.hpp>
+#include <hrcplan/version.hpp>
 
 #include <iostream>
 
@@ -26,6 +27,6 @@ int main() {
         return 1;
     }
     auto diagnostics = hrcplan::verify::check_job(*parsed.job);
-    std::cout << text << "errors: " << diagnostics.error_count() << "\n";
+    std::cout << "hrcplan " << HRCPLAN_VERSION << "\n" << text << "errors: " << diagnostics.error_count() << "\n";
     return diagnostics.has_errors() ? 1 : 0;
 }

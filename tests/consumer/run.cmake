@@ -20,8 +20,22 @@ message("${out}")
 if(rc)
   message(FATAL_ERROR "the consumer failed: ${rc}")
 endif()
-if(NOT out MATCHES "errors: 0")
+if(NOT out MATCHES "errors: 0" OR NOT out MATCHES "hrcplan [0-9]+\\.[0-9]+\\.[0-9]+")
   message(FATAL_ERROR "unexpected consumer output")
+endif()
+
+# pkg-config, one file a library, from the installed prefix
+find_program(PKG_CONFIG pkg-config REQUIRED)
+foreach(pc core verify)
+  execute_process(COMMAND ${CMAKE_COMMAND} -E env PKG_CONFIG_PATH=${WORK_DIR}/prefix/lib/pkgconfig:${WORK_DIR}/prefix/lib/x86_64-linux-gnu/pkgconfig
+                          ${PKG_CONFIG} --cflags --libs hrcplan-${pc}
+                  RESULT_VARIABLE rc OUTPUT_VARIABLE flags ERROR_VARIABLE why)
+  if(rc OR NOT flags MATCHES "-lhrcplan_core" OR NOT flags MATCHES "-I${WORK_DIR}/prefix/include")
+    message(FATAL_ERROR "pkg-config hrcplan-${pc}: ${rc} ${flags} ${why}")
+  endif()
+endforeach()
+if(NOT EXISTS ${WORK_DIR}/prefix/share/doc/hrcplan/LICENSE)
+  message(FATAL_ERROR "the licence is not installed")
 endif()
 
 # The embedding example under tools/examples: built against the same prefix and
@@ -40,4 +54,13 @@ execute_process(COMMAND ${WORK_DIR}/example/cell-loop ${SOURCE_DIR}/models/casin
 message("${out}")
 if(rc OR NOT out MATCHES "failed\\(T4, restorable\\)" OR NOT out MATCHES "finished at" OR NOT out MATCHES "duplicate report rejected: yes")
   message(FATAL_ERROR "the embedding example did not run as expected: ${rc}")
+endif()
+
+# ... and on a job where a running task is abandoned: the cell stops it and drops
+# its stale report (nothing is rejected)
+execute_process(COMMAND ${WORK_DIR}/example/cell-loop ${SOURCE_DIR}/models/regressions/abandon.job
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out)
+message("${out}")
+if(rc OR NOT out MATCHES "stop A on R \\(abandoned\\)" OR NOT out MATCHES "finished at")
+  message(FATAL_ERROR "the embedding example did not handle the abandoned task: ${rc}")
 endif()

@@ -202,6 +202,28 @@ TEST(Environment, ANonRestorableFailureIsHandledOnlyWithACorrectPathOrWhenTheJob
     EXPECT_TRUE(verify::handles_non_restorable(t, *find_node(t, "F")));
 }
 
+TEST(Environment, TheLossOfABusyActorIsOneEventOfTheBudget) {
+    // K = 2: one loss of the busy robot and one failure of the operator's task
+    // together; the loss used to count twice (its task's failure and the loss)
+    Job job = parse_ok("job \"x\"\nactor H human\nactor R robot optional\n"
+                       "task A \"a\" by R\ntask B \"b\" by H\ntask C \"c\" by H\n"
+                       "task F \"f\" by H after (A | C) & B final {\n  correct {\n    task k \"k\" by H\n  }\n}\n");
+    State s = start(job, full_scenario(job), StartOptions{2}).value();
+    s = schedule(s).state;
+    ASSERT_EQ(s.status(*find_node(s, "A")), Status::running);
+    s = observe(s, ActorLost{"R"}).value();
+    EXPECT_EQ(s.failures(), 1);
+    EXPECT_EQ(s.loss_failures(), 1);
+    // the explorer reaches the runs with the loss and one more failure
+    verify::ExploreOptions eo;
+    eo.max_failures = 2;
+    auto two = verify::explore(job, full_scenario(job), eo);
+    eo.max_failures = 1;
+    auto one = verify::explore(job, full_scenario(job), eo);
+    EXPECT_FALSE(two.violation) << two.violation->message;
+    EXPECT_GT(two.states, one.states);
+}
+
 // ------------------------------------------------------------- 5. abandoned work
 
 TEST(Abandon, ARunningTaskOfNoMoreUseIsAbandonedAndItsActorFreed) {
@@ -398,6 +420,59 @@ TEST(TeamLevelRule, ATeamOfThreeMatchesTheWayToTheOperatorsLevel) {
     }
 }
 
+TEST(TeamLevelRule, AReopenedChoiceIsDecidedByTheLevelRuleNotByWritingOrder) {
+    Job job = regression("reopen-level");
+    Scenario s = full_scenario(job); // H at level 2
+    SimulationScript script;
+    script.failures["A"] = {FailureKind::non_restorable};
+    Simulation sim = simulate_ok(job, s, script);
+    ASSERT_TRUE(sim.summary.finished);
+    EXPECT_EQ(starts_of(sim, "E").size(), 1u);
+    EXPECT_TRUE(starts_of(sim, "N").empty());
+    EXPECT_EQ(sim.summary.makespan, 5); // A fails at 2, E 2-4, F 4-5 (N first would end at 8)
+    // the core: the choice is open again after the failure, not decided for N
+    State st = start(job, s).value();
+    st = schedule(st).state;
+    st = observe(st, Failed{"A", FailureKind::non_restorable}).value();
+    std::string choice = describe_choice(st, 0);
+    EXPECT_NE(choice.find("is open again"), std::string::npos) << choice;
+}
+
+TEST(Simulate, ARunEndsBlockedAsSoonAsTheGoalsCannotBeReached) {
+    Job job = parse_ok("job \"x\"\nactor H human\nactor R robot optional\nactor R2 robot\n"
+                       "task A \"a\" by H duration 3\ntask B \"b\" by R2 duration 3\n"
+                       "task F \"f\" by any robot after A & B final\n");
+    SimulationScript script;
+    script.losses.push_back({"R2", 1.0});
+    Simulation sim = simulate_ok(job, full_scenario(job), script);
+    ASSERT_FALSE(sim.summary.finished);
+    EXPECT_EQ(sim.summary.makespan, 1); // not 3, when A would have ended
+    EXPECT_NE(sim.summary.blocked.find("B needs R2 (absent)"), std::string::npos) << sim.summary.blocked;
+    // with a join ahead, the run goes on
+    script.joins.push_back({"R2", 5.0});
+    Simulation back = simulate_ok(job, full_scenario(job), script);
+    EXPECT_TRUE(back.summary.finished);
+}
+
+TEST(FailureSets, TheTextGroupsScenariosOnlyWhereTheReasonIsTheSame) {
+    std::string path = (std::filesystem::temp_directory_path() / ("hrcplan-group-" + std::to_string(::getpid()) + ".job")).string();
+    std::ofstream(path) << "job \"optional\"\nactor H human\nactor H2 human optional\nactor R robot optional\n"
+                           "task A \"robot\" by R duration 4\ntask B \"hand\" by H duration 6\n"
+                           "task C \"h2\" by H2 duration 2\ntask D \"join\" by H after (A | B) & (C | B) duration 1\n"
+                           "task F \"f\" by H after D final\n";
+    auto r = cli_run({"verify", path, "--engine", "explore"});
+    std::filesystem::remove(path);
+    std::vector<std::string> b;
+    std::istringstream lines(r.out);
+    for (std::string l; std::getline(lines, l);)
+        if (l.rfind("  {B fails}", 0) == 0)
+            b.push_back(l);
+    ASSERT_GE(b.size(), 2u) << r.out; // one reason names R absent, another H2 absent
+    for (const auto& l : b)
+        if (l.find("A needs R (absent)") != std::string::npos)
+            EXPECT_EQ(l.find("without H2, H at level 1:"), std::string::npos) << l; // R is present there
+}
+
 // ------------------------------------------------- 7. failures said up front
 
 TEST(Warnings, ARestorePathOnATaskWithoutRetriesIsWarnedAbout) {
@@ -418,8 +493,10 @@ TEST(Warnings, ARestorePathOnATaskWithoutRetriesIsWarnedAbout) {
 
 TEST(Warnings, RunSaysWhenTheFailureBoundStopsARecovery) {
     Child c({binary(), "run", source_path("models/casing-assembly.job"), "--max-failures", "0"});
-    c.send("{\"event\":\"succeeded\",\"task\":\"T1\"}");
-    c.send("{\"event\":\"failed\",\"task\":\"T2\",\"kind\":\"restorable\"}");
+    // T4 has a retry and a restore path: the bound of 0 stops them
+    for (const char* t : {"T1", "T2", "T3"})
+        c.send(std::string("{\"event\":\"succeeded\",\"task\":\"") + t + "\"}");
+    c.send("{\"event\":\"failed\",\"task\":\"T4\",\"kind\":\"restorable\"}");
     c.close_input();
     auto lines = c.lines();
     c.wait_exit();
@@ -446,6 +523,16 @@ TEST(Warnings, AFailurePastTheBoundSaysSo) {
     ASSERT_EQ(failed.size(), 2u);
     EXPECT_EQ(failed[0], "restorable failure");
     EXPECT_NE(failed[1].find("failure bound 1 reached"), std::string::npos) << failed[1];
+    // a failure that nothing would have recovered says nothing of the bound
+    Job plain = parse_ok("job \"y\"\nactor H human\ntask A \"a\" by H retries 1\ntask B \"b\" by H after A\n"
+                         "task F \"f\" by H after B final\n");
+    SimulationScript two;
+    two.failures["A"] = {FailureKind::restorable};
+    two.failures["B"] = {FailureKind::non_restorable};
+    Simulation s2 = simulate_ok(plain, full_scenario(plain), two, StartOptions{1});
+    for (const auto& e : s2.events)
+        if (e.kind == "failed")
+            EXPECT_EQ(e.description.find("failure bound"), std::string::npos) << e.task << ": " << e.description;
 }
 
 // ------------------------------------------------------- 8. minimal failure sets

@@ -1,5 +1,7 @@
 #include "cli/commands.hpp"
 
+#include <hrcplan/version.hpp>
+
 #include <cerrno>
 #include <cstring>
 #include <fstream>
@@ -26,7 +28,7 @@ std::optional<std::string> read_file(const std::string& path, std::string& error
 int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
     CLI::App app{"hrcplan: formally checked task scheduling for human-robot collaboration", "hrcplan"};
     app.require_subcommand(1, 1);
-    app.set_version_flag("--version", "hrcplan 0.1.0");
+    app.set_version_flag("--version", "hrcplan " HRCPLAN_VERSION);
     std::vector<std::unique_ptr<Command>> commands;
     commands.push_back(add_check(app));
     commands.push_back(add_fmt(app));

@@ -194,7 +194,7 @@ void Driver::report(const State& before, const State* observed, const Scheduled&
               {"why", explain(s, a.task)}});
     };
     if (observed) {
-        if (observed->failures() > observed->options().max_failures && observed->failures() > before.failures())
+        if (observed->bound_stopped_recovery())
             emit({{"event", "failure_bound"},
                   {"why", "the failure bound " + std::to_string(observed->options().max_failures) +
                               " is reached: no recovery path is inserted any more"}});

@@ -123,7 +123,7 @@ struct Verify : Command {
                 disagree = disagree || !states_agree;
             }
         }
-        auto spof = verify::single_points_of_failure(job);
+        auto spof = verify::single_points_of_failure(job, space);
         std::vector<verify::FailureSetsResult> failure_sets;
         std::size_t failure_set_count = 0;
         bool failure_sets_complete = true;
@@ -337,21 +337,22 @@ struct Verify : Command {
             out << "minimal failure sets (up to " << max_failures << " failures of any kind that block the job"
                 << (strict ? "; errors with --strict" : "; findings, errors with --strict") << "):\n";
             // each set once, with the scenarios where it blocks (smallest sets first)
-            std::vector<std::pair<std::vector<verify::FailureAtom>, std::vector<std::size_t>>> grouped;
-            std::map<std::vector<verify::FailureAtom>, std::size_t> at;
-            std::map<std::vector<verify::FailureAtom>, std::string> why;
+            // (sets with the same reason: the reason names the scenario's absent actors)
+            using Key = std::pair<std::vector<verify::FailureAtom>, std::string>;
+            std::vector<std::pair<Key, std::vector<std::size_t>>> grouped;
+            std::map<Key, std::size_t> at;
             for (std::size_t i = 0; i < failure_sets.size(); ++i)
                 for (const auto& set : failure_sets[i].sets) {
-                    auto [it, fresh] = at.emplace(set.atoms, grouped.size());
-                    if (fresh) {
-                        grouped.push_back({set.atoms, {}});
-                        why[set.atoms] = set.blocked;
-                    }
+                    Key key{set.atoms, set.blocked};
+                    auto [it, fresh] = at.emplace(key, grouped.size());
+                    if (fresh)
+                        grouped.push_back({key, {}});
                     grouped[it->second].second.push_back(i);
                 }
             std::stable_sort(grouped.begin(), grouped.end(),
-                             [](const auto& a, const auto& b) { return a.first.size() < b.first.size(); });
-            for (const auto& [atoms, where] : grouped) {
+                             [](const auto& a, const auto& b) { return a.first.first.size() < b.first.first.size(); });
+            for (const auto& [key, where] : grouped) {
+                const auto& atoms = key.first;
                 std::string text;
                 for (const auto& a : atoms)
                     text += (text.empty() ? "" : ", ") + verify::describe(job, a);
@@ -361,7 +362,7 @@ struct Verify : Command {
                 else
                     for (std::size_t i : where)
                         scenarios += (scenarios.empty() ? "scenario " : "; ") + describe(job, failure_sets[i].scenario);
-                out << "  {" << text << "}, " << scenarios << ": " << why[atoms] << "\n";
+                out << "  {" << text << "}, " << scenarios << ": " << key.second << "\n";
             }
             if (!failure_sets_complete)
                 out << "  (a search was incomplete: there may be more)\n";

@@ -82,8 +82,10 @@ struct SinglePoint {
     std::string why; ///< the block, in the job's words
 };
 /// Every task, in definition order, with the first scenario (richest first) in
-/// which it is one.
-[[nodiscard]] std::vector<SinglePoint> single_points_of_failure(const Job& job);
+/// which it is one; among `scenarios` when given (verify --level/--without),
+/// else the whole declared space.
+[[nodiscard]] std::vector<SinglePoint> single_points_of_failure(const Job& job,
+                                                                const std::vector<Scenario>& scenarios = {});
 
 /// A counterexample's events replayed through the core, as a timeline: one line
 /// per event with the tasks the scheduler started after it. Returns the state

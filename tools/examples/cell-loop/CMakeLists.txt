@@ -2,7 +2,11 @@
 # installed package, as a user's project would be.
 cmake_minimum_required(VERSION 3.25)
 project(hrcplan_cell_loop LANGUAGES CXX)
-find_package(hrcplan 0.1 CONFIG REQUIRED)
+# the cell links the core alone: it asks for nothing else (no solver, no Boost)
+find_package(hrcplan 0.1 CONFIG REQUIRED COMPONENTS core)
+if(TARGET hrcplan::verify)
+  message(FATAL_ERROR "find_package(hrcplan COMPONENTS core) loaded hrcplan::verify too")
+endif()
 add_executable(cell-loop main.cpp)
 target_compile_features(cell-loop PRIVATE cxx_std_20)
 target_link_libraries(cell-loop PRIVATE hrcplan::core)

@@ -5,7 +5,9 @@
 // (or an error, and the old state is still the current one); schedule() then
 // says which tasks to start on which actors. Here a simulated monitor reports
 // each running task after its duration, and the robot's first attempt at T4
-// fails, so the job recovers on the way.
+// fails, so the job recovers on the way. A running task the scheduler abandons
+// (another path made it useless: State::abandoned()) is stopped, and its pending
+// report is dropped.
 //
 //   cmake -S tools/examples/cell-loop -B build-example -DCMAKE_PREFIX_PATH=<hrcplan's prefix>
 //   cmake --build build-example && build-example/cell-loop models/casing-assembly.job
@@ -17,6 +19,8 @@
 #include <map>
 #include <queue>
 #include <sstream>
+#include <string>
+#include <variant>
 
 int main(int argc, char** argv) {
     if (argc < 2) {
@@ -37,29 +41,53 @@ int main(int argc, char** argv) {
         std::cerr << started.error().message << "\n";
         return 1;
     }
-    // the controller's own event queue: (time, event), earliest first
-    using Timed = std::pair<double, hrcplan::Event>;
-    auto later = [](const Timed& a, const Timed& b) { return a.first > b.first; };
+    // the controller's own event queue: (time, event, attempt), earliest first
+    struct Timed {
+        double time;
+        hrcplan::Event event;
+        int attempt;
+    };
+    auto later = [](const Timed& a, const Timed& b) { return a.time > b.time; };
     std::priority_queue<Timed, std::vector<Timed>, decltype(later)> queue(later);
-    std::map<std::string, int> attempts;
+    std::map<std::string, int> attempts, current_attempt;
     double now = 0;
+    // the cell stops an abandoned task: its report, still queued, is stale
+    auto stop = [&](const hrcplan::State& s) {
+        for (const auto& ab : s.abandoned()) {
+            std::string task(hrcplan::node_name(s, ab.task));
+            std::cout << now << ": stop " << task << " on " << job.actor(ab.actor).name << " (abandoned)\n";
+            ++current_attempt[task];
+        }
+    };
     auto dispatch = [&](const hrcplan::Scheduled& s) {
         for (const auto& a : s.assignments) {
             std::string task(hrcplan::node_name(s.state, a.task));
             std::cout << now << ": start " << task << " on " << job.actor(a.actor).name << "\n";
             double done = now + job.duration(hrcplan::origin(s.state, a.task));
+            int attempt = ++current_attempt[task];
             if (task == "T4" && attempts[task]++ == 0)
-                queue.push({done, hrcplan::Failed{task, hrcplan::FailureKind::restorable}});
+                queue.push({done, hrcplan::Failed{task, hrcplan::FailureKind::restorable}, attempt});
             else
-                queue.push({done, hrcplan::Succeeded{task}});
+                queue.push({done, hrcplan::Succeeded{task}, attempt});
         }
+        stop(s.state);
     };
     hrcplan::Scheduled current = hrcplan::schedule(started.value());
     dispatch(current);
     int rejected = 0;
     while (!queue.empty() && !hrcplan::finished(current.state)) {
-        auto [time, event] = queue.top();
+        auto [time, event, attempt] = queue.top();
         queue.pop();
+        std::string task = std::visit(
+            [](const auto& e) -> std::string {
+                if constexpr (requires { e.task; })
+                    return e.task;
+                else
+                    return "";
+            },
+            event);
+        if (!task.empty() && attempt != current_attempt[task])
+            continue; // the report of an attempt the cell stopped
         now = time;
         auto next = hrcplan::observe(current.state, event);
         if (!next.ok()) { // the state is unchanged: log and go on
@@ -68,6 +96,7 @@ int main(int argc, char** argv) {
             continue;
         }
         std::cout << now << ": " << hrcplan::describe(event) << "\n";
+        stop(next.value());
         current = hrcplan::schedule(next.value());
         dispatch(current);
     }
