@@ -25,6 +25,8 @@ hrcplan_test(unit_tests unit
   unit/replay_test.cpp
   unit/verify_test.cpp
   unit/run_test.cpp
+  unit/edges_test.cpp
+  unit/journal_test.cpp
   unit/mqtt_test.cpp
   unit/pictures_test.cpp)
 

@@ -21,8 +21,25 @@ const char* skip_blank(const char* it, const char* end) noexcept {
     return it;
 }
 
-SourcePos ParseState::pos(const char* it) const {
-    return lines->position(static_cast<std::size_t>(skip_blank(it, end) - begin));
+SourcePos ParseState::pos(const char* it) const { return at(skip_blank(it, end)); }
+
+SourcePos ParseState::at(const char* it) const {
+    SourcePos p = lines->position(static_cast<std::size_t>(it - begin));
+    if (bom && p.line == 1 && p.column > 1)
+        --p.column;
+    return p;
+}
+
+bool ParseState::may_report() {
+    if (capped)
+        return false;
+    if (++reported > max_parse_diagnostics) {
+        capped = true;
+        diagnostics->add({Severity::note, "too-many-errors",
+                          "too many errors; stopping after " + std::to_string(max_parse_diagnostics), {}});
+        return false;
+    }
+    return true;
 }
 
 namespace {
@@ -213,6 +230,11 @@ public:
         }
         std::size_t errors_before = diag_.error_count();
         JobSpec spec;
+        // a UTF-8 byte order mark (as some editors write) is skipped silently
+        if (text_.starts_with("\xEF\xBB\xBF")) {
+            state_.bom = true;
+            begin += 3;
+        }
         const char* it = skip_blank(begin, end);
         if (it == end) {
             error(it, "empty file: a job file starts with job \"name\"");
@@ -332,6 +354,10 @@ private:
     }
 
     void error(const char* where, std::string message) {
+        if (state_.capped) {
+            stopped_ = true;
+            return;
+        }
         if (++syntax_errors_ > max_syntax_errors) {
             if (!stopped_)
                 diag_.add({Severity::note, "too-many-errors",
@@ -339,8 +365,11 @@ private:
             stopped_ = true;
             return;
         }
-        diag_.error("syntax", std::move(message),
-                    lines_.position(static_cast<std::size_t>(where - text_.data())));
+        if (!state_.may_report()) {
+            stopped_ = true;
+            return;
+        }
+        diag_.error("syntax", std::move(message), state_.at(where));
     }
 
     std::string_view text_;

@@ -158,6 +158,9 @@ string_parser const string_lit{};
 depth_guard_parser const depth_guard{};
 
 auto const ident_char = x3::char_("a-zA-Z0-9_");
+inline bool ident_byte_x3(char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_';
+}
 
 #define HRCPLAN_KEYWORD(word)                                                                                          \
     x3::rule<class kw_##word##_r> const kw_##word = "'" #word "'";                                                     \
@@ -198,7 +201,9 @@ inline bool is_keyword(std::string_view s) {
 // ------------------------------------------------------------------- rules
 
 x3::rule<class ident_r, std::string> const ident = "identifier";
-x3::rule<class integer_r, unsigned> const integer = "integer";
+x3::rule<class level_value_r, unsigned> const level_value = "integer";
+x3::rule<class levels_value_r, unsigned> const levels_value = "integer";
+x3::rule<class retries_value_r, unsigned> const retries_value = "integer";
 x3::rule<class number_r, double> const number = "number";
 x3::rule<class description_r, std::string> const description = "description string";
 x3::rule<class factor_r, FormulaSpec> const factor = "task id, 'true' or '('";
@@ -222,21 +227,67 @@ auto const ident_def = x3::raw[x3::lexeme[x3::char_("a-zA-Z_") >> *ident_char]][
     x3::_val(ctx) = std::move(s);
 })];
 
-// All the digits, then a range check: `99999999999` is one clear error, not a
-// number followed by stray digits.
-auto const integer_def = x3::raw[x3::lexeme[+x3::char_("0-9")]][([](auto& ctx) {
-    auto& r = x3::_attr(ctx);
-    unsigned value = 0;
-    auto res = std::from_chars(&*r.begin(), &*r.begin() + (r.end() - r.begin()), value);
-    if (res.ec != std::errc{} || value > 999999)
-        throw SyntaxError{&*r.begin(), "number too large (at most 999999)"};
-    x3::_val(ctx) = value;
-})];
+/// The end of what a user meant as one number: `3.5`, `1e308`, `2x`.
+inline const char* number_token_end(const char* i, const char* last) {
+    while (i != last && (ident_byte_x3(*i) || *i == '.' || ((*i == '+' || *i == '-') && (i[-1] == 'e' || i[-1] == 'E'))))
+        ++i;
+    return i;
+}
 
+/// All the digits, then a range check: `99999999999` is one clear error, not a
+/// number followed by stray digits; `3.5` or `1e308` where a whole number belongs
+/// is "`what` must be a whole number", not a confusing error at the next token.
+/// (`1..2` is two numbers: a dot must be followed by a digit to belong.)
+struct whole_parser : x3::parser<whole_parser> {
+    using attribute_type = unsigned;
+    static bool const has_attribute = true;
+    const char* what;
+    const char* range = "";
+
+    template <class It, class Ctx, class RCtx, class Attr>
+    bool parse(It& first, It const& last, Ctx const& ctx, RCtx&, Attr& attr) const {
+        x3::skip_over(first, last, ctx);
+        It i = first;
+        while (i != last && *i >= '0' && *i <= '9')
+            ++i;
+        if (i == first)
+            return false;
+        bool fraction = i != last && *i == '.' && i + 1 != last && i[1] >= '0' && i[1] <= '9';
+        if (fraction || (i != last && ident_byte_x3(*i)))
+            throw SyntaxError{first, std::string(what) + " must be a whole number" + range + ", found '" +
+                                         std::string(first, number_token_end(i, last)) + "'"};
+        unsigned value = 0;
+        auto res = std::from_chars(&*first, &*first + (i - first), value);
+        if (res.ec != std::errc{} || value > 999999)
+            throw SyntaxError{&*first, "number too large (at most 999999)"};
+        first = i;
+        x3::traits::move_to(value, attr);
+        return true;
+    }
+};
+
+auto const level_value_def = whole_parser{{}, "a level", " from 1 to 100"};
+auto const levels_value_def = whole_parser{{}, "levels", " from 1 to 100"};
+auto const retries_value_def = whole_parser{{}, "retries"};
+
+// A duration: digits with at most three decimals, because the checks (Z3, the
+// simulator, replay) count time in thousandths: `0.0004` would be 0 there.
 auto const number_def =
     x3::raw[x3::lexeme[+x3::char_("0-9") >> -(x3::char_('.') >> +x3::char_("0-9"))]][([](auto& ctx) {
         auto& r = x3::_attr(ctx);
         std::string s(r.begin(), r.end());
+        const char* end = &*r.begin() + s.size();
+        const char* last = state(ctx).end;
+        if (end != last && (ident_byte_x3(*end) || *end == '.'))
+            throw SyntaxError{&*r.begin(), "a duration is a decimal number such as 2 or 0.5, found '" +
+                                               std::string(&*r.begin(), number_token_end(end, last)) + "'"};
+        if (auto dot = s.find('.'); dot != std::string::npos) {
+            auto significant = s.find_last_not_of('0');
+            if (significant > dot + 3)
+                throw SyntaxError{&*r.begin(), "duration " + s +
+                                                   " is not a whole number of thousandths: durations have at most "
+                                                   "3 decimals"};
+        }
         double d = 0;
         auto res = std::from_chars(s.data(), s.data() + s.size(), d);
         x3::_pass(ctx) = res.ec == std::errc{};
@@ -296,7 +347,8 @@ auto const who_def = ((pos >> kw_any) > kind)[([](auto& ctx) {
                      })];
 
 template <class Ctx> void duplicate(Ctx& ctx, std::string_view what, SourcePos p) {
-    state(ctx).diagnostics->error("duplicate-attribute", "'" + std::string(what) + "' is given twice", p);
+    if (state(ctx).may_report())
+        state(ctx).diagnostics->error("duplicate-attribute", "'" + std::string(what) + "' is given twice", p);
 }
 
 auto const actor_def =
@@ -304,7 +356,7 @@ auto const actor_def =
         x3::_val(ctx).name = at(ctx, _1{});
         x3::_val(ctx).pos = pos_at(ctx);
     })] > kind[([](auto& ctx) { x3::_val(ctx).kind = x3::_attr(ctx); })] >
-    *(((pos >> kw_levels) > integer > x3::lit("..") > integer)[([](auto& ctx) {
+    *(((pos >> kw_levels) > levels_value > x3::lit("..") > levels_value)[([](auto& ctx) {
           auto& a = x3::_val(ctx);
           if (a.levels)
               return duplicate(ctx, "levels", pos_at(ctx));
@@ -325,7 +377,7 @@ auto const task_attribute =
             return duplicate(ctx, "after", pos_at(ctx));
         t.after = std::move(at(ctx, _1{}));
     })] |
-    ((pos >> kw_level) > integer)[([](auto& ctx) {
+    ((pos >> kw_level) > level_value)[([](auto& ctx) {
         auto& t = x3::_val(ctx);
         if (t.level)
             return duplicate(ctx, "level", pos_at(ctx));
@@ -346,7 +398,7 @@ auto const task_attribute =
         t.uses = std::move(at(ctx, _1{}));
         t.uses_pos = pos_at(ctx);
     })] |
-    ((pos >> kw_retries) > integer)[([](auto& ctx) {
+    ((pos >> kw_retries) > retries_value)[([](auto& ctx) {
         auto& t = x3::_val(ctx);
         if (t.retries)
             return duplicate(ctx, "retries", pos_at(ctx));
@@ -384,7 +436,7 @@ auto const block_def = x3::omit[(pos >> x3::lit('{'))[enter_block]] > *task > cl
 
 auto const header_def = kw_job > description;
 
-BOOST_SPIRIT_DEFINE(ident, integer, number, description, factor, term, expr, kind, who, actor, task, block, header,
+BOOST_SPIRIT_DEFINE(ident, level_value, levels_value, retries_value, number, description, factor, term, expr, kind, who, actor, task, block, header,
                     close_recovery, close_block)
 
 } // namespace hrcplan::parse

@@ -1,6 +1,7 @@
 // hrcplan run as a process: the line protocol, bad input, and the journal under
-// SIGKILL at random points: every accepted event survives, and the resumed run
-// ends where an uninterrupted one does.
+// SIGKILL at random points: every accepted event survives, the resumed run ends
+// where an uninterrupted one does, and a bit flipped in what was accepted is
+// refused rather than resumed from.
 #include "run_support.hpp"
 
 #include <hrcplan/scheduler.hpp>
@@ -29,7 +30,9 @@ std::vector<std::string> journal_events(const std::string& path) {
             header = false;
             continue;
         }
-        out.push_back(nlohmann::json::parse(l).dump());
+        auto j = nlohmann::json::parse(l);
+        j.erase("crc"); // each line's checksum
+        out.push_back(j.dump());
     }
     return out;
 }
@@ -100,6 +103,21 @@ TEST(Run, AKilledRunResumesFromItsJournalWithNothingAcceptedLost) {
         ASSERT_LE(accepted.size(), sent);
         // what is in the journal is a prefix of what was sent: nothing reordered, nothing made up
         EXPECT_TRUE(std::equal(accepted.begin(), accepted.end(), events.begin())) << "round " << round;
+        // a flipped bit anywhere in what was accepted is refused, naming the
+        // line, never resumed from: a copy of the journal with one bit changed
+        if (std::string bytes = slurp(journal); bytes.rfind('\n') != std::string::npos) {
+            auto complete = bytes.rfind('\n');
+            std::size_t at = std::uniform_int_distribution<std::size_t>(0, complete)(rng);
+            bytes[at] = static_cast<char>(bytes[at] ^ (1 << std::uniform_int_distribution<int>(0, 7)(rng)));
+            std::string flipped = journal + ".flipped";
+            std::ofstream(flipped, std::ios::binary | std::ios::trunc) << bytes;
+            Child f({binary(), "run", source_path("models/casing-assembly.job"), "--journal", flipped, "--resume"});
+            f.close_input();
+            auto out = f.lines();
+            EXPECT_EQ(f.wait_exit(), 1) << "round " << round << ", byte " << at;
+            EXPECT_TRUE(out.empty()) << "round " << round << ": " << (out.empty() ? "" : out.front());
+            std::filesystem::remove(flipped);
+        }
         // resume and send the rest
         Child c({binary(), "run", source_path("models/casing-assembly.job"), "--journal", journal, "--resume"});
         for (std::size_t i = accepted.size(); i < events.size(); ++i)

@@ -87,14 +87,16 @@ struct Check : Command {
     std::string smt2_dir;
 
     // every scenario, as Z3 and the fixpoint judge it, with Z3's witness schedule
-    void write_scenarios(const CheckedFile& f, std::ostream& out, std::ostream& err) const {
+    // false when a query file cannot be written
+    bool write_scenarios(const CheckedFile& f, std::ostream& out, std::ostream& err) const {
         const Job& job = *f.job;
         auto verdicts = verify::scenario_verdicts(job, !smt2_dir.empty());
         if (verdicts.empty()) {
             out << "  (more than " << verify::z3_scenario_limit << " scenarios: not listed)\n";
-            return;
+            return true;
         }
         std::string stem = std::filesystem::path(f.file).stem().string();
+        bool written = true;
         for (std::size_t i = 0; i < verdicts.size(); ++i) {
             const auto& v = verdicts[i];
             out << "  scenario " << describe(job, v.scenario) << ": ";
@@ -115,10 +117,13 @@ struct Check : Command {
                 auto path = std::filesystem::path(smt2_dir) / (stem + ".scenario" + std::to_string(i + 1) + ".smt2");
                 std::ofstream file(path);
                 file << "; " << f.file << ", scenario " << describe(job, v.scenario) << "\n" << v.smt2;
-                if (!file)
+                if (!file.flush()) {
                     err << "hrcplan: cannot write " << path.string() << "\n";
+                    written = false;
+                }
             }
         }
+        return written;
     }
 
     int run(std::ostream& out, std::ostream& err) override {
@@ -147,8 +152,8 @@ struct Check : Command {
                                      {"message", d.message}});
             } else {
                 out << render(checked.diagnostics, file, checked.text) << summary(checked) << "\n";
-                if ((scenarios || !smt2_dir.empty()) && checked.job)
-                    write_scenarios(checked, out, err);
+                if ((scenarios || !smt2_dir.empty()) && checked.job && !write_scenarios(checked, out, err))
+                    code = usage;
             }
         }
         if (json)

@@ -2,25 +2,35 @@
 
 #include <cerrno>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <sstream>
 
 namespace hrcplan::cli {
 
 std::optional<std::string> read_file(const std::string& path, std::string& error) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec)) {
+        error = std::strerror(EISDIR);
+        return std::nullopt;
+    }
     std::ifstream in(path, std::ios::binary);
     if (!in) {
         error = std::strerror(errno);
         return std::nullopt;
     }
-    std::ostringstream buf;
-    buf << in.rdbuf();
+    // read in pieces into a string (not `ostringstream << rdbuf()`, which swallows
+    // std::bad_alloc and returns what fitted: out of memory must be exit 3, not a
+    // silently truncated file)
+    std::string text;
+    char buf[1 << 16];
+    while (in.read(buf, sizeof buf) || in.gcount() > 0)
+        text.append(buf, static_cast<std::size_t>(in.gcount()));
     if (in.bad()) {
         error = "read error";
         return std::nullopt;
     }
-    return std::move(buf).str();
+    return text;
 }
 
 int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
@@ -39,6 +49,9 @@ int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
     try {
         std::vector<std::string> reversed(args.rbegin(), args.rend());
         app.parse(reversed);
+    } catch (const std::bad_alloc&) {
+        err << "hrcplan: internal error: out of memory\n";
+        return internal;
     } catch (const CLI::CallForHelp&) {
         out << app.help();
         return ok;
@@ -60,9 +73,12 @@ int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
         if (cmd->app->parsed()) {
             try {
                 return cmd->run(out, err);
+            } catch (const std::bad_alloc&) {
+                err << "hrcplan: internal error: out of memory\n";
+                return internal;
             } catch (const std::exception& e) { // a bug, not bad input: say so plainly
                 err << "hrcplan: internal error: " << e.what() << "\n";
-                return failed;
+                return internal;
             }
         }
     return usage;

@@ -13,7 +13,8 @@
 #include <functional>
 #include <iosfwd>
 #include <optional>
-#include <set>
+#include <cstdint>
+#include <map>
 #include <string>
 #include <string_view>
 
@@ -22,9 +23,14 @@ namespace hrcplan::cli {
 /// Where output lines go. Called once per line, in order.
 using Sink = std::function<void(const nlohmann::json&)>;
 
-/// A monitor event from one JSON object, or why not. An optional "id" (string
-/// or integer) names the event for duplicate suppression.
+/// A monitor event from one JSON object, or why not. Every value must fit its
+/// type exactly (no narrowing, no defaults), and a field the event does not have
+/// is an error. An optional "id" (string or integer) names the event for
+/// duplicate suppression.
 Result<Event> parse_event(const nlohmann::json& j);
+
+/// The longest input line (or MQTT message) the driver takes: 1 MiB.
+inline constexpr std::size_t max_line_bytes = std::size_t{1} << 20;
 nlohmann::json to_json(const Event& e);
 
 /// What a transition (an observed event, then schedule()) brought: the recovery
@@ -56,6 +62,8 @@ public:
     /// One input line (its number for error lines). Returns false when the run
     /// cannot go on (the journal cannot be written).
     bool feed(std::string_view line, std::size_t number);
+    /// Reports line `number` as longer than max_line_bytes (the reader drops it).
+    void too_long(std::size_t number);
 
     [[nodiscard]] bool finished() const;
     [[nodiscard]] const Job& job() const { return *job_; }
@@ -71,7 +79,8 @@ private:
     std::optional<Job> job_;
     std::optional<Scheduled> cur_;
     int journal_fd_ = -1;
-    std::set<std::string> ids_; ///< ids of accepted events
+    std::map<std::string, std::string> ids_; ///< ids of accepted events (as JSON) -> the event (as JSON)
+    std::uint32_t last_crc_ = 0;             ///< of the journal's last line
     std::size_t accepted_ = 0;
 
 public:

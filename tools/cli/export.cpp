@@ -83,7 +83,7 @@ struct Export : Command {
         }
         std::ofstream f(output);
         f << text;
-        if (!f) {
+        if (!f.flush()) {
             err << "hrcplan: cannot write " << output << "\n";
             return usage;
         }

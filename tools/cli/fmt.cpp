@@ -32,7 +32,7 @@ struct Fmt : Command {
             if (canonical != loaded.text) {
                 std::ofstream o(file, std::ios::binary | std::ios::trunc);
                 o << canonical;
-                if (!o) {
+                if (!o.flush()) {
                     err << "hrcplan: cannot write " << file << "\n";
                     return usage;
                 }

@@ -3,8 +3,10 @@
 // writes, or plain lines `START END ACTOR TASK` (`#` starts a comment). Both the
 // core's direct check and Z3 judge it; they must agree.
 #include "cli/commands.hpp"
+#include "cli/journal.hpp"
 #include "cli/report.hpp"
 #include "cli/scenario_options.hpp"
+#include "cli/trace.hpp"
 
 #include <hrcplan/verify/replay.hpp>
 
@@ -18,12 +20,6 @@
 namespace hrcplan::cli {
 
 namespace {
-
-struct ReadTrace {
-    std::vector<verify::TraceEntry> entries;
-    std::optional<Scenario> scenario; ///< from a `scenario` line of simulate --json
-    Diagnostics diagnostics;
-};
 
 // Splits on blanks, keeping each word's byte offset in the line.
 std::vector<std::pair<std::string, std::size_t>> words(std::string_view line) {
@@ -52,6 +48,8 @@ std::optional<double> number(const std::string& w) {
         return std::nullopt;
     }
 }
+
+} // namespace
 
 ReadTrace read_trace(const Job& job, const std::string& text) {
     ReadTrace r;
@@ -93,29 +91,12 @@ ReadTrace read_trace(const Job& job, const std::string& text) {
                 if (j.is_discarded() || !j.is_object()) {
                     r.diagnostics.error("trace-syntax", "not a JSON object", at(begin + first));
                 } else if (event == "scenario") {
-                    Scenario s = full_scenario(job);
-                    std::fill(s.present.begin(), s.present.end(), false);
-                    bool good = j.contains("present") && j["present"].is_array();
-                    for (const auto& name : good ? j["present"] : nlohmann::json::array()) {
-                        auto a = name.is_string() ? job.find_actor(name.get<std::string>()) : std::nullopt;
-                        if (!a) {
-                            good = false;
-                            break;
-                        }
-                        s.present[*a] = true;
-                    }
-                    if (good && j.contains("levels") && j["levels"].is_object())
-                        for (const auto& [name, v] : j["levels"].items()) {
-                            auto a = job.find_actor(name);
-                            if (!a || !v.is_number_integer())
-                                good = false;
-                            else
-                                s.level[*a] = v.get<int>();
-                        }
-                    if (good)
-                        r.scenario = s;
+                    auto s = scenario_from_json(job, j.value("present", nlohmann::json()),
+                                                j.value("levels", nlohmann::json::object()), false);
+                    if (s.ok())
+                        r.scenario = s.value();
                     else
-                        r.diagnostics.error("trace-scenario", "the scenario names an actor the job does not have",
+                        r.diagnostics.error("trace-scenario", "the scenario line: " + s.error().message,
                                             at(begin + first));
                 } else if (event == "start" || event == "succeeded") {
                     auto t = job.find(str("task"));
@@ -185,6 +166,8 @@ ReadTrace read_trace(const Job& job, const std::string& text) {
     return r;
 }
 
+namespace {
+
 std::string json_rule(const verify::Violation& v) { return verify::to_string(v.rule); }
 
 struct Replay : Command {
@@ -206,6 +189,17 @@ struct Replay : Command {
         ReadTrace trace = read_trace(job, *text);
         if (trace.diagnostics.has_errors()) {
             err << render(trace.diagnostics, trace_file, *text);
+            if (json) { // still JSON: the trace's errors, as check --json gives them
+                nlohmann::json errors = nlohmann::json::array();
+                for (const auto& d : trace.diagnostics.items())
+                    errors.push_back({{"file", trace_file},
+                                      {"line", d.pos.line},
+                                      {"column", d.pos.column},
+                                      {"severity", std::string(to_string(d.severity))},
+                                      {"code", d.code},
+                                      {"message", d.message}});
+                out << nlohmann::json{{"valid", false}, {"malformed", true}, {"errors", errors}}.dump(2) << "\n";
+            }
             return failed;
         }
         // the scenario: the options, else the trace's own, else every actor at the top level
@@ -220,8 +214,14 @@ struct Replay : Command {
         }
         verify::TraceVerdict direct = verify::check_trace(job, sc, trace.entries);
         verify::TraceVerdict z3 = verify::z3_check_trace(job, sc, trace.entries, !smt2_path.empty());
-        if (!smt2_path.empty())
-            std::ofstream(smt2_path) << z3.smt2 << "(check-sat)\n";
+        if (!smt2_path.empty()) {
+            std::ofstream f(smt2_path);
+            f << z3.smt2 << "(check-sat)\n";
+            if (!f.flush()) {
+                err << "hrcplan: cannot write " << smt2_path << "\n";
+                return usage;
+            }
+        }
         auto rules = [](const verify::TraceVerdict& v) {
             std::vector<std::pair<verify::Rule, std::vector<TaskId>>> r;
             for (const auto& x : v.violations)
@@ -232,7 +232,7 @@ struct Replay : Command {
             err << "hrcplan: internal error: the core and Z3 judge this trace differently (core: "
                 << (direct.valid() ? "valid" : direct.first()->message)
                 << "; Z3: " << (z3.valid() ? "valid" : z3.first()->message) << "); please report it\n";
-            return failed;
+            return internal;
         }
         std::map<TaskId, std::size_t> line_of;
         double makespan = 0;

@@ -6,7 +6,9 @@
 // and fsynced before anything is acted on; --resume rebuilds the exact state from
 // the journal.
 #include "cli/commands.hpp"
+#include "cli/digest.hpp"
 #include "cli/driver.hpp"
+#include "cli/journal.hpp"
 #include "cli/report.hpp"
 #include "cli/scenario_options.hpp"
 
@@ -17,6 +19,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <climits>
 #include <cstdio>
 #include <cstring>
 #include <fcntl.h>
@@ -25,6 +28,7 @@
 #include <iostream>
 #include <ostream>
 #include <set>
+#include <sys/file.h>
 #include <unistd.h>
 
 namespace hrcplan::cli {
@@ -32,42 +36,73 @@ namespace hrcplan::cli {
 Result<Event> parse_event(const nlohmann::json& j) {
     if (!j.is_object())
         return InputError{"not a JSON object"};
-    auto str = [&](const char* key) -> std::optional<std::string> {
-        if (!j.contains(key) || !j[key].is_string())
-            return std::nullopt;
-        return j[key].get<std::string>();
-    };
     if (j.contains("id") && !j["id"].is_string() && !j["id"].is_number_integer())
         return InputError{"\"id\" is a string or an integer"};
-    auto event = str("event");
-    if (!event)
+    if (!j.contains("event"))
         return InputError{"no \"event\""};
-    if (*event == "succeeded" || *event == "failed") {
+    if (!j["event"].is_string())
+        return InputError{"\"event\" must be a string, not " + j["event"].dump()};
+    const std::string event = j["event"].get<std::string>();
+    // every field an event may have; anything else is refused, so that a typo
+    // ("kine") is an error rather than a default
+    const std::vector<std::string_view>* fields = nullptr;
+    static const std::vector<std::string_view> task_fields{"event", "id", "task"};
+    static const std::vector<std::string_view> failed_fields{"event", "id", "task", "kind"};
+    static const std::vector<std::string_view> actor_fields{"event", "id", "actor"};
+    static const std::vector<std::string_view> level_fields{"event", "id", "human", "level"};
+    if (event == "succeeded")
+        fields = &task_fields;
+    else if (event == "failed")
+        fields = &failed_fields;
+    else if (event == "actor_lost" || event == "actor_joined")
+        fields = &actor_fields;
+    else if (event == "level_changed")
+        fields = &level_fields;
+    else
+        return InputError{"unknown event " + j["event"].dump()};
+    for (const auto& [key, value] : j.items())
+        if (std::find(fields->begin(), fields->end(), key) == fields->end())
+            return InputError{"unknown field \"" + key + "\" in a \"" + event + "\" event"};
+    auto str = [&](const char* key) -> Result<std::string> {
+        if (!j.contains(key))
+            return InputError{"\"" + event + "\" needs a \"" + key + "\""};
+        if (!j[key].is_string())
+            return InputError{"\"" + std::string(key) + "\" must be a string, not " + j[key].dump()};
+        return j[key].get<std::string>();
+    };
+    if (event == "succeeded" || event == "failed") {
         auto task = str("task");
-        if (!task)
-            return InputError{"\"" + *event + "\" needs a \"task\""};
-        if (*event == "succeeded")
-            return Event{Succeeded{*task}};
-        auto kind = str("kind").value_or("restorable");
-        if (kind != "restorable" && kind != "non_restorable")
-            return InputError{"\"kind\" is restorable or non_restorable, not " + kind};
-        return Event{Failed{*task, kind == "restorable" ? FailureKind::restorable : FailureKind::non_restorable}};
+        if (!task.ok())
+            return task.error();
+        if (event == "succeeded")
+            return Event{Succeeded{task.value()}};
+        auto kind = str("kind");
+        if (!kind.ok())
+            return kind.error();
+        if (kind.value() != "restorable" && kind.value() != "non_restorable")
+            return InputError{"\"kind\" is \"restorable\" or \"non_restorable\", not " + j["kind"].dump()};
+        return Event{Failed{task.value(),
+                            kind.value() == "restorable" ? FailureKind::restorable : FailureKind::non_restorable}};
     }
-    if (*event == "actor_lost" || *event == "actor_joined") {
+    if (event == "actor_lost" || event == "actor_joined") {
         auto actor = str("actor");
-        if (!actor)
-            return InputError{"\"" + *event + "\" needs an \"actor\""};
-        return *event == "actor_lost" ? Event{ActorLost{*actor}} : Event{ActorJoined{*actor}};
+        if (!actor.ok())
+            return actor.error();
+        return event == "actor_lost" ? Event{ActorLost{actor.value()}} : Event{ActorJoined{actor.value()}};
     }
-    if (*event == "level_changed") {
-        auto human = str("human");
-        if (!human)
-            human = str("actor");
-        if (!human || !j.contains("level") || !j["level"].is_number_integer())
-            return InputError{"\"level_changed\" needs a \"human\" and an integer \"level\""};
-        return Event{LevelChanged{*human, j["level"].get<int>()}};
-    }
-    return InputError{"unknown event \"" + *event + "\""};
+    auto human = str("human");
+    if (!human.ok())
+        return human.error();
+    if (!j.contains("level"))
+        return InputError{"\"level_changed\" needs a \"level\""};
+    const auto& level = j["level"];
+    if (!level.is_number_integer())
+        return InputError{"\"level\" must be an integer, not " + level.dump()};
+    // no narrowing: 4294967297 is not level 1 (the human's range is the core's check)
+    if (level.is_number_unsigned() ? level.get<std::uint64_t>() > static_cast<std::uint64_t>(INT_MAX)
+                                   : level.get<std::int64_t>() > INT_MAX || level.get<std::int64_t>() < INT_MIN)
+        return InputError{"\"level\" " + level.dump() + " is out of range"};
+    return Event{LevelChanged{human.value(), static_cast<int>(level.get<std::int64_t>())}};
 }
 
 nlohmann::json to_json(const Event& e) {
@@ -89,15 +124,12 @@ nlohmann::json to_json(const Event& e) {
 
 namespace {
 
-// An event's "id", when it has one: a string, or an integer as its decimal text.
+// An event's "id" as a key: its JSON text, so that ids compare as JSON values,
+// type and all ("1" is not 1, 18446744073709551615 is not -1).
 std::optional<std::string> event_id(const nlohmann::json& j) {
-    if (!j.is_object() || !j.contains("id"))
+    if (!j.is_object() || !j.contains("id") || !(j["id"].is_string() || j["id"].is_number_integer()))
         return std::nullopt;
-    if (j["id"].is_string())
-        return j["id"].get<std::string>();
-    if (j["id"].is_number_integer())
-        return std::to_string(j["id"].get<long long>());
-    return std::nullopt;
+    return j["id"].dump();
 }
 
 bool write_all(int fd, const std::string& line) {
@@ -124,26 +156,6 @@ nlohmann::json scenario_json(const Job& job, const Scenario& s) {
         levels[job.actor(a).name] = s.level[a];
     }
     return {{"present", present}, {"levels", levels}};
-}
-
-std::optional<Scenario> scenario_from(const Job& job, const nlohmann::json& j) {
-    if (!j.is_object() || !j.contains("present") || !j["present"].is_array() || !j.contains("levels"))
-        return std::nullopt;
-    Scenario s = full_scenario(job);
-    std::fill(s.present.begin(), s.present.end(), false);
-    for (const auto& n : j["present"]) {
-        auto a = n.is_string() ? job.find_actor(n.get<std::string>()) : std::nullopt;
-        if (!a)
-            return std::nullopt;
-        s.present[*a] = true;
-    }
-    for (const auto& [n, v] : j["levels"].items()) {
-        auto a = job.find_actor(n);
-        if (!a || !v.is_number_integer())
-            return std::nullopt;
-        s.level[*a] = v.get<int>();
-    }
-    return s;
 }
 
 
@@ -208,61 +220,74 @@ int Driver::open(const DriverOptions& o, std::ostream& err) {
         return loaded.exit;
     job_ = *loaded.job;
     const Job& job = *job_;
+    const std::string sha = sha256_hex(loaded.text);
     int max_failures = o.max_failures;
     Scenario sc;
-    std::vector<std::pair<Event, std::optional<std::string>>> replay;
-    bool fresh = false; ///< --resume of a journal with nothing in it
-    if (o.resume) {
-        if (o.journal_path.empty()) {
-            err << "hrcplan: --resume needs --journal PATH\n";
+    JournalRead read;
+    read.fresh = true;
+    if (o.resume && o.journal_path.empty()) {
+        err << "hrcplan: --resume needs --journal PATH\n";
+        return usage;
+    }
+    if (!o.journal_path.empty()) {
+        const std::string& path = o.journal_path;
+        // one descriptor for the life of the run, locked: a second run on the
+        // same journal stops at once instead of appending beside this one
+        journal_fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+        if (journal_fd_ < 0) {
+            err << "hrcplan: cannot open " << path << ": " << std::strerror(errno) << "\n";
             return usage;
         }
-        // a last line without its newline was cut by a crash before its fsync
-        // finished: it was never acknowledged, so it is dropped
-        std::error_code ec;
-        if (!std::filesystem::exists(o.journal_path, ec))
-            std::ofstream(o.journal_path).flush(); // killed before it was made: nothing was accepted
-        {
-            std::string why;
-            auto text = read_file(o.journal_path, why);
-            if (!text) {
-                err << "hrcplan: cannot read " << o.journal_path << ": " << why << "\n";
+        if (::flock(journal_fd_, LOCK_EX | LOCK_NB) != 0) {
+            if (errno == EWOULDBLOCK)
+                err << "hrcplan: " << path << " is in use by another hrcplan run (it is locked)\n";
+            else
+                err << "hrcplan: cannot lock " << path << ": " << std::strerror(errno) << "\n";
+            return usage;
+        }
+        std::string bytes;
+        for (;;) {
+            char buf[1 << 16];
+            ssize_t n = ::pread(journal_fd_, buf, sizeof buf, static_cast<off_t>(bytes.size()));
+            if (n < 0 && errno == EINTR)
+                continue;
+            if (n < 0) {
+                err << "hrcplan: cannot read " << path << ": " << std::strerror(errno) << "\n";
                 return usage;
             }
-            if (!text->empty() && text->back() != '\n') {
-                auto keep = text->rfind('\n');
-                std::filesystem::resize_file(o.journal_path, keep == std::string::npos ? 0 : keep + 1);
-            }
+            if (n == 0)
+                break;
+            bytes.append(buf, static_cast<std::size_t>(n));
         }
-        std::ifstream in(o.journal_path);
-        std::string line;
-        std::size_t n = 0;
-        bool header = false;
-        while (std::getline(in, line)) {
-            ++n;
-            auto j = nlohmann::json::parse(line, nullptr, false);
-            if (!header) {
-                auto s = j.is_object() && j.contains("scenario") ? scenario_from(job, j["scenario"]) : std::nullopt;
-                if (!s || j.value("job", std::string()) != std::string(job.name())) {
-                    err << "hrcplan: " << o.journal_path << ":1: not a journal of job " << job.name() << "\n";
-                    return failed;
-                }
-                sc = *s;
-                if (j.contains("max_failures") && j["max_failures"].is_number_integer())
-                    max_failures = j["max_failures"].get<int>();
-                header = true;
-                continue;
-            }
-            auto e = parse_event(j);
-            if (!e.ok()) {
-                err << "hrcplan: " << o.journal_path << ":" << n << ": " << e.error().message << "\n";
+        if (!o.resume && !bytes.empty()) {
+            err << "hrcplan: " << path << " exists; --resume to go on from it\n";
+            return usage;
+        }
+        if (o.resume) {
+            read = read_journal(job, sha, bytes);
+            if (!read.error.empty()) {
+                err << "hrcplan: " << path << ":" << read.error_line << ": " << read.error << "\n";
                 return failed;
             }
-            replay.emplace_back(e.value(), event_id(j));
+            if (read.keep < bytes.size()) {
+                // a last line without its newline was cut by a crash before its
+                // fsync finished: it was never acknowledged, so it is dropped
+                if (::ftruncate(journal_fd_, static_cast<off_t>(read.keep)) != 0 || ::fsync(journal_fd_) != 0) {
+                    err << "hrcplan: cannot cut the torn last line of " << path << ": " << std::strerror(errno)
+                        << "\n";
+                    return usage;
+                }
+                err << "hrcplan: " << path << ":" << read.torn_line
+                    << ": dropped the last line, cut by a crash before it was acknowledged\n";
+            }
+            if (!read.fresh) {
+                sc = read.scenario;
+                max_failures = read.max_failures;
+                last_crc_ = read.last_crc;
+            }
         }
-        if (!header)
-            fresh = true; // killed before its header was on disk: nothing was accepted
     }
+    const bool fresh = o.resume && read.fresh; ///< --resume of a journal with nothing in it
     if (!o.resume || fresh) {
         auto s = o.scenario.scenario(job);
         if (!s.ok()) {
@@ -276,40 +301,35 @@ int Driver::open(const DriverOptions& o, std::ostream& err) {
         err << "hrcplan: " << started.error().message << "\n";
         return usage;
     }
-    if (!o.journal_path.empty()) {
-        if (!o.resume && std::ifstream(o.journal_path).good() && std::ifstream(o.journal_path).peek() != EOF) {
-            err << "hrcplan: " << o.journal_path << " exists; --resume to go on from it\n";
+    if (journal_fd_ >= 0 && (!o.resume || fresh)) {
+        auto line = journal_line(journal_header(job, sha, sc, max_failures).dump(), 0, last_crc_);
+        if (!write_all(journal_fd_, line)) {
+            err << "hrcplan: cannot write " << o.journal_path << ": " << std::strerror(errno) << "\n";
             return usage;
-        }
-        journal_fd_ = ::open(o.journal_path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
-        if (journal_fd_ < 0) {
-            err << "hrcplan: cannot open " << o.journal_path << ": " << std::strerror(errno) << "\n";
-            return usage;
-        }
-        if ((!o.resume || fresh) && !write_all(journal_fd_, nlohmann::json{{"job", std::string(job.name())},
-                                                                           {"scenario", scenario_json(job, sc)},
-                                                                           {"max_failures", max_failures}}
-                                                                .dump())) {
-            err << "hrcplan: cannot write " << o.journal_path << "\n";
-            return failed;
         }
     }
     // the state before the first line of input
     cur_ = schedule(started.value());
     if (o.resume && !fresh) {
-        for (const auto& [e, id] : replay) {
-            auto next = observe(cur_->state, e);
+        for (const auto& entry : read.entries) {
+            if (finished()) {
+                err << "hrcplan: " << o.journal_path << ":" << entry.line
+                    << ": an event after the job was finished: the journal is damaged\n";
+                return failed;
+            }
+            auto next = observe(cur_->state, entry.event);
             if (!next.ok()) {
-                err << "hrcplan: the journal does not replay: " << describe(e) << ": " << next.error().message
+                err << "hrcplan: " << o.journal_path << ":" << entry.line
+                    << ": the journal does not replay: " << describe(entry.event) << ": " << next.error().message
                     << "\n";
                 return failed;
             }
             cur_ = schedule(next.value());
-            if (id)
-                ids_.insert(*id);
+            if (entry.id)
+                ids_[entry.id->dump()] = to_json(entry.event).dump();
             ++accepted_;
         }
-        emit({{"event", "resumed"}, {"events", replay.size()}});
+        emit({{"event", "resumed"}, {"events", read.entries.size()}});
         for (NodeId x = 0; x < cur_->state.node_count(); ++x)
             if (cur_->state.status(x) == Status::running)
                 emit({{"event", "running"},
@@ -326,41 +346,61 @@ int Driver::open(const DriverOptions& o, std::ostream& err) {
     return ok;
 }
 
+void Driver::too_long(std::size_t number) {
+    emit({{"event", "error"},
+          {"line", number},
+          {"message", "the line is longer than " + std::to_string(max_line_bytes) + " bytes (1 MiB): ignored"}});
+}
+
 bool Driver::feed(std::string_view text, std::size_t number) {
+    if (text.size() > max_line_bytes) {
+        too_long(number);
+        return true;
+    }
     if (text.find_first_not_of(" \t\r") == std::string::npos)
         return true;
     auto j = nlohmann::json::parse(text, nullptr, false);
-    auto e = j.is_discarded() ? Result<Event>(InputError{"not JSON"}) : parse_event(j);
-    if (!e.ok()) {
-        emit({{"event", "error"}, {"line", number}, {"message", e.error().message}});
-        return true;
-    }
     auto id = event_id(j);
-    if (id && ids_.count(*id)) {
-        // delivered again (MQTT's QoS 1 is at least once): acknowledged, not applied
-        emit({{"event", "duplicate"}, {"line", number}, {"id", j["id"]}});
-        return true;
-    }
-    auto next = observe(cur_->state, e.value());
-    if (!next.ok()) {
-        nlohmann::json line{{"event", "error"}, {"line", number}, {"message", next.error().message}};
+    auto error = [&](const std::string& message) {
+        nlohmann::json line{{"event", "error"}, {"line", number}, {"message", message}};
         if (id)
             line["id"] = j["id"];
         emit(line);
         return true;
+    };
+    auto e = j.is_discarded() ? Result<Event>(InputError{"not JSON"}) : parse_event(j);
+    if (!e.ok())
+        return error(e.error().message);
+    const std::string payload = to_json(e.value()).dump();
+    if (id) {
+        if (auto seen = ids_.find(*id); seen != ids_.end()) {
+            if (seen->second != payload)
+                return error("the id " + *id + " was already used for another event (" + seen->second +
+                             "): not applied");
+            // delivered again (MQTT's QoS 1 is at least once): acknowledged, not applied
+            emit({{"event", "duplicate"}, {"line", number}, {"id", j["id"]}});
+            return true;
+        }
     }
+    if (finished())
+        return error("the job is finished: no event applies any more");
+    auto next = observe(cur_->state, e.value());
+    if (!next.ok())
+        return error(next.error().message);
     // accepted: on disk before it is acted on
     if (journal_fd_ >= 0) {
         auto entry = to_json(e.value());
         if (id)
             entry["id"] = j["id"];
-        if (!write_all(journal_fd_, entry.dump())) {
+        std::uint32_t crc = 0;
+        if (!write_all(journal_fd_, journal_line(entry.dump(), last_crc_, crc))) {
             emit({{"event", "error"}, {"line", number}, {"message", "cannot write the journal; stopping"}});
             return false;
         }
+        last_crc_ = crc;
     }
     if (id) {
-        ids_.insert(*id);
+        ids_[*id] = payload;
         emit({{"event", "accepted"}, {"line", number}, {"id", j["id"]}});
     }
     ++accepted_;
@@ -416,8 +456,12 @@ struct Run : Command {
             return rc;
         }
         flush();
+        // `at`: where the current line starts; `scanned`: how far it has been
+        // searched for its newline, so that a long line is not searched again on
+        // every read. A line longer than the limit is dropped as it comes.
         std::string in;
-        std::size_t line_no = 0, at = 0;
+        std::size_t line_no = 0, at = 0, scanned = 0;
+        bool skipping = false; ///< inside a line already reported as too long
         char buf[1 << 16];
         for (;;) {
             ssize_t n = ::read(0, buf, sizeof buf);
@@ -426,19 +470,31 @@ struct Run : Command {
             if (n <= 0)
                 break;
             in.append(buf, static_cast<std::size_t>(n));
-            for (auto nl = in.find('\n', at); nl != std::string::npos; nl = in.find('\n', at)) {
+            for (auto nl = in.find('\n', scanned); nl != std::string::npos; nl = in.find('\n', scanned)) {
                 std::string_view line(in.data() + at, nl - at);
-                at = nl + 1;
+                at = scanned = nl + 1;
+                if (skipping) {
+                    skipping = false;
+                    continue;
+                }
                 if (!driver.feed(line, ++line_no)) {
                     flush();
                     return failed;
                 }
             }
+            scanned = in.size();
+            if (!skipping && scanned - at > max_line_bytes) {
+                driver.too_long(++line_no);
+                skipping = true;
+            }
+            if (skipping)
+                at = scanned; // what is in the buffer of the long line is not kept
             in.erase(0, at);
+            scanned -= at;
             at = 0;
             flush();
         }
-        if (!in.empty() && !driver.feed(in, ++line_no)) { // a last line without its newline
+        if (!in.empty() && !skipping && !driver.feed(in, ++line_no)) { // a last line without its newline
             flush();
             return failed;
         }
@@ -456,13 +512,16 @@ std::unique_ptr<Command> add_run(CLI::App& app) {
     cmd->options.scenario.add_to(*cmd->app);
     cmd->app->add_option("--journal", cmd->options.journal_path, "append every accepted event to PATH (fsynced)");
     cmd->app->add_flag("--resume", cmd->options.resume, "rebuild the state from the journal, then go on");
-    cmd->app->add_option("--max-failures", cmd->options.max_failures, "the run's failure bound (default 16)");
+    cmd->app->add_option("--max-failures", cmd->options.max_failures, "the run's failure bound (default 16)")
+        ->check(CLI::Range(0, INT_MAX));
     cmd->app->add_option("--mqtt", cmd->mqtt_address,
                          "serve through an MQTT broker at HOST:PORT instead of standard input and output");
     cmd->app->add_option("--topic-prefix", cmd->mqtt.prefix, "MQTT topics under P (default hrcplan/JOB)");
     cmd->app->add_option("--client-id", cmd->mqtt.client_id, "MQTT client id (default hrcplan-JOB)");
-    cmd->app->add_option("--connect-timeout", cmd->mqtt.connect_timeout,
-                         "seconds to wait for the broker at start (default 30)");
+    cmd->app
+        ->add_option("--connect-timeout", cmd->mqtt.connect_timeout,
+                     "seconds to wait for the broker at start (default 30)")
+        ->check(finite_in(0, 86400));
     cmd->app->add_flag("--stay", cmd->mqtt.stay, "keep serving after the job is finished (MQTT)");
     return cmd;
 }

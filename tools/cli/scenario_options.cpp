@@ -6,6 +6,7 @@
 #include <ostream>
 
 #include <charconv>
+#include <cmath>
 
 namespace hrcplan::cli {
 
@@ -77,6 +78,59 @@ JobAndScenario load_job_and_scenario(const std::string& file, const ScenarioOpti
     out.job = std::move(loaded.job);
     out.scenario = sc.value();
     return out;
+}
+
+bool names_task_or_copy(const Job& job, std::string_view name) {
+    auto segment = [&]() {
+        auto dot = name.find('.');
+        std::string_view s = name.substr(0, dot);
+        name = dot == std::string_view::npos ? std::string_view() : name.substr(dot + 1);
+        return s;
+    };
+    bool more = name.find('.') != std::string_view::npos;
+    auto t = job.find(segment());
+    if (!t)
+        return false;
+    while (more) {
+        std::string_view kind = segment();
+        if (name.empty())
+            return false;
+        BlockId b = no_block;
+        std::string_view number;
+        if (kind.starts_with("restore")) {
+            b = job.restore_block(*t);
+            number = kind.substr(7);
+        } else if (kind.starts_with("correct")) {
+            b = job.correct_block(*t);
+            number = kind.substr(7);
+        }
+        if (b == no_block || number.empty() || number.front() == '0' ||
+            number.find_first_not_of("0123456789") != std::string_view::npos)
+            return false;
+        more = name.find('.') != std::string_view::npos;
+        std::string_view local = segment();
+        const Block& blk = job.block(b);
+        std::optional<TaskId> found;
+        for (TaskId x = blk.first; x < blk.first + blk.count && !found; ++x)
+            if (job.id(x) == local)
+                found = x;
+        if (!found)
+            return false;
+        t = found;
+    }
+    return true;
+}
+
+CLI::Validator finite_in(double lo, double hi) {
+    return CLI::Validator(
+        [lo, hi](std::string& text) -> std::string {
+            double v = 0;
+            auto [p, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+            if (ec != std::errc{} || p != text.data() + text.size() || !std::isfinite(v) || v < lo || v > hi)
+                return "'" + text + "' is not a number from " + format_number(lo) + " to " + format_number(hi);
+            return {};
+        },
+        "NUMBER in [" + format_number(lo) + ", " + format_number(hi) + "]");
 }
 
 std::string format_number(double d) {

@@ -32,6 +32,13 @@ struct JobAndScenario {
 };
 JobAndScenario load_job_and_scenario(const std::string& file, const ScenarioOptions& options, std::ostream& err);
 
+/// A task of the job, or a name a recovery copy of one would have
+/// (`T4.restore1.ask`: task, block kind and copy number, the block's task).
+[[nodiscard]] bool names_task_or_copy(const Job& job, std::string_view name);
+
+/// A CLI11 check: a finite number in [lo, hi] (CLI::Range lets NaN through).
+CLI::Validator finite_in(double lo, double hi);
+
 /// `3`, `0.5`, `12.25`: the shortest text that reads back the same.
 std::string format_number(double d);
 

@@ -41,7 +41,12 @@ struct ScheduleCommand : Command {
         options.smt2 = !smt2_path.empty();
         verify::ScheduleResult r = verify::z3_schedule(job, sc, options);
         if (!smt2_path.empty()) {
-            std::ofstream(smt2_path) << r.smt2;
+            std::ofstream f(smt2_path);
+            f << r.smt2;
+            if (!f.flush()) {
+                err << "hrcplan: cannot write " << smt2_path << "\n";
+                return usage;
+            }
         }
         if (json) {
             nlohmann::json rows = nlohmann::json::array();

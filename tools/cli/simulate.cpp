@@ -10,6 +10,8 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <climits>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <ostream>
@@ -63,6 +65,8 @@ struct Simulate : Command {
             // exists only once that recovery happens
             if (!job.find(task.substr(0, task.find('.'))))
                 return "--fail " + f + ": the job has no task '" + task.substr(0, task.find('.')) + "'";
+            if (!names_task_or_copy(job, task))
+                return "--fail " + f + ": '" + task + "' is neither a task of the job nor a recovery copy of one";
             out.failures[task] = kinds;
         }
         auto at_time = [&](const std::string& opt, const std::string& v,
@@ -76,11 +80,11 @@ struct Simulate : Command {
             try {
                 std::size_t used = 0;
                 double t = std::stod(v.substr(at + 1), &used);
-                if (used != v.size() - at - 1 || t < 0)
+                if (used != v.size() - at - 1 || !(t >= 0) || !std::isfinite(t))
                     throw std::invalid_argument("time");
                 into.emplace_back(actor, t);
             } catch (const std::exception&) {
-                return opt + " " + v + ": the time must be a number >= 0";
+                return opt + " " + v + ": the time must be a finite number >= 0";
             }
             return std::nullopt;
         };
@@ -116,7 +120,7 @@ struct Simulate : Command {
                            std::string(job.name()) + ", " + describe(job, sc) + ": " +
                                (s.summary.finished ? "finished" : "blocked") + " at " +
                                format_number(s.summary.makespan));
-            if (!f) {
+            if (!f.flush()) {
                 err << "hrcplan: cannot write " << gantt << "\n";
                 return usage;
             }
@@ -225,7 +229,8 @@ std::unique_ptr<Command> add_simulate(CLI::App& app) {
                                               "(restorable, non_restorable); other attempts succeed");
     cmd->app->add_option("--lose", cmd->lose, "ACTOR@TIME: the actor is lost at that time (repeatable)");
     cmd->app->add_option("--join", cmd->join, "ACTOR@TIME: the actor joins at that time (repeatable)");
-    cmd->app->add_option("--max-failures", cmd->max_failures, "the failure bound of the run");
+    cmd->app->add_option("--max-failures", cmd->max_failures, "the failure bound of the run")
+        ->check(CLI::Range(0, INT_MAX));
     cmd->app->add_flag("--json", cmd->json, "one JSON object per event, then a summary line");
     cmd->app->add_option("--gantt", cmd->gantt, "also draw the run as a Gantt chart to PATH.svg, a lane per actor");
     return cmd;
