@@ -27,6 +27,7 @@ hrcplan_test(unit_tests unit
   unit/run_test.cpp
   unit/edges_test.cpp
   unit/journal_test.cpp
+  unit/fuzz_corpus_test.cpp
   unit/mqtt_test.cpp
   unit/pictures_test.cpp)
 

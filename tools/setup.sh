@@ -5,6 +5,7 @@ set -euo pipefail
 
 packages=(
   cmake ninja-build g++ clang pkg-config
+  libclang-rt-14-dev                   # libFuzzer and the sanitizers' runtime for clang (tools/fuzz.sh)
   libboost-dev libboost-graph-dev      # Spirit X3, Boost.Graph
   libz3-dev z3                         # the Z3 encoding
   librapidcheck-dev libgtest-dev libgmock-dev libbenchmark-dev

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Sets up, builds and runs every test; then builds the unit and property tests
 # again under AddressSanitizer and UndefinedBehaviorSanitizer and runs them.
-# HRCPLAN_SKIP_SANITIZERS=1 skips the second part.
+# HRCPLAN_SKIP_SANITIZERS=1 skips the second part. With CI=true or HRCPLAN_FUZZ=1
+# it then runs each libFuzzer target for 60 s (tools/fuzz.sh); local runs skip it.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 "$root/tools/setup.sh"
@@ -21,4 +22,9 @@ if [ "${HRCPLAN_SKIP_SANITIZERS:-0}" != "1" ]; then
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     RC_PARAMS="max_success=200" \
     ctest --test-dir "$root/build-asan" -j2 --output-on-failure --timeout 900 -L 'unit|property|cli'
+fi
+
+if [ "${CI:-}" = "true" ] || [ "${HRCPLAN_FUZZ:-0}" = "1" ]; then
+  echo "== fuzzers (60 s each, clang, ASan + UBSan)"
+  "$root/tools/fuzz.sh" 60
 fi

@@ -1,0 +1,10 @@
+// libFuzzer entry point: see targets.hpp (hrcplan::fuzz::trace).
+#include "targets.hpp"
+
+#include <cstddef>
+#include <cstdint>
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+    hrcplan::fuzz::trace(std::string_view(reinterpret_cast<const char*>(data), size));
+    return 0;
+}
