@@ -322,6 +322,10 @@ TEST(Journal, AJournalThatCannotBeCutIsAClearErrorWithExitTwo) {
     EXPECT_EQ(d.rc, 2) << d.err.str();
     EXPECT_NE(d.err.str().find("cannot open " + dir), std::string::npos) << d.err.str();
     fs::remove_all(dir);
+    // a device reads forever: it is refused before it is read
+    InProcess z(casing_options("/dev/zero", true));
+    EXPECT_EQ(z.rc, 2);
+    EXPECT_NE(z.err.str().find("/dev/zero is not a regular file"), std::string::npos) << z.err.str();
 }
 
 // ----------------------------------------------------------- the command line

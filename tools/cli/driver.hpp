@@ -60,7 +60,7 @@ public:
     int open(const DriverOptions& options, std::ostream& err);
 
     /// One input line (its number for error lines). Returns false when the run
-    /// cannot go on (the journal cannot be written).
+    /// cannot go on (the journal cannot be written: exit 2).
     bool feed(std::string_view line, std::size_t number);
     /// Reports line `number` as longer than max_line_bytes (the reader drops it).
     void too_long(std::size_t number);

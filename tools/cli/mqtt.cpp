@@ -271,7 +271,7 @@ int run_mqtt(const DriverOptions& options, const MqttOptions& mo, std::ostream& 
             b.inbox.pop_front();
         }
         if (!driver.feed(payload, ++number)) {
-            exit = failed;
+            exit = usage; // the journal cannot be written
             break;
         }
         if (driver.finished() && !announced_end && !mo.stay) {

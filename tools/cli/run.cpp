@@ -29,6 +29,7 @@
 #include <ostream>
 #include <set>
 #include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 namespace hrcplan::cli {
@@ -238,6 +239,11 @@ int Driver::open(const DriverOptions& o, std::ostream& err) {
             err << "hrcplan: cannot open " << path << ": " << std::strerror(errno) << "\n";
             return usage;
         }
+        struct stat st {};
+        if (::fstat(journal_fd_, &st) != 0 || !S_ISREG(st.st_mode)) {
+            err << "hrcplan: " << path << " is not a regular file: a journal must be one\n";
+            return usage;
+        }
         if (::flock(journal_fd_, LOCK_EX | LOCK_NB) != 0) {
             if (errno == EWOULDBLOCK)
                 err << "hrcplan: " << path << " is in use by another hrcplan run (it is locked)\n";
@@ -394,7 +400,9 @@ bool Driver::feed(std::string_view text, std::size_t number) {
             entry["id"] = j["id"];
         std::uint32_t crc = 0;
         if (!write_all(journal_fd_, journal_line(entry.dump(), last_crc_, crc))) {
-            emit({{"event", "error"}, {"line", number}, {"message", "cannot write the journal; stopping"}});
+            emit({{"event", "error"},
+                  {"line", number},
+                  {"message", std::string("cannot write the journal (") + std::strerror(errno) + "); stopping"}});
             return false;
         }
         last_crc_ = crc;
@@ -479,7 +487,7 @@ struct Run : Command {
                 }
                 if (!driver.feed(line, ++line_no)) {
                     flush();
-                    return failed;
+                    return usage; // the journal cannot be written
                 }
             }
             scanned = in.size();
@@ -496,7 +504,7 @@ struct Run : Command {
         }
         if (!in.empty() && !skipping && !driver.feed(in, ++line_no)) { // a last line without its newline
             flush();
-            return failed;
+            return usage;
         }
         flush();
         return ok;
