@@ -77,6 +77,15 @@ TEST(Codec, AnUnknownFieldIsAnErrorSoThatATypoIsNotADefault) {
             .ok());
 }
 
+TEST(Codec, AnErrorNamesAHugeValueOnlyByItsStart) {
+    nlohmann::json j{{"event", "succeeded"}, {"task", nlohmann::json::array()}};
+    for (int i = 0; i < 10000; ++i)
+        j["task"].push_back("\xC3\xA9t\xC3\xA9"); // été: a cut must not split a code point
+    auto m = message_of(j);
+    EXPECT_LT(m.size(), 120u) << m.substr(0, 200);
+    EXPECT_NO_THROW(static_cast<void>(nlohmann::json(m).dump()));
+}
+
 TEST(Codec, AValueOfTheWrongJsonTypeIsAnErrorNamingTheField) {
     EXPECT_EQ(message_of(nlohmann::json::parse(R"({"event":"succeeded","task":5})")),
               "\"task\" must be a string, not 5");

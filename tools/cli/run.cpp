@@ -34,6 +34,21 @@
 
 namespace hrcplan::cli {
 
+namespace {
+// A value as the error names it: its JSON text, cut after 60 bytes (an error
+// line never repeats a megabyte of input).
+std::string shown(const nlohmann::json& v) {
+    std::string text = v.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+    if (text.size() > 60) {
+        std::size_t cut = 60;
+        while (cut > 0 && (static_cast<unsigned char>(text[cut]) & 0xC0u) == 0x80u)
+            --cut; // not inside a UTF-8 sequence: the error line is dumped as JSON
+        text = text.substr(0, cut) + "...";
+    }
+    return text;
+}
+} // namespace
+
 Result<Event> parse_event(const nlohmann::json& j) {
     if (!j.is_object())
         return InputError{"not a JSON object"};
@@ -42,7 +57,7 @@ Result<Event> parse_event(const nlohmann::json& j) {
     if (!j.contains("event"))
         return InputError{"no \"event\""};
     if (!j["event"].is_string())
-        return InputError{"\"event\" must be a string, not " + j["event"].dump()};
+        return InputError{"\"event\" must be a string, not " + shown(j["event"])};
     const std::string event = j["event"].get<std::string>();
     // every field an event may have; anything else is refused, so that a typo
     // ("kine") is an error rather than a default
@@ -60,15 +75,15 @@ Result<Event> parse_event(const nlohmann::json& j) {
     else if (event == "level_changed")
         fields = &level_fields;
     else
-        return InputError{"unknown event " + j["event"].dump()};
+        return InputError{"unknown event " + shown(j["event"])};
     for (const auto& [key, value] : j.items())
         if (std::find(fields->begin(), fields->end(), key) == fields->end())
-            return InputError{"unknown field \"" + key + "\" in a \"" + event + "\" event"};
+            return InputError{"unknown field " + shown(nlohmann::json(key)) + " in a \"" + event + "\" event"};
     auto str = [&](const char* key) -> Result<std::string> {
         if (!j.contains(key))
             return InputError{"\"" + event + "\" needs a \"" + key + "\""};
         if (!j[key].is_string())
-            return InputError{"\"" + std::string(key) + "\" must be a string, not " + j[key].dump()};
+            return InputError{"\"" + std::string(key) + "\" must be a string, not " + shown(j[key])};
         return j[key].get<std::string>();
     };
     if (event == "succeeded" || event == "failed") {
@@ -81,7 +96,7 @@ Result<Event> parse_event(const nlohmann::json& j) {
         if (!kind.ok())
             return kind.error();
         if (kind.value() != "restorable" && kind.value() != "non_restorable")
-            return InputError{"\"kind\" is \"restorable\" or \"non_restorable\", not " + j["kind"].dump()};
+            return InputError{"\"kind\" is \"restorable\" or \"non_restorable\", not " + shown(j["kind"])};
         return Event{Failed{task.value(),
                             kind.value() == "restorable" ? FailureKind::restorable : FailureKind::non_restorable}};
     }
@@ -98,11 +113,11 @@ Result<Event> parse_event(const nlohmann::json& j) {
         return InputError{"\"level_changed\" needs a \"level\""};
     const auto& level = j["level"];
     if (!level.is_number_integer())
-        return InputError{"\"level\" must be an integer, not " + level.dump()};
+        return InputError{"\"level\" must be an integer, not " + shown(level)};
     // no narrowing: 4294967297 is not level 1 (the human's range is the core's check)
     if (level.is_number_unsigned() ? level.get<std::uint64_t>() > static_cast<std::uint64_t>(INT_MAX)
                                    : level.get<std::int64_t>() > INT_MAX || level.get<std::int64_t>() < INT_MIN)
-        return InputError{"\"level\" " + level.dump() + " is out of range"};
+        return InputError{"\"level\" " + shown(level) + " is out of range"};
     return Event{LevelChanged{human.value(), static_cast<int>(level.get<std::int64_t>())}};
 }
 
