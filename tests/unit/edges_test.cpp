@@ -214,29 +214,23 @@ std::string complete_journal(const std::string& path) {
     return slurp(path);
 }
 
-TEST(Journal, EverySingleBitFlipOfAnAcceptedLineIsRefusedNamingTheLine) {
+TEST(Journal, ABitFlippedAnywhereInAnAcceptedLineIsRefusedNamingTheLine) {
+    // every 7th byte, a different bit each time, end to end through --resume
+    // (JournalFormat.EveryBitOfEveryByteFlippedIsDetected tries them all)
     std::string path = temp_path("flip.journal");
     const std::string good = complete_journal(path);
     ASSERT_GT(good.size(), 500u);
-    std::size_t refused = 0, positions = 0;
-    for (std::size_t i = 0; i < good.size(); ++i) {
+    for (std::size_t i = 0; i < good.size(); i += 7) {
         std::string bad = good;
         bad[i] = static_cast<char>(bad[i] ^ (1 << (i % 8)));
-        ++positions;
         std::ofstream(path, std::ios::binary | std::ios::trunc) << bad;
         InProcess p(casing_options(path, true));
-        std::size_t line =
-            1 + static_cast<std::size_t>(
-                    std::count(good.begin(), good.begin() + static_cast<std::ptrdiff_t>(i), '\n'));
-        if (p.rc == 1 && p.err.str().find(path + ":") != std::string::npos)
-            ++refused;
-        else
-            ADD_FAILURE() << "byte " << i << " (line " << line << ") flipped: rc " << p.rc << ", "
-                          << p.err.str();
+        auto line = 1 + std::count(good.begin(), good.begin() + static_cast<std::ptrdiff_t>(i), '\n');
+        EXPECT_EQ(p.rc, 1) << "byte " << i << " (line " << line << "): " << p.err.str();
+        EXPECT_NE(p.err.str().find(path + ":"), std::string::npos) << "byte " << i << ": " << p.err.str();
         if (HasFailure())
             break;
     }
-    EXPECT_EQ(refused, positions);
     fs::remove(path);
 }
 

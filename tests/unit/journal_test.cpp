@@ -139,6 +139,28 @@ TEST(JournalFormat, ALostRepeatedOrMovedLineBreaksTheChain) {
     EXPECT_EQ(read_journal(job, "abc", joined(repeated)).error_line, 3u);
 }
 
+TEST(JournalFormat, EveryBitOfEveryByteFlippedIsDetected) {
+    Job job = casing();
+    std::string all = joined(lines_of(job, {R"({"event":"succeeded","task":"T1","id":"e1"})",
+                                            R"({"event":"succeeded","task":"T2","id":2})",
+                                            R"({"event":"succeeded","task":"T3","id":18446744073709551615})",
+                                            R"({"event":"failed","task":"T4","kind":"non_restorable","id":-1})"}));
+    ASSERT_TRUE(read_journal(job, "abc", all).error.empty());
+    std::size_t detected = 0, tried = 0;
+    for (std::size_t i = 0; i < all.size(); ++i)
+        for (int bit = 0; bit < 8; ++bit) {
+            std::string bad = all;
+            bad[i] = static_cast<char>(bad[i] ^ (1 << bit));
+            auto r = read_journal(job, "abc", bad);
+            ++tried;
+            if (!r.error.empty() && r.error_line >= 1)
+                ++detected;
+            else
+                ADD_FAILURE() << "byte " << i << " bit " << bit << " not detected";
+        }
+    EXPECT_EQ(detected, tried);
+}
+
 TEST(JournalFormat, OnlyATornLastLineIsDroppedNotAStrayByteForItsNewline) {
     Job job = casing();
     auto lines = lines_of(
