@@ -444,6 +444,22 @@ TEST(CliEdges, ReplayJsonOnAMalformedTraceStillPrintsJson) {
     fs::remove(trace);
 }
 
+TEST(CliEdges, StandardOutputThatCannotBeWrittenIsAnErrorWithExitTwo) {
+    pid_t pid = fork();
+    if (pid == 0) {
+        int full = ::open("/dev/full", O_WRONLY);
+        dup2(full, 1);
+        int null = ::open("/dev/null", O_WRONLY);
+        dup2(null, 2);
+        execl(binary().c_str(), binary().c_str(), "fmt", casing.c_str(), static_cast<char*>(nullptr));
+        _exit(127);
+    }
+    int status = 0;
+    waitpid(pid, &status, 0);
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 2);
+}
+
 #if defined(__SANITIZE_ADDRESS__)
 #define HRCPLAN_UNDER_ASAN 1
 #elif defined(__has_feature)
@@ -456,13 +472,14 @@ TEST(CliEdges, OutOfMemoryIsAnInternalErrorWithExitThree) {
 #ifdef HRCPLAN_UNDER_ASAN
     GTEST_SKIP() << "AddressSanitizer reserves more address space than the limit";
 #else
-    // a sparse 512 MiB file read under a 384 MiB address-space limit
+    // a sparse 128 MiB file read under a 96 MiB address-space limit (the binary
+    // itself needs about 48)
     auto big = temp_path("big.job");
     { std::ofstream(big) << "job \"x\"\n"; }
-    fs::resize_file(big, 512u << 20);
+    fs::resize_file(big, 128u << 20);
     pid_t pid = fork();
     if (pid == 0) {
-        rlimit limit{384u << 20, 384u << 20};
+        rlimit limit{96u << 20, 96u << 20};
         setrlimit(RLIMIT_AS, &limit);
         int null = ::open("/dev/null", O_WRONLY);
         dup2(null, 1);

@@ -10,7 +10,13 @@
 int main(int argc, char** argv) {
     try {
         std::vector<std::string> args(argv + 1, argv + argc);
-        return hrcplan::cli::run(args, std::cout, std::cerr);
+        int rc = hrcplan::cli::run(args, std::cout, std::cerr);
+        // standard output is an output too: `hrcplan fmt x.job > /dev/full` fails
+        if (!std::cout.flush()) {
+            std::fputs("hrcplan: cannot write standard output\n", stderr);
+            return rc == hrcplan::cli::internal ? rc : hrcplan::cli::usage;
+        }
+        return rc;
     } catch (const std::bad_alloc&) {
         std::fputs("hrcplan: internal error: out of memory\n", stderr);
     } catch (const std::exception& e) {
