@@ -472,14 +472,14 @@ TEST(CliEdges, OutOfMemoryIsAnInternalErrorWithExitThree) {
 #ifdef HRCPLAN_UNDER_ASAN
     GTEST_SKIP() << "AddressSanitizer reserves more address space than the limit";
 #else
-    // a sparse 128 MiB file read under a 96 MiB address-space limit (the binary
+    // a sparse 256 MiB file read under a 160 MiB address-space limit (the binary
     // itself needs about 48)
     auto big = temp_path("big.job");
     { std::ofstream(big) << "job \"x\"\n"; }
-    fs::resize_file(big, 128u << 20);
+    fs::resize_file(big, 256u << 20);
     pid_t pid = fork();
     if (pid == 0) {
-        rlimit limit{96u << 20, 96u << 20};
+        rlimit limit{160u << 20, 160u << 20};
         setrlimit(RLIMIT_AS, &limit);
         int null = ::open("/dev/null", O_WRONLY);
         dup2(null, 1);
