@@ -178,9 +178,12 @@ TEST(Driver, AfterTheJobIsFinishedEveryEventIsAnErrorAndIsNotJournaled) {
 
 TEST(Run, ALineLongerThanOneMebibyteIsOneErrorAndTheNextLineStillCounts) {
     Child c({binary(), "run", casing});
-    // 3 MiB without a newline, in pieces, then the newline and a good event
+    // 128 MiB without a newline, in pieces, then the newline and a good event:
+    // in linear time (main searched the whole pending line for its newline on
+    // every read of 64 KiB, 128 GiB of searching here)
+    auto begin = std::chrono::steady_clock::now();
     std::string chunk(1 << 16, 'x');
-    for (int i = 0; i < 48; ++i)
+    for (int i = 0; i < 2048; ++i)
         ASSERT_EQ(write(c.in, chunk.data(), chunk.size()), static_cast<ssize_t>(chunk.size()));
     c.send("");
     c.send(R"({"event":"succeeded","task":"T1"})");
@@ -195,6 +198,7 @@ TEST(Run, ALineLongerThanOneMebibyteIsOneErrorAndTheNextLineStillCounts) {
     auto next = nlohmann::json::parse(lines[3]);
     EXPECT_EQ(next["event"], "start");
     EXPECT_EQ(next["task"], "T2");
+    EXPECT_LT(std::chrono::steady_clock::now() - begin, std::chrono::seconds(4));
 }
 
 // -------------------------------------------------------------- the journal
