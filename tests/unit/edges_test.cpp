@@ -21,7 +21,21 @@ using namespace hrcplan;
 using namespace hrcplan::testing;
 namespace fs = std::filesystem;
 
+#if defined(__SANITIZE_ADDRESS__)
+#define HRCPLAN_UNDER_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define HRCPLAN_UNDER_ASAN 1
+#endif
+#endif
+
 namespace {
+
+#ifdef HRCPLAN_UNDER_ASAN
+constexpr int slow = 8; // the sanitizers' Debug build: time limits scaled
+#else
+constexpr int slow = 1;
+#endif
 
 const std::string casing = source_path("models/casing-assembly.job");
 
@@ -198,7 +212,7 @@ TEST(Run, ALineLongerThanOneMebibyteIsOneErrorAndTheNextLineStillCounts) {
     auto next = nlohmann::json::parse(lines[3]);
     EXPECT_EQ(next["event"], "start");
     EXPECT_EQ(next["task"], "T2");
-    EXPECT_LT(std::chrono::steady_clock::now() - begin, std::chrono::seconds(4));
+    EXPECT_LT(std::chrono::steady_clock::now() - begin, std::chrono::seconds(4 * slow));
 }
 
 // -------------------------------------------------------------- the journal
@@ -305,7 +319,7 @@ TEST(Journal, ASecondRunOnALiveJournalFailsAtOnceWithExitTwo) {
     second.close_input();
     second.lines();
     EXPECT_EQ(second.wait_exit(), 2);
-    EXPECT_LT(std::chrono::steady_clock::now() - begin, std::chrono::seconds(5));
+    EXPECT_LT(std::chrono::steady_clock::now() - begin, std::chrono::seconds(5 * slow));
     InProcess p(casing_options(path, true));
     EXPECT_EQ(p.rc, 2);
     EXPECT_NE(p.err.str().find("is in use by another hrcplan run"), std::string::npos)
@@ -464,14 +478,6 @@ TEST(CliEdges, StandardOutputThatCannotBeWrittenIsAnErrorWithExitTwo) {
     EXPECT_EQ(WEXITSTATUS(status), 2);
 }
 
-#if defined(__SANITIZE_ADDRESS__)
-#define HRCPLAN_UNDER_ASAN 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define HRCPLAN_UNDER_ASAN 1
-#endif
-#endif
-
 TEST(CliEdges, OutOfMemoryIsAnInternalErrorWithExitThree) {
 #ifdef HRCPLAN_UNDER_ASAN
     GTEST_SKIP() << "AddressSanitizer reserves more address space than the limit";
@@ -516,7 +522,7 @@ TEST(ParserEdges, TwoHundredThousandRepeatedAttributesAreCappedAndFast) {
     ASSERT_FALSE(r.diagnostics.empty());
     EXPECT_EQ(r.diagnostics.items().back().code, "too-many-errors");
     EXPECT_LT(shown.size(), 200000u);
-    EXPECT_LT(took, std::chrono::seconds(2)); // 92 s before the cap
+    EXPECT_LT(took, std::chrono::seconds(2 * slow)); // 92 s before the cap
 }
 
 TEST(ParserEdges, AByteOrderMarkIsAcceptedAndColumnsDoNotCountIt) {
