@@ -284,7 +284,7 @@ TEST(Journal, AHeaderWithoutFormatOrChecksumIsRefused) {
         << "\n";
     InProcess p(casing_options(journal, true));
     EXPECT_EQ(p.rc, 1);
-    EXPECT_NE(p.err.str().find(journal + ":1:"), std::string::npos) << p.err.str();
+    EXPECT_NE(p.err.str().find(journal + ":1: no format version"), std::string::npos) << p.err.str();
     fs::remove(journal);
 }
 

@@ -136,6 +136,13 @@ JournalRead read_journal(const Job& job, std::string_view job_sha256, std::strin
         std::string why;
         std::uint32_t next = 0;
         auto payload = verify_line(line, crc, next, why);
+        if (!payload && number == 1) {
+            auto old = nlohmann::json::parse(line, nullptr, false);
+            if (old.is_object() && old.contains("job") && !old.contains("journal"))
+                return fail(number, "no format version: a journal of an earlier hrcplan, without checksums (this "
+                                    "one reads format " +
+                                        std::to_string(journal_format) + ")");
+        }
         if (!payload)
             return fail(number, why);
         crc = next;
