@@ -174,10 +174,18 @@ TEST(Driver, AfterTheJobIsFinishedEveryEventIsAnErrorAndIsNotJournaled) {
     fs::remove(journal);
     InProcess p(casing_options(journal));
     ASSERT_EQ(p.rc, 0) << p.err.str();
-    for (const auto& e : casing_events())
+    auto events = casing_events();
+    auto last = nlohmann::json::parse(events.back());
+    last["id"] = "last";
+    events.back() = last.dump();
+    for (const auto& e : events)
         p.feed(e);
     ASSERT_TRUE(p.driver.finished());
     auto size = fs::file_size(journal);
+    // the last event delivered again is still a repeat (acknowledged, not applied)
+    auto again = p.feed(events.back());
+    ASSERT_EQ(again.size(), 1u);
+    EXPECT_EQ(again[0]["event"], "duplicate");
     for (const char* e :
          {R"({"event":"actor_lost","actor":"R"})", R"({"event":"actor_joined","actor":"R"})",
           R"({"event":"level_changed","human":"H","level":1})",
