@@ -3,8 +3,9 @@
 // assignments, discards, recoveries and the end of the job go out as JSON lines,
 // each flushed. An input that is malformed or does not fit the state gets an
 // error line and changes nothing. With --journal every accepted event is appended
-// and fsynced before anything is acted on; --resume rebuilds the exact state from
-// the journal.
+// (checksummed, journal.hpp) and fsynced before anything is acted on, under an
+// exclusive lock held for the life of the run; --resume rebuilds the exact state
+// from the journal after checking every line, the format and the job's SHA-256.
 #include "cli/commands.hpp"
 #include "cli/digest.hpp"
 #include "cli/driver.hpp"
