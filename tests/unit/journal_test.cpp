@@ -84,6 +84,7 @@ TEST(JournalFormat, HeaderValuesAreValidated) {
         {[](nlohmann::json& h) { h["journal"] = 2; },
          "journal format 2, but this hrcplan reads format 1"},
         {[](nlohmann::json& h) { h.erase("journal"); }, "no format version"},
+        {[](nlohmann::json& h) { h["journal"] = 1.0; }, "journal format 1.0, but"},
         {[](nlohmann::json& h) { h["extra"] = 1; }, "unknown field \"extra\""},
         {[](nlohmann::json& h) { h["job"] = "other"; }, "not a journal of job casing-assembly"},
         {[](nlohmann::json& h) { h["job_sha256"] = "def"; }, "another text of job casing-assembly"},

@@ -153,7 +153,7 @@ JournalRead read_journal(const Job& job, std::string_view job_sha256, std::strin
             if (!j.contains("journal"))
                 return fail(number, "no format version: not a journal of this hrcplan (format " +
                                         std::to_string(journal_format) + ")");
-            if (j["journal"] != journal_format)
+            if (!j["journal"].is_number_integer() || j["journal"] != journal_format)
                 return fail(number, "journal format " + j["journal"].dump() +
                                         ", but this hrcplan reads format " +
                                         std::to_string(journal_format));
