@@ -14,6 +14,7 @@ option(HRCPLAN_BUILD_BENCHMARKS "Build the benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(HRCPLAN_BUILD_TOOLS "Build the hrcplan command line" ON)
 option(HRCPLAN_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(HRCPLAN_WERROR "Treat compiler warnings as errors" OFF)
+option(HRCPLAN_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; tools/fuzz.sh)" OFF)
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -27,6 +28,10 @@ endif()
 if(HRCPLAN_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+endif()
+if(HRCPLAN_FUZZ)
+  # coverage instrumentation for libFuzzer in every library, not only the targets
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 # ---------------------------------------------------------------- hrcplan::core
@@ -86,7 +91,7 @@ if(HRCPLAN_BUILD_TOOLS)
   add_library(hrcplan_cli STATIC tools/cli/commands.cpp tools/cli/check.cpp tools/cli/fmt.cpp
     tools/cli/scenario_options.cpp tools/cli/simulate.cpp tools/cli/schedule.cpp tools/cli/replay.cpp
     tools/cli/verify.cpp tools/cli/export.cpp tools/cli/run.cpp tools/cli/mqtt.cpp tools/cli/pictures.cpp
-    tools/cli/verify_report.cpp)
+    tools/cli/verify_report.cpp tools/cli/digest.cpp tools/cli/journal.cpp)
   pkg_check_modules(MOSQUITTO REQUIRED IMPORTED_TARGET libmosquitto)
   find_package(Threads REQUIRED)
   target_include_directories(hrcplan_cli PUBLIC ${PROJECT_SOURCE_DIR}/tools)
@@ -109,7 +114,10 @@ install(DIRECTORY include/hrcplan DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(FILES ${PROJECT_BINARY_DIR}/include/hrcplan/version.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/hrcplan)
 install(EXPORT hrcplanCoreTargets NAMESPACE hrcplan:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hrcplan)
 install(EXPORT hrcplanVerifyTargets NAMESPACE hrcplan:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hrcplan)
-# pkg-config, one file a library
+# pkg-config, one file a library; relocatable (the prefix found from the file's
+# own directory), so that `cmake --install --prefix P` works
+file(RELATIVE_PATH HRCPLAN_PC_TO_PREFIX ${CMAKE_INSTALL_FULL_LIBDIR}/pkgconfig ${CMAKE_INSTALL_PREFIX})
+string(REGEX REPLACE "/$" "" HRCPLAN_PC_TO_PREFIX "${HRCPLAN_PC_TO_PREFIX}")
 foreach(pc core verify)
   configure_file(cmake/hrcplan-${pc}.pc.in ${PROJECT_BINARY_DIR}/hrcplan-${pc}.pc @ONLY)
   install(FILES ${PROJECT_BINARY_DIR}/hrcplan-${pc}.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
@@ -127,4 +135,7 @@ if(HRCPLAN_BUILD_TESTS)
 endif()
 if(HRCPLAN_BUILD_BENCHMARKS)
   add_subdirectory(tests/bench)
+endif()
+if(HRCPLAN_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

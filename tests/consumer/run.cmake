@@ -30,7 +30,8 @@ foreach(pc core verify)
   execute_process(COMMAND ${CMAKE_COMMAND} -E env PKG_CONFIG_PATH=${WORK_DIR}/prefix/lib/pkgconfig:${WORK_DIR}/prefix/lib/x86_64-linux-gnu/pkgconfig
                           ${PKG_CONFIG} --cflags --libs hrcplan-${pc}
                   RESULT_VARIABLE rc OUTPUT_VARIABLE flags ERROR_VARIABLE why)
-  if(rc OR NOT flags MATCHES "-lhrcplan_core" OR NOT flags MATCHES "-I${WORK_DIR}/prefix/include")
+  string(REGEX MATCH "-I([^ ]+)" include_flag "${flags}")
+  if(rc OR NOT flags MATCHES "-lhrcplan_core" OR NOT EXISTS "${CMAKE_MATCH_1}/hrcplan/version.hpp")
     message(FATAL_ERROR "pkg-config hrcplan-${pc}: ${rc} ${flags} ${why}")
   endif()
 endforeach()

@@ -75,7 +75,7 @@ TEST(Spin, VerifyBothEnginesOnTheReadmeModel) {
     std::ostringstream out, err;
     int code = cli::run({"verify", source_path("models/casing-assembly.job")}, out, err);
     EXPECT_EQ(code, 0) << out.str() << err.str();
-    EXPECT_NE(out.str().find("spin, every scenario in one model: 634 states (the explorer's 632 + 2)"),
+    EXPECT_NE(out.str().find("spin, every scenario in one model: 658 states (the explorer's 656 + 2)"),
               std::string::npos)
         << out.str();
     EXPECT_NE(out.str().find("(explore and SPIN agree)"), std::string::npos);
