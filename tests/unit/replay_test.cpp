@@ -3,6 +3,7 @@
 #include "test_util.hpp"
 
 #include "cli/commands.hpp"
+#include "cli_run.hpp"
 
 #include <hrcplan/scenario.hpp>
 #include <hrcplan/verify/checks.hpp>
@@ -15,17 +16,6 @@ using namespace hrcplan;
 using namespace hrcplan::testing;
 
 namespace {
-
-struct CliRun {
-    int code;
-    std::string out, err;
-};
-
-CliRun cli_run(std::vector<std::string> args) {
-    std::ostringstream out, err;
-    int code = cli::run(args, out, err);
-    return {code, out.str(), err.str()};
-}
 
 std::string temp_file(const std::string& name, const std::string& text) {
     auto p = std::filesystem::temp_directory_path() / ("hrcplan-replay-" + std::to_string(::getpid()) + "-" + name);

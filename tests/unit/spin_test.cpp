@@ -4,6 +4,7 @@
 #include "test_util.hpp"
 
 #include "cli/commands.hpp"
+#include "cli_run.hpp"
 
 #include <hrcplan/verify/explore.hpp>
 #include <hrcplan/verify/spin.hpp>
@@ -124,12 +125,7 @@ TEST(Spin, AWorkDirectoryWithAQuoteInItsName) {
 
 // issue 15: a model past pan's default state vector (1024 bytes): sized from the model
 TEST(Spin, ALongChainFitsPansStateVector) {
-    std::string text = "job \"chain\"\nactor H human\nactor R robot\ntask T0 \"t\" by R\n";
-    const int n = 220;
-    for (int i = 1; i < n; ++i)
-        text += "task T" + std::to_string(i) + " \"t\" by H after T" + std::to_string(i - 1) + "\n";
-    text += "task F \"f\" by H after T" + std::to_string(n - 1) + " final\n";
-    Job job = parse_ok(text);
+    Job job = parse_ok(chain_job(220, false));
     verify::SpinOptions so;
     so.optimize = false;
     so.liveness = false;

@@ -8,6 +8,7 @@
 #include "test_util.hpp"
 
 #include "cli/commands.hpp"
+#include "cli_run.hpp"
 #include "cli/pictures.hpp"
 
 #include <hrcplan/scheduler.hpp>
@@ -28,17 +29,6 @@ using namespace hrcplan;
 using namespace hrcplan::testing;
 
 namespace {
-
-struct CliRun {
-    int code;
-    std::string out, err;
-};
-
-CliRun cli_run(std::vector<std::string> args) {
-    std::ostringstream out, err;
-    int code = cli::run(args, out, err);
-    return {code, out.str(), err.str()};
-}
 
 Job regression(const std::string& name) { return parse_ok(slurp(source_path("models/regressions/" + name + ".job"))); }
 
@@ -654,12 +644,7 @@ TEST(Defects, ResumeRefusesAnotherScenarioThanTheJournals) {
 }
 
 TEST(Defects, BlockingReasonsOnAVeryLongChainDoNotExhaustTheStack) {
-    std::string text = "job \"chain\"\nactor H human\nactor R robot optional\ntask T0 \"t\" by R\n";
-    const int n = 200000;
-    for (int i = 1; i < n; ++i)
-        text += "task T" + std::to_string(i) + " \"t\" by H after T" + std::to_string(i - 1) + "\n";
-    text += "task F \"f\" by H after T" + std::to_string(n - 1) + " final\n";
-    Job job = parse_ok(text);
+    Job job = parse_ok(chain_job(200000, true));
     Scenario s = full_scenario(job);
     s.present[*job.find_actor("R")] = false;
     auto reasons = verify::blocking_reasons(job, s, verify::achievable_tasks(job, s));

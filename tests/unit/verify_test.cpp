@@ -4,6 +4,7 @@
 #include "test_util.hpp"
 
 #include "cli/commands.hpp"
+#include "cli_run.hpp"
 
 #include <hrcplan/scheduler.hpp>
 #include <hrcplan/verify/explore.hpp>
@@ -16,17 +17,6 @@ using namespace hrcplan;
 using namespace hrcplan::testing;
 
 namespace {
-
-struct CliRun {
-    int code;
-    std::string out, err;
-};
-
-CliRun cli_run(std::vector<std::string> args) {
-    std::ostringstream out, err;
-    int code = cli::run(args, out, err);
-    return {code, out.str(), err.str()};
-}
 
 std::vector<std::string> jobs_in(const std::string& dir) {
     std::vector<std::string> out;
