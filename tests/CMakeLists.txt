@@ -29,7 +29,8 @@ hrcplan_test(unit_tests unit
   unit/journal_test.cpp
   unit/fuzz_corpus_test.cpp
   unit/mqtt_test.cpp
-  unit/pictures_test.cpp)
+  unit/pictures_test.cpp
+  unit/verdicts_test.cpp)
 
 # verify --html and the pictures in headless Chromium (label browser: not rerun
 # under the sanitizers, which would check Chromium's time rather than ours)
@@ -43,7 +44,8 @@ hrcplan_test(property_tests property
   property/job_properties.cpp
   property/scheduler_properties.cpp
   property/z3_properties.cpp
-  property/replay_properties.cpp)
+  property/replay_properties.cpp
+  property/failure_sets_properties.cpp)
 
 # The hrcplan binary itself, as a user runs it: exit codes.
 add_test(NAME cli.check_models COMMAND hrcplan check

@@ -6,8 +6,10 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fcntl.h>
 #include <filesystem>
@@ -42,8 +44,13 @@ std::string xml_escape(std::string_view s) {
 std::optional<std::string> graphviz_svg(const std::string& dot, std::string& why) {
     namespace fs = std::filesystem;
     std::error_code ec;
-    fs::path dir = fs::temp_directory_path(ec) / ("hrcplan-dot-" + std::to_string(getpid()));
-    fs::create_directories(dir, ec);
+    // a fresh private directory (mkdtemp): a predictable name could be taken over
+    std::string templ = (fs::temp_directory_path(ec) / "hrcplan-dot-XXXXXX").string();
+    if (!::mkdtemp(templ.data())) {
+        why = std::string("cannot make a temporary directory: ") + std::strerror(errno);
+        return std::nullopt;
+    }
+    fs::path dir = templ;
     fs::path in = dir / "graph.dot", out = dir / "graph.svg", log = dir / "dot.log";
     std::ofstream(in) << dot;
     posix_spawn_file_actions_t actions;
@@ -111,7 +118,7 @@ bool TraceMarks::apply(const std::string& kind, const std::string& node) {
     } else if (kind == "failed") {
         m.outcome = O::failed;
         m.failed_once = true;
-    } else if (kind == "discarded") {
+    } else if (kind == "discarded" || kind == "abandoned") {
         m.outcome = O::discarded;
     } else if (kind == "recovery") {
         m.recovery = true;
@@ -148,8 +155,8 @@ std::optional<std::map<std::string, verify::TaskMark>> marks_from_trace(const Jo
                 continue;
             }
             std::string kind = j.value("event", "");
-            static const std::set<std::string> with_task{"start", "running", "succeeded", "failed", "discarded",
-                                                         "recovery"};
+            static const std::set<std::string> with_task{"start",     "running",  "succeeded", "failed",
+                                                         "discarded", "recovery", "abandoned"};
             if (with_task.count(kind) && j.contains("task") && j["task"].is_string())
                 apply(kind, j["task"].get<std::string>(), first + 1);
             continue; // scenario, choice, summary, accepted, finished...: nothing to colour
@@ -240,6 +247,12 @@ std::string gantt_svg(const Job& job, const std::vector<TraceEvent>& events, dou
                                                                          e.description.find("non_") != std::string::npos
                                                                      ? "non-restorable"
                                                                      : "restorable")});
+        } else if (e.kind == "abandoned" && open.count(e.task)) {
+            // of no more use: the actor stopped, the time so far is wasted (drawn as interrupted)
+            auto [l, t0] = open[e.task];
+            bars.push_back({l, t0, e.time, e.task, descr[e.task], "interrupted"});
+            open.erase(e.task);
+            marks.push_back({e.time, "loss", e.task + " abandoned"});
         } else if (e.kind == "recovery") {
             // "restore path for T4: Ask ..." -> "restore path for T4", once per time
             std::string what = e.description.substr(0, e.description.find(':'));
@@ -371,7 +384,7 @@ std::string gantt_svg(const Job& job, const std::vector<TraceEvent>& events, dou
     const std::vector<std::pair<std::string, std::string>> legend{{"#81c784", "succeeded"},
                                                                   {"#e57373", "failed"},
                                                                   {"#7fa7e0", "recovery task"},
-                                                                  {"#f5b041", "interrupted (actor lost)"},
+                                                                  {"#f5b041", "interrupted (actor lost, or abandoned)"},
                                                                   {"#fff3b0", "running at the end"},
                                                                   {"url(#away)", "actor absent"}};
     for (const auto& [fill, text] : legend) {
