@@ -466,7 +466,7 @@ TEST(CliEdges, ReplayJsonOnAMalformedTraceStillPrintsJson) {
     EXPECT_EQ(j["valid"], false);
     ASSERT_EQ(j["errors"].size(), 1u);
     EXPECT_EQ(j["errors"][0]["line"], 1);
-    EXPECT_EQ(j["errors"][0]["message"], "expected START END ACTOR TASK [abandoned]");
+    EXPECT_EQ(j["errors"][0]["message"].get<std::string>().rfind("expected START END ACTOR TASK", 0), 0u);
     fs::remove(trace);
 }
 

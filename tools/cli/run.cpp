@@ -336,16 +336,16 @@ int Driver::open(const DriverOptions& o, std::ostream& err) {
                 max_failures = read.max_failures;
                 last_crc_ = read.last_crc;
             }
-        }
-        // a resumed run goes on in the journal's scenario; asking for another is an error
-        if (!read.fresh && (!o.scenario.levels.empty() || !o.scenario.without.empty())) {
-            auto asked = o.scenario.scenario(job);
-            if (!asked.ok() || !(asked.value() == sc)) {
-                err << "hrcplan: --resume goes on in the journal's scenario (" << describe(job, sc)
-                    << "); --level/--without ask for "
-                    << (asked.ok() ? describe(job, asked.value()) : asked.error().message)
-                    << ": leave them out, or start a new journal\n";
-                return usage;
+            // a resumed run goes on in the journal's scenario; asking for another is an error
+            if (!read.fresh && (!o.scenario.levels.empty() || !o.scenario.without.empty())) {
+                auto asked = o.scenario.scenario(job);
+                if (!asked.ok() || !(asked.value() == sc)) {
+                    err << "hrcplan: --resume goes on in the journal's scenario (" << describe(job, sc)
+                        << "); --level/--without ask for "
+                        << (asked.ok() ? describe(job, asked.value()) : asked.error().message)
+                        << ": leave them out, or start a new journal\n";
+                    return usage;
+                }
             }
         }
     }
