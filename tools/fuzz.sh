@@ -5,6 +5,9 @@
 # tests/fuzz/corpus/TARGET/ and the crash inputs kept in tests/fuzz/regressions/TARGET/.
 # A crash stops the script (exit 1); its input is build-fuzz/crash-TARGET-*: add it
 # to tests/fuzz/regressions/TARGET/, where the unit tests run it too.
+# HRCPLAN_FUZZ_SEED and HRCPLAN_FUZZ_RUNS fix libFuzzer's seed and bound its runs
+# (whichever of runs and SECONDS comes first): CI's run is then the same on every
+# machine (tools/test.sh), while a local run without them explores anew.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 seconds="${1:-60}"
@@ -23,6 +26,9 @@ for t in "${targets[@]}"; do
   mkdir -p "$work"
   seeds=("$root/tests/fuzz/corpus/$t")
   [ -d "$root/tests/fuzz/regressions/$t" ] && seeds+=("$root/tests/fuzz/regressions/$t")
+  fixed=()
+  [ -n "${HRCPLAN_FUZZ_SEED:-}" ] && fixed+=("-seed=$HRCPLAN_FUZZ_SEED")
+  [ -n "${HRCPLAN_FUZZ_RUNS:-}" ] && fixed+=("-runs=$HRCPLAN_FUZZ_RUNS")
   "$build/tests/fuzz/fuzz_$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
-    -print_final_stats=1 -artifact_prefix="$build/crash-$t-" "$work" "${seeds[@]}"
+    -print_final_stats=1 -artifact_prefix="$build/crash-$t-" "${fixed[@]}" "$work" "${seeds[@]}"
 done

@@ -29,5 +29,10 @@ fi
 
 if [ "${CI:-}" = "true" ] || [ "${HRCPLAN_FUZZ:-0}" = "1" ]; then
   echo "== fuzzers (60 s each, clang, ASan + UBSan)"
+  if [ "${CI:-}" = "true" ]; then
+    # CI's fuzzing is reproducible: a fixed seed and at most 150,000 runs a target
+    # (each target does more in 60 s here); tools/fuzz.sh alone explores anew
+    export HRCPLAN_FUZZ_SEED="${HRCPLAN_FUZZ_SEED:-1}" HRCPLAN_FUZZ_RUNS="${HRCPLAN_FUZZ_RUNS:-150000}"
+  fi
   "$root/tools/fuzz.sh" 60
 fi
