@@ -3,6 +3,7 @@
 // locked, and the command line's numbers, inputs and outputs are checked.
 // These tests use only what main already had (the binary, cli::run, the driver),
 // so that each one can be seen failing there.
+#include "cli_run.hpp"
 #include "run_support.hpp"
 
 #include "cli/commands.hpp"
@@ -358,17 +359,6 @@ TEST(Journal, AJournalThatCannotBeCutIsAClearErrorWithExitTwo) {
 }
 
 // ----------------------------------------------------------- the command line
-
-struct Cli {
-    int code;
-    std::string out, err;
-};
-
-Cli cli_run(std::vector<std::string> args) {
-    std::ostringstream out, err;
-    int code = cli::run(args, out, err);
-    return {code, out.str(), err.str()};
-}
 
 TEST(CliEdges, ADirectoryAsFileIsUnreadableInputInEveryCommand) {
     auto dir = temp_path("dir.job");
