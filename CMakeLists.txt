@@ -73,6 +73,7 @@ add_library(hrcplan_verify
   verify/relevance.cpp
   verify/replay.cpp
   verify/explore.cpp
+  verify/search.cpp
   verify/failure_sets.cpp
   verify/promela.cpp
   verify/spin.cpp)

@@ -31,7 +31,8 @@ hrcplan_test(unit_tests unit
   unit/mqtt_test.cpp
   unit/pictures_test.cpp
   unit/verdicts_test.cpp
-  unit/package_test.cpp)
+  unit/package_test.cpp
+  unit/search_test.cpp)
 
 # verify --html and the pictures in headless Chromium (label browser: not rerun
 # under the sanitizers, which would check Chromium's time rather than ours)
@@ -46,7 +47,8 @@ hrcplan_test(property_tests property
   property/scheduler_properties.cpp
   property/z3_properties.cpp
   property/replay_properties.cpp
-  property/failure_sets_properties.cpp)
+  property/failure_sets_properties.cpp
+  property/reductions_properties.cpp)
 
 # The hrcplan binary itself, as a user runs it: exit codes.
 add_test(NAME cli.check_models COMMAND hrcplan check
@@ -76,5 +78,6 @@ hrcplan_test(model_tests model
   unit/spin_test.cpp
   property/engine_agreement_properties.cpp)
 unset(HRCPLAN_TEST_PROPERTIES)
-add_test(NAME model.verify_gearbox COMMAND hrcplan verify ${PROJECT_SOURCE_DIR}/models/gearbox-assembly.job)
+# --no-reduction: SPIN's state count is compared with the explorer's own
+add_test(NAME model.verify_gearbox COMMAND hrcplan verify --no-reduction ${PROJECT_SOURCE_DIR}/models/gearbox-assembly.job)
 set_tests_properties(model.verify_gearbox PROPERTIES LABELS model TIMEOUT 900)

@@ -6,12 +6,20 @@
 #include <hrcplan/simulate.hpp>
 #include <hrcplan/verify/explore.hpp>
 
+#include "search.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <deque>
 #include <functional>
 #include <unordered_map>
+#include <atomic>
+#include <mutex>
+#include <thread>
 #include <unordered_set>
+
+#include <sys/resource.h>
+#include <unistd.h>
 
 namespace hrcplan::verify {
 
@@ -157,8 +165,9 @@ std::optional<std::pair<Property, std::string>> check_start(const State& pre, co
             return bad(Property::safety, std::string(job.resource_name(r)) + " was held by " + name(pre, pre.holder(r)));
     if (!can_take(job, o, a.actor, sc))
         return bad(Property::safety, "the actor cannot take it (kind or level)");
-    std::vector<bool> needed = needed_tasks(pre);
-    if (!needed[t])
+    auto needed = [&](NodeId u) { return is_needed(pre, u); };
+    auto ach = [&](NodeId u) { return is_achievable(pre, u); };
+    if (!needed(t))
         return bad(Property::needed, "it was not needed (discarded)");
     if (job.is_human_task(o)) {
         // the level rule, unless the scheduler's waiver applies (nothing running)
@@ -166,11 +175,10 @@ std::optional<std::pair<Property, std::string>> check_start(const State& pre, co
         for (ActorId b = 0; b < job.actor_count(); ++b)
             something_runs = something_runs || pre.busy_with(b) != no_node;
         if (something_runs) {
-            std::vector<bool> ach = achievable_tasks(pre);
             const int L = sc.level[a.actor];
             for (NodeId e : pre.graph().equivalents(t)) {
                 int le = job.level(origin(pre, e));
-                if (job.is_human_task(origin(pre, e)) && needed[e] && ach[e] && job.level(o) < le && le <= L)
+                if (job.is_human_task(origin(pre, e)) && needed(e) && ach(e) && job.level(o) < le && le <= L)
                     return bad(Property::level_rule, "the equivalent " + name(pre, e) + " needs level " +
                                                          std::to_string(le) + ", which " + job.actor(a.actor).name +
                                                          " has (level " + std::to_string(L) + ")");
@@ -180,7 +188,7 @@ std::optional<std::pair<Property, std::string>> check_start(const State& pre, co
             for (NodeId e : pre.graph().equivalents(t)) {
                 const TaskId eo = origin(pre, e);
                 const int le = job.level(eo);
-                if (!job.is_human_task(eo) || !needed[e] || !ach[e] || le <= job.level(o) ||
+                if (!job.is_human_task(eo) || !needed(e) || !ach(e) || le <= job.level(o) ||
                     !evaluate(pre.graph().formula(e), [&](NodeId u) { return pre.status(u) == Status::done; }))
                     continue;
                 bool free_resources = true;
@@ -195,7 +203,7 @@ std::optional<std::pair<Property, std::string>> check_start(const State& pre, co
                     bool paper_rule = true;
                     for (NodeId f : pre.graph().equivalents(e)) {
                         const int lf = job.level(origin(pre, f));
-                        paper_rule = paper_rule && !(job.is_human_task(origin(pre, f)) && needed[f] && ach[f] &&
+                        paper_rule = paper_rule && !(job.is_human_task(origin(pre, f)) && needed(f) && ach(f) &&
                                                      le < lf && lf <= sc.level[b]);
                     }
                     if (paper_rule)
@@ -209,19 +217,67 @@ std::optional<std::pair<Property, std::string>> check_start(const State& pre, co
     return std::nullopt;
 }
 
-struct Node {
-    State state;
-    std::uint32_t parent;
-    std::uint32_t depth;
-    std::optional<Event> event; ///< how it was reached
+// A state of the frontier and its index in the trace.
+struct Item {
+    std::optional<State> state; ///< released once expanded: one BFS level's states live at a time, about
+    std::uint32_t index;
 };
 
+// A new state found while expanding one level, before it gets its index.
+struct Pending {
+    State state;
+    std::uint32_t parent;
+    std::uint32_t move;
+};
+
+// A violation and where it was found: from the state at trace index `parent`,
+// by `move` (none: at the state itself). `position` and `ordinal` order the
+// findings of one level as a single-threaded search would meet them.
+struct Found {
+    Property property;
+    std::string message;
+    std::uint32_t parent;
+    std::optional<std::uint32_t> move;
+    std::size_t position;
+    std::size_t ordinal;
+    [[nodiscard]] bool before(const Found& o) const {
+        return std::pair(position, ordinal) < std::pair(o.position, o.ordinal);
+    }
+};
+
+struct Local {
+    std::vector<std::uint32_t> key;
+    std::vector<Pending> out;
+    std::size_t finished = 0;
+};
+
+std::size_t virtual_memory_bound() {
+    rlimit rl{};
+    if (getrlimit(RLIMIT_AS, &rl) != 0 || rl.rlim_cur == RLIM_INFINITY)
+        return 0;
+    return static_cast<std::size_t>(rl.rlim_cur) / 10 * 9;
+}
+
+std::string megabytes(std::size_t bytes) { return std::to_string((bytes + 500'000) / 1'000'000) + " MB"; }
+
 } // namespace
+
+std::size_t default_memory_bound() {
+    const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGESIZE);
+    std::size_t bound = pages > 0 && page > 0 ? static_cast<std::size_t>(pages) * static_cast<std::size_t>(page) / 2
+                                              : std::size_t{4} << 30;
+    rlimit rl{};
+    if (getrlimit(RLIMIT_AS, &rl) == 0 && rl.rlim_cur != RLIM_INFINITY)
+        bound = std::min(bound, static_cast<std::size_t>(rl.rlim_cur) / 10 * 8);
+    return bound;
+}
 
 ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& options) {
     auto t0 = Clock::now();
     ExploreResult result;
     result.scenario = s;
+    result.compact = options.compact;
+    result.threads = std::max(1u, options.threads);
     StartOptions so;
     so.max_failures = options.max_failures;
     auto started = start(job, s, so);
@@ -229,143 +285,249 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
         result.violation = Counterexample{Property::safety, started.error().message, s, {}};
         return result;
     }
-    std::vector<Node> nodes;
-    std::unordered_map<std::string, std::uint32_t> seen;
-    std::deque<std::uint32_t> queue;
-    auto path = [&](std::uint32_t i) {
-        std::vector<Event> events;
-        for (; nodes[i].event; i = nodes[i].parent)
-            events.push_back(*nodes[i].event);
-        std::reverse(events.begin(), events.end());
-        return events;
-    };
-    auto violate = [&](Property p, std::string message, std::vector<Event> events) {
-        if (!result.violation)
-            result.violation = Counterexample{p, std::move(message), s, std::move(events)};
-    };
-    // schedule() step by step, checking every start; nullopt when a start broke a property
-    // the events are built only for a counterexample, not on every transition
-    using Events = std::function<std::vector<Event>()>;
-    auto settle = [&](State st, const Events& events) -> std::optional<State> {
+    search::Packer packer(job, options.symmetry);
+    result.symmetry_classes = packer.classes().size();
+    search::Visited visited(options.compact, std::max(1u, options.threads));
+    std::vector<search::Step> trace;
+    const std::size_t memory_bound = options.max_memory ? options.max_memory : default_memory_bound();
+    const std::size_t virtual_bound = virtual_memory_bound();
+    const std::size_t resident_at_start = search::memory_use().resident;
+    std::size_t peak_resident = resident_at_start;
+
+    // schedule() step by step, checking every start; what broke, if a start did
+    auto settle = [&](State& st) -> std::optional<std::pair<Property, std::string>> {
         while (auto step = schedule_step(st)) {
             for (const Assignment& a : step->assignments)
-                if (auto bad = check_start(st, a)) {
-                    violate(bad->first, bad->second, events());
-                    return std::nullopt;
-                }
+                if (auto bad = check_start(st, a))
+                    return bad;
             st = std::move(step->state);
         }
-        return st;
+        return std::nullopt;
     };
-    auto add = [&](State st, std::uint32_t parent, std::uint32_t depth, std::optional<Event> ev) {
-        std::string key = state_key(st);
-        auto [it, fresh] = seen.emplace(std::move(key), static_cast<std::uint32_t>(nodes.size()));
-        if (!fresh)
-            return;
-        nodes.push_back({std::move(st), parent, depth, std::move(ev)});
-        queue.push_back(it->second);
-        result.max_depth = std::max<std::size_t>(result.max_depth, depth);
-    };
-    {
-        auto first = settle(started.value(), [] { return std::vector<Event>{}; });
-        if (!first)
-            return result;
-        add(std::move(*first), 0, 0, std::nullopt);
+    State root = started.value();
+    if (auto bad = settle(root)) {
+        result.violation = Counterexample{bad->first, bad->second, s, {}};
+        return result;
     }
-    while (!queue.empty() && !result.violation) {
-        if (nodes.size() > options.max_states) {
-            result.complete = false;
-            break;
+    // the events from the start to trace index i (then `last`), replayed through the core for their names
+    auto events_to = [&](std::uint32_t i, std::optional<std::uint32_t> last) {
+        std::vector<std::uint32_t> moves;
+        for (; i != 0; i = trace[i].parent)
+            moves.push_back(trace[i].move);
+        std::reverse(moves.begin(), moves.end());
+        if (last)
+            moves.push_back(*last);
+        std::vector<Event> events;
+        State st = root;
+        for (std::uint32_t m : moves) {
+            events.push_back(search::unpack_move(st, m));
+            auto next = observe(st, events.back());
+            if (!next.ok())
+                break;
+            st = schedule(next.value()).state;
         }
-        std::uint32_t i = queue.front();
-        queue.pop_front();
-        const State cur = nodes[i].state; // a copy: nodes may grow
-        const std::uint32_t depth = nodes[i].depth;
+        return events;
+    };
+
+    std::vector<Item> frontier;
+    {
+        std::vector<std::uint32_t> key;
+        packer.pack(root, key);
+        visited.insert(key);
+        trace.push_back({0, 0});
+        frontier.push_back({root, 0});
+    }
+    std::atomic<std::size_t> transitions{0};
+
+    // one state's moves and successors
+    auto expand = [&](const Item& item, std::size_t position, Local& local) -> std::optional<Found> {
+        const State& cur = *item.state;
         std::vector<NodeId> running;
         for (NodeId x = 0; x < cur.node_count(); ++x)
             if (cur.status(x) == Status::running)
                 running.push_back(x);
         if (running.empty()) {
             if (finished(cur)) {
-                ++result.finished;
-                continue;
+                ++local.finished;
+                return std::nullopt;
             }
             if (final_achievable(cur))
-                violate(Property::progress,
-                        "nothing runs and nothing can start, though the final task " +
-                            std::string(job.id(job.final_task())) +
-                            " is still achievable: " + blocked(cur).value_or("deadlock"),
-                        path(i));
-            else
-                violate(Property::resilience, "the run ends blocked: " + blocked(cur).value_or("?"), path(i));
-            break;
+                return Found{Property::progress,
+                             "nothing runs and nothing can start, though the final task " +
+                                 std::string(job.id(job.final_task())) +
+                                 " is still achievable: " + blocked(cur).value_or("deadlock"),
+                             item.index, std::nullopt, position, 0};
+            return Found{Property::resilience, "the run ends blocked: " + blocked(cur).value_or("?"), item.index,
+                         std::nullopt, position, 0};
         }
+        using search::MoveKind;
+        using search::pack_move;
         const bool budget = budget_used(cur, s) < options.max_failures;
-        std::vector<Event> moves;
+        std::vector<std::uint32_t> moves;
         for (NodeId x : running) {
-            std::string n = name(cur, x);
-            moves.push_back(Succeeded{n});
+            moves.push_back(pack_move(MoveKind::succeeded, x));
             if (!budget)
                 continue;
             if (cur.run(x).failures < job.retries(origin(cur, x)))
-                moves.push_back(Failed{n, FailureKind::restorable});
+                moves.push_back(pack_move(MoveKind::restorable, x));
             if (handles_non_restorable(cur, x))
-                moves.push_back(Failed{n, FailureKind::non_restorable});
+                moves.push_back(pack_move(MoveKind::non_restorable, x));
         }
         if (budget && options.actor_loss)
             for (ActorId a = 0; a < job.actor_count(); ++a)
                 if (job.actor(a).optional && cur.scenario().present[a])
-                    moves.push_back(ActorLost{job.actor(a).name});
+                    moves.push_back(pack_move(MoveKind::lost, a));
         const bool achievable_before = final_achievable(cur);
         const auto progress = std::pair(budget_used(cur, s), done_count(cur)); // I6's ranking before the move
-        for (const Event& ev : moves) {
-            ++result.transitions;
-            auto next = observe(cur, ev);
-            const Events events = [&] {
-                auto e = path(i);
-                e.push_back(ev);
-                return e;
+        transitions.fetch_add(moves.size(), std::memory_order_relaxed);
+        for (std::size_t k = 0; k < moves.size(); ++k) {
+            const std::uint32_t m = moves[k];
+            auto found = [&](Property p, std::string message) {
+                return Found{p, std::move(message), item.index, m, position, k + 1};
             };
-            if (!next.ok()) {
-                violate(Property::safety, "the core rejected a fitting event: " + next.error().message, events());
-                break;
-            }
+            const Event ev = search::unpack_move(cur, m);
+            auto next = observe(cur, ev);
+            if (!next.ok())
+                return found(Property::safety, "the core rejected a fitting event: " + next.error().message);
             // I2: a failure the job's recovery paths cover keeps the final task achievable
             if (const auto* f = std::get_if<Failed>(&ev); f && achievable_before && !final_achievable(next.value())) {
-                auto x = find_node(cur, f->task);
-                TaskId o = origin(cur, *x);
+                const TaskId o = origin(cur, m & 0x3FFFFFFFu);
                 BlockId b = f->kind == FailureKind::restorable ? job.restore_block(o) : job.correct_block(o);
                 bool covered = b != no_block;
                 if (covered)
                     for (TaskId y = job.block(b).first; y < job.block(b).first + job.block(b).count; ++y)
                         covered = covered && admissible(job, y, next.value().scenario());
-                if (covered) {
-                    violate(Property::recovery,
-                            "after " + describe(ev) + " the final task is no longer achievable, though the " +
-                                std::string(to_string(job.block(b).kind)) + " path of " + std::string(job.id(o)) +
-                                " is admissible: " + blocked(next.value()).value_or("?"),
-                            events());
-                    break;
-                }
+                if (covered)
+                    return found(Property::recovery,
+                                 "after " + describe(ev) + " the final task is no longer achievable, though the " +
+                                     std::string(to_string(job.block(b).kind)) + " path of " +
+                                     std::string(job.id(o)) + " is admissible: " + blocked(next.value()).value_or("?"));
             }
-            auto settled = settle(next.value(), events);
-            if (!settled)
-                break;
+            State st = std::move(next).value();
+            if (auto bad = settle(st))
+                return found(bad->first, std::move(bad->second));
             // I6: (budget used, tasks done) grows with every move, and both are bounded
-            if (std::pair(budget_used(*settled, s), done_count(*settled)) <= progress) {
-                violate(Property::termination, "after " + describe(ev) + " the run made no progress: it may not end",
-                        events());
-                break;
-            }
-            add(std::move(*settled), i, depth + 1, ev);
+            if (std::pair(budget_used(st, s), done_count(st)) <= progress)
+                return found(Property::termination,
+                             "after " + describe(ev) + " the run made no progress: it may not end");
+            packer.pack(st, local.key);
+            if (visited.insert(local.key))
+                local.out.push_back({std::move(st), item.index, m});
         }
+        return std::nullopt;
+    };
+
+    std::mutex report_mutex; // the finding, the stop reason, progress
+    auto last_report = Clock::now();
+    std::atomic<std::int64_t> last_watch{0};
+    std::string stopped;
+    std::size_t depth = 0;
+    constexpr std::size_t chunk = 64;
+    const unsigned threads = result.threads;
+    while (!frontier.empty()) {
+        std::atomic<std::size_t> next_chunk{0};
+        std::atomic<std::size_t> stop_at{frontier.size()};
+        std::atomic<bool> halt{false};
+        std::optional<Found> found;
+        std::vector<Local> locals(threads);
+        // bounds and progress, by whichever worker gets there about once in a while
+        auto watch = [&](bool now_anyway) {
+            const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count();
+            if (!now_anyway && ns - last_watch.load(std::memory_order_relaxed) < 50'000'000)
+                return;
+            last_watch = ns;
+            std::unique_lock lock(report_mutex, std::try_to_lock);
+            if (!lock.owns_lock())
+                return;
+            const auto mem = search::memory_use();
+            peak_resident = std::max(peak_resident, mem.resident);
+            const std::size_t states = visited.size();
+            if (stopped.empty()) {
+                if (mem.resident > memory_bound)
+                    stopped = "the memory bound (" + megabytes(memory_bound) + " resident; --max-memory)";
+                else if (virtual_bound && mem.virtual_size > virtual_bound)
+                    stopped = "the address-space limit (ulimit -v)";
+                else if (options.max_states && states > options.max_states)
+                    stopped = "the state bound (" + std::to_string(options.max_states) + " states)";
+                if (!stopped.empty())
+                    halt = true;
+            }
+            const auto now = Clock::now();
+            if (options.progress && now - last_report >= std::chrono::seconds(1)) {
+                last_report = now;
+                options.progress(ExploreProgress{states, transitions.load(std::memory_order_relaxed), depth,
+                                                 std::chrono::duration<double>(now - t0).count(), mem.resident});
+            }
+        };
+        auto worker = [&](unsigned w) {
+            Local& local = locals[w];
+            try {
+                while (!halt) {
+                    const std::size_t b = next_chunk.fetch_add(chunk);
+                    if (b >= stop_at.load())
+                        break;
+                    const std::size_t e = std::min(b + chunk, frontier.size());
+                    for (std::size_t p = b; p < e && p < stop_at.load(); ++p)
+                        if (auto f = expand(frontier[p], p, local); (frontier[p].state.reset(), f)) {
+                            std::lock_guard lock(report_mutex);
+                            if (!found || f->before(*found))
+                                found = std::move(f);
+                            stop_at = std::min(stop_at.load(), p);
+                            break;
+                        }
+                    watch(false);
+                }
+            } catch (const std::bad_alloc&) {
+                std::lock_guard lock(report_mutex);
+                if (stopped.empty())
+                    stopped = "memory: an allocation failed";
+                halt = true;
+            }
+        };
+        if (threads == 1) {
+            worker(0);
+        } else {
+            std::vector<std::thread> pool;
+            for (unsigned w = 0; w < threads; ++w)
+                pool.emplace_back(worker, w);
+            for (auto& t : pool)
+                t.join();
+        }
+        for (const Local& local : locals)
+            result.finished += local.finished;
+        if (!found)
+            watch(true); // the bounds, at least once a level
+        if (found) {
+            result.violation = Counterexample{found->property, found->message, s, events_to(found->parent, found->move)};
+            break;
+        }
+        if (!stopped.empty()) {
+            result.complete = false;
+            result.stopped = stopped;
+            break;
+        }
+        frontier.clear();
+        try {
+            for (Local& local : locals)
+                for (Pending& p : local.out) {
+                    const auto index = static_cast<std::uint32_t>(trace.size());
+                    trace.push_back({p.parent, p.move});
+                    frontier.push_back({std::move(p.state), index});
+                }
+        } catch (const std::bad_alloc&) {
+            result.complete = false;
+            result.stopped = "memory: an allocation failed";
+            break;
+        }
+        if (!frontier.empty())
+            result.max_depth = ++depth;
     }
-    result.states = nodes.size();
-    std::unordered_set<const void*> shared;
-    for (const auto& n : nodes)
-        result.memory_bytes += n.state.memory_bytes(shared);
-    for (const auto& [k, v] : seen)
-        result.memory_bytes += k.size() + sizeof(v) + 32;
+    result.states = visited.size();
+    result.transitions = transitions.load();
+    result.stored_bytes = visited.bytes() + trace.capacity() * sizeof(search::Step);
+    result.omission_probability = visited.omission_probability();
+    peak_resident = std::max(peak_resident, search::memory_use().resident);
+    result.memory_bytes = peak_resident > resident_at_start ? peak_resident - resident_at_start : 0;
     result.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
     return result;
 }

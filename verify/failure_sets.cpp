@@ -3,6 +3,8 @@
 #include <hrcplan/scheduler.hpp>
 #include <hrcplan/verify/failure_sets.hpp>
 
+#include "search.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <deque>
@@ -30,11 +32,11 @@ using Atoms = std::vector<FailureAtom>;
 // is a a sub-multiset of b (both sorted)?
 bool includes(const Atoms& b, const Atoms& a) { return std::includes(b.begin(), b.end(), a.begin(), a.end()); }
 
-struct SearchNode {
-    State state;
+// A state of the frontier: its trace index and the atoms used to reach it.
+struct Item {
+    std::optional<State> state;
+    std::uint32_t index;
     Atoms used;
-    std::uint32_t parent;
-    std::optional<Event> event;
 };
 
 } // namespace
@@ -48,89 +50,129 @@ FailureSetsResult minimal_failure_sets(const Job& job, const Scenario& s, const 
     auto started = start(job, s, so);
     if (!started.ok())
         return result;
-    std::vector<SearchNode> nodes;
-    std::unordered_map<std::string, std::uint32_t> seen;
-    std::deque<std::uint32_t> queue;
-    std::map<Atoms, std::uint32_t> blocking; // multiset -> the node that ended blocked with it (first found: shortest)
+    // the visited set holds packed keys (search.hpp) with the atoms used appended;
+    // only one BFS level's states are kept, and a trace of (parent, move) per state
+    search::Packer packer(job, false);
+    search::Visited visited(false, 1);
+    std::vector<search::Step> trace;
+    std::map<Atoms, std::pair<std::uint32_t, std::string>> blocking; // multiset -> (trace index, why), first found: shortest
+    const std::size_t memory_bound = options.max_memory ? options.max_memory : default_memory_bound();
     auto settle = [](State st) {
         return schedule(st).state; // the moves below are the only choices; schedule() is deterministic
     };
-    auto add = [&](State st, Atoms used, std::uint32_t parent, std::optional<Event> ev) {
-        std::string key = state_key(st);
+    std::vector<std::uint32_t> key;
+    std::vector<Item> frontier, next;
+    auto add = [&](State st, Atoms used, std::uint32_t parent, std::uint32_t move) {
+        packer.pack(st, key);
         for (const FailureAtom& a : used) {
-            key += static_cast<char>(a.kind);
-            key.append(reinterpret_cast<const char*>(&a.task), sizeof a.task);
-            key.append(reinterpret_cast<const char*>(&a.actor), sizeof a.actor);
+            key.push_back(static_cast<std::uint32_t>(a.kind));
+            key.push_back(a.task);
+            key.push_back(a.actor);
         }
-        auto [it, fresh] = seen.emplace(std::move(key), static_cast<std::uint32_t>(nodes.size()));
-        if (!fresh)
+        if (!visited.insert(key))
             return;
-        nodes.push_back({std::move(st), std::move(used), parent, std::move(ev)});
-        queue.push_back(it->second);
+        const auto index = static_cast<std::uint32_t>(trace.size());
+        trace.push_back({parent, move});
+        next.push_back({std::move(st), index, std::move(used)});
     };
-    add(settle(started.value()), {}, 0, std::nullopt);
+    const State root = settle(started.value());
+    add(root, {}, 0, 0);
     auto covered = [&](const Atoms& used) {
         for (const auto& [b, node] : blocking)
             if (b.size() <= used.size() && includes(used, b))
                 return true;
         return false;
     };
-    while (!queue.empty()) {
-        if (nodes.size() > options.max_states) {
-            result.complete = false;
-            break;
-        }
-        const std::uint32_t i = queue.front();
-        queue.pop_front();
-        const State cur = nodes[i].state;
-        const Atoms used = nodes[i].used;
-        if (covered(used))
-            continue;
-        std::vector<NodeId> running;
-        for (ActorId a = 0; a < job.actor_count(); ++a)
-            if (cur.busy_with(a) != no_node)
-                running.push_back(cur.busy_with(a));
-        std::sort(running.begin(), running.end());
-        if (running.empty()) {
-            if (!finished(cur)) {
-                if (used.empty()) {
-                    result.nominal_blocks = true;
-                    break;
+    using search::MoveKind;
+    using search::pack_move;
+    std::size_t expanded = 0;
+    try {
+        while (!next.empty() && !result.nominal_blocks) {
+            frontier.swap(next);
+            next.clear();
+            for (Item& item : frontier) {
+                if ((++expanded & 1023) == 0 || &item == &frontier.back()) {
+                    if (search::memory_use().resident > memory_bound ||
+                        (options.max_states && visited.size() > options.max_states)) {
+                        result.complete = false;
+                        break;
+                    }
                 }
-                blocking.emplace(used, i);
+                const State cur = std::move(*item.state);
+                item.state.reset();
+                const Atoms& used = item.used;
+                if (covered(used))
+                    continue;
+                std::vector<NodeId> running;
+                for (ActorId a = 0; a < job.actor_count(); ++a)
+                    if (cur.busy_with(a) != no_node)
+                        running.push_back(cur.busy_with(a));
+                std::sort(running.begin(), running.end());
+                if (running.empty()) {
+                    if (!finished(cur)) {
+                        if (used.empty()) {
+                            result.nominal_blocks = true;
+                            break;
+                        }
+                        blocking.emplace(used, std::pair(item.index, blocked(cur).value_or("the job cannot finish")));
+                    }
+                    continue;
+                }
+                const bool budget = static_cast<int>(used.size()) < options.max_failures;
+                std::vector<std::pair<std::uint32_t, std::optional<FailureAtom>>> moves;
+                for (NodeId x : running) {
+                    moves.push_back({pack_move(MoveKind::succeeded, x), std::nullopt});
+                    if (!budget)
+                        continue;
+                    // without retries a restorable failure does what a non-restorable one does
+                    // (the same next state): one atom, `T fails`
+                    if (job.retries(origin(cur, x)) > 0)
+                        moves.push_back({pack_move(MoveKind::restorable, x),
+                                         FailureAtom{origin(cur, x), no_actor, FailureAtom::Kind::restorable}});
+                    moves.push_back({pack_move(MoveKind::non_restorable, x),
+                                     FailureAtom{origin(cur, x), no_actor, FailureAtom::Kind::non_restorable}});
+                }
+                if (budget && options.actor_loss)
+                    for (ActorId a = 0; a < job.actor_count(); ++a)
+                        if (job.actor(a).optional && cur.scenario().present[a])
+                            moves.push_back(
+                                {pack_move(MoveKind::lost, a), FailureAtom{no_task, a, FailureAtom::Kind::loss}});
+                for (auto& [move, atom] : moves) {
+                    auto after = observe(cur, search::unpack_move(cur, move));
+                    if (!after.ok())
+                        continue; // cannot happen: every move fits the state
+                    Atoms u = used;
+                    if (atom)
+                        u.insert(std::upper_bound(u.begin(), u.end(), *atom), *atom);
+                    add(settle(std::move(after).value()), std::move(u), item.index, move);
+                }
             }
-            continue;
+            if (!result.complete)
+                break;
         }
-        const bool budget = static_cast<int>(used.size()) < options.max_failures;
-        std::vector<std::pair<Event, std::optional<FailureAtom>>> moves;
-        for (NodeId x : running) {
-            std::string n(node_name(cur, x));
-            moves.push_back({Succeeded{n}, std::nullopt});
-            if (!budget)
-                continue;
-            // without retries a restorable failure does what a non-restorable one does
-            // (the same next state): one atom, `T fails`
-            if (job.retries(origin(cur, x)) > 0)
-                moves.push_back({Failed{n, FailureKind::restorable},
-                                 FailureAtom{origin(cur, x), no_actor, FailureAtom::Kind::restorable}});
-            moves.push_back({Failed{n, FailureKind::non_restorable},
-                             FailureAtom{origin(cur, x), no_actor, FailureAtom::Kind::non_restorable}});
-        }
-        if (budget && options.actor_loss)
-            for (ActorId a = 0; a < job.actor_count(); ++a)
-                if (job.actor(a).optional && cur.scenario().present[a])
-                    moves.push_back({ActorLost{job.actor(a).name}, FailureAtom{no_task, a, FailureAtom::Kind::loss}});
-        for (auto& [ev, atom] : moves) {
-            auto next = observe(cur, ev);
-            if (!next.ok())
-                continue; // cannot happen: every move fits the state
-            Atoms u = used;
-            if (atom)
-                u.insert(std::upper_bound(u.begin(), u.end(), *atom), *atom);
-            add(settle(std::move(next).value()), std::move(u), i, ev);
-        }
+    } catch (const std::bad_alloc&) {
+        result.complete = false;
     }
-    result.states = nodes.size();
+    frontier.clear();
+    next.clear();
+    // the events from the start to trace index i, replayed through the core for their names
+    auto events_to = [&](std::uint32_t i) {
+        std::vector<std::uint32_t> moves;
+        for (; i != 0; i = trace[i].parent)
+            moves.push_back(trace[i].move);
+        std::reverse(moves.begin(), moves.end());
+        std::vector<Event> events;
+        State st = root;
+        for (std::uint32_t m : moves) {
+            events.push_back(search::unpack_move(st, m));
+            auto after = observe(st, events.back());
+            if (!after.ok())
+                break;
+            st = settle(after.value());
+        }
+        return events;
+    };
+    result.states = visited.size();
     // the minimal ones: no other blocking multiset inside
     std::vector<const Atoms*> order;
     for (const auto& [b, node] : blocking)
@@ -146,10 +188,8 @@ FailureSetsResult minimal_failure_sets(const Job& job, const Scenario& s, const 
         kept.push_back(b);
         FailureSet set;
         set.atoms = *b;
-        for (std::uint32_t n = blocking.at(*b); nodes[n].event; n = nodes[n].parent)
-            set.events.push_back(*nodes[n].event);
-        std::reverse(set.events.begin(), set.events.end());
-        set.blocked = blocked(nodes[blocking.at(*b)].state).value_or("the job cannot finish");
+        set.events = events_to(blocking.at(*b).first);
+        set.blocked = blocking.at(*b).second;
         result.sets.push_back(std::move(set));
     }
     if (result.nominal_blocks)

@@ -94,6 +94,8 @@ struct Scheduled {
 [[nodiscard]] bool is_needed(const State& state, NodeId task);
 /// SEMANTICS.md 6: per node, achievable (choices ignored).
 [[nodiscard]] std::vector<bool> achievable_tasks(const State& state);
+/// One task's achievability: O(1), where achievable_tasks copies all of them.
+[[nodiscard]] bool is_achievable(const State& state, NodeId task);
 /// Pending, needed, precedence met on the done set: the tasks schedule() looks at,
 /// in scan order.
 [[nodiscard]] const std::vector<NodeId>& ready_tasks(const State& state);

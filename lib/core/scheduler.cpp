@@ -958,6 +958,7 @@ std::vector<bool> needed_tasks(const State& s) {
     return out;
 }
 std::vector<bool> achievable_tasks(const State& s) { return A::ach(s); }
+bool is_achievable(const State& s, NodeId x) { return A::ach(s)[x]; }
 const std::vector<NodeId>& ready_tasks(const State& s) { return A::ready_of(s); }
 
 bool is_needed(const State& s, NodeId x) { return A::need(s, x); }

@@ -43,7 +43,9 @@ RC_GTEST_PROP(EngineAgreement, SpinAndTheExplorerAgreeOnGeneratedJobs, ()) {
     std::size_t states = 0;
     bool holds = true;
     for (const auto& s : space) {
-        auto r = verify::explore(g.job, s);
+        verify::ExploreOptions eo;
+        eo.symmetry = false; // the abstraction's own count, which SPIN's matches
+        auto r = verify::explore(g.job, s, eo);
         states += r.states;
         holds = holds && !r.violation;
     }

@@ -16,6 +16,12 @@ using namespace hrcplan::testing;
 
 namespace {
 
+verify::ExploreOptions unreduced() {
+    verify::ExploreOptions eo;
+    eo.symmetry = false; // the abstraction's own count, which SPIN's matches
+    return eo;
+}
+
 std::vector<std::string> jobs_in(const std::string& dir) {
     std::vector<std::string> out;
     for (const auto& e : std::filesystem::directory_iterator(source_path(dir)))
@@ -36,7 +42,9 @@ TEST(Spin, GoodModelsVerifyCleanAndBothEnginesAgree) {
             Job job = parse_ok(slurp(file));
             std::size_t states = 0;
             for (const auto& s : scenario_space(job)) {
-                auto r = verify::explore(job, s);
+                verify::ExploreOptions eo;
+                eo.symmetry = false; // the abstraction's own count, which SPIN's matches
+                auto r = verify::explore(job, s, eo);
                 EXPECT_FALSE(r.violation) << file;
                 states += r.states;
             }
@@ -134,7 +142,7 @@ TEST(Spin, ALongChainFitsPansStateVector) {
     EXPECT_TRUE(spin.holds);
     std::size_t states = 0;
     for (const auto& s : scenario_space(job))
-        states += verify::explore(job, s).states;
+        states += verify::explore(job, s, unreduced()).states;
     EXPECT_EQ(spin.states, states + 2);
 }
 

@@ -14,8 +14,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include <atomic>
 #include <chrono>
 #include <fstream>
+#include <mutex>
+#include <thread>
+#include <unistd.h>
 #include <iomanip>
 #include <map>
 #include <ostream>
@@ -31,6 +35,87 @@ std::string seconds(double s) {
     return o.str();
 }
 
+// "512M", "4G", "1.5G", "100000000" (bytes)
+std::optional<std::size_t> parse_size(const std::string& text) {
+    std::size_t used = 0;
+    double v = 0;
+    try {
+        v = std::stod(text, &used);
+    } catch (const std::exception&) {
+        return std::nullopt;
+    }
+    std::string unit = text.substr(used);
+    double scale = 1;
+    if (unit == "K" || unit == "k" || unit == "KB")
+        scale = 1e3;
+    else if (unit == "M" || unit == "MB")
+        scale = 1e6;
+    else if (unit == "G" || unit == "GB")
+        scale = 1e9;
+    else if (unit == "T" || unit == "TB")
+        scale = 1e12;
+    else if (!unit.empty())
+        return std::nullopt;
+    if (!(v > 0) || v * scale > 1e18)
+        return std::nullopt;
+    return static_cast<std::size_t>(v * scale);
+}
+
+// The progress line of long searches, on stderr, about once a second: the
+// searches running now, their states and speed, and how many scenarios are done.
+class Progress {
+public:
+    Progress(std::ostream& err, bool on, std::size_t scenarios)
+        : err_(err), on_(on), total_(scenarios), tty_(&err == &std::cerr && isatty(2)) {}
+    void update(std::size_t i, const std::string& scenario, const verify::ExploreProgress& p) {
+        if (!on_)
+            return;
+        std::lock_guard lock(mutex_);
+        running_[i] = {scenario, p};
+        const auto now = std::chrono::steady_clock::now();
+        if (now - last_ < std::chrono::milliseconds(900))
+            return;
+        last_ = now;
+        std::size_t states = 0;
+        double rate = 0;
+        std::size_t depth = 0, resident = 0;
+        for (const auto& [k, v] : running_) {
+            states += v.second.states;
+            rate += v.second.seconds > 0 ? static_cast<double>(v.second.states) / v.second.seconds : 0;
+            depth = std::max(depth, v.second.depth);
+            resident = std::max(resident, v.second.resident_bytes);
+        }
+        std::ostringstream line;
+        line << "hrcplan verify: " << done_ << "/" << total_ << " scenarios done; searching "
+             << (running_.size() == 1 ? running_.begin()->second.first : std::to_string(running_.size()) + " scenarios")
+             << ": " << states << " states, " << static_cast<std::size_t>(rate) << " states/s, depth " << depth << ", "
+             << (resident + 500'000) / 1'000'000 << " MB resident";
+        if (tty_)
+            err_ << "\r" << line.str() << "\033[K" << std::flush;
+        else
+            err_ << line.str() << "\n" << std::flush;
+        printed_ = true;
+    }
+    void done(std::size_t i) {
+        std::lock_guard lock(mutex_);
+        running_.erase(i);
+        ++done_;
+    }
+    void finish() {
+        if (printed_ && tty_)
+            err_ << "\r\033[K" << std::flush;
+    }
+
+private:
+    std::ostream& err_;
+    bool on_;
+    std::size_t total_, done_ = 0;
+    bool tty_, printed_ = false;
+    std::mutex mutex_;
+    std::chrono::steady_clock::time_point last_{};
+    std::map<std::size_t, std::pair<std::string, verify::ExploreProgress>> running_;
+};
+
 struct Verify : Command {
     std::string file;
     std::string engine = "both";
@@ -38,6 +123,9 @@ struct Verify : Command {
     bool json = false, strict = false, no_loss = false;
     ScenarioOptions only;
     std::string work_dir, html;
+    bool compact = false, no_reduction = false, no_progress = false;
+    unsigned threads = 0;
+    std::string max_memory;
 
     int run(std::ostream& out, std::ostream& err) override {
         LoadedJob loaded = load_job(file, err);
@@ -72,25 +160,67 @@ struct Verify : Command {
         verify::ExploreOptions eo;
         eo.max_failures = max_failures;
         eo.actor_loss = !no_loss;
-        using Row = ScenarioRow;
-        std::vector<Row> rows;
-        bool all_hold = true, all_complete = true, disagree = false;
-        for (const Scenario& s : space) {
-            Row row{s, {}};
-            if (use_explore) {
-                auto r = verify::explore(job, s, eo);
-                EngineRun e{"explore", r.complete, !r.violation.has_value(), r.states, r.seconds, r.memory_bytes,
-                            r.violation, ""};
-                row.runs.push_back(e);
+        eo.compact = compact;
+        eo.symmetry = !no_reduction;
+        if (!max_memory.empty()) {
+            auto bytes = parse_size(max_memory);
+            if (!bytes) {
+                err << "hrcplan: --max-memory " << max_memory << ": expected a size such as 512M or 4G\n";
+                return usage;
             }
+            eo.max_memory = *bytes;
+        }
+        using Row = ScenarioRow;
+        std::vector<Row> rows(space.size());
+        for (std::size_t i = 0; i < space.size(); ++i)
+            rows[i].scenario = space[i];
+        bool all_hold = true, all_complete = true, disagree = false;
+        if (use_explore) {
+            // scenarios in parallel, one worker each; a single scenario gets every worker
+            const unsigned workers = threads ? threads : std::max(1u, std::thread::hardware_concurrency());
+            const unsigned parallel = static_cast<unsigned>(std::min<std::size_t>(workers, space.size()));
+            eo.threads = space.size() >= workers ? 1 : workers / parallel;
+            Progress progress(err, !no_progress, space.size());
+            std::atomic<std::size_t> next{0};
+            auto work = [&] {
+                for (std::size_t i; (i = next.fetch_add(1)) < space.size();) {
+                    verify::ExploreOptions o = eo;
+                    o.progress = [&, i](const verify::ExploreProgress& p) { progress.update(i, describe(job, space[i]), p); };
+                    auto r = verify::explore(job, space[i], o);
+                    progress.done(i);
+                    EngineRun e;
+                    e.engine = "explore";
+                    e.complete = r.complete;
+                    e.holds = !r.violation.has_value();
+                    e.states = r.states;
+                    e.seconds = r.seconds;
+                    e.memory = r.memory_bytes;
+                    e.cex = r.violation;
+                    e.note = r.stopped;
+                    e.transitions = r.transitions;
+                    e.stored_bytes = r.stored_bytes;
+                    if (r.symmetry_classes)
+                        e.reductions.push_back("symmetry");
+                    if (r.compact)
+                        e.reductions.push_back("hash-compaction");
+                    e.omission_probability = r.omission_probability;
+                    e.threads = r.threads;
+                    rows[i].runs.push_back(std::move(e));
+                }
+            };
+            std::vector<std::thread> pool;
+            for (unsigned w = 1; w < parallel; ++w)
+                pool.emplace_back(work);
+            work();
+            for (auto& t : pool)
+                t.join();
+            progress.finish();
+        }
+        for (const Row& row : rows)
             for (const auto& e : row.runs) {
                 all_hold = all_hold && e.holds;
                 all_complete = all_complete && e.complete;
             }
-            if (row.runs.size() == 2 && (row.runs[0].holds != row.runs[1].holds))
-                disagree = true;
-            rows.push_back(std::move(row));
-        }
         // SPIN: one model, the environment choosing the scenario
         std::optional<verify::SpinResult> spin;
         std::size_t explored = 0;
@@ -103,6 +233,13 @@ struct Verify : Command {
                 }
         bool states_agree = true;
         bool spin_ran = false;
+        bool reduced = false;
+        double omission = 0;
+        for (const auto& row : rows)
+            for (const auto& e : row.runs) {
+                reduced = reduced || !e.reductions.empty();
+                omission += e.omission_probability;
+            }
         if (use_spin) {
             verify::SpinOptions so;
             so.max_failures = max_failures;
@@ -119,7 +256,8 @@ struct Verify : Command {
             if (use_explore && spin->complete) {
                 disagree = disagree || spin->holds != explore_holds;
                 // where both hold, SPIN stores the explorer's states plus two (README)
-                states_agree = !(spin->holds && explore_holds) || spin->states == explored + 2;
+                // (only where the explorer stored the abstraction's own states: no symmetry, no compaction)
+                states_agree = !(spin->holds && explore_holds) || reduced || spin->states == explored + 2;
                 disagree = disagree || !states_agree;
             }
         }
@@ -178,6 +316,16 @@ struct Verify : Command {
                                       {"seconds", e.seconds}, {"memory_bytes", e.memory}};
                     if (!e.note.empty())
                         je["note"] = e.note;
+                    if (e.engine == "explore") {
+                        je["transitions"] = e.transitions;
+                        je["stored_bytes"] = e.stored_bytes;
+                        je["bytes_per_state"] = e.states ? static_cast<double>(e.stored_bytes) / static_cast<double>(e.states) : 0.0;
+                        je["reductions"] = e.reductions;
+                        je["omission_probability"] = e.omission_probability;
+                        je["threads"] = e.threads;
+                        if (!e.complete)
+                            je["stopped"] = e.note;
+                    }
                     if (e.cex) {
                         nlohmann::json events = nlohmann::json::array();
                         for (const auto& ev : e.cex->events)
@@ -276,7 +424,10 @@ struct Verify : Command {
                 line << "not run: " << spin->note;
             else {
                 line << spin->states << " states";
-                if (use_explore && spin->holds && explore_holds)
+                if (use_explore && spin->holds && explore_holds && reduced)
+                    line << " (not compared: the explorer's reductions stored " << explored
+                         << "; --no-reduction compares them)";
+                else if (use_explore && spin->holds && explore_holds)
                     line << (states_agree ? " (the explorer's " : " (NOT the explorer's ") << explored << " + 2)";
                 line << ", " << seconds(spin->seconds) << " (compile " << seconds(spin->compile_seconds) << "), "
                      << (!spin->complete ? "INCOMPLETE" : spin->holds ? "all hold"
@@ -388,6 +539,21 @@ std::unique_ptr<Command> add_verify(CLI::App& app) {
     cmd->app->add_flag("--strict", cmd->strict, "single points of failure and minimal failure sets are errors");
     cmd->app->add_flag("--json", cmd->json, "write the report as JSON");
     cmd->only.add_to(*cmd->app);
+    cmd->app->add_flag("--compact", cmd->compact,
+                       "explorer: hash compaction, 64-bit fingerprints instead of states (8 bytes a state; the "
+                       "probability that a state was missed is reported)");
+    cmd->app->add_flag("--no-reduction", cmd->no_reduction,
+                       "explorer: no symmetry reduction between interchangeable actors (then SPIN's state count "
+                       "is compared with the explorer's)");
+    cmd->app->add_option("-j,--threads", cmd->threads,
+                         "explorer: worker threads (default: every core; scenarios in parallel, or one scenario's "
+                         "levels when there are fewer scenarios than cores)")
+        ->check(CLI::Range(1, 256));
+    cmd->app->add_option("--max-memory", cmd->max_memory,
+                         "explorer: stop with an incomplete verdict past this resident memory, e.g. 2G or 512M "
+                         "(default: half of the machine's memory, within ulimit -v)");
+    cmd->app->add_flag("--no-progress", cmd->no_progress,
+                       "no progress line on stderr (printed about once a second during long searches)");
     cmd->app->add_option("--work-dir", cmd->work_dir, "keep SPIN's files here (model.pml, pan.c, trails)");
     cmd->app->add_option("--html", cmd->html,
                          "also write a self-contained HTML report to PATH: the graph, scenarios by engine and by "

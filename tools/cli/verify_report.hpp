@@ -21,6 +21,12 @@ struct EngineRun {
     std::size_t memory = 0;
     std::optional<verify::Counterexample> cex;
     std::string note; ///< e.g. SPIN's own words on an incomplete search
+    // the explorer's figures
+    std::size_t transitions = 0;
+    std::size_t stored_bytes = 0;        ///< visited set and trace
+    std::vector<std::string> reductions; ///< "symmetry", "hash-compaction"
+    double omission_probability = 0;
+    unsigned threads = 1;
 };
 
 struct ScenarioRow {

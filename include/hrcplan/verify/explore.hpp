@@ -11,17 +11,43 @@
 #include <hrcplan/state.hpp>
 
 #include <cstddef>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
 
 namespace hrcplan::verify {
 
+/// How far a search is, for a progress line (ExploreOptions::progress).
+struct ExploreProgress {
+    std::size_t states = 0, transitions = 0, depth = 0;
+    double seconds = 0;
+    std::size_t resident_bytes = 0; ///< the whole process's
+};
+
 struct ExploreOptions {
     int max_failures = 2;            ///< K: failures and actor losses of one run together
     bool actor_loss = true;          ///< optional actors may be lost while something runs
-    std::size_t max_states = 20'000'000; ///< stop (verdict unknown) beyond this
+    std::size_t max_states = 0;      ///< stop (verdict unknown) beyond this many states; 0: no bound
+    /// Stop (verdict unknown) when the process's resident memory passes this many
+    /// bytes; 0: default_memory_bound(). The address-space limit (ulimit -v) is
+    /// respected as well. The search ends with what it found, never killed.
+    std::size_t max_memory = 0;
+    /// Hash compaction (as SPIN's -DHC): store a 64-bit fingerprint of each state
+    /// instead of the state. 8 bytes a state in the visited set; two states with
+    /// one fingerprint make the search miss the second, with at most
+    /// ExploreResult::omission_probability.
+    bool compact = false;
+    /// Symmetry reduction between interchangeable actors (README: Reductions). Off:
+    /// the state count is the abstraction's own, which SPIN's must match.
+    bool symmetry = true;
+    unsigned threads = 1; ///< workers expanding each BFS level
+    /// Called about once a second while the search runs (from a worker thread).
+    std::function<void(const ExploreProgress&)> progress;
 };
+
+/// Half of the machine's memory, and at most 80% of the address-space limit.
+[[nodiscard]] std::size_t default_memory_bound();
 
 enum class Property {
     needed,      ///< I1: a task starts only while needed
@@ -45,13 +71,24 @@ struct Counterexample {
 
 struct ExploreResult {
     Scenario scenario;
-    std::size_t states = 0;      ///< distinct abstract states (after each schedule())
+    std::size_t states = 0;      ///< distinct abstract states (after each schedule()), up to symmetry
     std::size_t transitions = 0;
     std::size_t finished = 0;    ///< end states with the final task done
     std::size_t max_depth = 0;   ///< events on the longest run
-    bool complete = true;        ///< false: max_states reached, verdict unknown
+    bool complete = true;        ///< false: a bound stopped the search (see stopped), verdict unknown
+    std::string stopped;         ///< when not complete: which bound, in words
     double seconds = 0;
-    std::size_t memory_bytes = 0; ///< the visited set and the kept states
+    /// The process's peak resident memory during the search, less what it was at
+    /// its start: the visited set, the trace and the two BFS levels' states.
+    std::size_t memory_bytes = 0;
+    /// What stays for every state: the visited set (packed keys, or fingerprints)
+    /// and the trace (parent and move, 8 bytes). stored_bytes / states is the
+    /// figure to compare with SPIN's bytes a state.
+    std::size_t stored_bytes = 0;
+    bool compact = false;            ///< hash compaction was on
+    double omission_probability = 0; ///< compact: bound on the chance that a state was missed
+    std::size_t symmetry_classes = 0; ///< interchangeable actor classes the reduction used (0: none)
+    unsigned threads = 1;
     std::optional<Counterexample> violation; ///< the first found, on a shortest run (BFS)
 };
 

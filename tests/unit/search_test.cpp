@@ -1,0 +1,188 @@
+// The explorer at scale (issue 12): packed states, hash compaction, symmetry
+// between interchangeable actors, worker threads, the memory and state bounds,
+// and what verify reports of them.
+#include "cli_run.hpp"
+#include "stations.hpp"
+#include "test_util.hpp"
+
+#include <hrcplan/verify/explore.hpp>
+#include <hrcplan/verify/spin.hpp>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+
+namespace {
+
+using namespace hrcplan;
+using namespace hrcplan::testing;
+
+verify::ExploreOptions with(bool symmetry, bool compact = false, unsigned threads = 1) {
+    verify::ExploreOptions o;
+    o.symmetry = symmetry;
+    o.compact = compact;
+    o.threads = threads;
+    return o;
+}
+
+std::string write_temp(const std::string& name, const std::string& text) {
+    auto path = std::filesystem::temp_directory_path() / ("hrcplan-search-" + name);
+    std::ofstream(path) << text;
+    return path.string();
+}
+
+TEST(Search, PackedStatesTakeAtMost64BytesEach) {
+    Job job = parse_ok(stations_job(2, 2));
+    auto r = verify::explore(job, full_scenario(job), with(false));
+    ASSERT_TRUE(r.complete);
+    ASSERT_FALSE(r.violation);
+    ASSERT_GT(r.states, 1000u);
+    EXPECT_LE(static_cast<double>(r.stored_bytes) / static_cast<double>(r.states), 64.0);
+}
+
+TEST(Search, HashCompactionFindsTheSameStatesAndSaysHowLikelyAMissIs) {
+    Job job = parse_ok(slurp(source_path("models/casing-assembly.job")));
+    for (const auto& s : scenario_space(job)) {
+        auto exact = verify::explore(job, s, with(false));
+        auto compact = verify::explore(job, s, with(false, true));
+        EXPECT_EQ(exact.states, compact.states);
+        EXPECT_EQ(exact.violation.has_value(), compact.violation.has_value());
+        EXPECT_TRUE(compact.compact);
+        EXPECT_EQ(exact.omission_probability, 0.0);
+        EXPECT_GT(compact.omission_probability, 0.0);
+        EXPECT_LT(compact.omission_probability, 1e-9);
+        // 8 bytes a fingerprint (at most 3/4 full) and 8 of trace, plus the shards' fixed part
+        EXPECT_LT(compact.stored_bytes, exact.stored_bytes + 64 * 1024);
+    }
+}
+
+TEST(Search, InterchangeableRobotsAreMergedBySymmetry) {
+    Job job = parse_ok(stations_job(2, 2, true));
+    const Scenario s = full_scenario(job);
+    auto reduced = verify::explore(job, s, with(true));
+    auto full = verify::explore(job, s, with(false));
+    EXPECT_EQ(reduced.symmetry_classes, 1u); // R1 and R2; the humans differ (H2 is optional)
+    EXPECT_EQ(full.symmetry_classes, 0u);
+    ASSERT_TRUE(reduced.complete && full.complete);
+    EXPECT_FALSE(reduced.violation);
+    EXPECT_FALSE(full.violation);
+    EXPECT_LT(reduced.states, full.states);
+    EXPECT_GT(reduced.finished, 0u);
+}
+
+TEST(Search, NamedActorsAreNotInterchangeable) {
+    Job job = parse_ok(slurp(source_path("models/casing-assembly.job")));
+    EXPECT_EQ(verify::explore(job, full_scenario(job), with(true)).symmetry_classes, 0u);
+    Job two = parse_ok("job \"j\"\nactor H human\nactor R1 robot\nactor R2 robot\n"
+                       "task A \"a\" by any robot\ntask B \"b\" by R1 after A\ntask C \"c\" by H after B final\n");
+    EXPECT_EQ(verify::explore(two, full_scenario(two), with(true)).symmetry_classes, 0u);
+}
+
+TEST(Search, SymmetryKeepsACounterexampleAndItReplays) {
+    // two interchangeable robots; a loss of either blocks the job: I7 fails either way
+    Job job = parse_ok("job \"j\"\nactor H human\nactor R1 robot optional\nactor R2 robot optional\n"
+                       "task A \"a\" by any robot duration 2\ntask B \"b\" by any robot duration 2\n"
+                       "task C \"c\" by H after A & B final\n");
+    const Scenario s = full_scenario(job);
+    auto reduced = verify::explore(job, s, with(true));
+    auto full = verify::explore(job, s, with(false));
+    EXPECT_EQ(reduced.symmetry_classes, 1u);
+    ASSERT_TRUE(full.violation);
+    ASSERT_TRUE(reduced.violation);
+    EXPECT_EQ(reduced.violation->property, full.violation->property);
+    EXPECT_EQ(reduced.violation->events.size(), full.violation->events.size()); // both shortest
+    auto rep = verify::replay_events(job, s, reduced.violation->events, 2);
+    EXPECT_TRUE(rep.fits);
+    EXPECT_FALSE(rep.finished);
+}
+
+TEST(Search, ThreadsFindTheSameStatesAndAShortestCounterexample) {
+    Job job = parse_ok(stations_job(2, 2));
+    for (const auto& s : scenario_space(job)) {
+        auto one = verify::explore(job, s, with(false, false, 1));
+        auto two = verify::explore(job, s, with(false, false, 3));
+        EXPECT_EQ(one.states, two.states);
+        EXPECT_EQ(one.transitions, two.transitions);
+        EXPECT_EQ(one.finished, two.finished);
+        EXPECT_EQ(one.max_depth, two.max_depth);
+        EXPECT_EQ(two.threads, 3u);
+    }
+    Job broken = parse_ok(slurp(source_path("models/broken-runtime/failure-then-loss.job")));
+    for (const auto& s : scenario_space(broken)) {
+        auto one = verify::explore(broken, s, with(true, false, 1));
+        auto two = verify::explore(broken, s, with(true, false, 2));
+        ASSERT_EQ(one.violation.has_value(), two.violation.has_value());
+        if (one.violation) {
+            EXPECT_EQ(one.violation->property, two.violation->property);
+            EXPECT_EQ(one.violation->events.size(), two.violation->events.size());
+        }
+    }
+}
+
+TEST(Search, TheBoundsEndTheSearchIncompleteAndSayWhich) {
+    Job job = parse_ok(stations_job(2, 2));
+    verify::ExploreOptions o;
+    o.max_memory = 1; // below what the process holds already
+    auto r = verify::explore(job, full_scenario(job), o);
+    EXPECT_FALSE(r.complete);
+    EXPECT_NE(r.stopped.find("memory bound"), std::string::npos) << r.stopped;
+    EXPECT_FALSE(r.violation);
+    verify::ExploreOptions few;
+    few.max_states = 100;
+    auto b = verify::explore(job, full_scenario(job), few);
+    EXPECT_FALSE(b.complete);
+    EXPECT_NE(b.stopped.find("state bound"), std::string::npos) << b.stopped;
+    EXPECT_GT(verify::default_memory_bound(), std::size_t{1} << 28);
+}
+
+TEST(Search, VerifyReportsTheFiguresAndTheReductions) {
+    const std::string file = write_temp("sym.job", stations_job(1, 2, true));
+    auto r = cli_run({"verify", file, "--engine", "explore", "--json", "--no-progress"});
+    ASSERT_EQ(r.code, 0) << r.out << r.err;
+    auto js = nlohmann::json::parse(r.out);
+    ASSERT_FALSE(js["scenarios"].empty());
+    for (const auto& row : js["scenarios"]) {
+        const auto& e = row["engines"]["explore"];
+        EXPECT_GT(e["states"].get<std::size_t>(), 0u);
+        EXPECT_GT(e["transitions"].get<std::size_t>(), 0u);
+        // at least a word of key a state; small searches pay for a whole 64 KB arena block
+        EXPECT_GE(e["bytes_per_state"].get<double>(), 4.0);
+        EXPECT_EQ(e["threads"].get<unsigned>(), 1u); // 12 scenarios: in parallel, one worker each
+        EXPECT_EQ(e["reductions"], nlohmann::json::array({"symmetry"}));
+    }
+    auto plain = cli_run({"verify", file, "--engine", "explore", "--json", "--no-reduction", "--compact"});
+    ASSERT_EQ(plain.code, 0) << plain.out << plain.err;
+    auto jp = nlohmann::json::parse(plain.out);
+    EXPECT_EQ(jp["scenarios"][0]["engines"]["explore"]["reductions"], nlohmann::json::array({"hash-compaction"}));
+    EXPECT_GT(jp["scenarios"][0]["engines"]["explore"]["omission_probability"].get<double>(), 0.0);
+}
+
+TEST(Search, VerifyUnderATinyMemoryBoundIsIncompleteNotKilled) {
+    const std::string file = write_temp("mem.job", stations_job(1, 2));
+    auto r = cli_run({"verify", file, "--engine", "explore", "--max-memory", "1K"});
+    EXPECT_EQ(r.code, 1) << r.out << r.err;
+    EXPECT_NE(r.out.find("INCOMPLETE"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("memory bound"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("unknown: a search was incomplete"), std::string::npos) << r.out;
+    auto bad = cli_run({"verify", file, "--engine", "explore", "--max-memory", "lots"});
+    EXPECT_EQ(bad.code, 2) << bad.out << bad.err;
+    EXPECT_NE(bad.err.find("--max-memory"), std::string::npos);
+}
+
+TEST(Search, SpinCountsAreComparedOnlyWithoutReductions) {
+    if (verify::spin_missing())
+        GTEST_SKIP() << "SPIN is not installed";
+    const std::string file = write_temp("spin.job", "job \"j\"\nactor H human\nactor R1 robot\nactor R2 robot\n"
+                                                    "task A \"a\" by any robot\ntask B \"b\" by any robot\n"
+                                                    "task C \"c\" by H after A & B final\n");
+    auto reduced = cli_run({"verify", file});
+    EXPECT_EQ(reduced.code, 0) << reduced.out << reduced.err;
+    EXPECT_NE(reduced.out.find("not compared"), std::string::npos) << reduced.out;
+    auto exact = cli_run({"verify", file, "--no-reduction"});
+    EXPECT_EQ(exact.code, 0) << exact.out << exact.err;
+    EXPECT_NE(exact.out.find("(the explorer's"), std::string::npos) << exact.out;
+}
+
+} // namespace

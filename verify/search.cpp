@@ -1,0 +1,322 @@
+#include "search.hpp"
+
+#include <hrcplan/detail/graph.hpp>
+#include <hrcplan/scheduler.hpp>
+
+#include <algorithm>
+#include <stdexcept>
+#include <cmath>
+#include <fstream>
+#include <tuple>
+#include <unistd.h>
+
+namespace hrcplan::verify::search {
+
+std::vector<std::vector<ActorId>> interchangeable_actors(const Job& job) {
+    std::vector<bool> named(job.actor_count(), false);
+    for (TaskId t = 0; t < job.task_count(); ++t)
+        if (Who w = job.who(t); w.kind == Who::Kind::actor && w.actor < named.size())
+            named[w.actor] = true;
+    std::vector<std::vector<ActorId>> classes;
+    std::vector<bool> placed(job.actor_count(), false);
+    for (ActorId a = 0; a < job.actor_count(); ++a) {
+        if (named[a] || placed[a])
+            continue;
+        std::vector<ActorId> cls{a};
+        const Actor& x = job.actor(a);
+        for (ActorId b = a + 1; b < job.actor_count(); ++b) {
+            const Actor& y = job.actor(b);
+            if (!named[b] && !placed[b] && x.kind == y.kind && x.optional == y.optional &&
+                x.min_level == y.min_level && x.max_level == y.max_level) {
+                cls.push_back(b);
+                placed[b] = true;
+            }
+        }
+        if (cls.size() > 1)
+            classes.push_back(std::move(cls));
+    }
+    return classes;
+}
+
+namespace {
+
+struct Bits {
+    std::vector<std::uint32_t>& out;
+    std::uint64_t acc = 0;
+    unsigned n = 0;
+    void put(std::uint32_t v, unsigned width) { // width <= 32; n < 32 before and after
+        const std::uint64_t masked = width == 32 ? v : (v & ((1u << width) - 1));
+        acc |= masked << n;
+        n += width;
+        if (n >= 32) {
+            out.push_back(static_cast<std::uint32_t>(acc));
+            acc >>= 32;
+            n -= 32;
+        }
+    }
+    void small(std::uint32_t v) {
+        if (v < 15) {
+            put(v, 4);
+        } else {
+            put(15, 4);
+            put(v, 32);
+        }
+    }
+    void flush() { // a closing 1 bit: keys of different bit lengths never share their words
+        put(1, 1);
+        if (n > 0)
+            out.push_back(static_cast<std::uint32_t>(acc));
+        acc = 0;
+        n = 0;
+    }
+};
+
+} // namespace
+
+Packer::Packer(const Job& job, bool symmetry) {
+    if (symmetry)
+        classes_ = interchangeable_actors(job);
+    while ((1u << actor_width_) < job.actor_count())
+        ++actor_width_;
+}
+
+std::uint32_t Packer::intern(const std::string& name) {
+    {
+        std::shared_lock lock(names_mutex_);
+        if (auto it = names_.find(name); it != names_.end())
+            return it->second;
+    }
+    std::unique_lock lock(names_mutex_);
+    return names_.emplace(name, static_cast<std::uint32_t>(names_.size())).first->second;
+}
+
+void Packer::pack(const State& s, std::vector<std::uint32_t>& out) {
+    out.clear();
+    const detail::Graph& g = s.graph();
+    const Job& job = s.job();
+    const std::uint32_t top = static_cast<std::uint32_t>(job.top_level_count());
+    const std::uint32_t n = static_cast<std::uint32_t>(s.node_count());
+    // canonical order: the job's tasks by id, then the copies by interned name
+    std::vector<std::pair<std::uint32_t, NodeId>> copies;
+    for (NodeId x = top; x < n; ++x)
+        copies.emplace_back(intern(g.nodes[x].name), x);
+    std::sort(copies.begin(), copies.end());
+    auto canonical = [&](NodeId x) -> std::uint32_t {
+        if (x < top)
+            return x;
+        auto it = std::find_if(copies.begin(), copies.end(), [&](const auto& c) { return c.second == x; });
+        return top + static_cast<std::uint32_t>(it - copies.begin());
+    };
+    // actors: identity, or renumbered within each interchangeable class
+    const Scenario& sc = s.scenario();
+    const std::size_t actors = sc.present.size();
+    std::vector<ActorId> rename(actors), slot(actors); // rename[a]: a's canonical id; slot[c]: who has id c
+    for (ActorId a = 0; a < actors; ++a)
+        rename[a] = slot[a] = a;
+    for (const auto& cls : classes_) {
+        std::vector<std::tuple<bool, int, std::uint32_t, ActorId>> sig;
+        for (ActorId a : cls) {
+            NodeId busy = s.busy_with(a);
+            sig.emplace_back(sc.present[a], sc.level[a], busy == no_node ? 0xFFFFFFFFu : canonical(busy), a);
+        }
+        std::sort(sig.begin(), sig.end());
+        for (std::size_t k = 0; k < cls.size(); ++k) {
+            rename[std::get<3>(sig[k])] = cls[k];
+            slot[cls[k]] = std::get<3>(sig[k]);
+        }
+    }
+    Bits b{out};
+    b.small(static_cast<std::uint32_t>(copies.size()));
+    for (const auto& c : copies)
+        b.small(c.first);
+    auto node = [&](NodeId x) {
+        const TaskRun& r = s.run(x);
+        b.put(static_cast<std::uint32_t>(r.status), 2);
+        if (r.failures == 0 && r.restores == 0 && r.corrections == 0) {
+            b.put(0, 1);
+        } else {
+            b.put(1, 1);
+            b.small(r.failures);
+            b.small(r.restores);
+            b.small(r.corrections);
+        }
+        if (r.status == Status::running)
+            b.put(rename[r.actor], actor_width_);
+        const std::uint32_t root = g.nodes[x].formula;
+        const std::uint32_t size = FormulaView(&g.formulas[root]).size();
+        for (std::uint32_t i = 0; i < size; ++i)
+            if (g.formulas[root + i].kind() == FormulaNode::Kind::any)
+                b.small(static_cast<std::uint32_t>(s.decision(g.choice_at[root + i]).alternative + 1));
+    };
+    for (NodeId x = 0; x < top && x < n; ++x)
+        node(x);
+    for (const auto& c : copies)
+        node(c.second);
+    for (ActorId c = 0; c < actors; ++c) {
+        b.put(sc.present[slot[c]] ? 1 : 0, 1);
+        b.small(static_cast<std::uint32_t>(sc.level[slot[c]]));
+    }
+    b.small(static_cast<std::uint32_t>(s.failures()));
+    b.small(static_cast<std::uint32_t>(s.loss_failures()));
+    b.flush();
+}
+
+// ------------------------------------------------------------------ visited
+
+namespace {
+
+inline std::uint64_t mix(std::uint64_t x) {
+    x ^= x >> 30;
+    x *= 0xbf58476d1ce4e5b9ull;
+    x ^= x >> 27;
+    x *= 0x94d049bb133111ebull;
+    x ^= x >> 31;
+    return x;
+}
+
+std::uint64_t hash_words(std::span<const std::uint32_t> key) {
+    std::uint64_t h = 0x9E3779B97F4A7C15ull ^ key.size();
+    std::size_t i = 0;
+    for (; i + 1 < key.size(); i += 2)
+        h = mix(h ^ (static_cast<std::uint64_t>(key[i]) | (static_cast<std::uint64_t>(key[i + 1]) << 32)));
+    if (i < key.size())
+        h = mix(h ^ key[i] ^ 0x5555555500000000ull);
+    return mix(h + 0x632BE59BD9B4E019ull);
+}
+
+constexpr std::uint32_t block_words = 1u << 14; // 64 KB blocks: no copying as the arena grows, little slack
+
+} // namespace
+
+struct Visited::Shard {
+    std::mutex mutex;
+    std::vector<std::unique_ptr<std::uint32_t[]>> blocks; ///< exact: [length, words...] per key
+    std::uint32_t used = block_words;                     ///< words used in the last block
+    std::vector<std::uint32_t> slots;  ///< exact: arena offset + 1; 0 empty
+    std::vector<std::uint64_t> prints; ///< compact: fingerprint; 0 empty
+    std::size_t count = 0;
+    [[nodiscard]] const std::uint32_t* at(std::uint32_t off) const {
+        return blocks[off / block_words].get() + off % block_words;
+    }
+};
+
+Visited::Visited(bool compact, unsigned threads)
+    : compact_(compact), shard_bits_(threads > 1 ? 6 : 0), shards_(new Shard[std::size_t{1} << shard_bits_]) {}
+Visited::~Visited() = default;
+
+bool Visited::insert(std::span<const std::uint32_t> key) {
+    const std::uint64_t h = hash_words(key);
+    Shard& sh = shards_[shard_bits_ ? h >> (64 - shard_bits_) : 0];
+    std::lock_guard lock(sh.mutex);
+    if (compact_) {
+        const std::uint64_t fp = h == 0 ? 1 : h;
+        auto place = [](std::vector<std::uint64_t>& t, std::uint64_t f) {
+            const std::size_t mask = t.size() - 1;
+            for (std::size_t i = f & mask;; i = (i + 1) & mask) {
+                if (t[i] == f)
+                    return false;
+                if (t[i] == 0) {
+                    t[i] = f;
+                    return true;
+                }
+            }
+        };
+        if ((sh.count + 1) * 4 > sh.prints.size() * 3) {
+            std::vector<std::uint64_t> bigger(std::max<std::size_t>(16, sh.prints.size() * 2), 0);
+            for (std::uint64_t f : sh.prints)
+                if (f)
+                    place(bigger, f);
+            sh.prints.swap(bigger);
+        }
+        bool fresh = place(sh.prints, fp);
+        sh.count += fresh;
+        return fresh;
+    }
+    auto key_at = [&](std::uint32_t off) {
+        const std::uint32_t* p = sh.at(off);
+        return std::span<const std::uint32_t>(p + 1, p[0]);
+    };
+    if ((sh.count + 1) * 4 > sh.slots.size() * 3) {
+        std::vector<std::uint32_t> bigger(std::max<std::size_t>(16, sh.slots.size() * 2), 0);
+        const std::size_t mask = bigger.size() - 1;
+        for (std::uint32_t s : sh.slots) {
+            if (!s)
+                continue;
+            std::size_t i = hash_words(key_at(s - 1)) & mask;
+            while (bigger[i])
+                i = (i + 1) & mask;
+            bigger[i] = s;
+        }
+        sh.slots.swap(bigger);
+    }
+    const std::size_t mask = sh.slots.size() - 1;
+    for (std::size_t i = h & mask;; i = (i + 1) & mask) {
+        if (sh.slots[i] == 0) {
+            const auto need = static_cast<std::uint32_t>(key.size() + 1);
+            if (need > block_words)
+                throw std::length_error("a state key longer than an arena block");
+            if (sh.used + need > block_words) {
+                sh.blocks.push_back(std::make_unique<std::uint32_t[]>(block_words));
+                sh.used = 0;
+            }
+            const auto off = static_cast<std::uint32_t>((sh.blocks.size() - 1) * block_words + sh.used);
+            std::uint32_t* p = sh.blocks.back().get() + sh.used;
+            p[0] = static_cast<std::uint32_t>(key.size());
+            std::copy(key.begin(), key.end(), p + 1);
+            sh.used += need;
+            sh.slots[i] = off + 1;
+            ++sh.count;
+            return true;
+        }
+        if (std::ranges::equal(key_at(sh.slots[i] - 1), key))
+            return false;
+    }
+}
+
+std::size_t Visited::size() const {
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < (std::size_t{1} << shard_bits_); ++i) {
+        std::lock_guard lock(shards_[i].mutex);
+        n += shards_[i].count;
+    }
+    return n;
+}
+
+std::size_t Visited::bytes() const {
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < (std::size_t{1} << shard_bits_); ++i) {
+        std::lock_guard lock(shards_[i].mutex);
+        n += shards_[i].blocks.size() * block_words * 4 + shards_[i].slots.capacity() * 4 +
+             shards_[i].prints.capacity() * 8;
+    }
+    return n;
+}
+
+double Visited::omission_probability() const {
+    if (!compact_)
+        return 0;
+    const double n = static_cast<double>(size());
+    return std::min(1.0, n * (n - 1) / 2 * std::ldexp(1.0, -64));
+}
+
+Event unpack_move(const State& s, std::uint32_t move) {
+    const std::uint32_t id = move & 0x3FFFFFFFu;
+    switch (static_cast<MoveKind>(move >> 30)) {
+    case MoveKind::succeeded: return Succeeded{std::string(node_name(s, id))};
+    case MoveKind::restorable: return Failed{std::string(node_name(s, id)), FailureKind::restorable};
+    case MoveKind::non_restorable: return Failed{std::string(node_name(s, id)), FailureKind::non_restorable};
+    case MoveKind::lost: return ActorLost{s.job().actor(id).name};
+    }
+    return Succeeded{};
+}
+
+MemoryUse memory_use() {
+    std::ifstream in("/proc/self/statm");
+    std::size_t pages = 0, resident = 0;
+    if (!(in >> pages >> resident))
+        return {};
+    const auto page = static_cast<std::size_t>(sysconf(_SC_PAGESIZE));
+    return {resident * page, pages * page};
+}
+
+} // namespace hrcplan::verify::search

@@ -1,0 +1,100 @@
+// The machinery of the explicit-state searches (explore.cpp, failure_sets.cpp),
+// not a public header: a state's canonical key packed into 32-bit words, with
+// symmetry between interchangeable actors; a sharded visited set that stores the
+// packed keys (exact) or 64-bit fingerprints (hash compaction); the trace
+// records that turn a BFS index back into the events that reached it; and the
+// process's memory, for the memory bound.
+#pragma once
+
+#include <hrcplan/state.hpp>
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <shared_mutex>
+#include <span>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+namespace hrcplan::verify::search {
+
+/// Interchangeable actors (README: symmetry reduction): of one kind, both optional
+/// or both not, with the same declared levels, and named by no task (only `any
+/// human`/`any robot` reach them). Classes of two or more, in actor order.
+[[nodiscard]] std::vector<std::vector<ActorId>> interchangeable_actors(const Job& job);
+
+/// Packs the abstraction of a state (explore.hpp, state_key) into 32-bit words:
+/// the recovery copies by interned name, per node status, counters, actor (when
+/// running) and the decisions of the choice points in its formula, the actors
+/// present and their levels, the failures and losses. With symmetry, the actors of
+/// each interchangeable class are renumbered in the order of what they do (present,
+/// level, the task they run), so that states differing by a permutation of such
+/// actors get one key. Thread-safe.
+class Packer {
+public:
+    Packer(const Job& job, bool symmetry);
+    void pack(const State& s, std::vector<std::uint32_t>& out);
+    /// Extra words appended by the caller (failure sets: the atoms used).
+    [[nodiscard]] bool symmetric() const noexcept { return !classes_.empty(); }
+    [[nodiscard]] const std::vector<std::vector<ActorId>>& classes() const noexcept { return classes_; }
+
+private:
+    std::uint32_t intern(const std::string& name);
+    std::vector<std::vector<ActorId>> classes_;
+    std::vector<std::uint8_t> actor_bits_;
+    std::uint32_t actor_width_ = 1;
+    std::shared_mutex names_mutex_;
+    std::unordered_map<std::string, std::uint32_t> names_;
+};
+
+/// A set of packed keys, in shards each behind its own lock (64 for several
+/// threads, else one). Exact: the keys themselves, in an arena of 64 KB blocks,
+/// and an open-addressing table of 32-bit offsets, at most 3/4 full. Compact
+/// (hash compaction, as SPIN's -DHC): only a 64-bit fingerprint of each key; two
+/// distinct states with one fingerprint make the second look visited, so the
+/// search may miss states, with the probability omission_probability().
+class Visited {
+public:
+    Visited(bool compact, unsigned threads);
+    ~Visited();
+    Visited(const Visited&) = delete;
+    Visited& operator=(const Visited&) = delete;
+    /// True when the key was not in the set (it is now).
+    bool insert(std::span<const std::uint32_t> key);
+    [[nodiscard]] std::size_t size() const;
+    [[nodiscard]] std::size_t bytes() const;
+    [[nodiscard]] bool compact() const noexcept { return compact_; }
+    /// Compact: an upper bound on the probability that two of the states stored
+    /// share a fingerprint (n(n-1)/2 pairs, each 2^-64); 0 when exact.
+    [[nodiscard]] double omission_probability() const;
+
+private:
+    struct Shard;
+    bool compact_;
+    unsigned shard_bits_;
+    std::unique_ptr<Shard[]> shards_;
+};
+
+/// A BFS index's way back: its parent's index and the move, packed (2 bits of kind,
+/// 30 bits of node or actor).
+struct Step {
+    std::uint32_t parent = 0;
+    std::uint32_t move = 0;
+};
+enum class MoveKind : std::uint32_t { succeeded = 0, restorable = 1, non_restorable = 2, lost = 3 };
+[[nodiscard]] inline std::uint32_t pack_move(MoveKind k, std::uint32_t id) noexcept {
+    return (static_cast<std::uint32_t>(k) << 30) | (id & 0x3FFFFFFFu);
+}
+/// The event of a packed move in the state it applies to (names from the state).
+[[nodiscard]] Event unpack_move(const State& s, std::uint32_t move);
+
+/// The process's resident and virtual memory, bytes (from /proc/self/statm; 0 when
+/// it cannot be read).
+struct MemoryUse {
+    std::size_t resident = 0, virtual_size = 0;
+};
+[[nodiscard]] MemoryUse memory_use();
+
+} // namespace hrcplan::verify::search
