@@ -271,12 +271,16 @@ SpinResult spin_verify(const Job& job, const std::vector<Scenario>& scenarios, c
         args.insert(args.end(), {"-o", out, "pan.c"});
         return run(dir.string(), args);
     };
-    Ran cs = compile({"-DNOCLAIM", "-DSAFETY", "-DCOLLAPSE"}, "pan_safety");
+    using Storage = SpinOptions::Storage;
+    const std::string storage = options.storage == Storage::hash_compact ? "-DHC4"
+                                : options.storage == Storage::bitstate   ? "-DBITSTATE"
+                                                                         : "-DCOLLAPSE";
+    Ran cs = compile({"-DNOCLAIM", "-DSAFETY", storage}, "pan_safety");
     if (cs.code != 0)
         return fail("compiling pan.c failed", cs);
     Ran cl;
     if (options.liveness) {
-        cl = compile({"-DCOLLAPSE"}, "pan_live");
+        cl = compile({storage}, "pan_live");
         if (cl.code != 0)
             return fail("compiling pan.c for liveness failed", cl);
     }
@@ -284,10 +288,12 @@ SpinResult spin_verify(const Job& job, const std::vector<Scenario>& scenarios, c
     // -w22: a 32 MB hash table (the default 128 MB costs more to clear than small models take to search)
     const std::string depth = "-m" + std::to_string(options.max_depth);
     auto t1 = Clock::now();
-    std::vector<std::pair<std::string, std::vector<std::string>>> searches{{"safety", {"./pan_safety", "-w22", depth}}};
+    // bitstate: -w30, a 128 MB bit array
+    const std::string hash = options.storage == Storage::bitstate ? "-w30" : "-w22";
+    std::vector<std::pair<std::string, std::vector<std::string>>> searches{{"safety", {"./pan_safety", hash, depth}}};
     if (options.liveness)
         for (const char* ltl : {"recovery", "termination", "resilience"})
-            searches.push_back({ltl, {"./pan_live", "-a", "-f", "-N", ltl, "-w22", depth}});
+            searches.push_back({ltl, {"./pan_live", "-a", "-f", "-N", ltl, hash, depth}});
     for (const auto& [name, cmd] : searches) {
         Ran p = run(dir.string(), cmd);
         if (p.out.find("VECTORSZ too small") != std::string::npos)
@@ -346,6 +352,13 @@ SpinResult spin_verify(const Job& job, const std::vector<Scenario>& scenarios, c
         break;
     }
     result.seconds = std::chrono::duration<double>(Clock::now() - t1).count();
+    if (options.storage == Storage::bitstate && result.holds && result.complete) {
+        // a counterexample from a bitstate search is real; "no error" covers only what the bits kept apart
+        result.complete = false;
+        result.note = "bitstate search (-DBITSTATE): coverage is not exhaustive, so no error found proves nothing";
+    } else if (options.storage == Storage::hash_compact && result.note.empty()) {
+        result.note = "hash compaction (-DHC4): a state may have been missed, with a small probability";
+    }
     if (temporary)
         fs::remove_all(dir);
     return result;

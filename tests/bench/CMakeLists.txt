@@ -10,6 +10,7 @@ target_compile_definitions(z3_bench PRIVATE HRCPLAN_SOURCE_DIR="${PROJECT_SOURCE
 add_executable(verify_bench verify_bench.cpp)
 target_link_libraries(verify_bench PRIVATE hrcplan::verify benchmark::benchmark)
 target_compile_definitions(verify_bench PRIVATE HRCPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_include_directories(verify_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 add_executable(run_bench run_bench.cpp)
 target_link_libraries(run_bench PRIVATE hrcplan_cli benchmark::benchmark)
 target_include_directories(run_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)

@@ -2,6 +2,8 @@
 // the exported model, K = 2, every scenario, on the casing model and the 42-task
 // gearbox model. Counters: states, states per second, memory. SPIN's time is its
 // safety search (pan), not building pan.c (reported as compile_s).
+#include "lines.hpp" // the L x S generator (tests/support/lines.hpp), shared with the tests
+
 #include <hrcplan/parse.hpp>
 #include <hrcplan/verify/explore.hpp>
 #include <hrcplan/verify/spin.hpp>
@@ -57,6 +59,57 @@ void Spin(benchmark::State& state, const char* file) {
     state.counters["compile_s"] = r.compile_seconds;
     state.counters["holds"] = r.holds;
 }
+
+// Issue 12's jobs: L lines x S stations, every scenario, K = 2. `identical`: the
+// two robots are interchangeable (both mandatory), so that symmetry applies.
+struct Mode {
+    bool symmetry = true, compact = false, identical = false;
+    unsigned threads = 1;
+};
+
+void Stations(benchmark::State& state, int lines, int stations, Mode mode) {
+    Job job = *parse_job(testing::lines_job(lines, stations, mode.identical)).job;
+    auto space = scenario_space(job);
+    verify::ExploreOptions o;
+    o.symmetry = mode.symmetry;
+    o.compact = mode.compact;
+    o.threads = mode.threads;
+    std::size_t states = 0, stored = 0, memory = 0;
+    double seconds = 0, omission = 0;
+    bool complete = true;
+    for (auto _ : state) {
+        states = stored = memory = 0;
+        seconds = omission = 0;
+        for (const auto& s : space) {
+            auto r = verify::explore(job, s, o);
+            states += r.states;
+            stored += r.stored_bytes;
+            memory = std::max(memory, r.memory_bytes);
+            seconds += r.seconds;
+            omission += r.omission_probability;
+            complete = complete && r.complete && !r.violation;
+        }
+    }
+    state.counters["tasks"] = static_cast<double>(job.top_level_count());
+    state.counters["states"] = static_cast<double>(states);
+    state.counters["states_per_s"] = static_cast<double>(states) / seconds;
+    state.counters["bytes_per_state"] = static_cast<double>(stored) / static_cast<double>(states);
+    state.counters["peak_MB"] = static_cast<double>(memory) / 1e6;
+    state.counters["holds"] = complete;
+    if (mode.compact)
+        state.counters["omission_p"] = omission;
+}
+
+BENCHMARK_CAPTURE(Stations, 2x3_exact, 2, 3, Mode{false, false, false, 1})->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK_CAPTURE(Stations, 2x3_compact, 2, 3, Mode{false, true, false, 1})->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK_CAPTURE(Stations, 2x3_2threads, 2, 3, Mode{false, false, false, 2})->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK_CAPTURE(Stations, 2x3_identical_exact, 2, 3, Mode{false, false, true, 1})->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK_CAPTURE(Stations, 2x3_identical_symmetry, 2, 3, Mode{true, false, true, 1})->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK_CAPTURE(Stations, 3x2_exact, 3, 2, Mode{false, false, false, 1})->Unit(benchmark::kMillisecond)->Iterations(1);
+// minutes each: run with --benchmark_filter=3x3 (or 4x4)
+BENCHMARK_CAPTURE(Stations, 3x3_exact, 3, 3, Mode{false, false, false, 1})->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK_CAPTURE(Stations, 3x3_compact_2threads, 3, 3, Mode{false, true, false, 2})->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK_CAPTURE(Stations, 4x4_compact_2threads, 4, 4, Mode{false, true, false, 2})->Unit(benchmark::kMillisecond)->Iterations(1);
 
 BENCHMARK_CAPTURE(Explore, casing, "models/casing-assembly.job")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(Spin, casing, "models/casing-assembly.job")->Unit(benchmark::kMillisecond)->UseManualTime()->Iterations(1);

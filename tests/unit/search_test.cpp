@@ -2,7 +2,7 @@
 // between interchangeable actors, worker threads, the memory and state bounds,
 // and what verify reports of them.
 #include "cli_run.hpp"
-#include "stations.hpp"
+#include "lines.hpp"
 #include "test_util.hpp"
 
 #include <hrcplan/verify/explore.hpp>
@@ -34,7 +34,7 @@ std::string write_temp(const std::string& name, const std::string& text) {
 }
 
 TEST(Search, PackedStatesTakeAtMost64BytesEach) {
-    Job job = parse_ok(stations_job(2, 2));
+    Job job = parse_ok(lines_job(2, 2));
     auto r = verify::explore(job, full_scenario(job), with(false));
     ASSERT_TRUE(r.complete);
     ASSERT_FALSE(r.violation);
@@ -59,7 +59,7 @@ TEST(Search, HashCompactionFindsTheSameStatesAndSaysHowLikelyAMissIs) {
 }
 
 TEST(Search, InterchangeableRobotsAreMergedBySymmetry) {
-    Job job = parse_ok(stations_job(2, 2, true));
+    Job job = parse_ok(lines_job(2, 2, true));
     const Scenario s = full_scenario(job);
     auto reduced = verify::explore(job, s, with(true));
     auto full = verify::explore(job, s, with(false));
@@ -99,7 +99,7 @@ TEST(Search, SymmetryKeepsACounterexampleAndItReplays) {
 }
 
 TEST(Search, ThreadsFindTheSameStatesAndAShortestCounterexample) {
-    Job job = parse_ok(stations_job(2, 2));
+    Job job = parse_ok(lines_job(2, 2));
     for (const auto& s : scenario_space(job)) {
         auto one = verify::explore(job, s, with(false, false, 1));
         auto two = verify::explore(job, s, with(false, false, 3));
@@ -122,7 +122,7 @@ TEST(Search, ThreadsFindTheSameStatesAndAShortestCounterexample) {
 }
 
 TEST(Search, TheBoundsEndTheSearchIncompleteAndSayWhich) {
-    Job job = parse_ok(stations_job(2, 2));
+    Job job = parse_ok(lines_job(2, 2));
     verify::ExploreOptions o;
     o.max_memory = 1; // below what the process holds already
     auto r = verify::explore(job, full_scenario(job), o);
@@ -138,7 +138,7 @@ TEST(Search, TheBoundsEndTheSearchIncompleteAndSayWhich) {
 }
 
 TEST(Search, VerifyReportsTheFiguresAndTheReductions) {
-    const std::string file = write_temp("sym.job", stations_job(1, 2, true));
+    const std::string file = write_temp("sym.job", lines_job(1, 2, true));
     auto r = cli_run({"verify", file, "--engine", "explore", "--json", "--no-progress"});
     ASSERT_EQ(r.code, 0) << r.out << r.err;
     auto js = nlohmann::json::parse(r.out);
@@ -160,7 +160,7 @@ TEST(Search, VerifyReportsTheFiguresAndTheReductions) {
 }
 
 TEST(Search, VerifyUnderATinyMemoryBoundIsIncompleteNotKilled) {
-    const std::string file = write_temp("mem.job", stations_job(1, 2));
+    const std::string file = write_temp("mem.job", lines_job(1, 2));
     auto r = cli_run({"verify", file, "--engine", "explore", "--max-memory", "1K"});
     EXPECT_EQ(r.code, 1) << r.out << r.err;
     EXPECT_NE(r.out.find("INCOMPLETE"), std::string::npos) << r.out;

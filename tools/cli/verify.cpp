@@ -35,6 +35,12 @@ std::string seconds(double s) {
     return o.str();
 }
 
+std::string scientific(double p) {
+    std::ostringstream o;
+    o << std::setprecision(2) << p;
+    return o.str();
+}
+
 // "512M", "4G", "1.5G", "100000000" (bytes)
 std::optional<std::size_t> parse_size(const std::string& text) {
     std::size_t used = 0;
@@ -123,7 +129,7 @@ struct Verify : Command {
     bool json = false, strict = false, no_loss = false;
     ScenarioOptions only;
     std::string work_dir, html;
-    bool compact = false, no_reduction = false, no_progress = false;
+    bool compact = false, no_reduction = false, no_progress = false, spin_bitstate = false;
     unsigned threads = 0;
     std::string max_memory;
 
@@ -245,6 +251,9 @@ struct Verify : Command {
             so.max_failures = max_failures;
             so.actor_loss = !no_loss;
             so.work_dir = work_dir;
+            so.storage = spin_bitstate ? verify::SpinOptions::Storage::bitstate
+                         : compact     ? verify::SpinOptions::Storage::hash_compact
+                                       : verify::SpinOptions::Storage::collapse;
             spin = verify::spin_verify(job, space, so);
             // SPIN that could not run (a model beyond its limits, a compile error)
             // established nothing: with the explorer beside it, the explorer decides
@@ -281,7 +290,8 @@ struct Verify : Command {
             (use_explore && use_spin && spin->complete && !disagree ? " (explore and SPIN agree)"
              : use_explore && use_spin && !spin_ran
                  ? " (only the explorer decided: SPIN did not run: " + spin->note + ")"
-                 : "");
+                 : "") +
+            (compact && use_explore && all_complete ? " (hash compaction: the probability that the explorer missed a state is at most " + scientific(omission) + ")" : "");
         if (!html.empty()) {
             VerifyReport rep;
             rep.file = file;
@@ -434,6 +444,8 @@ struct Verify : Command {
                                                                     : std::string("FAILS ") +
                                                                           (spin->counterexample ? verify::to_string(spin->counterexample->property) : "?"));
             }
+            if (spin_ran && !spin->note.empty())
+                line << " (" << spin->note << ")";
             out << line.str() << "\n";
         }
         out << "\n";
@@ -540,8 +552,11 @@ std::unique_ptr<Command> add_verify(CLI::App& app) {
     cmd->app->add_flag("--json", cmd->json, "write the report as JSON");
     cmd->only.add_to(*cmd->app);
     cmd->app->add_flag("--compact", cmd->compact,
-                       "explorer: hash compaction, 64-bit fingerprints instead of states (8 bytes a state; the "
-                       "probability that a state was missed is reported)");
+                       "hash compaction: the explorer stores 64-bit fingerprints instead of states (8 bytes a state; "
+                       "the probability that a state was missed is reported), SPIN's pan is built with -DHC4");
+    cmd->app->add_flag("--spin-bitstate", cmd->spin_bitstate,
+                       "SPIN: bitstate search (-DBITSTATE) for what exact search cannot hold; a clean result is "
+                       "reported incomplete (coverage is not exhaustive)");
     cmd->app->add_flag("--no-reduction", cmd->no_reduction,
                        "explorer: no symmetry reduction between interchangeable actors (then SPIN's state count "
                        "is compared with the explorer's)");

@@ -58,6 +58,11 @@ struct SpinOptions {
     unsigned memory_mb = 4096;     ///< -DMEMLIM
     bool liveness = true;          ///< also the acceptance-cycle search for I6/I7 (-a -f)
     bool optimize = true;          ///< cc -O1 up to 20 tasks, -O2 beyond (measured in verify_bench); else -O0
+    /// How pan stores states: -DCOLLAPSE (exact, the default), -DHC4 (hash
+    /// compaction: a state may be missed, with a small probability), or -DBITSTATE
+    /// (a few bits a state: coverage is not exhaustive, so "holds" is reported
+    /// incomplete).
+    enum class Storage { collapse, hash_compact, bitstate } storage = Storage::collapse;
 };
 
 struct SpinResult {

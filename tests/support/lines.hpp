@@ -9,7 +9,7 @@
 
 namespace hrcplan::testing {
 
-inline std::string stations_job(int lines, int stations, bool identical = false) {
+inline std::string lines_job(int lines, int stations, bool identical = false) {
     std::string t = "job \"stations-" + std::to_string(lines) + "x" + std::to_string(stations) + "\"\n";
     t += "actor H1 human levels 1..2\nactor H2 human optional levels 1..2\n";
     t += identical ? "actor R1 robot\nactor R2 robot\n" : "actor R1 robot\nactor R2 robot optional\n";
