@@ -385,21 +385,23 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
             auto found = [&](Property p, std::string message) {
                 return Found{p, std::move(message), item.index, m, position, k + 1};
             };
-            const Event ev = search::unpack_move(cur, m);
-            auto next = observe(cur, ev);
+            auto next = search::apply_move(cur, m);
+            auto ev = [&] { return search::unpack_move(cur, m); }; // names, for messages only
             if (!next.ok())
                 return found(Property::safety, "the core rejected a fitting event: " + next.error().message);
             // I2: a failure the job's recovery paths cover keeps the final task achievable
-            if (const auto* f = std::get_if<Failed>(&ev); f && achievable_before && !final_achievable(next.value())) {
+            const auto kind = static_cast<MoveKind>(m >> 30);
+            if ((kind == MoveKind::restorable || kind == MoveKind::non_restorable) && achievable_before &&
+                !final_achievable(next.value())) {
                 const TaskId o = origin(cur, m & 0x3FFFFFFFu);
-                BlockId b = f->kind == FailureKind::restorable ? job.restore_block(o) : job.correct_block(o);
+                BlockId b = kind == MoveKind::restorable ? job.restore_block(o) : job.correct_block(o);
                 bool covered = b != no_block;
                 if (covered)
                     for (TaskId y = job.block(b).first; y < job.block(b).first + job.block(b).count; ++y)
                         covered = covered && admissible(job, y, next.value().scenario());
                 if (covered)
                     return found(Property::recovery,
-                                 "after " + describe(ev) + " the final task is no longer achievable, though the " +
+                                 "after " + describe(ev()) + " the final task is no longer achievable, though the " +
                                      std::string(to_string(job.block(b).kind)) + " path of " +
                                      std::string(job.id(o)) + " is admissible: " + blocked(next.value()).value_or("?"));
             }
@@ -409,7 +411,7 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
             // I6: (budget used, tasks done) grows with every move, and both are bounded
             if (std::pair(budget_used(st, s), done_count(st)) <= progress)
                 return found(Property::termination,
-                             "after " + describe(ev) + " the run made no progress: it may not end");
+                             "after " + describe(ev()) + " the run made no progress: it may not end");
             packer.pack(st, local.key);
             if (visited.insert(local.key))
                 local.out.push_back({std::move(st), item.index, m});

@@ -138,7 +138,7 @@ FailureSetsResult minimal_failure_sets(const Job& job, const Scenario& s, const 
                             moves.push_back(
                                 {pack_move(MoveKind::lost, a), FailureAtom{no_task, a, FailureAtom::Kind::loss}});
                 for (auto& [move, atom] : moves) {
-                    auto after = observe(cur, search::unpack_move(cur, move));
+                    auto after = search::apply_move(cur, move);
                     if (!after.ok())
                         continue; // cannot happen: every move fits the state
                     Atoms u = used;

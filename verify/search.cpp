@@ -310,6 +310,17 @@ Event unpack_move(const State& s, std::uint32_t move) {
     return Succeeded{};
 }
 
+Result<State> apply_move(const State& s, std::uint32_t move) {
+    const std::uint32_t id = move & 0x3FFFFFFFu;
+    switch (static_cast<MoveKind>(move >> 30)) {
+    case MoveKind::succeeded: return observe_running(s, id);
+    case MoveKind::restorable: return observe_running(s, id, FailureKind::restorable);
+    case MoveKind::non_restorable: return observe_running(s, id, FailureKind::non_restorable);
+    case MoveKind::lost: return observe(s, ActorLost{s.job().actor(id).name});
+    }
+    return InputError{"not a move"};
+}
+
 MemoryUse memory_use() {
     std::ifstream in("/proc/self/statm");
     std::size_t pages = 0, resident = 0;

@@ -6,6 +6,7 @@
 // process's memory, for the memory bound.
 #pragma once
 
+#include <hrcplan/scheduler.hpp>
 #include <hrcplan/state.hpp>
 
 #include <cstddef>
@@ -89,6 +90,8 @@ enum class MoveKind : std::uint32_t { succeeded = 0, restorable = 1, non_restora
 }
 /// The event of a packed move in the state it applies to (names from the state).
 [[nodiscard]] Event unpack_move(const State& s, std::uint32_t move);
+/// The move applied: completions and failures by node (observe_running), no names.
+[[nodiscard]] Result<State> apply_move(const State& s, std::uint32_t move);
 
 /// The process's resident and virtual memory, bytes (from /proc/self/statm; 0 when
 /// it cannot be read).

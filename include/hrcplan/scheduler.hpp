@@ -61,6 +61,11 @@ struct Scheduled {
 /// running, a join of a present actor, a level outside the declared range: an
 /// error naming why. O(n), plus the graph copy of a recovery.
 [[nodiscard]] Result<State> observe(const State& state, const Event& event);
+/// observe() of the completion (no failure) or the failure of running node `task`,
+/// without looking its name up: for searches that already hold the node. The same
+/// transition as observe(Succeeded/Failed{node_name(state, task)}).
+[[nodiscard]] Result<State> observe_running(const State& state, NodeId task,
+                                            std::optional<FailureKind> failure = std::nullopt);
 
 /// The job is finished: the final task is done, or, when it failed and its
 /// correct path went around it, every exit of that path is done.

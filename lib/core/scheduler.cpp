@@ -854,14 +854,27 @@ std::optional<Scheduled> schedule_step(const State& in) {
     return out;
 }
 
-Result<State> observe(const State& in, const Event& event) {
+namespace {
+
+Result<State> observe_impl(const State& in, const Event& event, NodeId resolved) {
     State s = in;
     A::new_transition(s);
     struct Visitor {
         State& s;
+        NodeId resolved; ///< the task of a completion or failure, when the caller knows its node
         bool fast = false; ///< a completion: the derived data was kept up to date
+        Result<NodeId> target(const std::string& name) const {
+            if (resolved == no_node)
+                return running_task(s, name);
+            if (resolved >= s.node_count())
+                return InputError{"no task node " + std::to_string(resolved)};
+            if (s.status(resolved) != Status::running)
+                return InputError{std::string(node_name(s, resolved)) + " is not running: it is " +
+                                  std::string(to_string(s.status(resolved)))};
+            return resolved;
+        }
         std::optional<InputError> operator()(const Succeeded& e) {
-            auto x = running_task(s, e.task);
+            auto x = target(e.task);
             if (!x.ok())
                 return x.error();
             release(s, x.value());
@@ -878,7 +891,7 @@ Result<State> observe(const State& in, const Event& event) {
             return std::nullopt;
         }
         std::optional<InputError> operator()(const Failed& e) {
-            auto x = running_task(s, e.task);
+            auto x = target(e.task);
             if (!x.ok())
                 return x.error();
             fail(s, x.value(), e.kind);
@@ -918,7 +931,7 @@ Result<State> observe(const State& in, const Event& event) {
             return std::nullopt;
         }
     };
-    Visitor visitor{s};
+    Visitor visitor{s, resolved};
     if (auto error = std::visit(visitor, event))
         return *error;
     if (!visitor.fast) { // failures, actors, levels: choices may re-open, achievability changes
@@ -928,6 +941,16 @@ Result<State> observe(const State& in, const Event& event) {
     }
     ++A::step(s);
     return s;
+}
+
+} // namespace
+
+Result<State> observe(const State& in, const Event& event) { return observe_impl(in, event, no_node); }
+
+Result<State> observe_running(const State& in, NodeId task, std::optional<FailureKind> failure) {
+    if (failure)
+        return observe_impl(in, Failed{std::string(), *failure}, task);
+    return observe_impl(in, Succeeded{std::string()}, task);
 }
 
 bool finished(const State& s) {

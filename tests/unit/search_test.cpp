@@ -5,6 +5,7 @@
 #include "lines.hpp"
 #include "test_util.hpp"
 
+#include <hrcplan/scheduler.hpp>
 #include <hrcplan/verify/explore.hpp>
 #include <hrcplan/verify/spin.hpp>
 
@@ -183,6 +184,40 @@ TEST(Search, SpinCountsAreComparedOnlyWithoutReductions) {
     auto exact = cli_run({"verify", file, "--no-reduction"});
     EXPECT_EQ(exact.code, 0) << exact.out << exact.err;
     EXPECT_NE(exact.out.find("(the explorer's"), std::string::npos) << exact.out;
+}
+
+} // namespace
+
+namespace {
+
+TEST(Search, ObserveRunningIsObserveWithoutTheNameLookup) {
+    Job job = parse_ok(slurp(source_path("models/casing-assembly.job")));
+    auto st = start(job, full_scenario(job));
+    ASSERT_TRUE(st.ok());
+    State s = schedule(st.value()).state;
+    std::size_t checked = 0;
+    for (NodeId x = 0; x < s.node_count(); ++x) {
+        const std::string name(node_name(s, x));
+        if (s.status(x) != Status::running) {
+            auto bad = observe_running(s, x);
+            ASSERT_FALSE(bad.ok());
+            EXPECT_NE(bad.error().message.find(name + " is not running"), std::string::npos);
+            continue;
+        }
+        ++checked;
+        auto by_name = observe(s, Succeeded{name});
+        auto by_node = observe_running(s, x);
+        ASSERT_TRUE(by_name.ok() && by_node.ok());
+        EXPECT_TRUE(by_name.value() == by_node.value());
+        for (FailureKind k : {FailureKind::restorable, FailureKind::non_restorable}) {
+            auto f_name = observe(s, Failed{name, k});
+            auto f_node = observe_running(s, x, k);
+            ASSERT_TRUE(f_name.ok() && f_node.ok());
+            EXPECT_TRUE(f_name.value() == f_node.value());
+        }
+    }
+    EXPECT_GT(checked, 0u);
+    EXPECT_FALSE(observe_running(s, static_cast<NodeId>(s.node_count() + 5)).ok());
 }
 
 } // namespace
