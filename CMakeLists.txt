@@ -69,6 +69,7 @@ pkg_check_modules(Z3 REQUIRED IMPORTED_TARGET z3)
 add_library(hrcplan_verify
   verify/checks.cpp
   verify/feasibility.cpp
+  verify/plan_sat.cpp
   verify/z3_schedule.cpp
   verify/relevance.cpp
   verify/replay.cpp

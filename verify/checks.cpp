@@ -2,6 +2,8 @@
 #include <hrcplan/verify/relevance.hpp>
 #include <hrcplan/verify/z3_schedule.hpp>
 
+#include "plan_sat.hpp"
+
 #include <algorithm>
 
 #include <boost/graph/adjacency_list.hpp>
@@ -70,7 +72,7 @@ void check_scenarios(const Job& job, Diagnostics& d) {
     std::string final_id(job.id(job.final_task()));
     // Z3 judges every scenario too when the space is small enough; its core gives the reasons
     std::vector<ScenarioVerdict> verdicts;
-    if (size <= z3_scenario_limit && job.top_level_count() <= relevance_limit)
+    if (size <= z3_scenario_limit && job.top_level_count() <= z3_task_limit)
         verdicts = scenario_verdicts(job);
     std::size_t timeouts = 0;
     for (const auto& v : verdicts) {
@@ -178,23 +180,22 @@ void check_recovery(const Job& job, Diagnostics& d) {
 
 std::vector<ScenarioVerdict> scenario_verdicts(const Job& job, bool smt2, unsigned timeout_ms) {
     std::vector<ScenarioVerdict> out;
-    if (scenario_space_size(job) > z3_scenario_limit)
+    if (scenario_space_size(job) > z3_scenario_limit || job.final_task() == no_task)
         return out;
+    // one Boolean encoding, each scenario as assumptions (SEMANTICS.md 15)
+    detail::PlanSat sat(job, timeout_ms);
     for (const Scenario& s : scenario_space(job, z3_scenario_limit)) {
         ScenarioVerdict v;
         v.scenario = s;
         v.fixpoint = feasible(job, s);
-        ScheduleOptions o;
-        o.smt2 = smt2;
-        o.timeout_ms = timeout_ms;
-        ScheduleResult r = z3_schedule(job, s, o);
-        v.z3 = r.feasible;
-        v.timed_out = r.timed_out;
+        detail::PlanAnswer r = sat.check(s, smt2);
+        v.z3 = r.verdict == detail::PlanAnswer::Verdict::feasible;
+        v.timed_out = r.verdict == detail::PlanAnswer::Verdict::unknown;
         v.why = std::move(r.why);
-        v.makespan = r.makespan;
-        for (const auto& t : r.schedule) {
+        for (const auto& t : detail::list_schedule(job, r.plan)) {
             v.witness.emplace_back(t.task, t.actor);
             v.start.push_back(t.start);
+            v.makespan = std::max(v.makespan, t.end);
         }
         v.smt2 = std::move(r.smt2);
         out.push_back(std::move(v));

@@ -47,12 +47,29 @@ std::vector<TaskId> irrelevant_tasks(const Job& job) {
             breaks.push_back(x[w] && !formula(c, job.precedence(w), x, u));
         s.add(z3::implies(x[u], breaks.empty() ? c.bool_val(false) : z3::mk_or(breaks)));
     }
+    // Each model is a minimal plan, so every task in it is relevant: one answer
+    // settles many questions, and only the tasks no model has held yet are asked.
+    std::vector<bool> relevant(n, false);
     std::vector<TaskId> out;
     for (TaskId t = 0; t < n; ++t) {
+        if (relevant[t])
+            continue;
         z3::expr_vector assume(c);
         assume.push_back(x[t]);
-        if (s.check(assume) == z3::unsat)
+        switch (s.check(assume)) {
+        case z3::unsat:
             out.push_back(t);
+            break;
+        case z3::sat: {
+            z3::model m = s.get_model();
+            for (TaskId u = t; u < n; ++u)
+                if (!relevant[u] && m.eval(x[u], true).is_true())
+                    relevant[u] = true;
+            break;
+        }
+        case z3::unknown: // cannot be without a timeout; say nothing rather than guess
+            break;
+        }
     }
     return out;
 }

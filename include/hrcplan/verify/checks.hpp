@@ -39,16 +39,21 @@ struct InfeasibleClass {
 /// depends on them), top-level, in definition order. O(n + e), Boost.Graph BFS.
 [[nodiscard]] std::vector<TaskId> unreachable_tasks(const Job& job);
 
-/// Jobs up to this many tasks also get the relevance warnings and the per-scenario
-/// feasibility by Z3.
+/// Jobs up to this many tasks also get the relevance warnings (by Z3).
 inline constexpr std::size_t relevance_limit = 2000;
+
+/// Jobs up to this many tasks get the per-scenario feasibility by Z3 as well as
+/// by the fixpoint: a Boolean question about plans, linear in the job
+/// (SEMANTICS.md 15), so the bound is generous.
+inline constexpr std::size_t z3_task_limit = 100000;
 
 /// At most this many scenarios are each checked by Z3 as well as by the fixpoint.
 inline constexpr std::size_t z3_scenario_limit = 256;
 
 /// One scenario of the declared space, judged twice: by the fixpoint
-/// (achievable_tasks) and by the Z3 encoding, which gives a witness schedule or,
-/// from a minimised unsat core, the reasons in the job's words.
+/// (achievable_tasks) and by Z3 asked whether a plan exists (SEMANTICS.md 15: the
+/// Boolean question; no times), which gives a plan, run here as a list schedule
+/// (the witness), or, from a minimised unsat core, the reasons in the job's words.
 struct ScenarioVerdict {
     Scenario scenario;
     bool fixpoint = false;           ///< feasible by the fixpoint
@@ -62,7 +67,8 @@ struct ScenarioVerdict {
 };
 
 /// Every scenario of the declared space (richest first), when there are at most
-/// z3_scenario_limit; otherwise empty.
+/// z3_scenario_limit; otherwise empty. One encoding of the job serves every
+/// scenario, each as assumptions on its presence and level literals.
 [[nodiscard]] std::vector<ScenarioVerdict> scenario_verdicts(const Job& job, bool smt2 = false,
                                                              unsigned timeout_ms = 10000);
 
