@@ -62,8 +62,14 @@ std::vector<std::string> core_reasons(const std::vector<std::string>& why) {
         (w.find(" needs ") != std::string::npos ? tasks : rules).push_back(w);
     std::sort(tasks.begin(), tasks.end());
     std::sort(rules.begin(), rules.end());
+    // a long chain's core holds every link: name a few, count the rest
+    constexpr std::size_t shown = 12;
+    std::size_t more = rules.size() > shown ? rules.size() - shown : 0;
+    if (more)
+        rules.resize(shown);
     if (!rules.empty())
-        tasks.push_back("by the rules " + join(rules, ", ") + " (Z3's unsat core)");
+        tasks.push_back("by the rules " + join(rules, ", ") + (more ? " and " + std::to_string(more) + " more" : "") +
+                        " (Z3's unsat core)");
     return tasks;
 }
 

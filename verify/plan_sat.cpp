@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <map>
+#include <optional>
 
 namespace hrcplan::verify::detail {
 
@@ -36,6 +37,8 @@ bool candidate(const Job& job, TaskId t, ActorId a) {
 } // namespace
 
 struct PlanSat::Impl {
+    static constexpr std::size_t minimize_limit = 64;
+
     struct Rule {
         std::string name;        ///< in the job's words
         TaskId actor_of = no_task; ///< the rule "t has an actor": its words depend on the scenario
@@ -55,7 +58,6 @@ struct PlanSat::Impl {
         z3::params p(c);
         if (timeout_ms)
             p.set("timeout", timeout_ms);
-        p.set("core.minimize", true);
         s.set(p);
         const std::size_t n = job.top_level_count();
         x.reserve(n);
@@ -135,12 +137,17 @@ struct PlanSat::Impl {
         }
     }
 
-    z3::expr_vector assumptions(const Scenario& sc) {
+    z3::expr_vector scenario_literals(const Scenario& sc) {
         z3::expr_vector out(c);
         for (ActorId a = 0; a < job.actor_count(); ++a)
             out.push_back(a < sc.present.size() && sc.present[a] ? present[a] : !present[a]);
         for (const auto& [key, lit] : at_least)
             out.push_back(key.first < sc.level.size() && sc.level[key.first] >= key.second ? lit : !lit);
+        return out;
+    }
+
+    z3::expr_vector assumptions(const Scenario& sc) {
+        z3::expr_vector out = scenario_literals(sc);
         for (const auto& g : guards)
             out.push_back(g);
         return out;
@@ -201,13 +208,54 @@ struct PlanSat::Impl {
         return out;
     }
 
-    std::vector<std::string> why(const z3::expr_vector& core, const Scenario& sc) {
+    static std::optional<std::size_t> rule_index(const z3::expr& lit) {
+        std::string name = lit.decl().name().str();
+        if (name.rfind("r.", 0) != 0)
+            return std::nullopt; // a scenario's literal: the scenario itself, not a reason
+        return std::stoul(name.substr(2));
+    }
+
+    // The rules of the last unsat core, made minimal by deletion when there are
+    // few (each one dropped in turn: still unsat without it, it goes). Z3's own
+    // core.minimize does the same at any size, which on a long chain (every rule
+    // needed) took more than 10 s; a large core is reported as Z3 gives it.
+    std::vector<std::size_t> minimal_core(const Scenario& sc) {
+        auto rules_of = [](const z3::expr_vector& core) {
+            std::vector<std::size_t> out;
+            for (const auto& lit : core)
+                if (auto i = rule_index(lit))
+                    out.push_back(*i);
+            std::sort(out.begin(), out.end());
+            return out;
+        };
+        std::vector<std::size_t> kept = rules_of(s.unsat_core());
+        if (kept.size() > minimize_limit)
+            return kept;
+        for (std::size_t i = 0; i < kept.size();) {
+            z3::expr_vector trial = scenario_literals(sc);
+            for (std::size_t k = 0; k < kept.size(); ++k)
+                if (k != i)
+                    trial.push_back(guards[kept[k]]);
+            if (s.check(trial) != z3::unsat) {
+                ++i; // needed (or undecided: kept, to be safe)
+                continue;
+            }
+            // the new core lies within the trial and holds every rule already
+            // found needed (without one of them the trial is satisfiable)
+            std::vector<std::size_t> smaller = rules_of(s.unsat_core());
+            std::vector<std::size_t> next;
+            for (std::size_t k = 0; k < kept.size(); ++k)
+                if (k < i || (k > i && std::binary_search(smaller.begin(), smaller.end(), kept[k])))
+                    next.push_back(kept[k]);
+            kept = std::move(next);
+        }
+        return kept;
+    }
+
+    std::vector<std::string> why(const std::vector<std::size_t>& core, const Scenario& sc) {
         std::vector<std::string> out;
-        for (const auto& lit : core) {
-            std::string name = lit.decl().name().str();
-            if (name.rfind("r.", 0) != 0)
-                continue; // the scenario's own literals: the scenario itself, not a reason
-            const Rule& r = rules.at(std::stoul(name.substr(2)));
+        for (std::size_t index : core) {
+            const Rule& r = rules.at(index);
             std::string w = r.actor_of == no_task ? r.name : inadmissible_reason(job, r.actor_of, sc);
             if (!w.empty() && std::find(out.begin(), out.end(), w) == out.end())
                 out.push_back(std::move(w));
@@ -243,7 +291,7 @@ PlanAnswer PlanSat::check(const Scenario& sc, bool smt2) {
         break;
     case z3::unsat:
         r.verdict = PlanAnswer::Verdict::infeasible;
-        r.why = i.why(i.s.unsat_core(), sc);
+        r.why = i.why(i.minimal_core(sc), sc);
         break;
     case z3::unknown:
         break;
