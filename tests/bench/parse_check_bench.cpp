@@ -1,8 +1,10 @@
 // Parse + check of generated jobs of 1,000 to 100,000 tasks: chains of stations,
-// each with a robot, a novice and an expert alternative. The reference in the same
+// each with a robot, a novice and an expert alternative (tests/support/stations.hpp). The reference in the same
 // run is nlohmann::json parsing the same job written as JSON: a widely used,
 // well-tuned parser of a simpler language, so the ratio says how our X3 grammar
 // (with positions, comments and validation) compares.
+#include "stations.hpp"
+
 #include <hrcplan/parse.hpp>
 #include <hrcplan/verify/checks.hpp>
 
@@ -13,20 +15,7 @@
 
 namespace {
 
-std::string job_text(int tasks) {
-    std::string s = "job \"stations\"\n\nactor H human levels 1..2\nactor R robot optional\n\n";
-    s += "task S0 \"Start the job\" by H\n";
-    int stations = tasks / 4;
-    for (int k = 1; k <= stations; ++k) {
-        std::string p = "S" + std::to_string(k - 1), n = std::to_string(k);
-        s += "task R" + n + " \"Station " + n + ", robot\" by R after " + p + " duration 2 uses cell" + n + "\n";
-        s += "task N" + n + " \"Station " + n + ", step by step\" by H after " + p + " duration 4\n";
-        s += "task E" + n + " \"Station " + n + ", expert\" by H after " + p + " level 2 duration 3\n";
-        s += "task S" + n + " \"Check station " + n + "\" by any human after R" + n + " | N" + n + " | E" + n +
-             (k == stations ? " final" : "") + "\n";
-    }
-    return s;
-}
+std::string job_text(int tasks) { return hrcplan::testing::stations_job(tasks / 4); }
 
 std::string job_json(int tasks) {
     nlohmann::json j;

@@ -3,6 +3,11 @@
 // generated jobs of 10 to 300 tasks with 2 humans and 2 robots, optimal and
 // feasible. Each row's counters say whether Z3 answered and what it found; the
 // reference in the same run is the fixpoint feasibility check of the same job.
+// Issue 12: all of `check` on the stations job (tests/support/stations.hpp) of
+// 101 to 10,001 tasks, against the fixpoint over its 4 scenarios, and the timed
+// encoding `check` used to ask (z3_schedule) on the small ones.
+#include "stations.hpp"
+
 #include <hrcplan/parse.hpp>
 #include <hrcplan/simulate.hpp>
 #include <hrcplan/verify/checks.hpp>
@@ -145,6 +150,65 @@ void GeneratedFixpoint(benchmark::State& state) { // the reference: the linear c
         benchmark::DoNotOptimize(verify::feasible(job, s));
 }
 BENCHMARK(GeneratedFixpoint)->Arg(10)->Arg(30)->Arg(100)->Arg(300)->Unit(benchmark::kMicrosecond);
+
+Job stations(int tasks) {
+    auto r = parse_job(testing::stations_job(tasks / 4));
+    if (!r.job)
+        throw std::runtime_error("the stations job does not build");
+    return *r.job;
+}
+
+// what `hrcplan check` runs: relevance (up to 2000 tasks), Z3's Boolean
+// question per scenario, the fixpoint, recovery
+void StationsCheck(benchmark::State& state) {
+    Job job = stations(static_cast<int>(state.range(0)));
+    for (auto _ : state) {
+        auto d = verify::check_job(job);
+        state.counters["diagnostics"] = static_cast<double>(d.size());
+        benchmark::DoNotOptimize(d);
+    }
+    state.counters["tasks"] = static_cast<double>(job.top_level_count());
+}
+BENCHMARK(StationsCheck)->Arg(100)->Arg(500)->Arg(2000)->Arg(10000)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+// Z3 alone: every scenario, one encoding, each decided (counter undecided = 0)
+void StationsScenarioVerdicts(benchmark::State& state) {
+    Job job = stations(static_cast<int>(state.range(0)));
+    for (auto _ : state) {
+        auto v = verify::scenario_verdicts(job);
+        double undecided = 0, disagree = 0;
+        for (const auto& x : v) {
+            undecided += x.timed_out;
+            disagree += !x.timed_out && x.z3 != x.fixpoint;
+        }
+        state.counters["undecided"] = undecided;
+        state.counters["disagree"] = disagree;
+    }
+}
+BENCHMARK(StationsScenarioVerdicts)->Arg(100)->Arg(500)->Arg(2000)->Arg(10000)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+void StationsFixpoint(benchmark::State& state) { // the reference: every scenario by the fixpoint
+    Job job = stations(static_cast<int>(state.range(0)));
+    auto space = scenario_space(job);
+    for (auto _ : state)
+        for (const auto& s : space)
+            benchmark::DoNotOptimize(verify::feasible(job, s));
+}
+BENCHMARK(StationsFixpoint)->Arg(100)->Arg(500)->Arg(2000)->Arg(10000)->Unit(benchmark::kMillisecond);
+
+// what `check` asked before issue 12: the timed encoding, every scenario (10 s each at most)
+void StationsTimed(benchmark::State& state) {
+    Job job = stations(static_cast<int>(state.range(0)));
+    verify::ScheduleOptions o;
+    o.timeout_ms = 10000;
+    for (auto _ : state) {
+        double undecided = 0;
+        for (const auto& s : scenario_space(job))
+            undecided += verify::z3_schedule(job, s, o).timed_out;
+        state.counters["undecided"] = undecided;
+    }
+}
+BENCHMARK(StationsTimed)->Arg(40)->Arg(100)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 } // namespace
 

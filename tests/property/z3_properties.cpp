@@ -50,6 +50,51 @@ RC_GTEST_PROP(Z3Encoding, EveryScenarioVerdictAgreesAndEveryWitnessIsAValidSched
     }
 }
 
+// Issue 12: check's Boolean question (is there a plan?) answers as the fixpoint
+// does, for the final task in every scenario and, with another task made final,
+// for that task's achievability (achievable_tasks).
+RC_GTEST_PROP(Z3Encoding, TheBooleanVerdictEqualsTheFixpointForEveryScenarioAndTask, ()) {
+    GenOptions o;
+    o.max_tasks = 40;
+    GeneratedJob g = *gen_job(o);
+    RC_PRE(scenario_space_size(g.job) <= 64);
+    auto verdicts = verify::scenario_verdicts(g.job);
+    RC_ASSERT(verdicts.size() == scenario_space_size(g.job));
+    for (const auto& v : verdicts) {
+        RC_ASSERT(!v.timed_out);
+        RC_ASSERT(v.z3 == verify::feasible(g.job, v.scenario));
+    }
+    // another top-level task as the final one: a plan for it exists iff it is achievable
+    const auto t = *rc::gen::inRange<std::size_t>(0, g.job.top_level_count());
+    JobSpec spec = g.spec;
+    for (std::size_t i = 0; i < spec.tasks.size(); ++i)
+        spec.tasks[i].final = i == t;
+    Diagnostics d;
+    auto other = build_job(spec, d);
+    RC_ASSERT(other.has_value());
+    auto again = verify::scenario_verdicts(*other);
+    RC_ASSERT(again.size() == verdicts.size());
+    for (const auto& v : again) {
+        RC_ASSERT(!v.timed_out);
+        RC_ASSERT(v.z3 == bool(verify::achievable_tasks(g.job, v.scenario)[t]));
+    }
+}
+
+// ... and as the timed encoding (z3_schedule, which schedule keeps) does on small
+// jobs: time and one-at-a-time add nothing to whether a plan exists.
+RC_GTEST_PROP(Z3Encoding, TheBooleanVerdictEqualsTheTimedEncodingsOnSmallJobs, ()) {
+    GenOptions o;
+    o.max_tasks = 7;
+    GeneratedJob g = *gen_job(o);
+    RC_PRE(scenario_space_size(g.job) <= 8);
+    for (const auto& v : verify::scenario_verdicts(g.job)) {
+        auto timed = verify::z3_schedule(g.job, v.scenario);
+        RC_ASSERT(!v.timed_out);
+        RC_ASSERT(!timed.timed_out);
+        RC_ASSERT(v.z3 == timed.feasible);
+    }
+}
+
 RC_GTEST_PROP(Z3Encoding, MinimumMakespanEqualsBruteForce, ()) {
     GenOptions o;
     o.max_tasks = 9;

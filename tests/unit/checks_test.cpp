@@ -1,3 +1,5 @@
+#include "cli_run.hpp"
+#include "stations.hpp"
 #include "test_util.hpp"
 
 #include <hrcplan/verify/checks.hpp>
@@ -116,6 +118,84 @@ TEST(Checks, EveryBundledModelIsClean) {
         Job job = parse_ok(slurp(source_path(std::string("models/") + name + ".job")));
         EXPECT_TRUE(verify::check_job(job).empty()) << name;
     }
+}
+
+} // namespace
+
+// Issue 12: check asks Z3 whether a plan exists, a Boolean question, so it
+// decides every scenario of the 501-task stations job (the timed encoding left 3
+// of 4 undecided) and still names the reasons from the core.
+namespace {
+
+TEST(CheckLint, EveryScenarioOfThe501TaskStationsJobIsDecidedByZ3) {
+    Job job = parse_ok(stations_job(125));
+    ASSERT_EQ(job.top_level_count(), 501u);
+    auto verdicts = verify::scenario_verdicts(job);
+    ASSERT_EQ(verdicts.size(), 4u);
+    for (const auto& v : verdicts) {
+        EXPECT_FALSE(v.timed_out) << describe(job, v.scenario);
+        EXPECT_TRUE(v.z3) << describe(job, v.scenario);
+        EXPECT_TRUE(v.fixpoint) << describe(job, v.scenario);
+        // the witness: one way per station, so S0, 125 ways and 125 checks
+        EXPECT_EQ(v.witness.size(), 251u) << describe(job, v.scenario);
+    }
+    auto d = verify::check_job(job);
+    EXPECT_TRUE(d.empty()) << (d.empty() ? "" : d.items()[0].message);
+}
+
+TEST(CheckLint, TheCoreOfAnInfeasibleStationsJobNamesTheStationsWays) {
+    Job job = parse_ok(stations_job(125, 125)); // the last station's novice way needs level 2
+    auto verdicts = verify::scenario_verdicts(job);
+    ASSERT_EQ(verdicts.size(), 4u);
+    for (const auto& v : verdicts) {
+        EXPECT_FALSE(v.timed_out);
+        EXPECT_EQ(v.z3, v.fixpoint) << describe(job, v.scenario);
+    }
+    auto d = verify::check_job(job);
+    EXPECT_EQ(codes(d), (std::vector<std::string>{"infeasible-scenario"}));
+    EXPECT_EQ(d.items()[0].message,
+              "scenario without R, H at level 1: final task S125 cannot be reached: E125 needs level 2; N125 needs "
+              "level 2; R125 needs R (absent); by the rules S125 comes after R125 | N125 | E125, the final task S125 "
+              "must be done (Z3's unsat core)");
+}
+
+TEST(CheckLint, ALongCoreNamesAFewRulesAndCountsTheRest) {
+    Job job = parse_ok(chain_job(10000, true)); // T0 by the optional R, then 10,000 links to F
+    auto d = verify::check_job(job);
+    EXPECT_EQ(codes(d), (std::vector<std::string>{"infeasible-scenario"}));
+    const std::string& m = d.items()[0].message;
+    EXPECT_NE(m.find("final task F cannot be reached: T0 needs R (absent); by the rules "), std::string::npos) << m;
+    EXPECT_NE(m.find(" and 9989 more (Z3's unsat core)"), std::string::npos) << m.substr(0, 400);
+}
+
+TEST(CheckLint, ATenThousandTaskChainIsCheckedWithoutExhaustingTheStack) {
+    std::string text = "job \"chain\"\nactor H human\ntask T0 \"t\" by H\n";
+    for (int i = 1; i < 10000; ++i)
+        text += "task T" + std::to_string(i) + " \"t\" by H after T" + std::to_string(i - 1) + "\n";
+    text += "task F \"f\" by H after T9999 final\n";
+    Job job = parse_ok(text);
+    EXPECT_TRUE(verify::check_job(job).empty());
+    auto verdicts = verify::scenario_verdicts(job);
+    ASSERT_EQ(verdicts.size(), 1u);
+    EXPECT_FALSE(verdicts[0].timed_out);
+    EXPECT_TRUE(verdicts[0].z3);
+    ASSERT_EQ(verdicts[0].witness.size(), 10001u); // every task, one after another
+    EXPECT_DOUBLE_EQ(verdicts[0].makespan, 10001);
+}
+
+TEST(CheckLint, AThousandWayAndOnOneHumanIsOnePlanOfEveryTask) {
+    std::string text = "job \"wide\"\nactor H human\n", after;
+    for (int i = 1; i <= 1000; ++i) {
+        text += "task T" + std::to_string(i) + " \"t\" by H duration 0.5\n";
+        after += (i > 1 ? " & T" : "T") + std::to_string(i);
+    }
+    Job job = parse_ok(text + "task F \"f\" by H after " + after + " final\n");
+    auto verdicts = verify::scenario_verdicts(job);
+    ASSERT_EQ(verdicts.size(), 1u);
+    EXPECT_TRUE(verdicts[0].z3);
+    // the list schedule: one human, so one task after another
+    EXPECT_DOUBLE_EQ(verdicts[0].makespan, 501);
+    EXPECT_TRUE(verify::check_job(job).empty());
 }
 
 } // namespace
