@@ -87,12 +87,16 @@ RC_GTEST_PROP(Z3Encoding, TheBooleanVerdictEqualsTheTimedEncodingsOnSmallJobs, (
     o.max_tasks = 7;
     GeneratedJob g = *gen_job(o);
     RC_PRE(scenario_space_size(g.job) <= 8);
-    for (const auto& v : verify::scenario_verdicts(g.job)) {
-        auto timed = verify::z3_schedule(g.job, v.scenario);
-        RC_ASSERT(!v.timed_out);
-        RC_ASSERT(!timed.timed_out);
-        RC_ASSERT(v.z3 == timed.feasible);
-    }
+    auto verdicts = verify::scenario_verdicts(g.job);
+    RC_ASSERT(!verdicts.empty());
+    // one scenario a job: a Z3 context each is the cost
+    const auto& v = *rc::gen::elementOf(verdicts);
+    verify::ScheduleOptions plain;
+    plain.minimize_core = false; // the verdict only
+    auto timed = verify::z3_schedule(g.job, v.scenario, plain);
+    RC_ASSERT(!v.timed_out);
+    RC_ASSERT(!timed.timed_out);
+    RC_ASSERT(v.z3 == timed.feasible);
 }
 
 RC_GTEST_PROP(Z3Encoding, MinimumMakespanEqualsBruteForce, ()) {
