@@ -2,6 +2,8 @@
 
 #include <z3++.h>
 
+#include <algorithm>
+
 namespace hrcplan::verify {
 
 namespace {
@@ -24,11 +26,67 @@ z3::expr formula(z3::context& c, FormulaView f, const std::vector<z3::expr>& x, 
     return c.bool_val(true);
 }
 
+// A certificate without Z3: a plan that holds t, made smaller by dropping
+// tasks one at a time while it stays a plan, until none but t and the final
+// task can go; if t cannot go either, no task can be dropped and the plan is
+// minimal (relevance.hpp), so every task in it is relevant. It starts from every
+// task (a plan: each formula holds when every task is in), tries the tasks
+// already known relevant first (so that the unknown ones stay and are settled
+// with t), each group dependents first. Linear in the job per pass; it may
+// fail for a relevant task (the order matters), which Z3 then decides.
+class Greedy {
+public:
+    explicit Greedy(const Job& job) : job_(job), in_(job.top_level_count()) {}
+
+    bool minimal_plan_with(TaskId t, const std::vector<bool>& relevant) {
+        std::fill(in_.begin(), in_.end(), true);
+        order_.clear();
+        auto topo = job_.topological_order();
+        for (int known = 1; known >= 0; --known)
+            for (auto it = topo.rbegin(); it != topo.rend(); ++it)
+                if (bool(relevant[*it]) == bool(known))
+                    order_.push_back(*it);
+        for (bool changed = true; changed;) {
+            changed = false;
+            for (TaskId u : order_)
+                if (u != t && u != job_.final_task() && in_[u] && droppable(u)) {
+                    in_[u] = false;
+                    changed = true;
+                }
+        }
+        return t != job_.final_task() ? !droppable(t) : true;
+    }
+
+    const std::vector<bool>& plan() const { return in_; }
+
+private:
+    // still a plan without u: every dependent in the plan keeps its formula
+    bool droppable(TaskId u) const {
+        for (TaskId w : job_.dependents(u))
+            if (in_[w] && !evaluate(job_.precedence(w), [&](TaskId v) { return v != u && in_[v]; }))
+                return false;
+        return true;
+    }
+
+    const Job& job_;
+    std::vector<bool> in_;
+    std::vector<TaskId> order_;
+};
+
 } // namespace
 
 std::vector<TaskId> irrelevant_tasks(const Job& job) {
     const std::size_t n = job.top_level_count();
     if (n == 0 || job.final_task() == no_task)
+        return {};
+    std::vector<bool> relevant(n, false);
+    Greedy greedy(job);
+    for (TaskId t = 0; t < n; ++t)
+        if (!relevant[t] && greedy.minimal_plan_with(t, relevant))
+            for (TaskId u = 0; u < n; ++u)
+                if (greedy.plan()[u])
+                    relevant[u] = true;
+    if (std::all_of(relevant.begin(), relevant.end(), [](bool b) { return b; }))
         return {};
     z3::context c;
     z3::solver s(c);
@@ -49,7 +107,6 @@ std::vector<TaskId> irrelevant_tasks(const Job& job) {
     }
     // Each model is a minimal plan, so every task in it is relevant: one answer
     // settles many questions, and only the tasks no model has held yet are asked.
-    std::vector<bool> relevant(n, false);
     std::vector<TaskId> out;
     for (TaskId t = 0; t < n; ++t) {
         if (relevant[t])
