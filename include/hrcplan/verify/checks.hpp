@@ -1,6 +1,7 @@
-// Static checks of a job definition that need no solver (SEMANTICS.md section 7):
-// reachability of tasks from the final task, feasibility of every scenario of the
-// declared space by an exact fixpoint, and admissibility of recovery paths.
+// Static checks of a job definition (SEMANTICS.md section 7): reachability of
+// tasks from the final task, feasibility of every scenario of the declared space
+// by an exact fixpoint and, beside it, by Z3 asked whether a plan exists (a
+// Boolean question, SEMANTICS.md 15), and admissibility of recovery paths.
 #pragma once
 
 #include <hrcplan/diagnostics.hpp>

@@ -1,5 +1,6 @@
 // Relevance (SEMANTICS.md section 2): is a task in some minimal plan? Deciding it
-// is NP-hard in general; Z3 decides it here.
+// is NP-hard in general; a greedy certificate settles most tasks (SEMANTICS.md
+// 15), Z3 decides the rest.
 #pragma once
 
 #include <hrcplan/job.hpp>
