@@ -52,9 +52,12 @@ struct PlanSat::Impl {
     std::vector<z3::expr> present;                           ///< per actor
     std::map<std::pair<ActorId, int>, z3::expr> at_least;    ///< human a works at level >= L
     std::vector<z3::expr> guards;                            ///< per rule
+    z3::expr_vector asserted;                                ///< as written (the solver's own are preprocessed)
     std::vector<Rule> rules;
 
-    Impl(const Job& j, unsigned timeout_ms) : job(j), s(c, "QF_FD") {
+    // QF_FD: Z3's SAT solver, incremental under assumptions; on 10,001 tasks it
+    // takes 1.5 s where the default solver takes 7 s
+    Impl(const Job& j, unsigned timeout_ms) : job(j), s(c, "QF_FD"), asserted(c) {
         z3::params p(c);
         if (timeout_ms)
             p.set("timeout", timeout_ms);
@@ -70,9 +73,14 @@ struct PlanSat::Impl {
         encode_actors();
     }
 
+    void add(const z3::expr& e) {
+        s.add(e);
+        asserted.push_back(e);
+    }
+
     void rule(const z3::expr& e, std::string name, TaskId actor_of = no_task) {
         z3::expr g = c.bool_const(("r." + std::to_string(rules.size())).c_str());
-        s.add(z3::implies(g, e));
+        add(z3::implies(g, e));
         guards.push_back(g);
         rules.push_back({std::move(name), actor_of});
     }
@@ -129,7 +137,7 @@ struct PlanSat::Impl {
                 z3::expr can = present[a];
                 if (job.actor(a).kind == ActorKind::human)
                     can = can && level_literal(a, job.level(t));
-                s.add(z3::implies(v, can));
+                add(z3::implies(v, can));
                 on[t].emplace_back(a, v);
                 any.push_back(v);
             }
@@ -268,7 +276,7 @@ struct PlanSat::Impl {
 
     std::string smt2(const z3::expr_vector& assume) {
         z3::solver text(c);
-        for (const auto& e : s.assertions())
+        for (const auto& e : asserted)
             text.add(e);
         for (const auto& e : assume)
             text.add(e);
