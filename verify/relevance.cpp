@@ -3,28 +3,88 @@
 #include <z3++.h>
 
 #include <algorithm>
+#include <map>
 
 namespace hrcplan::verify {
 
 namespace {
 
-// φ over the plan, with `dropped` read as absent.
-z3::expr formula(z3::context& c, FormulaView f, const std::vector<z3::expr>& x, TaskId dropped) {
-    switch (f.kind()) {
-    case FormulaView::Kind::truth:
-        return c.bool_val(true);
-    case FormulaView::Kind::ref:
-        return f.task() == dropped ? c.bool_val(false) : x[f.task()];
-    case FormulaView::Kind::all:
-    case FormulaView::Kind::any: {
-        z3::expr_vector ops(c);
-        for (FormulaView op : f)
-            ops.push_back(formula(c, op, x, dropped));
-        return f.kind() == FormulaView::Kind::all ? z3::mk_and(ops) : z3::mk_or(ops);
+// φ over the plan, and for each task u it names, φ with u read as absent, in
+// size linear in φ times its depth: a node's operands get prefix and suffix
+// terms (fresh constants), so that "every operand but the one that names u, and
+// that one without u" is three terms, not a copy of the node. (Copying φ_w for
+// each u it names made `A | (A & T1) | ... | (A & T2000)` take 16 s and 1.5 GB.)
+class Dropped {
+public:
+    Dropped(z3::context& c, z3::solver& s, const std::vector<z3::expr>& x) : c_(c), s_(s), x_(x) {}
+
+    struct Node {
+        z3::expr value;
+        std::map<TaskId, z3::expr> without; ///< per task named below: the value without it
+    };
+
+    // recursion over one formula only: the parser bounds its depth
+    Node node(FormulaView f) {
+        switch (f.kind()) {
+        case FormulaView::Kind::truth:
+            return {c_.bool_val(true), {}};
+        case FormulaView::Kind::ref: {
+            Node n{x_[f.task()], {}};
+            n.without.emplace(f.task(), c_.bool_val(false));
+            return n;
+        }
+        case FormulaView::Kind::all:
+        case FormulaView::Kind::any:
+            break;
+        }
+        const bool all = f.kind() == FormulaView::Kind::all;
+        auto op = [&](const z3::expr& a, const z3::expr& b) { return all ? a && b : a || b; };
+        std::vector<Node> ops;
+        for (FormulaView o : f)
+            ops.push_back(node(o));
+        const std::size_t k = ops.size();
+        z3::expr_vector values(c_);
+        for (const auto& o : ops)
+            values.push_back(o.value);
+        Node n{all ? z3::mk_and(values) : z3::mk_or(values), {}};
+        // pre[i]: the operands before i; suf[i]: from i on
+        std::vector<z3::expr> pre{c_.bool_val(all)}, suf(k + 1, c_.bool_val(all));
+        for (std::size_t i = 0; i < k; ++i)
+            pre.push_back(define(op(pre[i], ops[i].value)));
+        for (std::size_t i = k; i-- > 0;)
+            suf[i] = define(op(ops[i].value, suf[i + 1]));
+        std::map<TaskId, std::vector<std::size_t>> where;
+        for (std::size_t i = 0; i < k; ++i)
+            for (const auto& [u, e] : ops[i].without)
+                where[u].push_back(i);
+        for (const auto& [u, in] : where) {
+            if (in.size() == 1) {
+                std::size_t j = in[0];
+                n.without.emplace(u, op(op(pre[j], ops[j].without.at(u)), suf[j + 1]));
+                continue;
+            }
+            z3::expr_vector each(c_); // u under several operands: the node, each read without u
+            for (std::size_t i = 0; i < k; ++i) {
+                auto it = ops[i].without.find(u);
+                each.push_back(it != ops[i].without.end() ? it->second : ops[i].value);
+            }
+            n.without.emplace(u, all ? z3::mk_and(each) : z3::mk_or(each));
+        }
+        return n;
     }
+
+private:
+    z3::expr define(const z3::expr& e) {
+        z3::expr v = c_.bool_const(("d." + std::to_string(fresh_++)).c_str());
+        s_.add(v == e);
+        return v;
     }
-    return c.bool_val(true);
-}
+
+    z3::context& c_;
+    z3::solver& s_;
+    const std::vector<z3::expr>& x_;
+    std::size_t fresh_ = 0;
+};
 
 // A certificate without Z3: a plan that holds t, made smaller by dropping
 // tasks one at a time while it stays a plan, until none but t and the final
@@ -95,14 +155,19 @@ std::vector<TaskId> irrelevant_tasks(const Job& job) {
         x.push_back(c.bool_const(("x_" + std::string(job.id(t))).c_str()));
     TaskId final = job.final_task();
     s.add(x[final]);
-    for (TaskId t = 0; t < n; ++t) // P is a plan
-        s.add(z3::implies(x[t], formula(c, job.precedence(t), x, no_task)));
+    Dropped dropped(c, s, x);
+    std::vector<Dropped::Node> phi;
+    phi.reserve(n);
+    for (TaskId t = 0; t < n; ++t) { // P is a plan
+        phi.push_back(dropped.node(job.precedence(t)));
+        s.add(z3::implies(x[t], phi.back().value));
+    }
     for (TaskId u = 0; u < n; ++u) { // ... and dropping any u != final breaks it
         if (u == final)
             continue;
         z3::expr_vector breaks(c);
         for (TaskId w : job.dependents(u))
-            breaks.push_back(x[w] && !formula(c, job.precedence(w), x, u));
+            breaks.push_back(x[w] && !phi[w].without.at(u));
         s.add(z3::implies(x[u], breaks.empty() ? c.bool_val(false) : z3::mk_or(breaks)));
     }
     // Each model is a minimal plan, so every task in it is relevant: one answer
