@@ -3,6 +3,7 @@
 #include "test_util.hpp"
 
 #include <hrcplan/verify/checks.hpp>
+#include <hrcplan/verify/relevance.hpp>
 
 using namespace hrcplan;
 using namespace hrcplan::testing;
@@ -196,6 +197,26 @@ TEST(CheckLint, AThousandWayAndOnOneHumanIsOnePlanOfEveryTask) {
     // the list schedule: one human, so one task after another
     EXPECT_DOUBLE_EQ(verdicts[0].makespan, 501);
     EXPECT_TRUE(verify::check_job(job).empty());
+}
+
+} // namespace
+
+namespace {
+
+// Relevance's encoding reads "φ without u" through prefix and suffix terms: a
+// wide `|` whose operands each add a needless task (each irrelevant), and a task
+// named twice under one node.
+TEST(CheckLint, EveryNeedlessTaskOfAWideChoiceIsIrrelevant) {
+    std::string text = "job \"wide\"\nactor H human\ntask A \"a\" by H\ntask B \"b\" by H\n", after = "A";
+    for (int i = 1; i <= 300; ++i) {
+        text += "task T" + std::to_string(i) + " \"t\" by H\n";
+        after += " | (A & T" + std::to_string(i) + ")";
+    }
+    Job job = parse_ok(text + "task F \"f\" by H after (" + after + ") & (B | (A & B)) final\n");
+    auto irrelevant = verify::irrelevant_tasks(job);
+    ASSERT_EQ(irrelevant.size(), 300u);
+    EXPECT_EQ(job.id(irrelevant.front()), "T1");
+    EXPECT_EQ(job.id(irrelevant.back()), "T300");
 }
 
 } // namespace
