@@ -45,14 +45,14 @@ LoadedJob load_job(const std::string& file, std::ostream& err) {
     std::string why;
     auto text = read_file(file, why);
     if (!text) {
-        err << "hrcplan: cannot read " << file << ": " << why << "\n";
+        err << "hrcplan: cannot read " << display_name(file) << ": " << why << "\n";
         out.exit = usage;
         return out;
     }
     out.text = std::move(*text);
     ParseResult parsed = parse_job(out.text);
     if (!parsed.job) {
-        err << render(parsed.diagnostics, file, out.text);
+        err << render(parsed.diagnostics, display_name(file), out.text);
         out.exit = failed;
         return out;
     }
@@ -133,30 +133,33 @@ struct Check : Command {
             std::string why;
             auto text = read_file(file, why);
             if (!text) {
-                err << "hrcplan: cannot read " << file << ": " << why << "\n";
+                err << "hrcplan: cannot read " << display_name(file) << ": " << why << "\n";
                 code = usage;
                 continue;
             }
-            CheckedFile checked = check_text(file, std::move(*text));
+            CheckedFile checked = check_text(display_name(file), std::move(*text));
             if (werror)
                 checked.diagnostics.promote_warnings();
             if (checked.diagnostics.has_errors() && code == ok)
                 code = failed;
             if (json) {
                 for (const auto& d : checked.diagnostics.items())
-                    array.push_back({{"file", file},
+                    array.push_back({{"file", display_name(file)},
                                      {"line", d.pos.line},
                                      {"column", d.pos.column},
                                      {"severity", std::string(to_string(d.severity))},
                                      {"code", d.code},
                                      {"message", d.message}});
             } else {
-                out << render(checked.diagnostics, file, checked.text) << summary(checked) << "\n";
+                // the diagnostics on standard error (GNU format), the summary on standard output
+                err << render(checked.diagnostics, display_name(file), checked.text);
+                out << summary(checked) << "\n";
                 if ((scenarios || !smt2_dir.empty()) && checked.job && !write_scenarios(checked, out, err))
                     code = usage;
             }
         }
-        if (json)
+        // an unreadable input is no result: nothing on standard output, exit 2
+        if (json && code != usage)
             out << array.dump(2) << "\n";
         return code;
     }
@@ -167,7 +170,7 @@ struct Check : Command {
 std::unique_ptr<Command> add_check(CLI::App& app) {
     auto cmd = std::make_unique<Check>();
     cmd->app = app.add_subcommand("check", "Check job files: syntax, rules and every scenario's feasibility");
-    cmd->app->add_option("files", cmd->files, "job files")->required();
+    cmd->app->add_option("files", cmd->files, "job files (- reads standard input)")->required();
     cmd->app->add_flag("--json", cmd->json, "write the diagnostics as a JSON array");
     cmd->app->add_flag("--werror", cmd->werror, "treat warnings as errors");
     cmd->app->add_flag("--scenarios", cmd->scenarios,

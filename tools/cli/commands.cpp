@@ -2,15 +2,63 @@
 
 #include <hrcplan/version.hpp>
 
+#include <cctype>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <algorithm>
+#include <cstdlib>
 #include <iostream>
+#include <string_view>
 
 namespace hrcplan::cli {
 
+namespace {
+
+// where `-` reads from: std::cin, or what a test passes to run()
+thread_local std::istream* standard_input = &std::cin;
+thread_local bool standard_input_read = false;
+
+} // namespace
+
+std::optional<std::string> wrong_extension(const std::string& option, const std::string& path,
+                                           const std::vector<std::string>& allowed) {
+    std::string ext = std::filesystem::path(path).extension().string();
+    if (ext.empty())
+        return std::nullopt;
+    std::string lower = ext.substr(1);
+    for (auto& c : lower)
+        c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    std::string names;
+    for (const auto& a : allowed) {
+        if (lower == a)
+            return std::nullopt;
+        names += (names.empty() ? "*." : " or *.") + a;
+    }
+    return option + " " + path + ": " + ext + " is not written here (it writes " + allowed.front() +
+           " only); name the file " + names;
+}
+
+std::string display_name(const std::string& path) { return path == "-" ? "<stdin>" : path; }
+
 std::optional<std::string> read_file(const std::string& path, std::string& error) {
+    if (path == "-") {
+        if (standard_input_read) {
+            error = "standard input was already read";
+            return std::nullopt;
+        }
+        standard_input_read = true;
+        std::string text;
+        char buf[1 << 16];
+        while (standard_input->read(buf, sizeof buf) || standard_input->gcount() > 0)
+            text.append(buf, static_cast<std::size_t>(standard_input->gcount()));
+        if (standard_input->bad()) {
+            error = "read error";
+            return std::nullopt;
+        }
+        return text;
+    }
     std::error_code ec;
     if (std::filesystem::is_directory(path, ec)) {
         error = std::strerror(EISDIR);
@@ -35,10 +83,126 @@ std::optional<std::string> read_file(const std::string& path, std::string& error
     return text;
 }
 
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+    std::vector<std::size_t> row(b.size() + 1);
+    for (std::size_t j = 0; j <= b.size(); ++j)
+        row[j] = j;
+    for (std::size_t i = 1; i <= a.size(); ++i) {
+        std::size_t diagonal = row[0];
+        row[0] = i;
+        for (std::size_t j = 1; j <= b.size(); ++j) {
+            std::size_t up = row[j];
+            row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+            diagonal = up;
+        }
+    }
+    return row[b.size()];
+}
+
+std::optional<std::string> closest(std::string_view word, const std::vector<std::string>& candidates) {
+    std::optional<std::string> best;
+    std::size_t best_distance = 0;
+    for (const auto& c : candidates) {
+        std::size_t d = edit_distance(word, c);
+        if (!best || d < best_distance) {
+            best = c;
+            best_distance = d;
+        }
+    }
+    // a suggestion only when it is near: at most 2 edits, and fewer than half the word
+    if (!best || best_distance > 2 || best_distance * 2 >= std::max(word.size(), best->size()))
+        return std::nullopt;
+    return best;
+}
+
+namespace {
+
+const char* const exit_codes_footer =
+    "Exit codes (every command): 0 ok; 1 findings (a property fails, a rule is broken, the job is blocked)\n"
+    "or errors in the job, its trace or its journal; 2 usage, an unreadable input or an unwritable output;\n"
+    "3 an internal error (a bug, or out of memory). FILE - reads standard input. Diagnostics go to\n"
+    "standard error as FILE:LINE:COLUMN: error|warning: MESSAGE (--json for machines).";
+
+bool looks_like_number(const std::string& s) {
+    if (s.size() < 2)
+        return false;
+    char* end = nullptr;
+    std::strtod(s.c_str(), &end);
+    return end && *end == '\0';
+}
+
+// The first word of `args` that names no command (before the command) or no
+// option of its command, with the closest valid one: "unknown command 'chek';
+// did you mean 'check'?". nullopt when every word is known.
+std::optional<std::string> unknown_word(CLI::App& app, const std::vector<std::string>& args) {
+    CLI::App* scope = &app;
+    bool command_seen = false;
+    auto option_names = [](const CLI::App& a) {
+        std::vector<std::string> names;
+        for (const CLI::Option* o : a.get_options()) {
+            for (const auto& l : o->get_lnames())
+                names.push_back("--" + l);
+            for (const auto& s : o->get_snames())
+                names.push_back("-" + s);
+        }
+        return names;
+    };
+    for (std::size_t i = 0; i < args.size(); ++i) {
+        const std::string& a = args[i];
+        if (a == "--")
+            break;
+        if (a.size() > 1 && a[0] == '-' && !looks_like_number(a)) {
+            std::string name = a.substr(0, a.find('='));
+            if (name.size() > 2 && name[1] != '-')
+                name = name.substr(0, 2); // -j4: the option -j
+            if (const CLI::Option* o = scope->get_option_no_throw(name) ? scope->get_option_no_throw(name)
+                                                                          : app.get_option_no_throw(name)) {
+                if (o->get_type_size_max() > 0 && a.find('=') == std::string::npos && name.size() == a.size())
+                    ++i; // its value is not a word to check
+                continue;
+            }
+            std::string where = command_seen ? "option '" + name + "' of 'hrcplan " + scope->get_name() + "'"
+                                             : "option '" + name + "'";
+            auto near = closest(name, option_names(*scope));
+            return "unknown " + where + (near ? "; did you mean '" + *near + "'?" : "");
+        }
+        if (!command_seen && (a.empty() || a[0] != '-')) {
+            std::vector<std::string> names;
+            for (const CLI::App* sub : app.get_subcommands({}))
+                names.push_back(sub->get_name());
+            CLI::App* sub = nullptr;
+            for (CLI::App* s : app.get_subcommands({}))
+                if (s->get_name() == a)
+                    sub = s;
+            if (!sub) {
+                auto near = closest(a, names);
+                return "unknown command '" + a + "'" + (near ? "; did you mean '" + *near + "'?" : "");
+            }
+            scope = sub;
+            command_seen = true;
+        }
+    }
+    return std::nullopt;
+}
+
+} // namespace
+
+int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& err, std::istream& in) {
+    std::istream* saved = standard_input;
+    bool saved_read = standard_input_read;
+    standard_input = &in;
+    standard_input_read = false;
+    int code = run(args, out, err);
+    standard_input = saved;
+    standard_input_read = saved_read;
+    return code;
+}
+
 int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
     CLI::App app{"hrcplan: formally checked task scheduling for human-robot collaboration", "hrcplan"};
     app.require_subcommand(1, 1);
     app.set_version_flag("--version", "hrcplan " HRCPLAN_VERSION);
+    app.footer(exit_codes_footer);
     std::vector<std::unique_ptr<Command>> commands;
     commands.push_back(add_check(app));
     commands.push_back(add_fmt(app));
@@ -64,7 +228,12 @@ int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
         out << app.version() << "\n";
         return ok;
     } catch (const CLI::ParseError& e) {
-        err << "hrcplan: " << e.what() << "\n";
+        if (auto word = unknown_word(app, args))
+            err << "hrcplan: " << *word << "\n";
+        else if (args.empty())
+            err << "hrcplan: a command is required\n";
+        else
+            err << "hrcplan: " << e.what() << "\n";
         if (!app.get_subcommands().empty())
             err << "run 'hrcplan " << app.get_subcommands().front()->get_name() << " --help' for its options\n";
         else

@@ -7,6 +7,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace hrcplan::cli {
@@ -18,10 +19,26 @@ namespace hrcplan::cli {
 enum Exit : int { ok = 0, failed = 1, usage = 2, internal = 3 };
 
 /// Runs `hrcplan ARGS...`; writes to out/err, returns the exit code. Never throws.
+/// A FILE `-` reads standard input (std::cin, or `in`).
 int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& err, std::istream& in);
 
-/// Reads a whole file; nullopt (and `error` set) when it cannot be read (a
-/// directory cannot).
+/// For a picture or report written to `path`: nullopt when its extension is one
+/// of `allowed` (or it has none, as /dev/stdout), else the message to refuse it
+/// with: `--gantt g.png: writes SVG only; name the file *.svg`.
+std::optional<std::string> wrong_extension(const std::string& option, const std::string& path,
+                                           const std::vector<std::string>& allowed);
+
+/// How diagnostics name a file: `<stdin>` for `-`.
+std::string display_name(const std::string& path);
+
+/// Levenshtein distance; the candidate nearest to `word` when it is near enough
+/// to suggest (a typo, not another word).
+std::size_t edit_distance(std::string_view a, std::string_view b);
+std::optional<std::string> closest(std::string_view word, const std::vector<std::string>& candidates);
+
+/// Reads a whole file (`-`: standard input, once); nullopt (and `error` set)
+/// when it cannot be read (a directory cannot).
 std::optional<std::string> read_file(const std::string& path, std::string& error);
 
 // Subcommands register themselves on the app and run after parsing.

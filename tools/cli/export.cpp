@@ -22,6 +22,11 @@ struct Export : Command {
     ScenarioOptions scenario;
 
     int run(std::ostream& out, std::ostream& err) override {
+        if (!output.empty() && format == "svg")
+            if (auto why = wrong_extension("-o", output, {"svg"})) {
+                err << "hrcplan: " << *why << "\n";
+                return usage;
+            }
         LoadedJob loaded = load_job(file, err);
         if (!loaded.job)
             return loaded.exit;
@@ -54,10 +59,10 @@ struct Export : Command {
                 std::string why;
                 auto t = read_file(trace, why);
                 if (!t) {
-                    err << "hrcplan: cannot read " << trace << ": " << why << "\n";
+                    err << "hrcplan: cannot read " << display_name(trace) << ": " << why << "\n";
                     return usage;
                 }
-                auto marks = marks_from_trace(job, trace, *t, err);
+                auto marks = marks_from_trace(job, display_name(trace), *t, err);
                 if (!marks)
                     return failed;
                 o.marks = std::move(*marks);
@@ -96,16 +101,16 @@ struct Export : Command {
 std::unique_ptr<Command> add_export(CLI::App& app) {
     auto cmd = std::make_unique<Export>();
     cmd->app = app.add_subcommand("export", "The job as a Promela model (SPIN), a Graphviz graph, an SVG picture or an SMT-LIB query");
-    cmd->app->add_option("file", cmd->file, "job file")->required();
+    cmd->app->add_option("file", cmd->file, "job file (- reads standard input)")->required();
     cmd->app->add_option("--format", cmd->format, "promela (default), dot, svg (through Graphviz) or smt2")
         ->check(CLI::IsMember({"promela", "dot", "svg", "smt2"}));
     cmd->app->add_option("--trace", cmd->trace,
                          "dot, svg: colour each task by what happened to it in TRACE (simulate --json, a run's "
                          "output or journal, or replay's START END ACTOR TASK lines)");
     cmd->app->add_option("-o,--output", cmd->output, "write to PATH instead of standard output");
-    cmd->app->add_option("--max-failures", cmd->max_failures, "promela: K, failures and losses of one run")
+    cmd->app->add_option("--max-failures", cmd->max_failures, "promela: K, failures and losses of one run (default 2)")
         ->check(CLI::Range(0, 8));
-    cmd->app->add_flag("--no-actor-loss", cmd->no_loss, "promela: optional actors stay");
+    cmd->app->add_flag("--no-actor-loss", cmd->no_loss, "promela: optional actors stay (default: they may be lost)");
     cmd->scenario.add_to(*cmd->app);
     return cmd;
 }

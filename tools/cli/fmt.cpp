@@ -21,11 +21,15 @@ struct Fmt : Command {
         LoadedJob loaded = load_job(file, err);
         if (!loaded.job)
             return loaded.exit;
+        if (in_place && file == "-") {
+            err << "hrcplan: fmt --in-place: standard input cannot be rewritten\n";
+            return usage;
+        }
         std::string canonical = print(*loaded.job);
         if (check) {
             if (canonical == loaded.text)
                 return ok;
-            err << file << ": not in canonical form (run 'hrcplan fmt " << file << "' to see it)\n";
+            err << display_name(file) << ": not in canonical form (run 'hrcplan fmt " << file << "' to see it)\n";
             return failed;
         }
         if (in_place) {
@@ -49,7 +53,7 @@ struct Fmt : Command {
 std::unique_ptr<Command> add_fmt(CLI::App& app) {
     auto cmd = std::make_unique<Fmt>();
     cmd->app = app.add_subcommand("fmt", "Print a job file in canonical form");
-    cmd->app->add_option("file", cmd->file, "job file")->required();
+    cmd->app->add_option("file", cmd->file, "job file (- reads standard input)")->required();
     auto* c = cmd->app->add_flag("--check", cmd->check, "exit 1 when the file is not in canonical form");
     cmd->app->add_flag("-i,--in-place", cmd->in_place, "rewrite the file in canonical form")->excludes(c);
     return cmd;

@@ -128,6 +128,18 @@ bool TraceMarks::apply(const std::string& kind, const std::string& node) {
     return true;
 }
 
+void TraceMarks::ended(const std::string& node) {
+    auto m = marks_.find(template_name(node));
+    if (m != marks_.end() && m->second.outcome == verify::TaskMark::Outcome::running)
+        m->second.outcome = verify::TaskMark::Outcome::done;
+}
+
+void TraceMarks::retried(const std::string& node) {
+    auto m = marks_.find(template_name(node));
+    if (m != marks_.end())
+        m->second.failed_once = true;
+}
+
 std::optional<std::map<std::string, verify::TaskMark>> marks_from_trace(const Job& job, const std::string& file,
                                                                         const std::string& text, std::ostream& err) {
     TraceMarks marks(job);
@@ -135,6 +147,7 @@ std::optional<std::map<std::string, verify::TaskMark>> marks_from_trace(const Jo
     std::string line;
     std::size_t n = 0;
     bool bad = false;
+    std::map<std::string, std::string> on_actor; // actor -> the task it was last seen to start
     auto fail = [&](std::size_t col, const std::string& why) {
         err << file << ":" << n << ":" << col << ": error: " << why << "\n";
         bad = true;
@@ -157,9 +170,44 @@ std::optional<std::map<std::string, verify::TaskMark>> marks_from_trace(const Jo
             std::string kind = j.value("event", "");
             static const std::set<std::string> with_task{"start",     "running",  "succeeded", "failed",
                                                          "discarded", "recovery", "abandoned"};
-            if (with_task.count(kind) && j.contains("task") && j["task"].is_string())
-                apply(kind, j["task"].get<std::string>(), first + 1);
-            continue; // scenario, choice, summary, accepted, finished...: nothing to colour
+            const bool has_task = j.contains("task") && j["task"].is_string();
+            const std::string task = has_task ? j["task"].get<std::string>() : "";
+            const std::string actor = j.contains("actor") && j["actor"].is_string() ? j["actor"].get<std::string>() : "";
+            auto release = [&](const std::string& t) { // t's attempt is over, however it ended
+                for (auto it = on_actor.begin(); it != on_actor.end();)
+                    it = it->second == t ? on_actor.erase(it) : std::next(it);
+            };
+            if ((kind == "start" || kind == "running") && has_task && !actor.empty()) {
+                // a run's output: what the actor ran before has ended
+                if (auto it = on_actor.find(actor); it != on_actor.end() && it->second != task) {
+                    marks.ended(it->second);
+                    release(it->second);
+                }
+                bool again = false;
+                for (const auto& [a, t] : on_actor)
+                    again = again || t == task;
+                if (again || (on_actor.count(actor) && kind == "start"))
+                    marks.retried(task); // started again while its attempt seemed to run: that one failed
+                release(task);
+                on_actor[actor] = task;
+            } else if (has_task && kind != "recovery")
+                release(task); // succeeded, failed, discarded, abandoned: said outright
+            if (kind == "recovery" && j.contains("serves") && j["serves"].is_string()) {
+                // a recovery serves a task that failed (a run's output does not say so otherwise)
+                std::string served = j["serves"].get<std::string>();
+                marks.apply("failed", served);
+                release(served);
+            }
+            if (kind == "finished" && has_task) {
+                for (const auto& [a, t] : on_actor)
+                    marks.ended(t);
+                on_actor.clear();
+                apply("succeeded", task, first + 1);
+                continue;
+            }
+            if (with_task.count(kind) && has_task)
+                apply(kind, task, first + 1);
+            continue; // scenario, choice, summary, accepted...: nothing to colour
         }
         // replay's plain form: START END ACTOR TASK, an attempt that succeeded
         std::istringstream f(line);

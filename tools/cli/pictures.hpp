@@ -24,6 +24,11 @@ class TraceMarks {
 public:
     explicit TraceMarks(const Job& job);
     bool apply(const std::string& kind, const std::string& node);
+    /// An attempt of `node` ended without a word on how (a run's output says
+    /// only what starts): a running task is done.
+    void ended(const std::string& node);
+    /// `node` started again: an attempt before failed or was interrupted.
+    void retried(const std::string& node);
     [[nodiscard]] const std::map<std::string, verify::TaskMark>& marks() const { return marks_; }
 
 private:
@@ -36,7 +41,9 @@ private:
 /// output or journal of `hrcplan run`, replay's traces) or replay's plain
 /// `START END ACTOR TASK` lines. Recovery copies (`T4.restore1.ask`) count for
 /// their block's task (`T4.restore.ask`). nullopt, with file:line:column
-/// diagnostics on `err`, when a line is neither.
+/// diagnostics on `err`, when a line is neither. A run's output names only the
+/// starts: an attempt ended when its actor starts another task or the job
+/// finishes (done), and failed when its task starts again or a recovery serves it.
 std::optional<std::map<std::string, verify::TaskMark>> marks_from_trace(const Job& job, const std::string& file,
                                                                         const std::string& text, std::ostream& err);
 

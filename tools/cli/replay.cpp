@@ -188,16 +188,16 @@ struct Replay : Command {
         std::string why;
         auto text = read_file(trace_file, why);
         if (!text) {
-            err << "hrcplan: cannot read " << trace_file << ": " << why << "\n";
+            err << "hrcplan: cannot read " << display_name(trace_file) << ": " << why << "\n";
             return usage;
         }
         ReadTrace trace = read_trace(job, *text);
         if (trace.diagnostics.has_errors()) {
-            err << render(trace.diagnostics, trace_file, *text);
+            err << render(trace.diagnostics, display_name(trace_file), *text);
             if (json) { // still JSON: the trace's errors, as check --json gives them
                 nlohmann::json errors = nlohmann::json::array();
                 for (const auto& d : trace.diagnostics.items())
-                    errors.push_back({{"file", trace_file},
+                    errors.push_back({{"file", display_name(trace_file)},
                                       {"line", d.pos.line},
                                       {"column", d.pos.column},
                                       {"severity", std::string(to_string(d.severity))},
@@ -292,9 +292,9 @@ struct Replay : Command {
 std::unique_ptr<Command> add_replay(CLI::App& app) {
     auto cmd = std::make_unique<Replay>();
     cmd->app = app.add_subcommand("replay", "Check an alternative schedule (a trace) against the job");
-    cmd->app->add_option("file", cmd->file, "job file")->required();
+    cmd->app->add_option("file", cmd->file, "job file (- reads standard input)")->required();
     cmd->app->add_option("trace", cmd->trace_file,
-                         "the schedule: JSON lines from `simulate --json`, or lines START END ACTOR TASK")
+                         "the schedule: JSON lines from `simulate --json`, or lines START END ACTOR TASK (- reads standard input)")
         ->required();
     cmd->scenario.add_to(*cmd->app);
     cmd->app->add_flag("--json", cmd->json, "write the verdict as JSON");

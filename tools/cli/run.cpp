@@ -482,6 +482,10 @@ struct Run : Command {
     MqttOptions mqtt;
 
     int run(std::ostream& o, std::ostream& err) override {
+        if (options.file == "-" && mqtt_address.empty()) {
+            err << "hrcplan: run: the job cannot come from standard input: the monitor's events do (with --mqtt it can)\n";
+            return usage;
+        }
         if (!mqtt_address.empty()) {
             auto colon = mqtt_address.rfind(':');
             if (colon == std::string::npos || colon == 0) {
@@ -572,7 +576,7 @@ struct Run : Command {
 std::unique_ptr<Command> add_run(CLI::App& app) {
     auto cmd = std::make_unique<Run>();
     cmd->app = app.add_subcommand("run", "Run a job in a cell: monitor events in, assignments out (JSON lines)");
-    cmd->app->add_option("file", cmd->options.file, "job file")->required();
+    cmd->app->add_option("file", cmd->options.file, "job file (- reads standard input with --mqtt)")->required();
     cmd->options.scenario.add_to(*cmd->app);
     cmd->app->add_option("--journal", cmd->options.journal_path, "append every accepted event to PATH (fsynced)");
     cmd->app->add_flag("--resume", cmd->options.resume, "rebuild the state from the journal, then go on");

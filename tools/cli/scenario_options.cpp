@@ -11,8 +11,8 @@
 namespace hrcplan::cli {
 
 void ScenarioOptions::add_to(CLI::App& app) {
-    app.add_option("--level", levels, "operator level: N for every human, or HUMAN=N (repeatable)");
-    app.add_option("--without", without, "an optional actor absent from the start (repeatable)");
+    app.add_option("--level", levels, "operator level: N for every human, or HUMAN=N (repeatable; default: every human at the top of its levels)");
+    app.add_option("--without", without, "an optional actor absent from the start (repeatable; default: every actor present)");
 }
 
 namespace {

@@ -98,12 +98,12 @@ struct ScheduleCommand : Command {
 std::unique_ptr<Command> add_schedule(CLI::App& app) {
     auto cmd = std::make_unique<ScheduleCommand>();
     cmd->app = app.add_subcommand("schedule", "A nominal schedule from Z3 (with --optimal, the minimum makespan)");
-    cmd->app->add_option("file", cmd->file, "job file")->required();
+    cmd->app->add_option("file", cmd->file, "job file (- reads standard input)")->required();
     cmd->scenario.add_to(*cmd->app);
     cmd->app->add_flag("--optimal", cmd->optimal, "minimise the makespan");
     cmd->app->add_flag("--json", cmd->json, "write the result as JSON");
     cmd->app->add_option("--smt2", cmd->smt2_path, "write the SMT-LIB text of the query to PATH");
-    cmd->app->add_option("--timeout", cmd->timeout_ms, "Z3's time limit in milliseconds (0: none)");
+    cmd->app->add_option("--timeout", cmd->timeout_ms, "Z3's time limit in milliseconds (default 60000; 0: none)");
     return cmd;
 }
 

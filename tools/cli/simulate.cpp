@@ -115,6 +115,10 @@ struct Simulate : Command {
         }
         const Simulation& s = sim.value();
         if (!gantt.empty()) {
+            if (auto why = wrong_extension("--gantt", gantt, {"svg"})) {
+                err << "hrcplan: " << *why << "\n";
+                return usage;
+            }
             std::ofstream f(gantt);
             f << gantt_svg(job, s.events, s.summary.makespan,
                            std::string(job.name()) + ", " + describe(job, sc) + ": " +
@@ -223,16 +227,16 @@ struct Simulate : Command {
 std::unique_ptr<Command> add_simulate(CLI::App& app) {
     auto cmd = std::make_unique<Simulate>();
     cmd->app = app.add_subcommand("simulate", "Run a job with its durations and a scripted monitor");
-    cmd->app->add_option("file", cmd->file, "job file")->required();
+    cmd->app->add_option("file", cmd->file, "job file (- reads standard input)")->required();
     cmd->scenario.add_to(*cmd->app);
     cmd->app->add_option("--fail", cmd->fail, "TASK=KIND[,KIND...]: the n-th attempt gets the n-th outcome "
                                               "(restorable, non_restorable); other attempts succeed");
     cmd->app->add_option("--lose", cmd->lose, "ACTOR@TIME: the actor is lost at that time (repeatable)");
     cmd->app->add_option("--join", cmd->join, "ACTOR@TIME: the actor joins at that time (repeatable)");
-    cmd->app->add_option("--max-failures", cmd->max_failures, "the failure bound of the run")
+    cmd->app->add_option("--max-failures", cmd->max_failures, "the failure bound of the run (default 16)")
         ->check(CLI::Range(0, INT_MAX));
     cmd->app->add_flag("--json", cmd->json, "one JSON object per event, then a summary line");
-    cmd->app->add_option("--gantt", cmd->gantt, "also draw the run as a Gantt chart to PATH.svg, a lane per actor");
+    cmd->app->add_option("--gantt", cmd->gantt, "also draw the run as a Gantt chart to PATH.svg (SVG only), a lane per actor");
     return cmd;
 }
 

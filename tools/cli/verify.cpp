@@ -3,6 +3,8 @@
 // by SPIN on the exported Promela model; they must agree. Also the job's single
 // points of failure.
 #include "cli/commands.hpp"
+#include "cli/digest.hpp"
+#include "cli/findings.hpp"
 #include "cli/report.hpp"
 #include "cli/scenario_options.hpp"
 #include "cli/verify_report.hpp"
@@ -134,6 +136,11 @@ struct Verify : Command {
     std::string max_memory;
 
     int run(std::ostream& out, std::ostream& err) override {
+        if (!html.empty())
+            if (auto why = wrong_extension("--html", html, {"html", "htm"})) {
+                err << "hrcplan: " << *why << "\n";
+                return usage;
+            }
         LoadedJob loaded = load_job(file, err);
         if (!loaded.job)
             return loaded.exit;
@@ -280,6 +287,19 @@ struct Verify : Command {
             failure_sets_complete = failure_sets_complete && failure_sets.back().complete;
         }
         const bool findings = !spof.empty() || failure_set_count > 0;
+        // every finding at the task it is about, as diagnostics (stderr; in --json, "findings")
+        VerifyFindings located{&job, strict, {}};
+        for (const auto& row : rows)
+            for (const auto& e : row.runs)
+                if (e.cex)
+                    located.counterexample(e.engine, row.scenario, *e.cex);
+        if (spin && spin->counterexample)
+            located.counterexample("spin", spin->counterexample->scenario, *spin->counterexample);
+        for (const auto& p : spof)
+            located.single_point(p);
+        for (const auto& r : failure_sets)
+            for (const auto& set : r.sets)
+                located.failure_set(r.scenario, set);
         const bool ok_verdict = all_hold && all_complete && !disagree && !(strict && findings);
         const std::string verdict_words =
             std::string(ok_verdict       ? "all properties hold in every scenario"
@@ -294,7 +314,16 @@ struct Verify : Command {
             (compact && use_explore && all_complete ? " (hash compaction: the probability that the explorer missed a state is at most " + scientific(omission) + ")" : "");
         if (!html.empty()) {
             VerifyReport rep;
-            rep.file = file;
+            rep.file = display_name(file);
+            rep.sha256 = sha256_hex(loaded.text);
+            rep.options = "--engine " + engine + " --max-failures " + std::to_string(max_failures) +
+                          (no_loss ? " --no-actor-loss" : "") + (strict ? " --strict" : "") +
+                          (compact ? " --compact" : "") + (no_reduction ? " --no-reduction" : "") +
+                          (spin_bitstate ? " --spin-bitstate" : "");
+            for (const auto& l : only.levels)
+                rep.options += " --level " + l;
+            for (const auto& w : only.without)
+                rep.options += " --without " + w;
             rep.max_failures = max_failures;
             rep.actor_loss = !no_loss;
             rep.strict = strict;
@@ -397,6 +426,7 @@ struct Verify : Command {
                                   {"single_points_of_failure", sp},
                                   {"failure_sets", fs},
                                   {"failure_sets_complete", failure_sets_complete},
+                                  {"findings", diagnostics_json(located.diagnostics, display_name(file))},
                                   {"verdict", ok_verdict ? "ok" : "failed"}}
                        .dump(2)
                 << "\n";
@@ -533,6 +563,7 @@ struct Verify : Command {
         if (disagree)
             out << "\nTHE ENGINES DISAGREE: one of them is wrong; please report it\n";
         out << "\nverdict: " << verdict_words << "\n";
+        err << render(located.diagnostics, display_name(file), loaded.text);
         return ok_verdict ? ok : failed;
     }
 };
@@ -542,7 +573,7 @@ struct Verify : Command {
 std::unique_ptr<Command> add_verify(CLI::App& app) {
     auto cmd = std::make_unique<Verify>();
     cmd->app = app.add_subcommand("verify", "Prove I1-I7 for every scenario and up to K failures (explorer and SPIN)");
-    cmd->app->add_option("file", cmd->file, "job file")->required();
+    cmd->app->add_option("file", cmd->file, "job file (- reads standard input)")->required();
     cmd->app->add_option("--engine", cmd->engine, "explore (the core's own explorer), spin, or both (default)")
         ->check(CLI::IsMember({"explore", "spin", "both"}));
     cmd->app->add_option("--max-failures", cmd->max_failures, "K: failures and losses of one run (default 2)")

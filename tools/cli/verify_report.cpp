@@ -6,11 +6,13 @@
 #include "cli/scenario_options.hpp"
 
 #include <hrcplan/scheduler.hpp>
+#include <hrcplan/version.hpp>
 
 
 #include <chrono>
 #include <ctime>
 #include <iomanip>
+#include <set>
 #include <sstream>
 
 namespace hrcplan::cli {
@@ -141,17 +143,35 @@ std::string verify_html(const Job& job, const VerifyReport& r) {
     const std::string verdict_class = r.verdict_ok ? "ok" : !r.all_complete ? "unknown" : "failed";
     o << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>hrcplan verify: "
       << h(job.name()) << "</title>\n<style>" << css << "</style>\n</head>\n<body>\n";
+    // the job's own tasks, as check counts them (recovery templates are not)
     o << "<h1>Verification of " << h(job.name()) << "</h1>\n<div class=\"meta\">" << h(r.file) << " &middot; "
-      << job.task_count() << " tasks, " << job.actor_count() << " actors &middot; up to " << r.max_failures
-      << " failures" << (r.actor_loss ? " or losses of optional actors" : "") << " a run &middot; hrcplan verify, "
+      << "<span id=\"task-count\">" << job.top_level_count() << " tasks</span>, " << job.actor_count()
+      << " actors &middot; up to " << r.max_failures << " failures"
+      << (r.actor_loss ? " or losses of optional actors" : "") << " a run &middot; hrcplan verify, "
       << when << "</div>\n";
+    // what an audit needs to tie the page to the file and the tool
+    o << "<table id=\"provenance\" class=\"meta\">\n<tr><th>hrcplan</th><td id=\"version\">" << h(HRCPLAN_VERSION)
+      << "</td></tr>\n<tr><th>job file SHA-256</th><td id=\"sha256\"><code>" << h(r.sha256)
+      << "</code></td></tr>\n<tr><th>date</th><td id=\"date\">" << when
+      << "</td></tr>\n<tr><th>options</th><td id=\"options\"><code>" << h(r.options) << "</code></td></tr>\n</table>\n";
     o << "<div id=\"verdict\" class=\"verdict " << verdict_class << "\">verdict: " << h(r.verdict) << "</div>\n";
     if (r.static_errors)
         o << "<p class=\"warn\">hrcplan check reports " << r.static_errors
           << " error(s) in this job; the runs below show what they do.</p>\n";
 
-    o << "<h2>The job</h2>\n<div class=\"graph\" id=\"job-graph\">" << inline_svg(verify::export_dot(job))
-      << "</div>\n";
+    // the single points of failure marked in the graph: a thick red border
+    std::string dot = verify::export_dot(job);
+    if (!r.single_points.empty() && dot.rfind('}') != std::string::npos) {
+        std::set<TaskId> marked;
+        std::string marks;
+        for (const auto& p : r.single_points)
+            if (marked.insert(p.task).second)
+                marks += "  \"" + job.qualified_id(p.task) +
+                         "\" [color=\"#c62828\", penwidth=4, class=\"spof\", xlabel=\"single point of failure\", "
+                         "fontcolor=\"#c62828\"];\n";
+        dot.insert(dot.rfind('}'), marks);
+    }
+    o << "<h2>The job</h2>\n<div class=\"graph\" id=\"job-graph\">" << inline_svg(dot) << "</div>\n";
 
     // scenarios by engine
     o << "<h2>Scenarios by engine</h2>\n<table id=\"engines\">\n<tr><th>scenario</th>";

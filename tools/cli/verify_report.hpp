@@ -36,6 +36,8 @@ struct ScenarioRow {
 
 struct VerifyReport {
     std::string file;
+    std::string sha256;  ///< of the job file's text
+    std::string options; ///< the options verify ran with, as flags
     int max_failures = 2;
     bool actor_loss = true;
     bool strict = false;
