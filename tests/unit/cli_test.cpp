@@ -40,7 +40,7 @@ TEST(Cli, CheckCleanModelsExitsZeroWithASummary) {
 TEST(Cli, CheckErrorsExitOne) {
     auto r = hrcplan_cli({"check", source_path("models/casing-assembly.job"), source_path("models/broken/cycle.job")});
     EXPECT_EQ(r.code, 1);
-    EXPECT_NE(r.out.find("error: precedence cycle"), std::string::npos);
+    EXPECT_NE(r.err.find("error: precedence cycle"), std::string::npos);
 }
 
 TEST(Cli, UnreadableFileExitsTwo) {
@@ -76,7 +76,7 @@ TEST(Cli, WerrorTurnsWarningsIntoErrors) {
     EXPECT_EQ(hrcplan_cli({"check", f}).code, 0);
     auto r = hrcplan_cli({"check", "--werror", f});
     EXPECT_EQ(r.code, 1);
-    EXPECT_NE(r.out.find("error: level 2 on robot task A"), std::string::npos) << r.out;
+    EXPECT_NE(r.err.find("error: level 2 on robot task A"), std::string::npos) << r.err;
 }
 
 TEST(Cli, FmtPrintsCanonicalTextAndCheckTellsWhetherItIs) {

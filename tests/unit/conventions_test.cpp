@@ -1,0 +1,292 @@
+// Issue 14: the command line's conventions. Exit codes, `-` for standard input,
+// unknown words named with a suggestion, diagnostics on stderr at the task's
+// definition, picture outputs that refuse a format they do not write, traces of
+// `hrcplan run` coloured by fate, and the report's provenance.
+#include "test_util.hpp"
+
+#include "cli/commands.hpp"
+#include "cli/digest.hpp"
+#include "cli/driver.hpp"
+#include "cli/pictures.hpp"
+
+#include <hrcplan/parse.hpp>
+#include <hrcplan/version.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <regex>
+
+using namespace hrcplan;
+using namespace hrcplan::testing;
+
+namespace {
+
+struct Out {
+    int code;
+    std::string out, err;
+};
+
+Out cli(std::vector<std::string> args, const std::string& input = "") {
+    std::ostringstream out, err;
+    std::istringstream in(input);
+    int code = cli::run(args, out, err, in);
+    return {code, out.str(), err.str()};
+}
+
+std::string temp(const std::string& name, const std::string& text = "") {
+    auto p = std::filesystem::temp_directory_path() / ("hrcplan-conv-" + std::to_string(::getpid()) + "-" + name);
+    std::ofstream(p, std::ios::binary) << text;
+    return p.string();
+}
+
+const std::string casing = source_path("models/casing-assembly.job");
+
+// ------------------------------------------------------------- exit codes
+
+TEST(Conventions, CheckJsonOfAMissingFileIsExitTwoWithAMessageAndNoJson) {
+    auto r = cli({"check", "--json", "/nonexistent/missing.job"});
+    EXPECT_EQ(r.code, 2);
+    EXPECT_EQ(r.out, ""); // not `[]`: nothing was checked
+    EXPECT_NE(r.err.find("cannot read /nonexistent/missing.job"), std::string::npos) << r.err;
+}
+
+TEST(Conventions, EveryCommandExitsTwoOnAnUnreadableInput) {
+    for (const char* cmd : {"check", "fmt", "simulate", "schedule", "verify", "export", "run"}) {
+        auto r = cli({cmd, "/nonexistent/missing.job"});
+        EXPECT_EQ(r.code, 2) << cmd << ": " << r.err;
+        EXPECT_NE(r.err.find("cannot read /nonexistent/missing.job"), std::string::npos) << cmd << ": " << r.err;
+    }
+}
+
+TEST(Conventions, HelpDocumentsTheExitCodesAndTheDefaults) {
+    auto r = cli({"--help"});
+    EXPECT_EQ(r.code, 0);
+    EXPECT_NE(r.out.find("Exit codes (every command): 0 ok; 1 findings"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("3 an internal error"), std::string::npos);
+    auto s = cli({"simulate", "--help"});
+    EXPECT_NE(s.out.find("(default 16)"), std::string::npos) << s.out;
+    EXPECT_NE(s.out.find("default: every human at the top of its levels"), std::string::npos) << s.out;
+    EXPECT_NE(cli({"schedule", "--help"}).out.find("default 60000"), std::string::npos);
+    EXPECT_NE(cli({"export", "--help"}).out.find("(default 2)"), std::string::npos);
+}
+
+// ------------------------------------------------------- standard input
+
+TEST(Conventions, DashReadsStandardInputInEveryCommandThatTakesAFile) {
+    std::string job = slurp(casing);
+    auto c = cli({"check", "-"}, job);
+    EXPECT_EQ(c.code, 0) << c.err;
+    EXPECT_NE(c.out.find("<stdin>: ok: 15 tasks"), std::string::npos) << c.out;
+    auto f = cli({"fmt", "--check", "-"}, job);
+    EXPECT_EQ(f.code, 0) << f.err;
+    EXPECT_EQ(cli({"simulate", "-"}, job).code, 0);
+    EXPECT_EQ(cli({"schedule", "-", "--level", "2"}, job).code, 0);
+    auto e = cli({"export", "-", "--format", "dot"}, job);
+    EXPECT_EQ(e.code, 0) << e.err;
+    EXPECT_NE(e.out.find("digraph"), std::string::npos);
+    EXPECT_EQ(cli({"verify", "-", "--engine", "explore", "--max-failures", "1", "--no-progress"}, job).code, 0);
+    // replay: the trace from standard input
+    auto trace = cli({"simulate", casing, "--json"});
+    auto rp = cli({"replay", casing, "-"}, trace.out);
+    EXPECT_EQ(rp.code, 0) << rp.err;
+    // export --trace -
+    auto t = cli({"export", casing, "--format", "dot", "--trace", "-"}, trace.out);
+    EXPECT_EQ(t.code, 0) << t.err;
+    EXPECT_NE(t.out.find("coloured by the run"), std::string::npos);
+    // standard input is read once
+    auto twice = cli({"check", "-", "-"}, job);
+    EXPECT_EQ(twice.code, 2);
+    EXPECT_NE(twice.err.find("standard input was already read"), std::string::npos) << twice.err;
+    // run: standard input carries the events
+    EXPECT_EQ(cli({"run", "-"}, job).code, 2);
+}
+
+TEST(Conventions, DiagnosticsOfStandardInputSayStdinLineColumn) {
+    auto r = cli({"check", "-"}, slurp(source_path("models/broken/syntax.job")));
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.err.find("<stdin>:4:17: error: expected 'by'"), std::string::npos) << r.err;
+    auto j = cli({"check", "--json", "-"}, slurp(source_path("models/broken/syntax.job")));
+    auto v = nlohmann::json::parse(j.out);
+    ASSERT_FALSE(v.empty());
+    EXPECT_EQ(v[0]["file"], "<stdin>");
+    auto f = cli({"fmt", "-"}, slurp(source_path("models/broken/syntax.job")));
+    EXPECT_NE(f.err.find("<stdin>:4:17: error:"), std::string::npos) << f.err;
+    EXPECT_EQ(cli({"fmt", "-i", "-"}, slurp(casing)).code, 2);
+}
+
+// ---------------------------------------------------------- unknown words
+
+TEST(Conventions, AnUnknownCommandIsNamedWithTheClosestOne) {
+    auto r = cli({"chek", casing});
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("hrcplan: unknown command 'chek'; did you mean 'check'?"), std::string::npos) << r.err;
+    auto v = cli({"verfy"});
+    EXPECT_NE(v.err.find("unknown command 'verfy'; did you mean 'verify'?"), std::string::npos) << v.err;
+    // far from every command: named, nothing suggested
+    auto b = cli({"frobnicate"});
+    EXPECT_EQ(b.code, 2);
+    EXPECT_NE(b.err.find("unknown command 'frobnicate'"), std::string::npos) << b.err;
+    EXPECT_EQ(b.err.find("did you mean"), std::string::npos) << b.err;
+}
+
+TEST(Conventions, AnUnknownOptionIsNamedWithTheClosestOneOfItsCommand) {
+    auto r = cli({"check", "--jsn", casing});
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("unknown option '--jsn' of 'hrcplan check'; did you mean '--json'?"), std::string::npos)
+        << r.err;
+    auto s = cli({"simulate", casing, "--max-failure", "3"});
+    EXPECT_EQ(s.code, 2);
+    EXPECT_NE(s.err.find("unknown option '--max-failure' of 'hrcplan simulate'; did you mean '--max-failures'?"),
+              std::string::npos)
+        << s.err;
+    // an option's value is not taken for a word: a negative number, a value that looks like an option
+    auto v = cli({"verify", casing, "--engine", "explore", "--max-failures", "1", "--no-progres"});
+    EXPECT_NE(v.err.find("unknown option '--no-progres' of 'hrcplan verify'; did you mean '--no-progress'?"),
+              std::string::npos)
+        << v.err;
+    EXPECT_EQ(cli::closest("chek", {"check", "fmt"}), std::optional<std::string>("check"));
+    EXPECT_EQ(cli::closest("xyz", {"check", "fmt"}), std::nullopt);
+    EXPECT_EQ(cli::edit_distance("kitten", "sitting"), 3u);
+}
+
+// ------------------------------------------- diagnostics at the definition
+
+// T0 (line 4) by R and nothing recovers it: a single point of failure
+const std::string spof_job = "job \"chain\"\nactor H human\nactor R robot\ntask T0 \"t\" by R\n"
+                             "task F \"f\" by H after T0 final\n";
+
+TEST(Conventions, CheckDiagnosticsGoToStandardErrorInGnuFormat) {
+    auto r = cli({"check", source_path("models/broken/cycle.job")});
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.err.find("cycle.job:"), std::string::npos);
+    EXPECT_NE(r.err.find(": error: precedence cycle"), std::string::npos) << r.err;
+    EXPECT_EQ(r.out.find("error: precedence cycle"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("cycle.job: 1 error"), std::string::npos) << r.out; // the summary stays on stdout
+}
+
+TEST(Conventions, VerifyPointsASinglePointOfFailureAtItsTask) {
+    std::string file = temp("spof.job", spof_job);
+    auto r = cli({"verify", file, "--engine", "explore", "--no-progress"});
+    EXPECT_EQ(r.code, 0) << r.err; // a finding, not an error, without --strict
+    std::regex line(std::regex_replace(file, std::regex(R"([.^$|()\[\]{}*+?\\])"), R"(\$&)") +
+                    R"(:4:[0-9]+: warning: T0 is a single point of failure in scenario)");
+    EXPECT_TRUE(std::regex_search(r.err, line)) << r.err;
+    auto s = cli({"verify", file, "--engine", "explore", "--no-progress", "--strict"});
+    EXPECT_EQ(s.code, 1);
+    EXPECT_NE(s.err.find(":4:"), std::string::npos);
+    EXPECT_NE(s.err.find(": error: T0 is a single point of failure"), std::string::npos) << s.err;
+    EXPECT_NE(s.err.find(": error: failure set {T0 "), std::string::npos) << s.err;
+    // --json: the same findings, as check --json writes diagnostics
+    auto j = cli({"verify", file, "--engine", "explore", "--no-progress", "--strict", "--json"});
+    auto v = nlohmann::json::parse(j.out);
+    ASSERT_TRUE(v["findings"].is_array());
+    ASSERT_FALSE(v["findings"].empty());
+    EXPECT_EQ(v["findings"][0]["file"], file);
+    EXPECT_EQ(v["findings"][0]["line"], 4);
+    EXPECT_EQ(v["findings"][0]["severity"], "error");
+    EXPECT_EQ(v["findings"][0]["code"], "single-point-of-failure");
+}
+
+TEST(Conventions, VerifyPointsACounterexampleAtTheTaskItIsAbout) {
+    std::string file = source_path("models/broken-runtime/failure-then-loss.job");
+    auto r = cli({"verify", file, "--engine", "explore", "--no-progress"});
+    EXPECT_EQ(r.code, 1);
+    std::smatch m;
+    std::regex located(R"(failure-then-loss\.job:([0-9]+):([0-9]+): error: (I[1-7]) \([^)]*\) fails in scenario)");
+    ASSERT_TRUE(std::regex_search(r.err, m, located)) << r.err;
+    // the line is a task's definition
+    auto parsed = parse_job(slurp(file));
+    ASSERT_TRUE(parsed.job);
+    bool at_task = false;
+    for (TaskId t = 0; t < parsed.job->top_level_count(); ++t)
+        at_task = at_task || parsed.job->pos(t).line == static_cast<std::uint32_t>(std::stoul(m[1]));
+    EXPECT_TRUE(at_task) << m[0];
+}
+
+// -------------------------------------------------------------- pictures
+
+TEST(Conventions, PictureOutputsRefuseAnExtensionTheyDoNotWrite) {
+    auto g = cli({"simulate", casing, "--gantt", temp("g.png")});
+    EXPECT_EQ(g.code, 2);
+    EXPECT_NE(g.err.find("--gantt"), std::string::npos);
+    EXPECT_NE(g.err.find("*.svg"), std::string::npos) << g.err;
+    EXPECT_FALSE(std::filesystem::exists(temp("g.png")) && std::filesystem::file_size(temp("g.png")) > 0);
+    EXPECT_EQ(cli({"simulate", casing, "--gantt", temp("g.SVG")}).code, 0);
+    EXPECT_EQ(cli({"export", casing, "--format", "svg", "-o", temp("x.png")}).code, 2);
+    auto h = cli({"verify", casing, "--engine", "explore", "--no-progress", "--html", temp("r.pdf")});
+    EXPECT_EQ(h.code, 2);
+    EXPECT_NE(h.err.find("*.html"), std::string::npos) << h.err;
+}
+
+TEST(Conventions, TheOutputOfARunColoursFinishedTasksDoneNotRunning) {
+    std::string file = temp("chain.job", chain_job(3, false));
+    std::vector<nlohmann::json> lines;
+    cli::Driver driver{[&](const nlohmann::json& j) { lines.push_back(j); }};
+    cli::DriverOptions o;
+    o.file = file;
+    std::ostringstream err;
+    ASSERT_EQ(driver.open(o, err), 0) << err.str();
+    std::size_t n = 0;
+    driver.feed(R"({"event":"succeeded","task":"T0"})", ++n);
+    driver.feed(R"({"event":"failed","task":"T1","kind":"restorable"})", ++n);
+    driver.feed(R"({"event":"succeeded","task":"T1"})", ++n);
+    driver.feed(R"({"event":"succeeded","task":"T2"})", ++n);
+    driver.feed(R"({"event":"succeeded","task":"F"})", ++n);
+    ASSERT_TRUE(driver.finished());
+    std::string output;
+    for (const auto& j : lines)
+        output += j.dump() + "\n";
+    auto parsed = parse_job(chain_job(3, false));
+    ASSERT_TRUE(parsed.job);
+    std::ostringstream e;
+    auto marks = cli::marks_from_trace(*parsed.job, "run.jsonl", output, e);
+    ASSERT_TRUE(marks) << e.str();
+    using O = verify::TaskMark::Outcome;
+    for (const char* t : {"T0", "T1", "T2", "F"})
+        EXPECT_EQ(marks->at(t).outcome, O::done) << t << "\n" << output;
+    EXPECT_TRUE(marks->at("T1").failed_once) << output; // started again: its first attempt failed
+    EXPECT_FALSE(marks->at("T0").failed_once);
+    // a run that stops midway: what was last started is running, what is after it never started
+    std::string half;
+    for (const auto& j : lines) {
+        half += j.dump() + "\n";
+        if (j.value("event", "") == "start" && j.value("task", "") == "T2")
+            break;
+    }
+    auto partial = cli::marks_from_trace(*parsed.job, "run.jsonl", half, e);
+    ASSERT_TRUE(partial);
+    EXPECT_EQ(partial->at("T1").outcome, O::done);
+    EXPECT_EQ(partial->at("T2").outcome, O::running);
+    EXPECT_EQ(partial->count("F"), 0u);
+}
+
+// ---------------------------------------------------------- the report
+
+TEST(Conventions, TheReportCarriesVersionHashDateOptionsAndTheJobsOwnTaskCount) {
+    std::string page = temp("report.html");
+    auto r = cli({"verify", casing, "--engine", "explore", "--no-progress", "--max-failures", "1", "--html", page});
+    ASSERT_EQ(r.code, 0) << r.err;
+    std::string html = slurp(page);
+    EXPECT_NE(html.find(std::string("<td id=\"version\">") + HRCPLAN_VERSION + "</td>"), std::string::npos);
+    EXPECT_NE(html.find("<td id=\"sha256\"><code>" + cli::sha256_hex(slurp(casing)) + "</code>"), std::string::npos);
+    EXPECT_TRUE(std::regex_search(html, std::regex(R"(<td id="date">[0-9]{4}-[0-9]{2}-[0-9]{2} )")));
+    EXPECT_NE(html.find("<td id=\"options\"><code>--engine explore --max-failures 1</code>"), std::string::npos);
+    EXPECT_NE(html.find("<span id=\"task-count\">15 tasks</span>"), std::string::npos); // as check says
+}
+
+TEST(Conventions, TheReportMarksSinglePointsOfFailureInTheGraph) {
+    std::string file = temp("spof2.job", spof_job);
+    std::string page = temp("spof.html");
+    auto r = cli({"verify", file, "--engine", "explore", "--no-progress", "--html", page});
+    ASSERT_EQ(r.code, 0) << r.err;
+    std::string html = slurp(page);
+    auto graph = html.find("id=\"job-graph\"");
+    ASSERT_NE(graph, std::string::npos);
+    auto end = html.find("</div>", graph);
+    std::string svg = html.substr(graph, end - graph);
+    EXPECT_NE(svg.find("class=\"node spof\""), std::string::npos) << svg.substr(0, 3000);
+    EXPECT_NE(svg.find("single point of failure"), std::string::npos);
+}
+
+} // namespace
