@@ -219,6 +219,16 @@ TEST(Conventions, PictureOutputsRefuseAnExtensionTheyDoNotWrite) {
     EXPECT_NE(h.err.find("*.html"), std::string::npos) << h.err;
 }
 
+TEST(Conventions, GanttRecoveryBarsNameTheTaskTheyRecoverAndTheAxisHasAUnit) {
+    std::string path = temp("recovery.svg");
+    auto r = cli({"simulate", casing, "--level", "1", "--fail", "T4=restorable,non_restorable", "--gantt", path});
+    ASSERT_EQ(r.code, 0) << r.err;
+    std::string svg = slurp(path);
+    EXPECT_NE(svg.find("data-recovers=\"T4\""), std::string::npos) << svg.substr(0, 3000);
+    EXPECT_NE(svg.find(", recovering T4</title>"), std::string::npos);
+    EXPECT_NE(svg.find(">time (the job's duration units)</text>"), std::string::npos);
+}
+
 TEST(Conventions, TheOutputOfARunColoursFinishedTasksDoneNotRunning) {
     std::string file = temp("chain.job", chain_job(3, false));
     std::vector<nlohmann::json> lines;

@@ -250,6 +250,9 @@ int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
             } catch (const std::exception& e) { // a bug, not bad input: say so plainly
                 err << "hrcplan: internal error: " << e.what() << "\n";
                 return internal;
+            } catch (...) {
+                err << "hrcplan: internal error: an unknown exception\n";
+                return internal;
             }
         }
     return usage;

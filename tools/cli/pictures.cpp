@@ -387,7 +387,7 @@ std::string gantt_svg(const Job& job, const std::vector<TraceEvent>& events, dou
         o << "<line x1=\"" << x(t) << "\" y1=\"" << top << "\" x2=\"" << x(t) << "\" y2=\"" << axis_y + 4
           << "\" stroke=\"#e2e2e2\"/>\n<text x=\"" << x(t) << "\" y=\"" << axis_y + 18
           << "\" font-size=\"11\" text-anchor=\"middle\">" << num(t) << "</text>\n";
-    o << "<text x=\"" << left + plot << "\" y=\"" << axis_y + 34 << "\" font-size=\"11\" text-anchor=\"end\">time</text>\n";
+    o << "<text x=\"" << left + plot << "\" y=\"" << axis_y + 34 << "\" font-size=\"11\" text-anchor=\"end\">time (the job's duration units)</text>\n";
     // bars
     for (const auto& b : bars) {
         bool recovery = b.task.find(".restore") != std::string::npos || b.task.find(".correct") != std::string::npos;
@@ -398,13 +398,18 @@ std::string gantt_svg(const Job& job, const std::vector<TraceEvent>& events, dou
                                                         : "#81c784";
         double y = top + lane_h * static_cast<double>(b.lane) + (lane_h - bar_h) / 2;
         double w = std::max(1.0, x(b.to) - x(b.from));
+        // a recovery bar says which task it recovers: T4 for T4.restore1.home
+        const std::string recovers = recovery ? b.task.substr(0, b.task.find('.')) : "";
         o << "<g class=\"bar " << b.outcome << (recovery ? " recovery" : "") << "\" data-task=\"" << xml_escape(b.task)
-          << "\"><title>" << xml_escape(b.task) << " (" << xml_escape(b.description) << "): " << num(b.from) << "-"
-          << num(b.to) << ", " << b.outcome << "</title>\n"
+          << (recovery ? "\" data-recovers=\"" + xml_escape(recovers) : "") << "\"><title>" << xml_escape(b.task)
+          << " (" << xml_escape(b.description) << "): " << num(b.from) << "-" << num(b.to) << ", " << b.outcome
+          << (recovery ? ", recovering " + xml_escape(recovers) : "") << "</title>\n"
           << "<rect x=\"" << x(b.from) << "\" y=\"" << y << "\" width=\"" << w << "\" height=\"" << bar_h
           << "\" rx=\"3\" fill=\"" << fill << "\" stroke=\"#333\" stroke-width=\"0.8\"/>\n";
         // the task's name if it fits, else its last part (`home` of T4.restore1.home)
         std::string label = b.task;
+        if (w < 6.5 * static_cast<double>(label.size()) && recovery)
+            label = recovers + ": " + label.substr(label.rfind('.') + 1); // T4: home
         if (w < 6.5 * static_cast<double>(label.size()))
             label = label.substr(label.rfind('.') + 1);
         if (w >= 6.5 * static_cast<double>(label.size()))
