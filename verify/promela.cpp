@@ -995,9 +995,40 @@ std::string export_dot(const Job& job, const DotOptions& options) {
     auto actor_fill = [&](TaskId t) { return job.is_human_task(t) ? "#dbe9ff" : "#ffe3c2"; };
     auto task = [&](TaskId t) {
         const std::string id = job.qualified_id(t);
-        std::string label = id + "\\n" + job.who_text(t);
+        // the id, the description (cut to 32 characters), the actor, level,
+        // duration and resources: what a reviewer reads off the box
+        auto esc = [](std::string_view text) {
+            std::string e;
+            for (char c : text) {
+                if (c == '"' || c == '\\')
+                    e += '\\';
+                e += (c == '\n' || c == '\r' || c == '\t') ? ' ' : c;
+            }
+            return e;
+        };
+        std::string label = id;
+        std::string_view d = job.description(t);
+        if (!d.empty()) {
+            std::string shown(d.substr(0, 32));
+            while (!shown.empty() && (static_cast<unsigned char>(shown.back()) & 0xC0) == 0x80)
+                shown.pop_back(); // not inside a UTF-8 sequence
+            if (!shown.empty() && d.size() > 32 && (static_cast<unsigned char>(shown.back()) & 0x80))
+                shown.pop_back();
+            label += "\\n" + esc(shown) + (d.size() > shown.size() ? "..." : "");
+        }
+        label += "\\n" + job.who_text(t);
         if (job.is_human_task(t) && job.level(t) > 1)
             label += ", level " + std::to_string(job.level(t));
+        {
+            std::ostringstream dur;
+            dur << job.duration(t);
+            label += ", duration " + dur.str();
+        }
+        if (!job.resources(t).empty()) {
+            label += "\\nuses";
+            for (std::size_t k = 0; k < job.resources(t).size(); ++k)
+                label += (k ? ", " : " ") + esc(job.resource_name(job.resources(t)[k]));
+        }
         std::string style = "rounded,filled", fill = actor_fill(t), color = "#333333", font = "#000000";
         std::string tooltip = job.description(t).empty() ? id : std::string(job.description(t));
         int pen = 1;
@@ -1063,7 +1094,10 @@ std::string export_dot(const Job& job, const DotOptions& options) {
                     {"not reached", "fillcolor=\"#ffffff\""}};
         else
             keys = {{"human task", "fillcolor=\"#dbe9ff\""}, {"robot task", "fillcolor=\"#ffe3c2\""}};
-        keys.push_back({"choice point", "shape=diamond, fillcolor=\"#ffe9a8\", style=filled"});
+        keys.push_back({"choice point (|)", "shape=diamond, fillcolor=\"#ffe9a8\", style=filled"});
+        keys.push_back({"all of (&)", "shape=circle, style=solid, width=0.3, fixedsize=false"});
+        keys.push_back({"final task", "fillcolor=\"#ffffff\", style=\"rounded,filled,bold\", penwidth=2"});
+        keys.push_back({"recovery block", "fillcolor=\"#ffffff\", style=\"rounded,filled,dashed\", color=\"#888888\""});
         for (std::size_t i = 0; i < keys.size(); ++i)
             o << "    \"legend" << i << "\" [label=" << q(keys[i].first) << ", " << keys[i].second << "];\n";
         for (std::size_t i = 1; i < keys.size(); ++i)
