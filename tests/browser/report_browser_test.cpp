@@ -8,6 +8,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <regex>
 #include <sys/wait.h>
@@ -130,6 +131,32 @@ TEST(Browser, TheVerificationReportOfAJobThatHoldsRenders) {
     EXPECT_EQ(img.count(0xc62828), 0u) << "red where all holds";
     EXPECT_GT(img.count(0xdbe9ff), 2000u) << "no human task boxes drawn";
     EXPECT_GT(img.count(0xffe3c2), 1000u) << "no robot task boxes drawn";
+}
+
+TEST(Browser, TheReportNamesVersionHashAndMarksTheSinglePointsOfFailure) {
+    // T0 by R, nothing recovers it: a single point of failure
+    fs::path job = work_dir() / "spof.job";
+    std::ofstream(job) << "job \"chain\"\nactor H human\nactor R robot\ntask T0 \"t\" by R\n"
+                          "task F \"f\" by H after T0 final\n";
+    fs::path page = work_dir() / "spof.html";
+    int rc = 0;
+    hrcplan("verify " + job.string() + " --engine explore --no-progress --html " + page.string(), rc);
+    ASSERT_EQ(rc, 0);
+    std::string version = hrcplan("--version", rc);
+    version = version.substr(std::string("hrcplan ").size(), version.find('\n') - std::string("hrcplan ").size());
+    std::string sha = sh("sha256sum " + job.string(), rc).substr(0, 64);
+    std::string dom = chromium("--dump-dom", page, rc);
+    ASSERT_EQ(rc, 0);
+    EXPECT_NE(dom.find("<td id=\"version\">" + version + "</td>"), std::string::npos) << version;
+    EXPECT_NE(dom.find("<td id=\"sha256\"><code>" + sha + "</code></td>"), std::string::npos) << sha;
+    EXPECT_NE(dom.find("<td id=\"options\"><code>--engine explore --max-failures 2</code></td>"), std::string::npos);
+    EXPECT_NE(dom.find("<span id=\"task-count\">2 tasks</span>"), std::string::npos);
+    std::smatch graph;
+    ASSERT_TRUE(std::regex_search(dom, graph, std::regex(R"(<div class="graph" id="job-graph"><svg[\s\S]*?</svg>)")));
+    EXPECT_NE(graph.str().find("class=\"node spof\""), std::string::npos);
+    EXPECT_NE(graph.str().find("single point of failure"), std::string::npos);
+    Image img = screenshot(page, "spof.png", 1400, 1000);
+    EXPECT_GT(img.count(0x8e24aa), 100u) << "the single point of failure is not marked";
 }
 
 TEST(Browser, ACounterexampleIsATimelineAndAGraphColouredByIt) {

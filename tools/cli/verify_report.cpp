@@ -167,8 +167,8 @@ std::string verify_html(const Job& job, const VerifyReport& r) {
         for (const auto& p : r.single_points)
             if (marked.insert(p.task).second)
                 marks += "  \"" + job.qualified_id(p.task) +
-                         "\" [color=\"#c62828\", penwidth=4, class=\"spof\", xlabel=\"single point of failure\", "
-                         "fontcolor=\"#c62828\"];\n";
+                         "\" [color=\"#8e24aa\", penwidth=4, class=\"spof\", xlabel=\"single point of failure\", "
+                         "fontcolor=\"#8e24aa\"];\n";
         dot.insert(dot.rfind('}'), marks);
     }
     o << "<h2>The job</h2>\n<div class=\"graph\" id=\"job-graph\">" << inline_svg(dot) << "</div>\n";
