@@ -230,7 +230,11 @@ TEST(Conventions, GanttRecoveryBarsNameTheTaskTheyRecoverAndTheAxisHasAUnit) {
 }
 
 TEST(Conventions, TheOutputOfARunColoursFinishedTasksDoneNotRunning) {
-    std::string file = temp("chain.job", chain_job(3, false));
+    // T1 may be retried once
+    const std::string text = "job \"chain\"\nactor H human\nactor R robot\ntask T0 \"t\" by R\n"
+                             "task T1 \"t\" by H after T0 retries 1\ntask T2 \"t\" by H after T1\n"
+                             "task F \"f\" by H after T2 final\n";
+    std::string file = temp("chain.job", text);
     std::vector<nlohmann::json> lines;
     cli::Driver driver{[&](const nlohmann::json& j) { lines.push_back(j); }};
     cli::DriverOptions o;
@@ -243,11 +247,11 @@ TEST(Conventions, TheOutputOfARunColoursFinishedTasksDoneNotRunning) {
     driver.feed(R"({"event":"succeeded","task":"T1"})", ++n);
     driver.feed(R"({"event":"succeeded","task":"T2"})", ++n);
     driver.feed(R"({"event":"succeeded","task":"F"})", ++n);
-    ASSERT_TRUE(driver.finished());
+    ASSERT_TRUE(driver.finished()) << err.str();
     std::string output;
     for (const auto& j : lines)
         output += j.dump() + "\n";
-    auto parsed = parse_job(chain_job(3, false));
+    auto parsed = parse_job(text);
     ASSERT_TRUE(parsed.job);
     std::ostringstream e;
     auto marks = cli::marks_from_trace(*parsed.job, "run.jsonl", output, e);

@@ -95,7 +95,7 @@ struct Check : Command {
             out << "  (more than " << verify::z3_scenario_limit << " scenarios: not listed)\n";
             return true;
         }
-        std::string stem = std::filesystem::path(f.file).stem().string();
+        std::string stem = f.file == "<stdin>" ? "stdin" : std::filesystem::path(f.file).stem().string();
         bool written = true;
         for (std::size_t i = 0; i < verdicts.size(); ++i) {
             const auto& v = verdicts[i];

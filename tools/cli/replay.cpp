@@ -297,6 +297,13 @@ std::unique_ptr<Command> add_replay(CLI::App& app) {
                          "the schedule: JSON lines from `simulate --json`, or lines START END ACTOR TASK (- reads standard input)")
         ->required();
     cmd->scenario.add_to(*cmd->app);
+    // replay's scenario defaults to the trace's own
+    cmd->app->get_option("--level")->description(
+        "operator level: N for every human, or HUMAN=N (repeatable; default: the trace's own scenario line, else "
+        "every human at the top of its levels)");
+    cmd->app->get_option("--without")->description(
+        "an optional actor absent from the start (repeatable; default: the trace's own scenario line, else every "
+        "actor present)");
     cmd->app->add_flag("--json", cmd->json, "write the verdict as JSON");
     cmd->app->add_flag("--all", cmd->all, "list every broken rule, not only the first");
     cmd->app->add_option("--smt2", cmd->smt2_path, "write the SMT-LIB text of Z3's query to PATH");
