@@ -69,6 +69,8 @@ TEST(Conventions, HelpDocumentsTheExitCodesAndTheDefaults) {
     EXPECT_NE(s.out.find("default: every human at the top of its levels"), std::string::npos) << s.out;
     EXPECT_NE(cli({"schedule", "--help"}).out.find("default 60000"), std::string::npos);
     EXPECT_NE(cli({"export", "--help"}).out.find("(default 2)"), std::string::npos);
+    EXPECT_NE(cli({"replay", "--help"}).out.find("default: the trace's own scenario line"), std::string::npos);
+    EXPECT_NE(cli({"verify", "--help"}).out.find("(default 2)"), std::string::npos);
 }
 
 // ------------------------------------------------------- standard input
@@ -217,6 +219,16 @@ TEST(Conventions, PictureOutputsRefuseAnExtensionTheyDoNotWrite) {
     auto h = cli({"verify", casing, "--engine", "explore", "--no-progress", "--html", temp("r.pdf")});
     EXPECT_EQ(h.code, 2);
     EXPECT_NE(h.err.find("*.html"), std::string::npos) << h.err;
+}
+
+TEST(Conventions, GraphNodesShowDescriptionActorDurationAndResourcesAndTheLegendNamesEveryShape) {
+    auto r = cli({"export", casing, "--format", "dot"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find("label=\"T4\\nPick and place connector 1\\nR, duration 3\\nuses fixture\""),
+              std::string::npos)
+        << r.out.substr(0, 3000);
+    for (const char* key : {"\"choice point (|)\"", "\"all of (&)\"", "\"final task\"", "\"recovery block\""})
+        EXPECT_NE(r.out.find(std::string("label=") + key), std::string::npos) << key;
 }
 
 TEST(Conventions, GanttRecoveryBarsNameTheTaskTheyRecoverAndTheAxisHasAUnit) {
