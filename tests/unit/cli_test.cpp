@@ -165,10 +165,11 @@ TEST(Cli, CheckScenariosListsZ3sVerdictAndWitnessBesideTheFixpoint) {
               std::string::npos)
         << r.out;
     // the reason comes from Z3's unsat core: the inadmissible tasks and the rules that tie them to T4
-    EXPECT_NE(r.out.find("T2 needs R (absent); T3 needs level 2; by the rules T4 comes after T2 | T3, the final "
+    // (a diagnostic: on standard error)
+    EXPECT_NE(r.err.find("T2 needs R (absent); T3 needs level 2; by the rules T4 comes after T2 | T3, the final "
                          "task T4 must be done (Z3's unsat core)"),
               std::string::npos)
-        << r.out;
+        << r.err;
 }
 
 TEST(Cli, CheckSmt2WritesOneQueryPerScenarioThatZ3Answers) {
