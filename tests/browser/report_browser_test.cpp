@@ -185,7 +185,8 @@ TEST(Browser, ACounterexampleIsATimelineAndAGraphColouredByIt) {
     EXPECT_EQ(occurrences(table.str(), "<td class=\"fails\">"), 1u);
     EXPECT_NE(dom.find("<table id=\"spof\">"), std::string::npos);
 
-    Image img = screenshot(page, "broken.png", 1400, 1600);
+    // tall enough for the counterexample graph below the provenance table and the job graph
+    Image img = screenshot(page, "broken.png", 1400, 2600);
     EXPECT_GT(img.count(0xc62828), 20000u) << "no red verdict banner";
     EXPECT_EQ(img.count(0x2e7d32), 0u);
     EXPECT_GT(img.count(0xf4a3a3), 1000u) << "the counterexample's failed task is not drawn red";
