@@ -2,6 +2,7 @@
 // unknown words named with a suggestion, diagnostics on stderr at the task's
 // definition, picture outputs that refuse a format they do not write, traces of
 // `hrcplan run` coloured by fate, and the report's provenance.
+#include "cli_run.hpp"
 #include "test_util.hpp"
 
 #include "cli/commands.hpp"
@@ -285,6 +286,34 @@ TEST(Conventions, TheOutputOfARunColoursFinishedTasksDoneNotRunning) {
     EXPECT_EQ(partial->at("T1").outcome, O::done);
     EXPECT_EQ(partial->at("T2").outcome, O::running);
     EXPECT_EQ(partial->count("F"), 0u);
+}
+
+TEST(Conventions, TheJournalOfARunColoursTasksByFate) {
+    std::string file = temp("journal-chain.job", chain_job(2, false));
+    std::string journal = temp("chain.journal");
+    std::filesystem::remove(journal);
+    {
+        cli::Driver driver{[](const nlohmann::json&) {}};
+        cli::DriverOptions o;
+        o.file = file;
+        o.journal_path = journal;
+        std::ostringstream err;
+        ASSERT_EQ(driver.open(o, err), 0) << err.str();
+        driver.feed(R"({"event":"succeeded","task":"T0"})", 1);
+        driver.feed(R"({"event":"succeeded","task":"T1"})", 2);
+    }
+    auto parsed = parse_job(chain_job(2, false));
+    ASSERT_TRUE(parsed.job);
+    std::ostringstream e;
+    auto marks = cli::marks_from_trace(*parsed.job, journal, slurp(journal), e);
+    ASSERT_TRUE(marks) << e.str();
+    EXPECT_EQ(marks->at("T0").outcome, verify::TaskMark::Outcome::done);
+    EXPECT_EQ(marks->at("T1").outcome, verify::TaskMark::Outcome::done);
+    EXPECT_EQ(marks->count("F"), 0u); // never started: white
+    // and through the command line
+    auto r = cli({"export", file, "--format", "dot", "--trace", journal});
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find("(done)"), std::string::npos);
 }
 
 // ---------------------------------------------------------- the report
