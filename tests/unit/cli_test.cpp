@@ -40,7 +40,7 @@ TEST(Cli, CheckCleanModelsExitsZeroWithASummary) {
 TEST(Cli, CheckErrorsExitOne) {
     auto r = hrcplan_cli({"check", source_path("models/casing-assembly.job"), source_path("models/broken/cycle.job")});
     EXPECT_EQ(r.code, 1);
-    EXPECT_NE(r.out.find("error: precedence cycle"), std::string::npos);
+    EXPECT_NE(r.err.find("error: precedence cycle"), std::string::npos);
 }
 
 TEST(Cli, UnreadableFileExitsTwo) {
@@ -76,7 +76,7 @@ TEST(Cli, WerrorTurnsWarningsIntoErrors) {
     EXPECT_EQ(hrcplan_cli({"check", f}).code, 0);
     auto r = hrcplan_cli({"check", "--werror", f});
     EXPECT_EQ(r.code, 1);
-    EXPECT_NE(r.out.find("error: level 2 on robot task A"), std::string::npos) << r.out;
+    EXPECT_NE(r.err.find("error: level 2 on robot task A"), std::string::npos) << r.err;
 }
 
 TEST(Cli, FmtPrintsCanonicalTextAndCheckTellsWhetherItIs) {
@@ -165,10 +165,11 @@ TEST(Cli, CheckScenariosListsZ3sVerdictAndWitnessBesideTheFixpoint) {
               std::string::npos)
         << r.out;
     // the reason comes from Z3's unsat core: the inadmissible tasks and the rules that tie them to T4
-    EXPECT_NE(r.out.find("T2 needs R (absent); T3 needs level 2; by the rules T4 comes after T2 | T3, the final "
+    // (a diagnostic: on standard error)
+    EXPECT_NE(r.err.find("T2 needs R (absent); T3 needs level 2; by the rules T4 comes after T2 | T3, the final "
                          "task T4 must be done (Z3's unsat core)"),
               std::string::npos)
-        << r.out;
+        << r.err;
 }
 
 TEST(Cli, CheckSmt2WritesOneQueryPerScenarioThatZ3Answers) {

@@ -128,6 +128,18 @@ bool TraceMarks::apply(const std::string& kind, const std::string& node) {
     return true;
 }
 
+void TraceMarks::ended(const std::string& node) {
+    auto m = marks_.find(template_name(node));
+    if (m != marks_.end() && m->second.outcome == verify::TaskMark::Outcome::running)
+        m->second.outcome = verify::TaskMark::Outcome::done;
+}
+
+void TraceMarks::retried(const std::string& node) {
+    auto m = marks_.find(template_name(node));
+    if (m != marks_.end())
+        m->second.failed_once = true;
+}
+
 std::optional<std::map<std::string, verify::TaskMark>> marks_from_trace(const Job& job, const std::string& file,
                                                                         const std::string& text, std::ostream& err) {
     TraceMarks marks(job);
@@ -135,6 +147,7 @@ std::optional<std::map<std::string, verify::TaskMark>> marks_from_trace(const Jo
     std::string line;
     std::size_t n = 0;
     bool bad = false;
+    std::map<std::string, std::string> on_actor; // actor -> the task it was last seen to start
     auto fail = [&](std::size_t col, const std::string& why) {
         err << file << ":" << n << ":" << col << ": error: " << why << "\n";
         bad = true;
@@ -157,9 +170,44 @@ std::optional<std::map<std::string, verify::TaskMark>> marks_from_trace(const Jo
             std::string kind = j.value("event", "");
             static const std::set<std::string> with_task{"start",     "running",  "succeeded", "failed",
                                                          "discarded", "recovery", "abandoned"};
-            if (with_task.count(kind) && j.contains("task") && j["task"].is_string())
-                apply(kind, j["task"].get<std::string>(), first + 1);
-            continue; // scenario, choice, summary, accepted, finished...: nothing to colour
+            const bool has_task = j.contains("task") && j["task"].is_string();
+            const std::string task = has_task ? j["task"].get<std::string>() : "";
+            const std::string actor = j.contains("actor") && j["actor"].is_string() ? j["actor"].get<std::string>() : "";
+            auto release = [&](const std::string& t) { // t's attempt is over, however it ended
+                for (auto it = on_actor.begin(); it != on_actor.end();)
+                    it = it->second == t ? on_actor.erase(it) : std::next(it);
+            };
+            if ((kind == "start" || kind == "running") && has_task && !actor.empty()) {
+                // a run's output: what the actor ran before has ended
+                if (auto it = on_actor.find(actor); it != on_actor.end() && it->second != task) {
+                    marks.ended(it->second);
+                    release(it->second);
+                }
+                bool again = false;
+                for (const auto& [a, t] : on_actor)
+                    again = again || t == task;
+                if (again || (on_actor.count(actor) && kind == "start"))
+                    marks.retried(task); // started again while its attempt seemed to run: that one failed
+                release(task);
+                on_actor[actor] = task;
+            } else if (has_task && kind != "recovery")
+                release(task); // succeeded, failed, discarded, abandoned: said outright
+            if (kind == "recovery" && j.contains("serves") && j["serves"].is_string()) {
+                // a recovery serves a task that failed (a run's output does not say so otherwise)
+                std::string served = j["serves"].get<std::string>();
+                marks.apply("failed", served);
+                release(served);
+            }
+            if (kind == "finished" && has_task) {
+                for (const auto& [a, t] : on_actor)
+                    marks.ended(t);
+                on_actor.clear();
+                apply("succeeded", task, first + 1);
+                continue;
+            }
+            if (with_task.count(kind) && has_task)
+                apply(kind, task, first + 1);
+            continue; // scenario, choice, summary, accepted...: nothing to colour
         }
         // replay's plain form: START END ACTOR TASK, an attempt that succeeded
         std::istringstream f(line);
@@ -339,7 +387,7 @@ std::string gantt_svg(const Job& job, const std::vector<TraceEvent>& events, dou
         o << "<line x1=\"" << x(t) << "\" y1=\"" << top << "\" x2=\"" << x(t) << "\" y2=\"" << axis_y + 4
           << "\" stroke=\"#e2e2e2\"/>\n<text x=\"" << x(t) << "\" y=\"" << axis_y + 18
           << "\" font-size=\"11\" text-anchor=\"middle\">" << num(t) << "</text>\n";
-    o << "<text x=\"" << left + plot << "\" y=\"" << axis_y + 34 << "\" font-size=\"11\" text-anchor=\"end\">time</text>\n";
+    o << "<text x=\"" << left + plot << "\" y=\"" << axis_y + 34 << "\" font-size=\"11\" text-anchor=\"end\">time (the job's duration units)</text>\n";
     // bars
     for (const auto& b : bars) {
         bool recovery = b.task.find(".restore") != std::string::npos || b.task.find(".correct") != std::string::npos;
@@ -350,13 +398,18 @@ std::string gantt_svg(const Job& job, const std::vector<TraceEvent>& events, dou
                                                         : "#81c784";
         double y = top + lane_h * static_cast<double>(b.lane) + (lane_h - bar_h) / 2;
         double w = std::max(1.0, x(b.to) - x(b.from));
+        // a recovery bar says which task it recovers: T4 for T4.restore1.home
+        const std::string recovers = recovery ? b.task.substr(0, b.task.find('.')) : "";
         o << "<g class=\"bar " << b.outcome << (recovery ? " recovery" : "") << "\" data-task=\"" << xml_escape(b.task)
-          << "\"><title>" << xml_escape(b.task) << " (" << xml_escape(b.description) << "): " << num(b.from) << "-"
-          << num(b.to) << ", " << b.outcome << "</title>\n"
+          << (recovery ? "\" data-recovers=\"" + xml_escape(recovers) : "") << "\"><title>" << xml_escape(b.task)
+          << " (" << xml_escape(b.description) << "): " << num(b.from) << "-" << num(b.to) << ", " << b.outcome
+          << (recovery ? ", recovering " + xml_escape(recovers) : "") << "</title>\n"
           << "<rect x=\"" << x(b.from) << "\" y=\"" << y << "\" width=\"" << w << "\" height=\"" << bar_h
           << "\" rx=\"3\" fill=\"" << fill << "\" stroke=\"#333\" stroke-width=\"0.8\"/>\n";
         // the task's name if it fits, else its last part (`home` of T4.restore1.home)
         std::string label = b.task;
+        if (w < 6.5 * static_cast<double>(label.size()) && recovery)
+            label = recovers + ": " + label.substr(label.rfind('.') + 1); // T4: home
         if (w < 6.5 * static_cast<double>(label.size()))
             label = label.substr(label.rfind('.') + 1);
         if (w >= 6.5 * static_cast<double>(label.size()))
