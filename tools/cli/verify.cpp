@@ -9,6 +9,7 @@
 #include "cli/scenario_options.hpp"
 #include "cli/verify_report.hpp"
 
+#include <hrcplan/parse.hpp>
 #include <hrcplan/verify/checks.hpp>
 #include <hrcplan/verify/explore.hpp>
 #include <hrcplan/verify/failure_sets.hpp>
@@ -196,10 +197,16 @@ struct Verify : Command {
             Progress progress(err, !no_progress, space.size());
             std::atomic<std::size_t> next{0};
             auto work = [&] {
+                // a job of its own for each worker: a state copies its job's handle, and
+                // workers sharing one would contend for its reference count on every copy
+                std::optional<Job> own;
+                if (parallel > 1)
+                    own = parse_job(loaded.text).job;
+                const Job& mine = own ? *own : job;
                 for (std::size_t i; (i = next.fetch_add(1)) < space.size();) {
                     verify::ExploreOptions o = eo;
                     o.progress = [&, i](const verify::ExploreProgress& p) { progress.update(i, describe(job, space[i]), p); };
-                    auto r = verify::explore(job, space[i], o);
+                    auto r = verify::explore(mine, space[i], o);
                     progress.done(i);
                     EngineRun e;
                     e.engine = "explore";
