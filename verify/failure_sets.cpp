@@ -5,6 +5,10 @@
 
 #include "search.hpp"
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 #include <algorithm>
 #include <chrono>
 #include <deque>
@@ -42,6 +46,13 @@ struct Item {
 } // namespace
 
 FailureSetsResult minimal_failure_sets(const Job& job, const Scenario& s, const ExploreOptions& options) {
+    struct Release {
+        ~Release() { // last: freed states go back to the system before the next search
+#if defined(__GLIBC__)
+            malloc_trim(0);
+#endif
+        }
+    } release;
     auto t0 = std::chrono::steady_clock::now();
     FailureSetsResult result;
     result.scenario = s;

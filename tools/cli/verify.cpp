@@ -285,13 +285,32 @@ struct Verify : Command {
             }
         }
         auto spof = verify::single_points_of_failure(job, space);
-        std::vector<verify::FailureSetsResult> failure_sets;
+        std::vector<verify::FailureSetsResult> failure_sets(space.size());
         std::size_t failure_set_count = 0;
         bool failure_sets_complete = true;
-        for (const Scenario& s : space) {
-            failure_sets.push_back(verify::minimal_failure_sets(job, s, eo));
-            failure_set_count += failure_sets.back().sets.size();
-            failure_sets_complete = failure_sets_complete && failure_sets.back().complete;
+        {
+            // scenarios in parallel, as for the explorer, each worker with a job of its own
+            const unsigned workers = threads ? threads : std::max(1u, std::thread::hardware_concurrency());
+            const unsigned parallel = static_cast<unsigned>(std::min<std::size_t>(workers, space.size()));
+            std::atomic<std::size_t> next{0};
+            auto work = [&] {
+                std::optional<Job> own;
+                if (parallel > 1)
+                    own = parse_job(loaded.text).job;
+                const Job& mine = own ? *own : job;
+                for (std::size_t i; (i = next.fetch_add(1)) < space.size();)
+                    failure_sets[i] = verify::minimal_failure_sets(mine, space[i], eo);
+            };
+            std::vector<std::thread> pool;
+            for (unsigned w = 1; w < parallel; ++w)
+                pool.emplace_back(work);
+            work();
+            for (auto& t : pool)
+                t.join();
+        }
+        for (const auto& r : failure_sets) {
+            failure_set_count += r.sets.size();
+            failure_sets_complete = failure_sets_complete && r.complete;
         }
         const bool findings = !spof.empty() || failure_set_count > 0;
         // every finding at the task it is about, as diagnostics (stderr; in --json, "findings")
