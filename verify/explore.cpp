@@ -469,7 +469,7 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
                     halt = true;
             }
             const auto now = Clock::now();
-            if (options.progress && now - last_report >= std::chrono::seconds(1)) {
+            if (options.progress && now - last_report >= std::chrono::duration<double>(options.progress_interval)) {
                 last_report = now;
                 options.progress(ExploreProgress{states, transitions.load(std::memory_order_relaxed), depth,
                                                  std::chrono::duration<double>(now - t0).count(), mem.resident});

@@ -221,3 +221,32 @@ TEST(Search, ObserveRunningIsObserveWithoutTheNameLookup) {
 }
 
 } // namespace
+
+namespace {
+
+TEST(Search, ProgressIsReportedAsTheSearchGoes) {
+    Job job = parse_ok(lines_job(2, 2));
+    std::vector<verify::ExploreProgress> seen;
+    verify::ExploreOptions o;
+    o.progress_interval = 0; // every time the bounds are checked: at least once a BFS level
+    o.progress = [&](const verify::ExploreProgress& p) { seen.push_back(p); };
+    auto r = verify::explore(job, full_scenario(job), o);
+    ASSERT_TRUE(r.complete);
+    ASSERT_GE(seen.size(), r.max_depth);
+    for (std::size_t i = 1; i < seen.size(); ++i) {
+        EXPECT_GE(seen[i].states, seen[i - 1].states);
+        EXPECT_GE(seen[i].depth, seen[i - 1].depth);
+        EXPECT_GE(seen[i].seconds, seen[i - 1].seconds);
+    }
+    EXPECT_LE(seen.back().states, r.states);
+    EXPECT_GT(seen.back().resident_bytes, 0u);
+    // the default: about once a second, so a search this short reports nothing
+    std::size_t calls = 0;
+    verify::ExploreOptions quiet;
+    quiet.progress = [&](const verify::ExploreProgress&) { ++calls; };
+    auto q = verify::explore(job, full_scenario(job), quiet);
+    if (q.seconds < 0.9)
+        EXPECT_EQ(calls, 0u);
+}
+
+} // namespace

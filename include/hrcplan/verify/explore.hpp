@@ -42,8 +42,10 @@ struct ExploreOptions {
     /// the state count is the abstraction's own, which SPIN's must match.
     bool symmetry = true;
     unsigned threads = 1; ///< workers expanding each BFS level
-    /// Called about once a second while the search runs (from a worker thread).
+    /// Called about every progress_interval seconds while the search runs (from a
+    /// worker thread), and at the end of a BFS level at the earliest.
     std::function<void(const ExploreProgress&)> progress;
+    double progress_interval = 1.0;
 };
 
 /// Half of the machine's memory, and at most 80% of the address-space limit.
