@@ -173,7 +173,8 @@ std::optional<std::map<std::string, verify::TaskMark>> marks_from_trace(const Jo
             const bool has_task = j.contains("task") && j["task"].is_string();
             const std::string task = has_task ? j["task"].get<std::string>() : "";
             const std::string actor = j.contains("actor") && j["actor"].is_string() ? j["actor"].get<std::string>() : "";
-            auto release = [&](const std::string& t) { // t's attempt is over, however it ended
+            // t's attempt is over, however it ended; by value: t may be a value of on_actor itself
+            auto release = [&](const std::string t) {
                 for (auto it = on_actor.begin(); it != on_actor.end();)
                     it = it->second == t ? on_actor.erase(it) : std::next(it);
             };
