@@ -323,26 +323,6 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
         result.violation = Counterexample{bad->first, bad->second, s, {}};
         return result;
     }
-    // the events from the start to trace index i (then `last`), replayed through the core for their names
-    auto events_to = [&](std::uint32_t i, std::optional<std::uint32_t> last) {
-        std::vector<std::uint32_t> moves;
-        for (; i != 0; i = trace[i].parent)
-            moves.push_back(trace[i].move);
-        std::reverse(moves.begin(), moves.end());
-        if (last)
-            moves.push_back(*last);
-        std::vector<Event> events;
-        State st = root;
-        for (std::uint32_t m : moves) {
-            events.push_back(search::unpack_move(st, m));
-            auto next = observe(st, events.back());
-            if (!next.ok())
-                break;
-            st = schedule(next.value()).state;
-        }
-        return events;
-    };
-
     std::vector<Item> frontier;
     {
         std::vector<std::uint32_t> key;
@@ -514,7 +494,7 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
         if (!found)
             watch(true); // the bounds, at least once a level
         if (found) {
-            result.violation = Counterexample{found->property, found->message, s, events_to(found->parent, found->move)};
+            result.violation = Counterexample{found->property, found->message, s, search::events_to(root, trace, found->parent, found->move)};
             break;
         }
         if (!stopped.empty()) {

@@ -166,23 +166,6 @@ FailureSetsResult minimal_failure_sets(const Job& job, const Scenario& s, const 
     }
     frontier.clear();
     next.clear();
-    // the events from the start to trace index i, replayed through the core for their names
-    auto events_to = [&](std::uint32_t i) {
-        std::vector<std::uint32_t> moves;
-        for (; i != 0; i = trace[i].parent)
-            moves.push_back(trace[i].move);
-        std::reverse(moves.begin(), moves.end());
-        std::vector<Event> events;
-        State st = root;
-        for (std::uint32_t m : moves) {
-            events.push_back(search::unpack_move(st, m));
-            auto after = observe(st, events.back());
-            if (!after.ok())
-                break;
-            st = settle(after.value());
-        }
-        return events;
-    };
     result.states = visited.size();
     // the minimal ones: no other blocking multiset inside
     std::vector<const Atoms*> order;
@@ -199,7 +182,7 @@ FailureSetsResult minimal_failure_sets(const Job& job, const Scenario& s, const 
         kept.push_back(b);
         FailureSet set;
         set.atoms = *b;
-        set.events = events_to(blocking.at(*b).first);
+        set.events = search::events_to(root, trace, blocking.at(*b).first);
         set.blocked = blocking.at(*b).second;
         result.sets.push_back(std::move(set));
     }

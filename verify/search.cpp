@@ -310,6 +310,26 @@ Event unpack_move(const State& s, std::uint32_t move) {
     return Succeeded{};
 }
 
+std::vector<Event> events_to(const State& root, const std::vector<Step>& trace, std::uint32_t i,
+                             std::optional<std::uint32_t> last) {
+    std::vector<std::uint32_t> moves;
+    for (; i != 0; i = trace[i].parent)
+        moves.push_back(trace[i].move);
+    std::reverse(moves.begin(), moves.end());
+    if (last)
+        moves.push_back(*last);
+    std::vector<Event> events;
+    State st = root;
+    for (std::uint32_t m : moves) {
+        events.push_back(unpack_move(st, m));
+        auto next = observe(st, events.back());
+        if (!next.ok())
+            break;
+        st = schedule(next.value()).state;
+    }
+    return events;
+}
+
 Result<State> apply_move(const State& s, std::uint32_t move) {
     const std::uint32_t id = move & 0x3FFFFFFFu;
     switch (static_cast<MoveKind>(move >> 30)) {

@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <shared_mutex>
 #include <span>
 #include <string>
@@ -90,6 +91,10 @@ enum class MoveKind : std::uint32_t { succeeded = 0, restorable = 1, non_restora
 }
 /// The event of a packed move in the state it applies to (names from the state).
 [[nodiscard]] Event unpack_move(const State& s, std::uint32_t move);
+/// The events from `root` (settled) to trace index i, then `last` if given, replayed
+/// through the core (observe, then schedule) for their names.
+[[nodiscard]] std::vector<Event> events_to(const State& root, const std::vector<Step>& trace, std::uint32_t i,
+                                           std::optional<std::uint32_t> last = std::nullopt);
 /// The move applied: completions and failures by node (observe_running), no names.
 [[nodiscard]] Result<State> apply_move(const State& s, std::uint32_t move);
 
