@@ -125,6 +125,29 @@ private:
     std::map<std::size_t, std::pair<std::string, verify::ExploreProgress>> running_;
 };
 
+// fn(job, i) for every scenario i, on up to `workers` threads at once. Each thread
+// gets a job of its own (parsed again from `text`): a state copies its job's
+// handle, and threads sharing one would contend for its reference count.
+template <class Fn>
+void for_each_scenario(const std::string& text, const Job& job, std::size_t count, unsigned workers, Fn fn) {
+    const unsigned parallel = static_cast<unsigned>(std::min<std::size_t>(workers, count));
+    std::atomic<std::size_t> next{0};
+    auto work = [&] {
+        std::optional<Job> own;
+        if (parallel > 1)
+            own = parse_job(text).job;
+        const Job& mine = own ? *own : job;
+        for (std::size_t i; (i = next.fetch_add(1)) < count;)
+            fn(mine, i);
+    };
+    std::vector<std::thread> pool;
+    for (unsigned w = 1; w < parallel; ++w)
+        pool.emplace_back(work);
+    work();
+    for (auto& t : pool)
+        t.join();
+}
+
 struct Verify : Command {
     std::string file;
     std::string engine = "both";
@@ -195,15 +218,8 @@ struct Verify : Command {
             const unsigned parallel = static_cast<unsigned>(std::min<std::size_t>(workers, space.size()));
             eo.threads = space.size() >= workers ? 1 : workers / parallel;
             Progress progress(err, !no_progress, space.size());
-            std::atomic<std::size_t> next{0};
-            auto work = [&] {
-                // a job of its own for each worker: a state copies its job's handle, and
-                // workers sharing one would contend for its reference count on every copy
-                std::optional<Job> own;
-                if (parallel > 1)
-                    own = parse_job(loaded.text).job;
-                const Job& mine = own ? *own : job;
-                for (std::size_t i; (i = next.fetch_add(1)) < space.size();) {
+            for_each_scenario(loaded.text, job, space.size(), workers, [&](const Job& mine, std::size_t i) {
+                {
                     verify::ExploreOptions o = eo;
                     o.progress = [&, i](const verify::ExploreProgress& p) { progress.update(i, describe(job, space[i]), p); };
                     auto r = verify::explore(mine, space[i], o);
@@ -227,13 +243,7 @@ struct Verify : Command {
                     e.threads = r.threads;
                     rows[i].runs.push_back(std::move(e));
                 }
-            };
-            std::vector<std::thread> pool;
-            for (unsigned w = 1; w < parallel; ++w)
-                pool.emplace_back(work);
-            work();
-            for (auto& t : pool)
-                t.join();
+            });
             progress.finish();
         }
         for (const Row& row : rows)
@@ -289,24 +299,11 @@ struct Verify : Command {
         std::size_t failure_set_count = 0;
         bool failure_sets_complete = true;
         {
-            // scenarios in parallel, as for the explorer, each worker with a job of its own
+            // scenarios in parallel, as for the explorer
             const unsigned workers = threads ? threads : std::max(1u, std::thread::hardware_concurrency());
-            const unsigned parallel = static_cast<unsigned>(std::min<std::size_t>(workers, space.size()));
-            std::atomic<std::size_t> next{0};
-            auto work = [&] {
-                std::optional<Job> own;
-                if (parallel > 1)
-                    own = parse_job(loaded.text).job;
-                const Job& mine = own ? *own : job;
-                for (std::size_t i; (i = next.fetch_add(1)) < space.size();)
-                    failure_sets[i] = verify::minimal_failure_sets(mine, space[i], eo);
-            };
-            std::vector<std::thread> pool;
-            for (unsigned w = 1; w < parallel; ++w)
-                pool.emplace_back(work);
-            work();
-            for (auto& t : pool)
-                t.join();
+            for_each_scenario(loaded.text, job, space.size(), workers, [&](const Job& mine, std::size_t i) {
+                failure_sets[i] = verify::minimal_failure_sets(mine, space[i], eo);
+            });
         }
         for (const auto& r : failure_sets) {
             failure_set_count += r.sets.size();
