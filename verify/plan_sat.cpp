@@ -10,31 +10,6 @@
 
 namespace hrcplan::verify::detail {
 
-namespace {
-
-// Could a in some scenario take t: the right actor or kind, a level range that
-// reaches t's level (presence and the scenario's level are literals).
-bool candidate(const Job& job, TaskId t, ActorId a) {
-    const Actor& actor = job.actor(a);
-    Who w = job.who(t);
-    switch (w.kind) {
-    case Who::Kind::actor:
-        if (w.actor != a)
-            return false;
-        break;
-    case Who::Kind::any_human:
-        if (actor.kind != ActorKind::human)
-            return false;
-        break;
-    case Who::Kind::any_robot:
-        if (actor.kind != ActorKind::robot)
-            return false;
-        break;
-    }
-    return actor.kind == ActorKind::robot || actor.max_level >= job.level(t);
-}
-
-} // namespace
 
 struct PlanSat::Impl {
     static constexpr std::size_t minimize_limit = 64;
@@ -127,11 +102,13 @@ struct PlanSat::Impl {
     // meaning of on_{t,a}: untracked, the scenario's literals carry the blame)
     void encode_actors() {
         on.resize(job.top_level_count());
+        // could a take t in some scenario: the richest one (every actor present, at the top of its levels)
+        const Scenario richest = full_scenario(job);
         for (TaskId t = 0; t < job.top_level_count(); ++t) {
             std::string id(job.id(t));
             z3::expr_vector any(c);
             for (ActorId a = 0; a < job.actor_count(); ++a) {
-                if (!candidate(job, t, a))
+                if (!can_take(job, t, a, richest))
                     continue;
                 z3::expr v = c.bool_const(("on_" + id + "." + job.actor(a).name).c_str());
                 z3::expr can = present[a];
