@@ -962,11 +962,48 @@ ltl resilience  { <> fin }
     return o.str();
 }
 
+DotOptions::Direction dot_direction(const Job& job) {
+    // ranks of the top-level tasks by the longest precedence chain (Kahn's order,
+    // iterative; tasks on a cycle, which check reports, keep rank 0)
+    const std::size_t n = job.top_level_count();
+    std::vector<std::vector<TaskId>> next(n);
+    std::vector<std::size_t> pending(n, 0), rank(n, 0);
+    for (TaskId t = 0; t < n; ++t)
+        for_each_ref(job.precedence(t), [&](TaskId r) {
+            if (r < n) {
+                next[r].push_back(t);
+                ++pending[t];
+            }
+        });
+    std::vector<TaskId> ready;
+    for (TaskId t = 0; t < n; ++t)
+        if (pending[t] == 0)
+            ready.push_back(t);
+    while (!ready.empty()) {
+        TaskId t = ready.back();
+        ready.pop_back();
+        for (TaskId s : next[t]) {
+            rank[s] = std::max(rank[s], rank[t] + 1);
+            if (--pending[s] == 0)
+                ready.push_back(s);
+        }
+    }
+    std::map<std::size_t, std::size_t> width;
+    std::size_t depth = 0, breadth = 0;
+    for (TaskId t = 0; t < n; ++t) {
+        depth = std::max(depth, rank[t] + 1);
+        breadth = std::max(breadth, ++width[rank[t]]);
+    }
+    return depth <= 8 || depth <= breadth ? DotOptions::Direction::left_right : DotOptions::Direction::top_bottom;
+}
+
 std::string export_dot(const Job& job, const DotOptions& options) {
     std::ostringstream o;
     auto q = [](std::string_view s) { return quote(s); };
     const bool traced = !options.marks.empty();
-    o << "digraph " << q(job.name()) << " {\n  rankdir=LR;\n  node [fontname=\"Helvetica\", fontsize=11];\n"
+    auto direction = options.direction == DotOptions::Direction::automatic ? dot_direction(job) : options.direction;
+    o << "digraph " << q(job.name()) << " {\n  rankdir="
+      << (direction == DotOptions::Direction::top_bottom ? "TB" : "LR") << ";\n  node [fontname=\"Helvetica\", fontsize=11];\n"
       << "  edge [color=\"#555555\", fontname=\"Helvetica\", fontsize=10];\n  label=" << q(std::string(job.name()) + (traced ? " (coloured by the run)" : ""))
       << "; labelloc=t; fontname=\"Helvetica\";\n";
     int gate = 0;
@@ -1047,6 +1084,11 @@ std::string export_dot(const Job& job, const DotOptions& options) {
                 font = "#777777";
                 tooltip += " (discarded)";
                 break;
+            case O::abandoned:
+                fill = "#f5b041";
+                style += ",dashed";
+                tooltip += " (abandoned while it ran: its choice went another way)";
+                break;
             }
             if (mark.failed_once && mark.outcome != O::failed) {
                 color = "#c0392b";
@@ -1090,6 +1132,7 @@ std::string export_dot(const Job& job, const DotOptions& options) {
                     {"done after a failure", "fillcolor=\"#b7e4c7\", color=\"#c0392b\", penwidth=3"},
                     {"recovery", "fillcolor=\"#b7e4c7\", color=\"#1f5fbf\", penwidth=2"},
                     {"discarded", "fillcolor=\"#e0e0e0\", style=\"rounded,filled,dashed\", fontcolor=\"#777777\""},
+                    {"abandoned while running", "fillcolor=\"#f5b041\", style=\"rounded,filled,dashed\""},
                     {"running", "fillcolor=\"#fff3b0\""},
                     {"not reached", "fillcolor=\"#ffffff\""}};
         else

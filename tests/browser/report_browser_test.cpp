@@ -159,6 +159,41 @@ TEST(Browser, TheReportNamesVersionHashAndMarksTheSinglePointsOfFailure) {
     EXPECT_GT(img.count(0x8e24aa), 100u) << "the single point of failure is not marked";
 }
 
+TEST(Browser, TheReportMarksFailureSetsAndZoomsItsGraphWithoutAScript) {
+    // F alone is a single point of failure; A and B fail together (failure set 2)
+    fs::path job = work_dir() / "two-ways.job";
+    std::ofstream(job) << "job \"two ways\"\nactor H human\nactor R robot\ntask A \"a\" by R\n"
+                          "task B \"b\" by H\ntask F \"f\" by H after A | B final\n";
+    fs::path page = work_dir() / "two-ways.html";
+    int rc = 0;
+    hrcplan("verify " + job.string() + " --engine explore --no-progress --html " + page.string(), rc);
+    ASSERT_EQ(rc, 0);
+    std::string dom = chromium("--dump-dom", page, rc);
+    ASSERT_EQ(rc, 0);
+    std::smatch graph;
+    ASSERT_TRUE(std::regex_search(dom, graph, std::regex(R"(<div class="graph" id="job-graph"><svg[\s\S]*?</svg>)")));
+    EXPECT_EQ(occurrences(graph.str(), "class=\"node failure-set\""), 2u); // A and B
+    EXPECT_EQ(occurrences(graph.str(), "class=\"node spof\""), 1u);        // F
+    EXPECT_NE(graph.str().find("failure set 2"), std::string::npos);
+    EXPECT_NE(dom.find("<tr id=\"failure-set-2\">"), std::string::npos);
+    EXPECT_EQ(dom.find("<script"), std::string::npos);
+    // the failure sets' orange border is drawn
+    Image plain = screenshot(page, "two-ways.png", 1400, 1000);
+    EXPECT_GT(plain.count(0xef6c00), 100u) << "the failure sets' tasks are not marked";
+    // #job-z2 selects the CSS zoom: the same boxes take about four times the pixels
+    fs::path zoomed = work_dir() / "two-ways-z2.png";
+    fs::remove(zoomed);
+    sh("timeout 120 chromium --headless --no-sandbox --disable-gpu --hide-scrollbars --user-data-dir=" +
+           (work_dir() / "profile").string() + " --screenshot=" + zoomed.string() +
+           " --window-size=1400,1000 'file://" + page.string() + "#job-z2' 2>/dev/null",
+       rc);
+    ASSERT_EQ(rc, 0);
+    Image big = read_png(zoomed);
+    ASSERT_EQ(big.width, 1400u);
+    EXPECT_GT(big.count(0xdbe9ff), 2 * plain.count(0xdbe9ff)) << plain.count(0xdbe9ff);
+    EXPECT_GT(big.count(0xffe3c2), 2 * plain.count(0xffe3c2)) << plain.count(0xffe3c2);
+}
+
 TEST(Browser, ACounterexampleIsATimelineAndAGraphColouredByIt) {
     fs::path page = work_dir() / "broken.html";
     int rc = 0;

@@ -288,6 +288,12 @@ TEST(Conventions, TheOutputOfARunColoursFinishedTasksDoneNotRunning) {
     EXPECT_EQ(partial->count("F"), 0u);
 }
 
+// the attribute line of task `id` in a dot text
+static std::string dot_line(const std::string& dot, const std::string& id) {
+    auto at = dot.find("  \"" + id + "\" [");
+    return at == std::string::npos ? std::string() : dot.substr(at, dot.find('\n', at) - at);
+}
+
 TEST(Conventions, TheJournalOfARunColoursTasksByFate) {
     std::string file = temp("journal-chain.job", chain_job(2, false));
     std::string journal = temp("chain.journal");
@@ -314,9 +320,70 @@ TEST(Conventions, TheJournalOfARunColoursTasksByFate) {
     auto r = cli({"export", file, "--format", "dot", "--trace", journal});
     EXPECT_EQ(r.code, 0) << r.err;
     EXPECT_NE(r.out.find("(done)"), std::string::npos);
+    // replayed through the core, the journal also says what was started and not finished
+    EXPECT_NE(dot_line(r.out, "F").find("fillcolor=\"#fff3b0\""), std::string::npos) << r.out;
+}
+
+TEST(Conventions, AJournalReplayedThroughTheCoreShowsDiscardedAndAbandonedTasks) {
+    // abandon.job: when C is done, X decides F's choice; the robot's long A is abandoned
+    // while it runs and Y, never started, is discarded
+    std::string job = source_path("models/regressions/abandon.job");
+    std::string journal = temp("abandon.journal");
+    std::filesystem::remove(journal);
+    {
+        cli::Driver driver{[](const nlohmann::json&) {}};
+        cli::DriverOptions o;
+        o.file = job;
+        o.journal_path = journal;
+        std::ostringstream err;
+        ASSERT_EQ(driver.open(o, err), 0) << err.str();
+        driver.feed(R"({"event":"succeeded","task":"C"})", 1);
+    }
+    ASSERT_NE(slurp(journal).find("\"task\":\"C\""), std::string::npos);
+    auto r = cli({"export", job, "--format", "dot", "--trace", journal});
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(dot_line(r.out, "C").find("#b7e4c7"), std::string::npos) << r.out;     // done
+    EXPECT_NE(dot_line(r.out, "A").find("#f5b041"), std::string::npos) << r.out;     // abandoned
+    EXPECT_NE(dot_line(r.out, "Y").find("#e0e0e0"), std::string::npos) << r.out;     // discarded
+    EXPECT_NE(dot_line(r.out, "X").find("#fff3b0"), std::string::npos) << r.out;     // running
+    EXPECT_NE(dot_line(r.out, "F").find("#ffffff"), std::string::npos) << r.out;     // not reached
+    // a journal of another job's text is refused with its position, not drawn
+    std::string other = temp("abandon-changed.job", slurp(job) + "\n# changed\n");
+    auto bad = cli({"export", other, "--format", "dot", "--trace", journal});
+    EXPECT_EQ(bad.code, 1) << bad.out;
+    EXPECT_NE(bad.err.find("abandon.journal:1:1: error:"), std::string::npos) << bad.err;
 }
 
 // ---------------------------------------------------------- the report
+
+TEST(Conventions, TheReportMarksTheTasksOfTheMinimalFailureSetsInTheGraph) {
+    // F alone is a single point of failure; A and B fail together: a failure set of two
+    std::string file = temp("two-ways.job", "job \"two ways\"\nactor H human\nactor R robot\n"
+                                            "task A \"a\" by R\ntask B \"b\" by H\n"
+                                            "task F \"f\" by H after A | B final\n");
+    std::string page = temp("two-ways.html");
+    auto r = cli({"verify", file, "--engine", "explore", "--no-progress", "--html", page});
+    ASSERT_EQ(r.code, 0) << r.out << r.err;
+    std::string html = slurp(page);
+    auto graph = html.substr(html.find("id=\"job-graph\""));
+    graph = std::regex_replace(graph.substr(0, graph.find("</svg>")), std::regex("&#45;"), "-"); // Graphviz's escape
+    // Graphviz's node groups: <g id="nodeN" class="node CLASS"><title>ID</title>
+    auto node_class = [&](const std::string& id) {
+        std::smatch m;
+        std::regex re("<g id=\"node[0-9]+\" class=\"node([^\"]*)\">\\s*<title>" + id + "</title>");
+        return std::regex_search(graph, m, re) ? std::string(m[1]) : std::string("(none)");
+    };
+    EXPECT_EQ(node_class("F"), " spof");
+    EXPECT_EQ(node_class("A"), " failure-set");
+    EXPECT_EQ(node_class("B"), " failure-set");
+    // set 1 is {F fails} (F is marked as the single point of failure), set 2 {A, B}
+    EXPECT_NE(graph.find("failure set 2"), std::string::npos);
+    // the table numbers the set that the graph names
+    std::smatch row;
+    ASSERT_TRUE(std::regex_search(html, row, std::regex(R"re(<tr id="failure-set-2"><td class="num">2</td><td>([^<]*)</td>)re")));
+    EXPECT_NE(row[1].str().find("A"), std::string::npos) << row[1];
+    EXPECT_NE(row[1].str().find("B"), std::string::npos) << row[1];
+}
 
 TEST(Conventions, TheReportCarriesVersionHashDateOptionsAndTheJobsOwnTaskCount) {
     std::string page = temp("report.html");

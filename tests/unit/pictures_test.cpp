@@ -7,7 +7,9 @@
 
 #include <hrcplan/verify/spin.hpp>
 
+#include <algorithm>
 #include <filesystem>
+#include <fstream>
 #include <regex>
 
 using namespace hrcplan;
@@ -151,6 +153,108 @@ TEST(Pictures, TheGanttChartHasALanePerActorAndMarksFailuresRecoveriesAndAbsence
     EXPECT_EQ(slurp(path).find("class=\"mark failure\""), std::string::npos);
 }
 
+// the bars of a Gantt chart: task, from, to, and whether it is on the critical path
+struct GanttBar {
+    std::string task;
+    double from, to;
+    bool critical;
+};
+std::vector<GanttBar> gantt_bars(const std::string& svg) {
+    std::vector<GanttBar> bars;
+    std::regex bar(R"re(<g class="bar [a-z ]*" data-task="([^"]*)"([^>]*)><title>[^<]*\): ([0-9.]+)-([0-9.]+),)re");
+    for (std::sregex_iterator it(svg.begin(), svg.end(), bar), end; it != end; ++it)
+        bars.push_back({(*it)[1], std::stod((*it)[3]), std::stod((*it)[4]),
+                        std::string((*it)[2]).find("data-path=\"critical\"") != std::string::npos});
+    return bars;
+}
+
+TEST(Pictures, TheGanttChartMarksACriticalPathFromTimeZeroToTheMakespan) {
+    for (std::vector<std::string> extra :
+         {std::vector<std::string>{}, {"--level", "1", "--fail", "T4=restorable,non_restorable"}}) {
+        std::string path = temp("critical.svg");
+        std::vector<std::string> args{"simulate", casing, "--gantt", path, "--json"};
+        args.insert(args.end(), extra.begin(), extra.end());
+        auto r = cli_run(args);
+        ASSERT_EQ(r.code, 0) << r.err;
+        auto bars = gantt_bars(slurp(path));
+        ASSERT_GE(bars.size(), 8u);
+        std::vector<GanttBar> path_bars;
+        double makespan = 0;
+        for (const auto& b : bars) {
+            makespan = std::max(makespan, b.to);
+            if (b.critical)
+                path_bars.push_back(b);
+        }
+        ASSERT_FALSE(path_bars.empty());
+        std::sort(path_bars.begin(), path_bars.end(), [](auto& a, auto& b) { return a.from < b.from; });
+        // a chain without gaps: from 0 to the makespan, each bar starting as one before it ends
+        EXPECT_EQ(path_bars.front().from, 0);
+        EXPECT_EQ(path_bars.back().to, makespan);
+        EXPECT_EQ(path_bars.back().task, "T15"); // the final task ends the run
+        for (std::size_t i = 1; i < path_bars.size(); ++i)
+            EXPECT_EQ(path_bars[i].from, path_bars[i - 1].to) << path_bars[i].task;
+        EXPECT_NE(slurp(path).find("critical path (thick outline)"), std::string::npos);
+    }
+    // two lines: the robot's long A decides the makespan; the human's B and C wait for nothing
+    std::string job = temp("two-lines.job"), path = temp("two-lines.svg");
+    std::ofstream(job) << "job \"two lines\"\nactor H human\nactor R robot\n"
+                          "task A \"long\" by R duration 5\ntask B \"short\" by H\n"
+                          "task C \"after b\" by H after B\ntask F \"final\" by H after A & C final\n";
+    ASSERT_EQ(cli_run({"simulate", job, "--gantt", path}).code, 0);
+    std::string on, off;
+    for (const auto& b : gantt_bars(slurp(path)))
+        (b.critical ? on : off) += b.task + " ";
+    EXPECT_EQ(on, "A F ");
+    EXPECT_EQ(off, "B C ");
+}
+
+TEST(Pictures, TheGanttChartGrowsWithTheMakespan) {
+    // n robot tasks of one unit in a chain: the same shortest bar, a longer run
+    auto width_of = [](int n) {
+        std::string text = "job \"chain\"\nactor R robot\n";
+        for (int i = 0; i < n; ++i)
+            text += "task T" + std::to_string(i) + " \"t\" by R" + (i ? " after T" + std::to_string(i - 1) : "") +
+                    (i + 1 == n ? " final" : "") + "\n";
+        std::string job = temp("chain" + std::to_string(n) + ".job"), path = temp("chain.svg");
+        std::ofstream(job) << text;
+        auto r = cli_run({"simulate", job, "--gantt", path});
+        EXPECT_EQ(r.code, 0) << r.err;
+        std::smatch m;
+        std::string svg = slurp(path);
+        EXPECT_TRUE(std::regex_search(svg, m, std::regex(R"re(<svg [^>]*width="([0-9.]+)")re"))) << svg.substr(0, 200);
+        return m.empty() ? 0.0 : std::stod(m[1]);
+    };
+    double w5 = width_of(5), w60 = width_of(60), w400 = width_of(400);
+    EXPECT_EQ(w5, 960);             // a short run keeps the page width
+    EXPECT_GT(w60, w5 * 1.5);       // 60 units: about 28 px a unit
+    EXPECT_GT(w400, w60);           // and on, up to a cap
+    EXPECT_LE(w400, 6120);
+}
+
+TEST(Pictures, ALongJobIsLaidOutTopToBottom) {
+    std::string small = temp("two-ways.job");
+    std::ofstream(small) << "job \"two ways\"\nactor H human\nactor R robot\ntask A \"a\" by R\n"
+                            "task B \"b\" by H\ntask F \"f\" by H after A | B final\n";
+    auto small_dot = cli_run({"export", small, "--format", "dot"});
+    ASSERT_EQ(small_dot.code, 0) << small_dot.err;
+    EXPECT_NE(small_dot.out.find("rankdir=LR;"), std::string::npos); // a short chain: left to right
+    auto casing_dot = cli_run({"export", casing, "--format", "dot"});
+    EXPECT_NE(casing_dot.out.find("rankdir=TB;"), std::string::npos); // 15 tasks, a chain of 9 or more
+    std::string gearbox = source_path("models/gearbox-assembly.job");
+    auto g = cli_run({"export", gearbox, "--format", "dot"});
+    ASSERT_EQ(g.code, 0);
+    EXPECT_NE(g.out.find("rankdir=TB;"), std::string::npos); // its chain is long: down the page
+    auto forced = cli_run({"export", gearbox, "--format", "dot", "--direction", "lr"});
+    EXPECT_NE(forced.out.find("rankdir=LR;"), std::string::npos);
+    EXPECT_EQ(cli_run({"export", gearbox, "--format", "dot", "--direction", "up"}).code, 2);
+    // the picture is no longer a strip: narrower than a wide screen
+    auto svg = cli_run({"export", gearbox, "--format", "svg"});
+    ASSERT_EQ(svg.code, 0) << svg.err;
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(svg.out, m, std::regex(R"re(<svg width="([0-9]+)pt" height="([0-9]+)pt")re")));
+    EXPECT_LT(std::stod(m[1]), 2000) << m[0];
+}
+
 } // namespace
 
 namespace {
@@ -184,6 +288,12 @@ TEST(Report, TheHtmlPageSaysWhatEachEngineEstablished) {
     EXPECT_EQ(property_rows(html), (std::vector<std::string>{"------x", "+++++++"}));
     EXPECT_NE(html.find("succeeded(T1)"), std::string::npos);
     EXPECT_EQ(html.find("<script"), std::string::npos); // self-contained, nothing to run
+    // zoom without a script: links to CSS :target rules around each graph
+    for (const char* id : {"job", "cex0"}) {
+        EXPECT_NE(html.find(std::string("id=\"") + id + "-z2\""), std::string::npos) << id;
+        EXPECT_NE(html.find(std::string("href=\"#") + id + "-z2\">200&nbsp;%</a>"), std::string::npos) << id;
+    }
+    EXPECT_NE(html.find(".z2:target .graph svg { zoom: 2; }"), std::string::npos);
     EXPECT_EQ(html.find("http://"), html.find("http://www.w3.org")); // nothing fetched: only SVG's namespace
 
     // SPIN alone checks one model: where it stopped, nothing else is established

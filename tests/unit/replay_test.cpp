@@ -76,9 +76,11 @@ TEST(Replay, EveryPlantedMistakeIsRejectedWithItsRule) {
         }
         EXPECT_EQ(r.code, 1) << file << r.out << r.err;
         // the first line reports the first broken rule
-        std::string first = r.out.substr(0, r.out.find('\n'));
-        EXPECT_NE(first.find("error: [" + rule + "]"), std::string::npos) << file << ": " << r.out;
-        EXPECT_NE(r.out.find("(the core and Z3 agree)"), std::string::npos);
+        // on stderr, as every command's diagnostics; stdout stays empty
+        std::string first = r.err.substr(0, r.err.find('\n'));
+        EXPECT_NE(first.find("error: [" + rule + "]"), std::string::npos) << file << ": " << r.err;
+        EXPECT_NE(r.err.find("(the core and Z3 agree)"), std::string::npos);
+        EXPECT_EQ(r.out, "") << file;
         ++cases;
     }
     EXPECT_GE(cases, 9);

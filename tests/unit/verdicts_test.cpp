@@ -23,6 +23,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <regex>
 #include <map>
 
 using namespace hrcplan;
@@ -264,7 +265,7 @@ TEST(Abandon, ReplayAcceptsSimulatesOwnTraceWithTheAbandonment) {
     std::ofstream(trace) << "0 1 R A abandoned\n0 1 H C\n0.5 1.5 R Y\n1 2 H X\n2 3 H F\n";
     auto bad = cli_run({"replay", source_path("models/regressions/abandon.job"), trace, "--all"});
     EXPECT_EQ(bad.code, 1);
-    EXPECT_NE(bad.out.find("actor-busy"), std::string::npos) << bad.out;
+    EXPECT_NE(bad.err.find("actor-busy"), std::string::npos) << bad.err; // a diagnostic: stderr
     std::filesystem::remove(trace);
 }
 
@@ -340,13 +341,21 @@ TEST(Abandon, TheGanttChartAndTheTracePictureShowTheAbandonment) {
     auto bar = svg.find("class=\"bar interrupted\" data-task=\"A\"");
     EXPECT_NE(bar, std::string::npos) << svg.substr(0, 2000);
     EXPECT_NE(svg.find("A abandoned"), std::string::npos);
-    // run's output as a trace: A ends discarded, not running
+    // simulate's output as a trace: A ends abandoned (its work lost), not running nor
+    // merely discarded, and the picture gives it a colour and a legend entry of its own
     auto out = cli_run({"simulate", source_path("models/regressions/abandon.job"), "--json"});
     std::ostringstream err;
     auto marks = cli::marks_from_trace(job, "sim.json", out.out, err);
     ASSERT_TRUE(marks) << err.str();
-    EXPECT_EQ(marks->at("A").outcome, verify::TaskMark::Outcome::discarded);
+    EXPECT_EQ(marks->at("A").outcome, verify::TaskMark::Outcome::abandoned);
     EXPECT_EQ(marks->at("X").outcome, verify::TaskMark::Outcome::done);
+    verify::DotOptions d;
+    d.marks = *marks;
+    std::string dot = verify::export_dot(job, d);
+    auto a = dot.find("  \"A\" [");
+    ASSERT_NE(a, std::string::npos) << dot;
+    EXPECT_NE(dot.substr(a, dot.find('\n', a) - a).find("fillcolor=\"#f5b041\""), std::string::npos) << dot;
+    EXPECT_NE(dot.find("abandoned while running"), std::string::npos);
 }
 
 // ----------------------------------------------------------- 6. the team rule
@@ -593,7 +602,8 @@ TEST(FailureSets, VerifyListsThemAsFindingsAndStrictMakesThemErrors) {
     std::filesystem::remove(page);
     auto table = html.find("<table id=\"failure-sets\">");
     ASSERT_NE(table, std::string::npos);
-    EXPECT_NE(html.find("<tr><td>B fails</td>", table), std::string::npos);
+    // numbered, so that the graph's labels can name the set
+    EXPECT_TRUE(std::regex_search(html.substr(table), std::regex(R"re(<tr id="failure-set-[0-9]+"><td class="num">[0-9]+</td><td>B fails</td>)re")));
 }
 
 // --------------------------------------------------------- 9. smaller defects

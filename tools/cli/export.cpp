@@ -1,22 +1,40 @@
 // hrcplan export FILE --format promela|dot|svg|smt2: the job for SPIN, Graphviz
 // (or a picture through it, coloured by a run with --trace) or Z3.
 #include "cli/commands.hpp"
+#include "cli/digest.hpp"
+#include "cli/journal.hpp"
 #include "cli/pictures.hpp"
 #include "cli/report.hpp"
 #include "cli/scenario_options.hpp"
+#include "cli/verify_report.hpp"
 
 #include <hrcplan/verify/spin.hpp>
 #include <hrcplan/verify/z3_schedule.hpp>
 
 #include <fstream>
 #include <ostream>
+#include <sstream>
 
 namespace hrcplan::cli {
 
 namespace {
 
+// a journal of `hrcplan run --journal` starts with its header line {"journal":1,...}
+bool is_journal(const std::string& text) {
+    std::istringstream in(text);
+    std::string line;
+    while (std::getline(in, line)) {
+        auto first = line.find_first_not_of(" \t\r");
+        if (first == std::string::npos)
+            continue;
+        auto j = nlohmann::json::parse(line, nullptr, false);
+        return !j.is_discarded() && j.is_object() && j.contains("journal");
+    }
+    return false;
+}
+
 struct Export : Command {
-    std::string file, format = "promela", output, trace;
+    std::string file, format = "promela", output, trace, direction = "auto";
     int max_failures = 2;
     bool no_loss = false;
     ScenarioOptions scenario;
@@ -55,6 +73,9 @@ struct Export : Command {
             text = verify::export_promela(job, o);
         } else if (format == "dot" || format == "svg") {
             verify::DotOptions o;
+            o.direction = direction == "lr"   ? verify::DotOptions::Direction::left_right
+                          : direction == "tb" ? verify::DotOptions::Direction::top_bottom
+                                              : verify::DotOptions::Direction::automatic;
             if (!trace.empty()) {
                 std::string why;
                 auto t = read_file(trace, why);
@@ -62,10 +83,29 @@ struct Export : Command {
                     err << "hrcplan: cannot read " << display_name(trace) << ": " << why << "\n";
                     return usage;
                 }
-                auto marks = marks_from_trace(job, display_name(trace), *t, err);
-                if (!marks)
-                    return failed;
-                o.marks = std::move(*marks);
+                if (is_journal(*t)) {
+                    // a journal holds what was observed: replayed through the core from its
+                    // scenario, it gives every task's fate (started, discarded, abandoned, recovery)
+                    JournalRead jr = read_journal(job, sha256_hex(loaded.text), *t);
+                    if (!jr.error.empty()) {
+                        err << display_name(trace) << ":" << jr.error_line << ":1: error: " << jr.error << "\n";
+                        return failed;
+                    }
+                    std::vector<Event> events;
+                    for (const auto& e : jr.entries)
+                        events.push_back(e.event);
+                    std::optional<std::string> end;
+                    o.marks = marks_from_events(job, jr.scenario, jr.max_failures, events, end);
+                    if (end && end->rfind("event ", 0) == 0) {
+                        err << display_name(trace) << ": error: " << *end << "\n";
+                        return failed;
+                    }
+                } else {
+                    auto marks = marks_from_trace(job, display_name(trace), *t, err);
+                    if (!marks)
+                        return failed;
+                    o.marks = std::move(*marks);
+                }
             }
             text = verify::export_dot(job, o);
             if (format == "svg") {
@@ -107,6 +147,10 @@ std::unique_ptr<Command> add_export(CLI::App& app) {
     cmd->app->add_option("--trace", cmd->trace,
                          "dot, svg: colour each task by what happened to it in TRACE (simulate --json, a run's "
                          "output or journal, or replay's START END ACTOR TASK lines)");
+    cmd->app->add_option("--direction", cmd->direction,
+                         "dot, svg: lr (left to right), tb (top to bottom) or auto (default: left to right while the "
+                         "longest precedence chain is at most 8 tasks or no longer than the widest rank)")
+        ->check(CLI::IsMember({"auto", "lr", "tb"}));
     cmd->app->add_option("-o,--output", cmd->output, "write to PATH instead of standard output");
     cmd->app->add_option("--max-failures", cmd->max_failures, "promela: K, failures and losses of one run (default 2)")
         ->check(CLI::Range(0, 8));

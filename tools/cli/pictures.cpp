@@ -118,8 +118,11 @@ bool TraceMarks::apply(const std::string& kind, const std::string& node) {
     } else if (kind == "failed") {
         m.outcome = O::failed;
         m.failed_once = true;
-    } else if (kind == "discarded" || kind == "abandoned") {
-        m.outcome = O::discarded;
+    } else if (kind == "discarded") {
+        if (m.outcome != O::abandoned)
+            m.outcome = O::discarded;
+    } else if (kind == "abandoned") {
+        m.outcome = O::abandoned;
     } else if (kind == "recovery") {
         m.recovery = true;
     }
@@ -335,8 +338,52 @@ std::string gantt_svg(const Job& job, const std::vector<TraceEvent>& events, dou
     if (end <= 0)
         end = 1;
 
-    const double left = 90, right = 30, lane_h = 40, bar_h = 24, width = 960;
-    const double plot = width - left - right;
+    // the critical path: from the bar that ends last, back through bars that end
+    // exactly when the next one starts; a precedence predecessor first, then the
+    // same actor's previous bar, then any (a resource freed). It ends at time 0,
+    // or at a wait that no bar explains (an actor that joined, say).
+    std::vector<bool> critical(bars.size(), false);
+    {
+        const double eps = 1e-9;
+        auto preceded_by = [&](const Bar& b, const Bar& p) {
+            auto t = job.find(b.task), q = job.find(p.task);
+            bool yes = false;
+            if (t && q)
+                for_each_ref(job.precedence(*t), [&](TaskId r) { yes = yes || r == *q; });
+            return yes;
+        };
+        std::optional<std::size_t> cur;
+        for (std::size_t i = 0; i < bars.size(); ++i)
+            if (bars[i].outcome != "running" && (!cur || bars[i].to > bars[*cur].to + eps))
+                cur = i;
+        std::size_t guard = 0;
+        while (cur && !critical[*cur] && guard++ <= bars.size()) {
+            critical[*cur] = true;
+            const Bar& b = bars[*cur];
+            if (b.from <= eps)
+                break;
+            std::optional<std::size_t> best;
+            int best_rank = 3;
+            for (std::size_t i = 0; i < bars.size(); ++i) {
+                const Bar& p = bars[i];
+                if (i == *cur || std::abs(p.to - b.from) > eps || p.outcome == "running")
+                    continue;
+                int rank = preceded_by(b, p) ? 0 : p.lane == b.lane ? 1 : 2;
+                if (rank < best_rank)
+                    best = i, best_rank = rank;
+            }
+            cur = best;
+        }
+    }
+    // the width grows with the makespan, counted in the shortest bar: the
+    // shortest bar gets at least 28 px (about four characters), up to 6,000 px
+    double shortest = end;
+    for (const auto& b : bars)
+        if (b.to - b.from > 1e-9)
+            shortest = std::min(shortest, b.to - b.from);
+    const double left = 90, right = 30, lane_h = 40, bar_h = 24;
+    const double plot = std::clamp(28.0 * end / std::max(shortest, 1e-9), 840.0, 6000.0);
+    const double width = left + plot + right;
     auto x0 = [&](double t) { return left + plot * t / end; };
     // the marks' labels go in rows above the lanes, each row free where a label starts
     std::sort(marks.begin(), marks.end(), [](const Mark& a, const Mark& b) { return a.at < b.at; });
@@ -354,7 +401,22 @@ std::string gantt_svg(const Job& job, const std::vector<TraceEvent>& events, dou
     }
     const double top = 44 + 12 * static_cast<double>(row_end.size());
     const double axis_y = top + lane_h * static_cast<double>(lanes.size());
-    const double height = axis_y + 110;
+    const std::vector<std::pair<std::string, std::string>> legend{{"#81c784", "succeeded"},
+                                                                  {"#e57373", "failed"},
+                                                                  {"#7fa7e0", "recovery task"},
+                                                                  {"#f5b041", "interrupted (actor lost, or abandoned)"},
+                                                                  {"#fff3b0", "running at the end"},
+                                                                  {"url(#away)", "actor absent"},
+                                                                  {"#ffffff", "critical path (thick outline)"}};
+    const double legend_y = axis_y + 56;
+    double legend_rows = 1;
+    for (double lx = left; const auto& [fill, text] : legend) {
+        const double item = 30 + 6.5 * static_cast<double>(text.size());
+        if (lx > left && lx + item > left + plot)
+            lx = left, ++legend_rows;
+        lx += item;
+    }
+    const double height = axis_y + 110 + 18 * (legend_rows - 1);
     auto x = [&](double t) { return left + plot * t / end; };
     std::ostringstream o;
     o << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
@@ -390,7 +452,9 @@ std::string gantt_svg(const Job& job, const std::vector<TraceEvent>& events, dou
           << "\" font-size=\"11\" text-anchor=\"middle\">" << num(t) << "</text>\n";
     o << "<text x=\"" << left + plot << "\" y=\"" << axis_y + 34 << "\" font-size=\"11\" text-anchor=\"end\">time (the job's duration units)</text>\n";
     // bars
-    for (const auto& b : bars) {
+    for (std::size_t bi = 0; bi < bars.size(); ++bi) {
+        const Bar& b = bars[bi];
+        const bool on_path = critical[bi];
         bool recovery = b.task.find(".restore") != std::string::npos || b.task.find(".correct") != std::string::npos;
         std::string fill = b.outcome == "failed"        ? "#e57373"
                            : b.outcome == "interrupted" ? "#f5b041"
@@ -402,11 +466,13 @@ std::string gantt_svg(const Job& job, const std::vector<TraceEvent>& events, dou
         // a recovery bar says which task it recovers: T4 for T4.restore1.home
         const std::string recovers = recovery ? b.task.substr(0, b.task.find('.')) : "";
         o << "<g class=\"bar " << b.outcome << (recovery ? " recovery" : "") << "\" data-task=\"" << xml_escape(b.task)
-          << (recovery ? "\" data-recovers=\"" + xml_escape(recovers) : "") << "\"><title>" << xml_escape(b.task)
-          << " (" << xml_escape(b.description) << "): " << num(b.from) << "-" << num(b.to) << ", " << b.outcome
+          << (recovery ? "\" data-recovers=\"" + xml_escape(recovers) : "") << (on_path ? "\" data-path=\"critical" : "")
+          << "\"><title>" << xml_escape(b.task) << " (" << xml_escape(b.description) << "): " << num(b.from) << "-"
+          << num(b.to) << ", " << b.outcome << (on_path ? ", on the critical path" : "")
           << (recovery ? ", recovering " + xml_escape(recovers) : "") << "</title>\n"
           << "<rect x=\"" << x(b.from) << "\" y=\"" << y << "\" width=\"" << w << "\" height=\"" << bar_h
-          << "\" rx=\"3\" fill=\"" << fill << "\" stroke=\"#333\" stroke-width=\"0.8\"/>\n";
+          << "\" rx=\"3\" fill=\"" << fill << "\" stroke=\"" << (on_path ? "#000" : "#333") << "\" stroke-width=\""
+          << (on_path ? "2.6" : "0.8") << "\"/>\n";
         // the task's name if it fits, else its last part (`home` of T4.restore1.home)
         std::string label = b.task;
         if (w < 6.5 * static_cast<double>(label.size()) && recovery)
@@ -433,19 +499,18 @@ std::string gantt_svg(const Job& job, const std::vector<TraceEvent>& events, dou
           << "\">" << (m.kind == "failure" ? "✗ " : m.kind == "recovery" ? "↻ " : "") << xml_escape(m.text)
           << "</text></g>\n";
     }
-    // legend
-    double ly = axis_y + 56, lx = left;
-    const std::vector<std::pair<std::string, std::string>> legend{{"#81c784", "succeeded"},
-                                                                  {"#e57373", "failed"},
-                                                                  {"#7fa7e0", "recovery task"},
-                                                                  {"#f5b041", "interrupted (actor lost, or abandoned)"},
-                                                                  {"#fff3b0", "running at the end"},
-                                                                  {"url(#away)", "actor absent"}};
+    // legend, in rows that fit the width (laid out with the height, above)
+    double ly = legend_y, lx = left;
     for (const auto& [fill, text] : legend) {
-        o << "<rect x=\"" << lx << "\" y=\"" << ly << "\" width=\"16\" height=\"12\" fill=\"" << fill
-          << "\" stroke=\"#333\" stroke-width=\"0.6\"/><text x=\"" << lx + 22 << "\" y=\"" << ly + 10
+        const double item = 30 + 6.5 * static_cast<double>(text.size());
+        if (lx > left && lx + item > left + plot)
+            lx = left, ly += 18;
+        const bool path_key = text.rfind("critical", 0) == 0;
+        o << "<rect" << (path_key ? " class=\"legend-critical\"" : "") << " x=\"" << lx << "\" y=\"" << ly
+          << "\" width=\"16\" height=\"12\" fill=\"" << fill << "\" stroke=\"" << (path_key ? "#000" : "#333")
+          << "\" stroke-width=\"" << (path_key ? "2.6" : "0.6") << "\"/><text x=\"" << lx + 22 << "\" y=\"" << ly + 10
           << "\" font-size=\"11\">" << text << "</text>\n";
-        lx += 30 + 6.5 * static_cast<double>(text.size());
+        lx += item;
     }
     o << "<text x=\"" << left << "\" y=\"" << ly + 32 << "\" font-size=\"11\" fill=\"#555\">makespan " << num(makespan)
       << "; dashed lines: failures (red), recoveries (blue), losses and joins (grey)</text>\n";

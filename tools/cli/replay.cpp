@@ -271,17 +271,18 @@ struct Replay : Command {
                 << " (the core and Z3 agree)\n";
             return ok;
         }
+        // the broken rules are diagnostics: stderr, as every command's findings
         std::size_t shown = all ? direct.violations.size() : 1;
         for (std::size_t i = 0; i < shown; ++i) {
             const auto& v = direct.violations[i];
-            out << trace_file;
+            err << trace_file;
             if (line_of.count(v.tasks.front()))
-                out << ":" << line_of[v.tasks.front()];
-            out << ": error: [" << json_rule(v) << "] " << v.message << "\n";
+                err << ":" << line_of[v.tasks.front()];
+            err << ": error: [" << json_rule(v) << "] " << v.message << "\n";
         }
         if (direct.violations.size() > shown)
-            out << "(" << direct.violations.size() - shown << " more broken rules; --all lists them)\n";
-        out << trace_file << ": invalid for " << file << " in scenario " << describe(job, sc)
+            err << "(" << direct.violations.size() - shown << " more broken rules; --all lists them)\n";
+        err << trace_file << ": invalid for " << file << " in scenario " << describe(job, sc)
             << " (the core and Z3 agree)\n";
         return failed;
     }

@@ -12,6 +12,7 @@
 #include <chrono>
 #include <ctime>
 #include <iomanip>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -37,6 +38,19 @@ std::string inline_svg(const std::string& dot) {
         return "<p class=\"warn\">" + h(why) + "</p>";
     auto at = svg->find("<svg");
     return at == std::string::npos ? *svg : svg->substr(at);
+}
+
+// a graph with pan (scroll bars, and a box the reader can resize) and zoom without
+// a script: links to #ID-z1 (100 %) and #ID-z2 (200 %) select a CSS :target rule;
+// the plain page (or #ID-z0) fits the graph to the width
+std::string zoomable(const std::string& id, const std::string& svg, const std::string& graph_id) {
+    std::ostringstream o;
+    o << "<div class=\"zoom z0\" id=\"" << id << "-z0\"><div class=\"zoom z1\" id=\"" << id
+      << "-z1\"><div class=\"zoom z2\" id=\"" << id << "-z2\">\n<p class=\"zoombar\">zoom: <a href=\"#" << id
+      << "-z0\">fit</a> <a href=\"#" << id << "-z1\">100&nbsp;%</a> <a href=\"#" << id
+      << "-z2\">200&nbsp;%</a> &middot; scroll to pan; drag the corner to enlarge</p>\n<div class=\"graph\""
+      << (graph_id.empty() ? "" : " id=\"" + graph_id + "\"") << ">" << svg << "</div>\n</div></div></div>\n";
+    return o.str();
 }
 
 struct Step {
@@ -122,8 +136,11 @@ table { border-collapse: collapse; font-size: 13px; margin: 6px 0; }
 th, td { border: 1px solid #d5d5d5; padding: 5px 9px; text-align: left; vertical-align: top; }
 th { background: #f2f4f7; } td.num { text-align: right; font-variant-numeric: tabular-nums; }
 .holds { color: #1b5e20; font-weight: bold; } .fails { color: #b71c1c; font-weight: bold; } .unknown { color: #e65100; font-weight: bold; }
-.graph { overflow-x: auto; border: 1px solid #e3e3e3; padding: 8px; background: #fff; }
+.graph { overflow: auto; max-height: 85vh; resize: both; border: 1px solid #e3e3e3; padding: 8px; background: #fff; }
 .graph svg { max-width: 100%; height: auto; }
+.zoombar { font-size: 12px; color: #555; margin: 4px 0; } .zoombar a { margin-right: 6px; }
+.z1:target .graph svg, .z2:target .graph svg { max-width: none; }
+.z2:target .graph svg { zoom: 2; }
 ol.timeline { list-style: none; padding: 0; margin: 8px 0; display: flex; flex-wrap: wrap; gap: 10px; }
 ol.timeline li { border: 1px solid #c9d3e0; border-left: 5px solid #5b7db1; border-radius: 4px; padding: 6px 10px; min-width: 170px; background: #f8fafc; font-size: 12px; }
 ol.timeline li.failed { border-left-color: #c62828; background: #fdf1f1; } ol.timeline li.lost { border-left-color: #ef6c00; background: #fff6ec; }
@@ -134,6 +151,20 @@ ol.timeline .step { color: #777; font-size: 11px; } ol.timeline .event { font-we
 )";
 
 } // namespace
+
+std::map<std::string, verify::TaskMark> marks_from_events(const Job& job, const Scenario& scenario,
+                                                          int max_failures, const std::vector<Event>& events,
+                                                          std::optional<std::string>& end) {
+    TraceMarks marks(job);
+    verify::Counterexample c;
+    c.scenario = scenario;
+    c.events = events;
+    auto steps = replay(job, c, max_failures, marks, end);
+    if (!steps.empty() && !steps.back().fits)
+        end = "event " + std::to_string(steps.size() - 1) + " (" + steps.back().event +
+              ") does not fit the job: " + steps.back().why;
+    return marks.marks();
+}
 
 std::string verify_html(const Job& job, const VerifyReport& r) {
     std::ostringstream o;
@@ -159,9 +190,10 @@ std::string verify_html(const Job& job, const VerifyReport& r) {
         o << "<p class=\"warn\">hrcplan check reports " << r.static_errors
           << " error(s) in this job; the runs below show what they do.</p>\n";
 
-    // the single points of failure marked in the graph: a thick red border
+    // the single points of failure marked in the graph (a thick purple border), and
+    // the tasks of the minimal failure sets (a dashed orange one, with their set numbers)
     std::string dot = verify::export_dot(job);
-    if (!r.single_points.empty() && dot.rfind('}') != std::string::npos) {
+    if (dot.rfind('}') != std::string::npos) {
         std::set<TaskId> marked;
         std::string marks;
         for (const auto& p : r.single_points)
@@ -169,9 +201,30 @@ std::string verify_html(const Job& job, const VerifyReport& r) {
                 marks += "  \"" + job.qualified_id(p.task) +
                          "\" [color=\"#8e24aa\", penwidth=4, class=\"spof\", xlabel=\"single point of failure\", "
                          "fontcolor=\"#8e24aa\"];\n";
+        std::map<TaskId, std::vector<std::size_t>> in_sets; // task -> the numbers of its sets
+        std::size_t number = 0;
+        for (const auto& fs : r.failure_sets)
+            for (const auto& set : fs.sets) {
+                ++number;
+                for (const auto& a : set.atoms)
+                    if (a.task != no_task && (in_sets[a.task].empty() || in_sets[a.task].back() != number))
+                        in_sets[a.task].push_back(number);
+            }
+        for (const auto& [t, sets] : in_sets) {
+            if (marked.count(t))
+                continue;
+            std::string list;
+            for (std::size_t k = 0; k < sets.size() && k < 6; ++k)
+                list += (k ? ", " : " ") + std::to_string(sets[k]);
+            if (sets.size() > 6)
+                list += ", ...";
+            marks += "  \"" + job.qualified_id(t) + "\" [color=\"#ef6c00\", penwidth=3, class=\"failure-set\", xlabel=\"" +
+                     (sets.size() == 1 ? std::string("failure set") : std::string("failure sets")) + list +
+                     "\", fontcolor=\"#bf360c\"];\n";
+        }
         dot.insert(dot.rfind('}'), marks);
     }
-    o << "<h2>The job</h2>\n<div class=\"graph\" id=\"job-graph\">" << inline_svg(dot) << "</div>\n";
+    o << "<h2>The job</h2>\n" << zoomable("job", inline_svg(dot), "job-graph");
 
     // scenarios by engine
     o << "<h2>Scenarios by engine</h2>\n<table id=\"engines\">\n<tr><th>scenario</th>";
@@ -318,7 +371,7 @@ std::string verify_html(const Job& job, const VerifyReport& r) {
         o << "</ol>\n";
         verify::DotOptions d;
         d.marks = marks.marks();
-        o << "<div class=\"graph\">" << inline_svg(verify::export_dot(job, d)) << "</div>\n";
+        o << zoomable("cex" + std::to_string(n - 1), inline_svg(verify::export_dot(job, d)), "");
         o << "</div>\n";
     }
 
@@ -349,14 +402,17 @@ std::string verify_html(const Job& job, const VerifyReport& r) {
         o << "<p>Each set of failures together blocks the job, and no smaller part of it does: the job's minimal "
              "cut sets, failures of any kind included"
           << (r.strict ? " (errors: --strict)" : " (findings; errors with --strict)")
-          << (sets_complete ? "" : "; a search was incomplete, so there may be more") << ".</p>\n"
-          << "<table id=\"failure-sets\"><tr><th>failures</th><th>scenario</th><th>why</th></tr>\n";
+          << (sets_complete ? "" : "; a search was incomplete, so there may be more") << "."
+          << " In the job's graph, their tasks have a dashed orange border and the numbers of their sets.</p>\n"
+          << "<table id=\"failure-sets\"><tr><th>set</th><th>failures</th><th>scenario</th><th>why</th></tr>\n";
+        std::size_t number = 0;
         for (const auto& fs : r.failure_sets)
             for (const auto& set : fs.sets) {
                 std::string atoms;
                 for (const auto& a : set.atoms)
                     atoms += (atoms.empty() ? "" : ", ") + verify::describe(job, a);
-                o << "<tr><td>" << h(atoms) << "</td><td>" << h(describe(job, fs.scenario)) << "</td><td>"
+                ++number;
+                o << "<tr id=\"failure-set-" << number << "\"><td class=\"num\">" << number << "</td><td>" << h(atoms) << "</td><td>" << h(describe(job, fs.scenario)) << "</td><td>"
                   << h(set.blocked) << "</td></tr>\n";
             }
         o << "</table>\n";
