@@ -74,6 +74,7 @@ add_library(hrcplan_verify
   verify/relevance.cpp
   verify/replay.cpp
   verify/explore.cpp
+  verify/distributed.cpp
   verify/search.cpp
   verify/failure_sets.cpp
   verify/promela.cpp
@@ -100,6 +101,23 @@ if(HRCPLAN_BUILD_TOOLS)
   target_link_libraries(hrcplan_cli PUBLIC hrcplan_verify CLI11::CLI11 nlohmann_json::nlohmann_json
     PkgConfig::MOSQUITTO Threads::Threads)
   target_compile_options(hrcplan_cli PRIVATE ${HRCPLAN_WARNINGS})
+  # Open MPI for `verify --mpi` (one search over many processes), when it is there
+  option(HRCPLAN_MPI "verify --mpi with Open MPI, when it is found" ON)
+  if(HRCPLAN_MPI)
+    set(MPI_CXX_SKIP_MPICXX ON) # the C API only; no deprecated C++ bindings
+    find_package(MPI COMPONENTS CXX QUIET)
+  endif()
+  if(HRCPLAN_MPI AND MPI_CXX_FOUND)
+    add_library(hrcplan_verify_mpi STATIC verify/mpi_exchange.cpp)
+    target_link_libraries(hrcplan_verify_mpi PUBLIC hrcplan_verify MPI::MPI_CXX)
+    target_include_directories(hrcplan_verify_mpi PUBLIC ${PROJECT_SOURCE_DIR}/verify)
+    target_compile_options(hrcplan_verify_mpi PRIVATE ${HRCPLAN_WARNINGS})
+    target_link_libraries(hrcplan_cli PUBLIC hrcplan_verify_mpi)
+    target_compile_definitions(hrcplan_cli PUBLIC HRCPLAN_HAVE_MPI=1)
+    message(STATUS "hrcplan: verify --mpi with ${MPI_CXX_LIBRARY_VERSION_STRING}")
+  else()
+    message(STATUS "hrcplan: built without MPI (verify --mpi says so)")
+  endif()
   add_executable(hrcplan tools/hrcplan/main.cpp)
   target_link_libraries(hrcplan PRIVATE hrcplan_cli)
   install(TARGETS hrcplan RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -80,5 +80,23 @@ hrcplan_test(model_tests model
   property/engine_agreement_properties.cpp)
 unset(HRCPLAN_TEST_PROPERTIES)
 # --no-reduction: SPIN's state count is compared with the explorer's own
+# verify --mpi: one search over 3 processes (mpirun --oversubscribe on localhost)
+# gives the verdict and the state count of one process (label mpi: not rerun
+# under the sanitizers, whose leak checker would judge Open MPI's own allocations)
+if(TARGET hrcplan_verify_mpi AND MPIEXEC_EXECUTABLE)
+  foreach(case "casing;models/casing-assembly.job;OFF;--no-reduction"
+                "gearbox;models/gearbox-assembly.job;OFF;--max-failures 1"
+                "seeded_bug;models/broken-runtime/failure-then-loss.job;ON;--max-failures 2")
+    list(GET case 0 name)
+    list(GET case 1 job)
+    list(GET case 2 fails)
+    list(GET case 3 extra)
+    add_test(NAME mpi.verify_${name}_np3 COMMAND ${CMAKE_COMMAND} -DMPIEXEC=${MPIEXEC_EXECUTABLE}
+      -DHRCPLAN=$<TARGET_FILE:hrcplan> -DJOB=${PROJECT_SOURCE_DIR}/${job} -DFAILS=${fails} "-DEXTRA=${extra}"
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/mpi/compare.cmake)
+    set_tests_properties(mpi.verify_${name}_np3 PROPERTIES LABELS mpi TIMEOUT 600)
+  endforeach()
+endif()
+
 add_test(NAME model.verify_gearbox COMMAND hrcplan verify --no-reduction ${PROJECT_SOURCE_DIR}/models/gearbox-assembly.job)
 set_tests_properties(model.verify_gearbox PROPERTIES LABELS model TIMEOUT 900)

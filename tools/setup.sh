@@ -14,6 +14,7 @@ packages=(
   libmosquitto-dev mosquitto mosquitto-clients
   graphviz                             # export --format svg, --gantt, --html
   chromium fonts-dejavu-core libpng-dev # the browser tests of verify --html and the pictures
+  libopenmpi-dev openmpi-bin           # verify --mpi: one search over many processes (mpirun)
 )
 
 missing=()

@@ -233,26 +233,111 @@ struct Pending {
     std::uint32_t move;
 };
 
-// A violation and where it was found: from the state at trace index `parent`,
-// by `move` (none: at the state itself). `position` and `ordinal` order the
-// findings of one level as a single-threaded search would meet them.
-struct Found {
-    Property property;
-    std::string message;
-    std::uint32_t parent;
-    std::optional<std::uint32_t> move;
-    std::size_t position;
-    std::size_t ordinal;
-    [[nodiscard]] bool before(const Found& o) const {
-        return std::pair(position, ordinal) < std::pair(o.position, o.ordinal);
-    }
-};
-
 struct Local {
     std::vector<std::uint32_t> key;
     std::vector<Pending> out;
     std::size_t finished = 0;
 };
+
+} // namespace
+
+namespace search {
+
+// schedule() step by step, checking every start; what broke, if a start did
+std::optional<std::pair<Property, std::string>> settle(State& st) {
+    while (auto step = schedule_step(st)) {
+        for (const Assignment& a : step->assignments)
+            if (auto bad = check_start(st, a))
+                return bad;
+        st = std::move(step->state);
+    }
+    return std::nullopt;
+}
+
+// one state's moves and successors
+std::optional<Found> expand_state(const Job& job, const Scenario& s, const ExploreOptions& options, const State& cur,
+                                  std::uint32_t index, std::size_t position, std::size_t& finished_count,
+                                  std::atomic<std::size_t>& transitions, const Emit& emit) {
+    std::vector<NodeId> running;
+    for (NodeId x = 0; x < cur.node_count(); ++x)
+        if (cur.status(x) == Status::running)
+            running.push_back(x);
+    if (running.empty()) {
+        if (finished(cur)) {
+            ++finished_count;
+            return std::nullopt;
+        }
+        if (final_achievable(cur))
+            return Found{Property::progress,
+                         "nothing runs and nothing can start, though the final task " +
+                             std::string(job.id(job.final_task())) +
+                             " is still achievable: " + blocked(cur).value_or("deadlock"),
+                         index, std::nullopt, position, 0};
+        return Found{Property::resilience, "the run ends blocked: " + blocked(cur).value_or("?"), index,
+                     std::nullopt, position, 0};
+    }
+    using search::MoveKind;
+    using search::pack_move;
+    const bool budget = budget_used(cur, s) < options.max_failures;
+    std::vector<std::uint32_t> moves;
+    for (NodeId x : running) {
+        moves.push_back(pack_move(MoveKind::succeeded, x));
+        if (!budget)
+            continue;
+        if (cur.run(x).failures < job.retries(origin(cur, x)))
+            moves.push_back(pack_move(MoveKind::restorable, x));
+        if (handles_non_restorable(cur, x))
+            moves.push_back(pack_move(MoveKind::non_restorable, x));
+    }
+    if (budget && options.actor_loss)
+        for (ActorId a = 0; a < job.actor_count(); ++a)
+            if (job.actor(a).optional && cur.scenario().present[a])
+                moves.push_back(pack_move(MoveKind::lost, a));
+    const bool achievable_before = final_achievable(cur);
+    const auto progress = std::pair(budget_used(cur, s), done_count(cur)); // I6's ranking before the move
+    transitions.fetch_add(moves.size(), std::memory_order_relaxed);
+    for (std::size_t k = 0; k < moves.size(); ++k) {
+        const std::uint32_t m = moves[k];
+        auto found = [&](Property p, std::string message) {
+            return Found{p, std::move(message), index, m, position, k + 1};
+        };
+        auto next = search::apply_move(cur, m);
+        auto ev = [&] { return search::unpack_move(cur, m); }; // names, for messages only
+        if (!next.ok())
+            return found(Property::safety, "the core rejected a fitting event: " + next.error().message);
+        // I2: a failure the job's recovery paths cover keeps the final task achievable
+        const auto kind = static_cast<MoveKind>(m >> 30);
+        if ((kind == MoveKind::restorable || kind == MoveKind::non_restorable) && achievable_before &&
+            !final_achievable(next.value())) {
+            const TaskId o = origin(cur, m & 0x3FFFFFFFu);
+            BlockId b = kind == MoveKind::restorable ? job.restore_block(o) : job.correct_block(o);
+            bool covered = b != no_block;
+            if (covered)
+                for (TaskId y = job.block(b).first; y < job.block(b).first + job.block(b).count; ++y)
+                    covered = covered && admissible(job, y, next.value().scenario());
+            if (covered)
+                return found(Property::recovery,
+                             "after " + describe(ev()) + " the final task is no longer achievable, though the " +
+                                 std::string(to_string(job.block(b).kind)) + " path of " +
+                                 std::string(job.id(o)) + " is admissible: " + blocked(next.value()).value_or("?"));
+        }
+        State st = std::move(next).value();
+        if (auto bad = settle(st))
+            return found(bad->first, std::move(bad->second));
+        // I6: (budget used, tasks done) grows with every move, and both are bounded
+        if (std::pair(budget_used(st, s), done_count(st)) <= progress)
+            return found(Property::termination,
+                         "after " + describe(ev()) + " the run made no progress: it may not end");
+        emit(std::move(st), m);
+    }
+    return std::nullopt;
+}
+
+} // namespace search
+
+namespace {
+
+using search::Found;
 
 std::size_t virtual_memory_bound() {
     rlimit rl{};
@@ -308,18 +393,8 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
     const std::size_t resident_at_start = search::memory_use().resident;
     std::size_t peak_resident = resident_at_start;
 
-    // schedule() step by step, checking every start; what broke, if a start did
-    auto settle = [&](State& st) -> std::optional<std::pair<Property, std::string>> {
-        while (auto step = schedule_step(st)) {
-            for (const Assignment& a : step->assignments)
-                if (auto bad = check_start(st, a))
-                    return bad;
-            st = std::move(step->state);
-        }
-        return std::nullopt;
-    };
     State root = started.value();
-    if (auto bad = settle(root)) {
+    if (auto bad = search::settle(root)) {
         result.violation = Counterexample{bad->first, bad->second, s, {}};
         return result;
     }
@@ -333,84 +408,14 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
     }
     std::atomic<std::size_t> transitions{0};
 
-    // one state's moves and successors
+    // one state's moves and successors, each new one kept for the next level
     auto expand = [&](const Item& item, std::size_t position, Local& local) -> std::optional<Found> {
-        const State& cur = *item.state;
-        std::vector<NodeId> running;
-        for (NodeId x = 0; x < cur.node_count(); ++x)
-            if (cur.status(x) == Status::running)
-                running.push_back(x);
-        if (running.empty()) {
-            if (finished(cur)) {
-                ++local.finished;
-                return std::nullopt;
-            }
-            if (final_achievable(cur))
-                return Found{Property::progress,
-                             "nothing runs and nothing can start, though the final task " +
-                                 std::string(job.id(job.final_task())) +
-                                 " is still achievable: " + blocked(cur).value_or("deadlock"),
-                             item.index, std::nullopt, position, 0};
-            return Found{Property::resilience, "the run ends blocked: " + blocked(cur).value_or("?"), item.index,
-                         std::nullopt, position, 0};
-        }
-        using search::MoveKind;
-        using search::pack_move;
-        const bool budget = budget_used(cur, s) < options.max_failures;
-        std::vector<std::uint32_t> moves;
-        for (NodeId x : running) {
-            moves.push_back(pack_move(MoveKind::succeeded, x));
-            if (!budget)
-                continue;
-            if (cur.run(x).failures < job.retries(origin(cur, x)))
-                moves.push_back(pack_move(MoveKind::restorable, x));
-            if (handles_non_restorable(cur, x))
-                moves.push_back(pack_move(MoveKind::non_restorable, x));
-        }
-        if (budget && options.actor_loss)
-            for (ActorId a = 0; a < job.actor_count(); ++a)
-                if (job.actor(a).optional && cur.scenario().present[a])
-                    moves.push_back(pack_move(MoveKind::lost, a));
-        const bool achievable_before = final_achievable(cur);
-        const auto progress = std::pair(budget_used(cur, s), done_count(cur)); // I6's ranking before the move
-        transitions.fetch_add(moves.size(), std::memory_order_relaxed);
-        for (std::size_t k = 0; k < moves.size(); ++k) {
-            const std::uint32_t m = moves[k];
-            auto found = [&](Property p, std::string message) {
-                return Found{p, std::move(message), item.index, m, position, k + 1};
-            };
-            auto next = search::apply_move(cur, m);
-            auto ev = [&] { return search::unpack_move(cur, m); }; // names, for messages only
-            if (!next.ok())
-                return found(Property::safety, "the core rejected a fitting event: " + next.error().message);
-            // I2: a failure the job's recovery paths cover keeps the final task achievable
-            const auto kind = static_cast<MoveKind>(m >> 30);
-            if ((kind == MoveKind::restorable || kind == MoveKind::non_restorable) && achievable_before &&
-                !final_achievable(next.value())) {
-                const TaskId o = origin(cur, m & 0x3FFFFFFFu);
-                BlockId b = kind == MoveKind::restorable ? job.restore_block(o) : job.correct_block(o);
-                bool covered = b != no_block;
-                if (covered)
-                    for (TaskId y = job.block(b).first; y < job.block(b).first + job.block(b).count; ++y)
-                        covered = covered && admissible(job, y, next.value().scenario());
-                if (covered)
-                    return found(Property::recovery,
-                                 "after " + describe(ev()) + " the final task is no longer achievable, though the " +
-                                     std::string(to_string(job.block(b).kind)) + " path of " +
-                                     std::string(job.id(o)) + " is admissible: " + blocked(next.value()).value_or("?"));
-            }
-            State st = std::move(next).value();
-            if (auto bad = settle(st))
-                return found(bad->first, std::move(bad->second));
-            // I6: (budget used, tasks done) grows with every move, and both are bounded
-            if (std::pair(budget_used(st, s), done_count(st)) <= progress)
-                return found(Property::termination,
-                             "after " + describe(ev()) + " the run made no progress: it may not end");
-            packer.pack(st, local.key);
-            if (visited.insert(local.key))
-                local.out.push_back({std::move(st), item.index, m});
-        }
-        return std::nullopt;
+        return search::expand_state(job, s, options, *item.state, item.index, position, local.finished, transitions,
+                            [&](State&& st, std::uint32_t m) {
+                                packer.pack(st, local.key);
+                                if (visited.insert(local.key))
+                                    local.out.push_back({std::move(st), item.index, m});
+                            });
     };
 
     std::mutex report_mutex; // the finding, the stop reason, progress

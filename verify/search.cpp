@@ -73,7 +73,7 @@ struct Bits {
 
 } // namespace
 
-Packer::Packer(const Job& job, bool symmetry) {
+Packer::Packer(const Job& job, bool symmetry, bool portable) : portable_(portable) {
     if (symmetry)
         classes_ = interchangeable_actors(job);
     while ((1u << actor_width_) < job.actor_count())
@@ -96,11 +96,21 @@ void Packer::pack(const State& s, std::vector<std::uint32_t>& out) {
     const Job& job = s.job();
     const std::uint32_t top = static_cast<std::uint32_t>(job.top_level_count());
     const std::uint32_t n = static_cast<std::uint32_t>(s.node_count());
-    // canonical order: the job's tasks by id, then the copies by interned name
+    // canonical order: the job's tasks by id, then the copies by interned name (or,
+    // portable, by the names themselves: the same in every process)
     std::vector<std::pair<std::uint32_t, NodeId>> copies;
-    for (NodeId x = top; x < n; ++x)
-        copies.emplace_back(intern(g.nodes[x].name), x);
-    std::sort(copies.begin(), copies.end());
+    if (portable_) {
+        std::vector<std::pair<std::string_view, NodeId>> named;
+        for (NodeId x = top; x < n; ++x)
+            named.emplace_back(g.nodes[x].name, x);
+        std::sort(named.begin(), named.end());
+        for (std::size_t i = 0; i < named.size(); ++i)
+            copies.emplace_back(static_cast<std::uint32_t>(i), named[i].second);
+    } else {
+        for (NodeId x = top; x < n; ++x)
+            copies.emplace_back(intern(g.nodes[x].name), x);
+        std::sort(copies.begin(), copies.end());
+    }
     auto canonical = [&](NodeId x) -> std::uint32_t {
         if (x < top)
             return x;
@@ -128,7 +138,14 @@ void Packer::pack(const State& s, std::vector<std::uint32_t>& out) {
     Bits b{out};
     b.small(static_cast<std::uint32_t>(copies.size()));
     for (const auto& c : copies)
-        b.small(c.first);
+        if (portable_) {
+            const std::string& name = g.nodes[c.second].name;
+            b.small(static_cast<std::uint32_t>(name.size()));
+            for (char ch : name)
+                b.put(static_cast<unsigned char>(ch), 8);
+        } else {
+            b.small(c.first);
+        }
     auto node = [&](NodeId x) {
         const TaskRun& r = s.run(x);
         b.put(static_cast<std::uint32_t>(r.status), 2);

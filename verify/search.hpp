@@ -8,6 +8,10 @@
 
 #include <hrcplan/scheduler.hpp>
 #include <hrcplan/state.hpp>
+#include <hrcplan/verify/explore.hpp>
+
+#include <atomic>
+#include <functional>
 
 #include <cstddef>
 #include <cstdint>
@@ -36,7 +40,10 @@ namespace hrcplan::verify::search {
 /// actors get one key. Thread-safe.
 class Packer {
 public:
-    Packer(const Job& job, bool symmetry);
+    /// portable: the copies' names go into the key as text, ordered by name, so
+    /// that every process of a distributed search packs a state alike (interned
+    /// ids depend on the order in which a process met the names)
+    Packer(const Job& job, bool symmetry, bool portable = false);
     void pack(const State& s, std::vector<std::uint32_t>& out);
     /// Extra words appended by the caller (failure sets: the atoms used).
     [[nodiscard]] bool symmetric() const noexcept { return !classes_.empty(); }
@@ -47,6 +54,7 @@ private:
     std::vector<std::vector<ActorId>> classes_;
     std::vector<std::uint8_t> actor_bits_;
     std::uint32_t actor_width_ = 1;
+    bool portable_ = false;
     std::shared_mutex names_mutex_;
     std::unordered_map<std::string, std::uint32_t> names_;
 };
@@ -97,6 +105,36 @@ enum class MoveKind : std::uint32_t { succeeded = 0, restorable = 1, non_restora
                                            std::optional<std::uint32_t> last = std::nullopt);
 /// The move applied: completions and failures by node (observe_running), no names.
 [[nodiscard]] Result<State> apply_move(const State& s, std::uint32_t move);
+
+/// One level's expansion, shared by the explorer and its distributed form.
+// A violation and where it was found: from the state at trace index `parent`,
+// by `move` (none: at the state itself). `position` and `ordinal` order the
+// findings of one level as a single-threaded search would meet them.
+struct Found {
+    Property property;
+    std::string message;
+    std::uint32_t parent;
+    std::optional<std::uint32_t> move;
+    std::size_t position;
+    std::size_t ordinal;
+    [[nodiscard]] bool before(const Found& o) const {
+        return std::pair(position, ordinal) < std::pair(o.position, o.ordinal);
+    }
+};
+
+/// schedule() step by step, each start checked (I1, I4, I5); what broke, if a start did.
+std::optional<std::pair<Property, std::string>> settle(State& st);
+
+/// A successor found by expand_state: settled, checked, not yet looked up.
+using Emit = std::function<void(State&&, std::uint32_t move)>;
+
+/// The environment's moves from `cur` (at trace index `index`, the `position`-th of
+/// its level), each applied, settled and checked (I2, I6 and the starts), and each
+/// successor given to `emit`. An end state counts in `finished` when the final task
+/// is done, else it is a violation (I3 or I7). Returns the first violation.
+std::optional<Found> expand_state(const Job& job, const Scenario& s, const ExploreOptions& options, const State& cur,
+                                  std::uint32_t index, std::size_t position, std::size_t& finished,
+                                  std::atomic<std::size_t>& transitions, const Emit& emit);
 
 /// The process's resident and virtual memory, bytes (from /proc/self/statm; 0 when
 /// it cannot be read).

@@ -6,14 +6,17 @@
 #include "test_util.hpp"
 
 #include <hrcplan/scheduler.hpp>
+#include <hrcplan/verify/distributed.hpp>
 #include <hrcplan/verify/explore.hpp>
 #include <hrcplan/verify/spin.hpp>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <barrier>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 
 namespace {
 
@@ -247,6 +250,144 @@ TEST(Search, ProgressIsReportedAsTheSearchGoes) {
     auto q = verify::explore(job, full_scenario(job), quiet);
     if (q.seconds < 0.9)
         EXPECT_EQ(calls, 0u);
+}
+
+} // namespace
+
+// ------------------------------------------------ the distributed search
+
+namespace {
+
+// n members as threads of this process: what MPI does between processes, with
+// a barrier around each collective step
+struct ThreadGroup {
+    explicit ThreadGroup(int n) : members(n), sync(n), boxes(n), values(n) {}
+    int members;
+    std::barrier<> sync;
+    std::vector<std::vector<std::vector<std::uint32_t>>> boxes; // [from][to]
+    std::vector<std::uint64_t> values;
+    std::vector<std::uint32_t> shared;
+};
+
+class Member final : public verify::Exchange {
+public:
+    Member(ThreadGroup& g, int rank) : g_(g), rank_(rank) {}
+    int rank() const override { return rank_; }
+    int size() const override { return g_.members; }
+    std::vector<std::uint32_t> all_to_all(const std::vector<std::vector<std::uint32_t>>& out) override {
+        g_.boxes[static_cast<std::size_t>(rank_)] = out;
+        g_.sync.arrive_and_wait();
+        std::vector<std::uint32_t> in;
+        for (const auto& from : g_.boxes)
+            in.insert(in.end(), from[static_cast<std::size_t>(rank_)].begin(), from[static_cast<std::size_t>(rank_)].end());
+        g_.sync.arrive_and_wait();
+        return in;
+    }
+    std::uint64_t sum(std::uint64_t v) override {
+        return reduce(v, [](auto a, auto b) { return a + b; });
+    }
+    std::uint64_t max(std::uint64_t v) override {
+        return reduce(v, [](auto a, auto b) { return std::max(a, b); });
+    }
+    std::uint64_t min(std::uint64_t v) override {
+        return reduce(v, [](auto a, auto b) { return std::min(a, b); });
+    }
+    std::vector<std::uint32_t> broadcast(std::vector<std::uint32_t> words, int from) override {
+        if (rank_ == from)
+            g_.shared = words;
+        g_.sync.arrive_and_wait();
+        words = g_.shared;
+        g_.sync.arrive_and_wait();
+        return words;
+    }
+
+private:
+    template <class Op> std::uint64_t reduce(std::uint64_t v, Op op) {
+        g_.values[static_cast<std::size_t>(rank_)] = v;
+        g_.sync.arrive_and_wait();
+        std::uint64_t r = g_.values[0];
+        for (std::size_t i = 1; i < g_.values.size(); ++i)
+            r = op(r, g_.values[i]);
+        g_.sync.arrive_and_wait();
+        return r;
+    }
+    ThreadGroup& g_;
+    int rank_;
+};
+
+// explore_distributed by n members at once (each with a job of its own); every result
+std::vector<verify::ExploreResult> distributed(const std::string& text, const Scenario& s,
+                                               const verify::ExploreOptions& o, int n) {
+    ThreadGroup group(n);
+    std::vector<verify::ExploreResult> results(static_cast<std::size_t>(n));
+    std::vector<std::thread> threads;
+    for (int r = 0; r < n; ++r)
+        threads.emplace_back([&, r] {
+            Job job = parse_ok(text);
+            Member me(group, r);
+            results[static_cast<std::size_t>(r)] = verify::explore_distributed(job, s, o, me);
+        });
+    for (auto& t : threads)
+        t.join();
+    return results;
+}
+
+TEST(Distributed, ThreeMembersFindTheStatesOfOneProcessAndAgree) {
+    // recovery copies (their names differ in the order members meet them), symmetric
+    // robots, optional actors: every state has one owner and one key everywhere
+    for (const std::string& text : {lines_job(2, 2), slurp(source_path("models/casing-assembly.job"))}) {
+        Job job = parse_ok(text);
+        for (bool symmetry : {false, true})
+            for (const auto& s : scenario_space(job)) {
+                auto one = verify::explore(job, s, with(symmetry));
+                auto single = verify::explore_distributed(job, s, with(symmetry), *verify::single_exchange());
+                EXPECT_EQ(single.states, one.states);
+                auto three = distributed(text, s, with(symmetry), 3);
+                for (const auto& r : three) {
+                    EXPECT_EQ(r.states, one.states) << describe(job, s) << " symmetry " << symmetry;
+                    EXPECT_EQ(r.transitions, one.transitions);
+                    EXPECT_EQ(r.finished, one.finished);
+                    EXPECT_EQ(r.max_depth, one.max_depth);
+                    EXPECT_EQ(r.violation.has_value(), one.violation.has_value());
+                    EXPECT_TRUE(r.complete);
+                }
+            }
+    }
+}
+
+TEST(Distributed, ASeededBugIsFoundWithAShortestCounterexampleThatReplays) {
+    const std::string text = slurp(source_path("models/broken-runtime/failure-then-loss.job"));
+    Job job = parse_ok(text);
+    std::size_t found = 0;
+    for (const auto& s : scenario_space(job)) {
+        auto one = verify::explore(job, s, with(true));
+        auto three = distributed(text, s, with(true), 3);
+        for (const auto& r : three) {
+            ASSERT_EQ(r.violation.has_value(), one.violation.has_value());
+            if (!one.violation)
+                continue;
+            EXPECT_EQ(r.violation->property, one.violation->property);
+            EXPECT_EQ(r.violation->events.size(), one.violation->events.size()); // both shortest
+            EXPECT_EQ(r.violation->events.size(), three[0].violation->events.size()); // one answer for all
+            auto rep = verify::replay_events(job, s, r.violation->events, 2);
+            EXPECT_TRUE(rep.fits);
+            EXPECT_FALSE(rep.finished);
+            ++found;
+        }
+    }
+    EXPECT_EQ(found, 3u); // in one scenario, by each member
+}
+
+TEST(Distributed, AStateBoundStopsEveryMemberIncomplete) {
+    const std::string text = lines_job(2, 2);
+    Job job = parse_ok(text);
+    auto o = with(false);
+    o.max_states = 50;
+    for (const auto& r : distributed(text, full_scenario(job), o, 2)) {
+        EXPECT_FALSE(r.complete);
+        EXPECT_FALSE(r.violation);
+        EXPECT_NE(r.stopped.find("bound"), std::string::npos) << r.stopped;
+    }
 }
 
 } // namespace

@@ -11,11 +11,16 @@
 
 #include <hrcplan/parse.hpp>
 #include <hrcplan/verify/checks.hpp>
+#include <hrcplan/verify/distributed.hpp>
 #include <hrcplan/verify/explore.hpp>
 #include <hrcplan/verify/failure_sets.hpp>
 #include <hrcplan/verify/spin.hpp>
 
 #include <nlohmann/json.hpp>
+
+#if HRCPLAN_HAVE_MPI
+#include "mpi_exchange.hpp"
+#endif
 
 #include <atomic>
 #include <chrono>
@@ -158,8 +163,34 @@ struct Verify : Command {
     bool compact = false, no_reduction = false, no_progress = false, spin_bitstate = false;
     unsigned threads = 0;
     std::string max_memory;
+    bool mpi = false;
+    verify::Exchange* group = nullptr; ///< --mpi: the processes of this search
 
     int run(std::ostream& out, std::ostream& err) override {
+        if (!mpi)
+            return verify(out, err);
+#if HRCPLAN_HAVE_MPI
+        if (engine != "explore") {
+            err << "hrcplan: --mpi spreads the explorer's search: add --engine explore\n";
+            return usage;
+        }
+        verify::MpiSession session;
+        auto world = verify::mpi_exchange();
+        group = world.get();
+        if (world->rank() == 0)
+            return verify(out, err);
+        // the other processes search their part and say nothing: rank 0 reports
+        std::ostringstream quiet_out, quiet_err;
+        html.clear();
+        return verify(quiet_out, quiet_err);
+#else
+        err << "hrcplan: --mpi: this hrcplan was built without Open MPI (tools/setup.sh installs libopenmpi-dev and "
+               "openmpi-bin; then rebuild)\n";
+        return usage;
+#endif
+    }
+
+    int verify(std::ostream& out, std::ostream& err) {
         if (!html.empty())
             if (auto why = wrong_extension("--html", html, {"html", "htm"})) {
                 err << "hrcplan: " << *why << "\n";
@@ -218,11 +249,15 @@ struct Verify : Command {
             const unsigned parallel = static_cast<unsigned>(std::min<std::size_t>(workers, space.size()));
             eo.threads = space.size() >= workers ? 1 : workers / parallel;
             Progress progress(err, !no_progress, space.size());
-            for_each_scenario(loaded.text, job, space.size(), workers, [&](const Job& mine, std::size_t i) {
+            // --mpi: one scenario after the other, each over every process, in the same order everywhere
+            for_each_scenario(loaded.text, job, space.size(), group ? 1u : workers, [&](const Job& mine, std::size_t i) {
                 {
                     verify::ExploreOptions o = eo;
                     o.progress = [&, i](const verify::ExploreProgress& p) { progress.update(i, describe(job, space[i]), p); };
-                    auto r = verify::explore(mine, space[i], o);
+                    if (group)
+                        o.threads = 1;
+                    auto r = group ? verify::explore_distributed(mine, space[i], o, *group)
+                                   : verify::explore(mine, space[i], o);
                     progress.done(i);
                     EngineRun e;
                     e.engine = "explore";
@@ -241,6 +276,7 @@ struct Verify : Command {
                         e.reductions.push_back("hash-compaction");
                     e.omission_probability = r.omission_probability;
                     e.threads = r.threads;
+                    e.processes = group ? group->size() : 1;
                     rows[i].runs.push_back(std::move(e));
                 }
             });
@@ -301,9 +337,11 @@ struct Verify : Command {
         {
             // scenarios in parallel, as for the explorer
             const unsigned workers = threads ? threads : std::max(1u, std::thread::hardware_concurrency());
-            for_each_scenario(loaded.text, job, space.size(), workers, [&](const Job& mine, std::size_t i) {
-                failure_sets[i] = verify::minimal_failure_sets(mine, space[i], eo);
-            });
+            // --mpi: rank 0 alone (the others report nothing); each scenario's sets are one search
+            if (!group || group->rank() == 0)
+                for_each_scenario(loaded.text, job, space.size(), workers, [&](const Job& mine, std::size_t i) {
+                    failure_sets[i] = verify::minimal_failure_sets(mine, space[i], eo);
+                });
         }
         for (const auto& r : failure_sets) {
             failure_set_count += r.sets.size();
@@ -342,7 +380,7 @@ struct Verify : Command {
             rep.options = "--engine " + engine + " --max-failures " + std::to_string(max_failures) +
                           (no_loss ? " --no-actor-loss" : "") + (strict ? " --strict" : "") +
                           (compact ? " --compact" : "") + (no_reduction ? " --no-reduction" : "") +
-                          (spin_bitstate ? " --spin-bitstate" : "");
+                          (spin_bitstate ? " --spin-bitstate" : "") + (mpi ? " --mpi" : "");
             for (const auto& l : only.levels)
                 rep.options += " --level " + l;
             for (const auto& w : only.without)
@@ -385,6 +423,7 @@ struct Verify : Command {
                         je["reductions"] = e.reductions;
                         je["omission_probability"] = e.omission_probability;
                         je["threads"] = e.threads;
+                        je["processes"] = e.processes;
                         if (!e.complete)
                             je["stopped"] = e.note;
                     }
@@ -618,6 +657,14 @@ std::unique_ptr<Command> add_verify(CLI::App& app) {
                          "explorer: worker threads (default: every core; scenarios in parallel, or one scenario's "
                          "levels when there are fewer scenarios than cores)")
         ->check(CLI::Range(1, 256));
+    cmd->app->add_flag("--mpi", cmd->mpi,
+#if HRCPLAN_HAVE_MPI
+                       "with --engine explore: spread each scenario's search over the processes that mpirun "
+                       "started (Open MPI: mpirun -np N hrcplan verify FILE --engine explore --mpi); rank 0 reports"
+#else
+                       "not available: this hrcplan was built without Open MPI (tools/setup.sh installs it; rebuild)"
+#endif
+    );
     cmd->app->add_option("--max-memory", cmd->max_memory,
                          "explorer: stop with an incomplete verdict past this resident memory, e.g. 2G or 512M "
                          "(default: half of the machine's memory, within ulimit -v)");

@@ -27,6 +27,7 @@ struct EngineRun {
     std::vector<std::string> reductions; ///< "symmetry", "hash-compaction"
     double omission_probability = 0;
     unsigned threads = 1;
+    int processes = 1; ///< verify --mpi: the processes that shared the search
 };
 
 struct ScenarioRow {
