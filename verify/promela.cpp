@@ -997,6 +997,16 @@ DotOptions::Direction dot_direction(const Job& job) {
     return depth <= 8 || depth <= breadth ? DotOptions::Direction::left_right : DotOptions::Direction::top_bottom;
 }
 
+namespace {
+// `&` as `&amp;`: Graphviz decodes character references in labels and tooltips
+std::string amp(std::string_view text) {
+    std::string e;
+    for (char c : text)
+        e += c == '&' ? std::string("&amp;") : std::string(1, c);
+    return e;
+}
+} // namespace
+
 std::string export_dot(const Job& job, const DotOptions& options) {
     std::ostringstream o;
     auto q = [](std::string_view s) { return quote(s); };
@@ -1004,7 +1014,7 @@ std::string export_dot(const Job& job, const DotOptions& options) {
     auto direction = options.direction == DotOptions::Direction::automatic ? dot_direction(job) : options.direction;
     o << "digraph " << q(job.name()) << " {\n  rankdir="
       << (direction == DotOptions::Direction::top_bottom ? "TB" : "LR") << ";\n  node [fontname=\"Helvetica\", fontsize=11];\n"
-      << "  edge [color=\"#555555\", fontname=\"Helvetica\", fontsize=10];\n  label=" << q(std::string(job.name()) + (traced ? " (coloured by the run)" : ""))
+      << "  edge [color=\"#555555\", fontname=\"Helvetica\", fontsize=10];\n  label=" << q(amp(std::string(job.name()) + (traced ? " (coloured by the run)" : "")))
       << "; labelloc=t; fontname=\"Helvetica\";\n";
     int gate = 0;
     std::function<std::string(FormulaView, const std::string&)> node = [&](FormulaView f, const std::string& owner) {
@@ -1039,18 +1049,25 @@ std::string export_dot(const Job& job, const DotOptions& options) {
             for (char c : text) {
                 if (c == '"' || c == '\\')
                     e += '\\';
-                e += (c == '\n' || c == '\r' || c == '\t') ? ' ' : c;
+                if (c == '&')
+                    e += "&amp;"; // Graphviz decodes entities in labels: `&amp;` in a description stays
+                else
+                    e += (c == '\n' || c == '\r' || c == '\t') ? ' ' : c;
             }
             return e;
         };
         std::string label = id;
         std::string_view d = job.description(t);
         if (!d.empty()) {
-            std::string shown(d.substr(0, 32));
-            while (!shown.empty() && (static_cast<unsigned char>(shown.back()) & 0xC0) == 0x80)
-                shown.pop_back(); // not inside a UTF-8 sequence
-            if (!shown.empty() && d.size() > 32 && (static_cast<unsigned char>(shown.back()) & 0x80))
-                shown.pop_back();
+            // the first 32 characters (UTF-8 code points, not bytes)
+            std::size_t cut = 0, chars = 0;
+            while (cut < d.size() && chars < 32) {
+                ++cut;
+                while (cut < d.size() && (static_cast<unsigned char>(d[cut]) & 0xC0) == 0x80)
+                    ++cut; // the rest of this character's sequence
+                ++chars;
+            }
+            std::string shown(d.substr(0, cut));
             label += "\\n" + esc(shown) + (d.size() > shown.size() ? "..." : "");
         }
         label += "\\n" + job.who_text(t);
@@ -1105,7 +1122,7 @@ std::string export_dot(const Job& job, const DotOptions& options) {
             style += ",bold", pen = std::max(pen, 2);
         o << "  " << q(id) << " [shape=box, style=\"" << style << "\", fillcolor=\"" << fill << "\", color=\""
           << color << "\", fontcolor=\"" << font << "\", penwidth=" << pen << ", label=\"" << label
-          << "\", tooltip=" << q(tooltip) << "];\n";
+          << "\", tooltip=" << q(amp(tooltip)) << "];\n";
         std::string from = node(job.precedence(t), id);
         if (!from.empty())
             o << "  " << from << " -> " << q(id) << ";\n";
@@ -1141,6 +1158,8 @@ std::string export_dot(const Job& job, const DotOptions& options) {
         keys.push_back({"all of (&)", "shape=circle, style=solid, width=0.3, fixedsize=false"});
         keys.push_back({"final task", "fillcolor=\"#ffffff\", style=\"rounded,filled,bold\", penwidth=2"});
         keys.push_back({"recovery block", "fillcolor=\"#ffffff\", style=\"rounded,filled,dashed\", color=\"#888888\""});
+        for (const auto& k : options.extra_legend)
+            keys.push_back(k);
         for (std::size_t i = 0; i < keys.size(); ++i)
             o << "    \"legend" << i << "\" [label=" << q(keys[i].first) << ", " << keys[i].second << "];\n";
         for (std::size_t i = 1; i < keys.size(); ++i)

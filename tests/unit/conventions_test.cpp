@@ -412,3 +412,92 @@ TEST(Conventions, TheReportMarksSinglePointsOfFailureInTheGraph) {
 }
 
 } // namespace
+
+// ------------------------------------------- found by a new user's review
+
+namespace {
+
+TEST(Conventions, CharacterReferencesInDescriptionsAreShownAsWritten) {
+    // Graphviz decodes &amp; in labels: a description's `&amp;` must stay `&amp;`
+    std::string file = temp("entities.job", "job \"ent\"\nactor H human\n"
+                                            "task A \"Tom &amp; Jerry &lt;b&gt;\" by H\n"
+                                            "task B \"Salt & pepper <x>\" by H after A final\n");
+    auto r = cli({"export", file, "--format", "svg"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find(">Tom &amp;amp; Jerry &amp;lt;b&amp;gt;</text>"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find(">Salt &amp; pepper &lt;x&gt;</text>"), std::string::npos);
+}
+
+TEST(Conventions, ExportWritesNoFormatUnderAnotherFormatsNameAndRefusesOptionsItWouldIgnore) {
+    EXPECT_EQ(cli({"export", casing, "--format", "dot", "-o", temp("graph.svg")}).code, 2);
+    EXPECT_EQ(cli({"export", casing, "--format", "promela", "-o", temp("model.svg")}).code, 2);
+    EXPECT_EQ(cli({"export", casing, "--format", "dot", "-o", temp("graph.gv")}).code, 0);
+    EXPECT_EQ(cli({"export", casing, "--format", "promela", "-o", temp("model.txt")}).code, 0); // any other name
+    auto t = cli({"export", casing, "--format", "promela", "--trace", temp("no-such.json")});
+    EXPECT_EQ(t.code, 2);
+    EXPECT_NE(t.err.find("--trace is for --format dot or svg"), std::string::npos) << t.err;
+    EXPECT_EQ(cli({"export", casing, "--format", "smt2", "--direction", "tb"}).code, 2);
+    EXPECT_EQ(cli({"export", "-", "--format", "dot", "--trace", "-"}, slurp(casing)).code, 2);
+    EXPECT_EQ(cli({"replay", "-", "-"}, slurp(casing)).code, 2);
+}
+
+TEST(Conventions, ATraceOfAnotherJobIsRefusedAndItsErrorsAreCapped) {
+    // the ids overlap (A, B) but the actors do not: not this job's trace
+    std::string job = temp("cut.job", "job \"cut\"\nactor H human\ntask A \"a\" by H\n"
+                                      "task B \"b\" by H after A final\n");
+    std::string trace = temp("other.trace", "0 1 R A\n1 2 H B\n");
+    auto r = cli({"export", job, "--format", "dot", "--trace", trace});
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.err.find("other.trace:1:5: error: the job has no actor 'R'"), std::string::npos) << r.err;
+    std::string json = temp("other.jsonl", "{\"event\":\"start\",\"task\":\"A\",\"actor\":\"Robot\",\"time\":0}\n");
+    auto j = cli({"export", job, "--format", "dot", "--trace", json});
+    EXPECT_EQ(j.code, 1);
+    EXPECT_NE(j.err.find("the job has no actor 'Robot'"), std::string::npos) << j.err;
+    // 30 bad lines: 20 errors, then how many more
+    std::string many;
+    for (int i = 0; i < 30; ++i)
+        many += "0 1 H NOPE\n";
+    auto m = cli({"export", job, "--format", "dot", "--trace", temp("many.trace", many)});
+    EXPECT_EQ(m.code, 1);
+    std::size_t lines = 0;
+    for (auto at = m.err.find(": error: "); at != std::string::npos; at = m.err.find(": error: ", at + 1))
+        ++lines;
+    EXPECT_EQ(lines, 20u) << m.err;
+    EXPECT_NE(m.err.find("10 more errors not shown"), std::string::npos) << m.err;
+}
+
+TEST(Conventions, TheGanttChartHasRoomForLongActorNamesAndNamesEveryRecoveryBar) {
+    std::string job = temp("long-names.job",
+                           "job \"names\"\nactor KUKA_LBR_iiwa_14_left_arm robot\nactor H human\n"
+                           "task W1 \"weld\" by KUKA_LBR_iiwa_14_left_arm duration 6 retries 1 {\n"
+                           "  restore {\n    task cool \"Let the torch cool\" by H\n  }\n}\n"
+                           "task F \"f\" by H after W1 duration 30 final\n");
+    std::string path = temp("long-names.svg");
+    auto r = cli({"simulate", job, "--fail", "W1=restorable", "--gantt", path});
+    ASSERT_EQ(r.code, 0) << r.err;
+    std::string svg = slurp(path);
+    // right-aligned at the margin: the margin holds the name at about 7 px a character
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(svg, m, std::regex(R"re(<text class="actor" x="([0-9.]+)"[^>]*>KUKA_LBR_iiwa_14_left_arm \(robot\)</text>)re")));
+    EXPECT_GE(std::stod(m[1]), 6.5 * std::string("KUKA_LBR_iiwa_14_left_arm (robot)").size()) << m[0];
+    // the one-unit recovery bar in a 43-unit run has no room for "W1: cool": it says W1
+    auto bar = svg.find("data-task=\"W1.restore1.cool\"");
+    ASSERT_NE(bar, std::string::npos);
+    auto end = svg.find("</g>", bar);
+    EXPECT_NE(svg.substr(bar, end - bar).find(">W1</text>"), std::string::npos) << svg.substr(bar, end - bar);
+}
+
+TEST(Conventions, TheReportLabelsASinglePointOfFailureWithItsFailureSetsAndHasLegendEntries) {
+    // F is a single point of failure and in a failure set of its own: both are said
+    std::string file = temp("fs-legend.job", "job \"two ways\"\nactor H human\nactor R robot\n"
+                                             "task A \"a\" by R\ntask B \"b\" by H\n"
+                                             "task F \"f\" by H after A | B final\n");
+    std::string page = temp("fs-legend.html");
+    ASSERT_EQ(cli({"verify", file, "--engine", "explore", "--no-progress", "--html", page}).code, 0);
+    std::string html = std::regex_replace(slurp(page), std::regex("&#45;"), "-");
+    EXPECT_NE(html.find("single point of failure; failure set 1"), std::string::npos);
+    EXPECT_NE(html.find(">in a failure set (its numbers)</text>"), std::string::npos);
+    EXPECT_NE(html.find(">single point of failure</text>"), std::string::npos); // the legend's sample
+}
+
+} // namespace

@@ -11,8 +11,11 @@
 #include <hrcplan/verify/spin.hpp>
 #include <hrcplan/verify/z3_schedule.hpp>
 
+#include <cctype>
+#include <filesystem>
 #include <fstream>
 #include <ostream>
+#include <set>
 #include <sstream>
 
 namespace hrcplan::cli {
@@ -34,17 +37,41 @@ bool is_journal(const std::string& text) {
 }
 
 struct Export : Command {
-    std::string file, format = "promela", output, trace, direction = "auto";
+    std::string file, format = "promela", output, trace, direction; // direction: empty is auto
     int max_failures = 2;
     bool no_loss = false;
     ScenarioOptions scenario;
 
     int run(std::ostream& out, std::ostream& err) override {
-        if (!output.empty() && format == "svg")
-            if (auto why = wrong_extension("-o", output, {"svg"})) {
-                err << "hrcplan: " << *why << "\n";
-                return usage;
-            }
+        // the file says what it holds: a name with another format's extension is refused
+        if (!output.empty()) {
+            const std::vector<std::string> extensions = format == "svg"   ? std::vector<std::string>{"svg"}
+                                                        : format == "dot" ? std::vector<std::string>{"dot", "gv"}
+                                                        : format == "smt2"
+                                                            ? std::vector<std::string>{"smt2", "smt"}
+                                                            : std::vector<std::string>{"pml", "prom", "promela"};
+            // svg: its own extension only; a text format: any name but another format's
+            static const std::set<std::string> formats{"svg", "dot", "gv", "smt2", "smt", "pml", "prom", "promela",
+                                                       "png", "pdf", "jpg", "jpeg", "html", "htm", "json"};
+            std::string ext = std::filesystem::path(output).extension().string();
+            for (auto& c : ext)
+                c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+            if (format == "svg" || (ext.size() > 1 && formats.count(ext.substr(1))))
+                if (auto why = wrong_extension("-o", output, extensions)) {
+                    err << "hrcplan: " << *why << "\n";
+                    return usage;
+                }
+        }
+        const bool graph = format == "dot" || format == "svg";
+        if (!graph && (!trace.empty() || !direction.empty())) {
+            err << "hrcplan: " << (trace.empty() ? "--direction" : "--trace") << " is for --format dot or svg, not "
+                << format << "\n";
+            return usage;
+        }
+        if (trace == "-" && file == "-") {
+            err << "hrcplan: the job and the trace cannot both be standard input\n";
+            return usage;
+        }
         LoadedJob loaded = load_job(file, err);
         if (!loaded.job)
             return loaded.exit;

@@ -151,10 +151,15 @@ std::optional<std::map<std::string, verify::TaskMark>> marks_from_trace(const Jo
     std::size_t n = 0;
     bool bad = false;
     std::map<std::string, std::string> on_actor; // actor -> the task it was last seen to start
+    std::size_t errors = 0;
+    constexpr std::size_t max_errors = 20; // as check: a trace of another job is not 1,000 lines of errors
     auto fail = [&](std::size_t col, const std::string& why) {
-        err << file << ":" << n << ":" << col << ": error: " << why << "\n";
+        if (++errors <= max_errors)
+            err << file << ":" << n << ":" << col << ": error: " << why << "\n";
         bad = true;
     };
+    // a trace of another job: its actors are not this job's
+    auto known_actor = [&](const std::string& a) { return job.find_actor(a).has_value(); };
     auto apply = [&](const std::string& kind, const std::string& node, std::size_t col) {
         if (!marks.apply(kind, node))
             fail(col, "the job has no task '" + node + "'");
@@ -171,6 +176,18 @@ std::optional<std::map<std::string, verify::TaskMark>> marks_from_trace(const Jo
                 continue;
             }
             std::string kind = j.value("event", "");
+            if (j.contains("actor") && j["actor"].is_string() && !known_actor(j["actor"].get<std::string>())) {
+                fail(first + 1, "the job has no actor '" + j["actor"].get<std::string>() + "'");
+                continue;
+            }
+            if (kind == "scenario" && j.contains("scenario") && j["scenario"].is_object() &&
+                j["scenario"].contains("present") && j["scenario"]["present"].is_array()) {
+                for (const auto& a : j["scenario"]["present"])
+                    if (a.is_string() && !known_actor(a.get<std::string>()))
+                        fail(first + 1, "the trace's scenario names actor '" + a.get<std::string>() +
+                                            "', which the job does not have: a trace of another job?");
+                continue;
+            }
             static const std::set<std::string> with_task{"start",     "running",  "succeeded", "failed",
                                                          "discarded", "recovery", "abandoned"};
             const bool has_task = j.contains("task") && j["task"].is_string();
@@ -226,8 +243,14 @@ std::optional<std::map<std::string, verify::TaskMark>> marks_from_trace(const Jo
             fail(first + 1, "START and END must be numbers");
             continue;
         }
+        if (!known_actor(actor)) {
+            fail(line.find(actor, first) + 1, "the job has no actor '" + actor + "'");
+            continue;
+        }
         apply("succeeded", task, line.find(task, first) + 1);
     }
+    if (errors > max_errors)
+        err << file << ": " << errors - max_errors << " more errors not shown\n";
     if (bad)
         return std::nullopt;
     return marks.marks();
@@ -381,7 +404,11 @@ std::string gantt_svg(const Job& job, const std::vector<TraceEvent>& events, dou
     for (const auto& b : bars)
         if (b.to - b.from > 1e-9)
             shortest = std::min(shortest, b.to - b.from);
-    const double left = 90, right = 30, lane_h = 40, bar_h = 24;
+    // the lanes' names fit the left margin: "KUKA_LBR_iiwa_14_left_arm (robot)" too
+    std::size_t longest = 0;
+    for (const auto& l : lanes)
+        longest = std::max(longest, l.size() + 8);
+    const double left = std::max(90.0, 7.4 * static_cast<double>(longest) + 16), right = 30, lane_h = 40, bar_h = 24;
     const double plot = std::clamp(28.0 * end / std::max(shortest, 1e-9), 840.0, 6000.0);
     const double width = left + plot + right;
     auto x0 = [&](double t) { return left + plot * t / end; };
@@ -479,6 +506,8 @@ std::string gantt_svg(const Job& job, const std::vector<TraceEvent>& events, dou
             label = recovers + ": " + label.substr(label.rfind('.') + 1); // T4: home
         if (w < 6.5 * static_cast<double>(label.size()))
             label = label.substr(label.rfind('.') + 1);
+        if (w < 6.5 * static_cast<double>(label.size()) && recovery)
+            label = recovers; // at least the task it recovers (the tooltip has the rest)
         if (w >= 6.5 * static_cast<double>(label.size()))
             o << "<text x=\"" << x(b.from) + w / 2 << "\" y=\"" << y + bar_h / 2 + 4
               << "\" font-size=\"11\" text-anchor=\"middle\">" << xml_escape(label) << "</text>\n";

@@ -181,6 +181,10 @@ struct Replay : Command {
     bool json = false, all = false;
 
     int run(std::ostream& out, std::ostream& err) override {
+        if (file == "-" && trace_file == "-") {
+            err << "hrcplan: the job and the trace cannot both be standard input\n";
+            return usage;
+        }
         LoadedJob loaded = load_job(file, err);
         if (!loaded.job)
             return loaded.exit;
@@ -266,7 +270,7 @@ struct Replay : Command {
             return direct.valid() ? ok : failed;
         }
         if (direct.valid()) {
-            out << trace_file << ": valid for " << file << ": " << trace.entries.size() << " tasks, makespan "
+            out << display_name(trace_file) << ": valid for " << display_name(file) << ": " << trace.entries.size() << " tasks, makespan "
                 << format_number(makespan) << ", scenario " << describe(job, sc)
                 << " (the core and Z3 agree)\n";
             return ok;
@@ -275,14 +279,14 @@ struct Replay : Command {
         std::size_t shown = all ? direct.violations.size() : 1;
         for (std::size_t i = 0; i < shown; ++i) {
             const auto& v = direct.violations[i];
-            err << trace_file;
+            err << display_name(trace_file);
             if (line_of.count(v.tasks.front()))
                 err << ":" << line_of[v.tasks.front()];
             err << ": error: [" << json_rule(v) << "] " << v.message << "\n";
         }
         if (direct.violations.size() > shown)
             err << "(" << direct.violations.size() - shown << " more broken rules; --all lists them)\n";
-        err << trace_file << ": invalid for " << file << " in scenario " << describe(job, sc)
+        err << display_name(trace_file) << ": invalid for " << display_name(file) << " in scenario " << describe(job, sc)
             << " (the core and Z3 agree)\n";
         return failed;
     }

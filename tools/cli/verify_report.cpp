@@ -192,16 +192,8 @@ std::string verify_html(const Job& job, const VerifyReport& r) {
 
     // the single points of failure marked in the graph (a thick purple border), and
     // the tasks of the minimal failure sets (a dashed orange one, with their set numbers)
-    std::string dot = verify::export_dot(job);
-    if (dot.rfind('}') != std::string::npos) {
-        std::set<TaskId> marked;
-        std::string marks;
-        for (const auto& p : r.single_points)
-            if (marked.insert(p.task).second)
-                marks += "  \"" + job.qualified_id(p.task) +
-                         "\" [color=\"#8e24aa\", penwidth=4, class=\"spof\", xlabel=\"single point of failure\", "
-                         "fontcolor=\"#8e24aa\"];\n";
-        std::map<TaskId, std::vector<std::size_t>> in_sets; // task -> the numbers of its sets
+    std::map<TaskId, std::vector<std::size_t>> in_sets; // task -> the numbers of its sets
+    {
         std::size_t number = 0;
         for (const auto& fs : r.failure_sets)
             for (const auto& set : fs.sets) {
@@ -210,18 +202,41 @@ std::string verify_html(const Job& job, const VerifyReport& r) {
                     if (a.task != no_task && (in_sets[a.task].empty() || in_sets[a.task].back() != number))
                         in_sets[a.task].push_back(number);
             }
-        for (const auto& [t, sets] : in_sets) {
-            if (marked.count(t))
-                continue;
-            std::string list;
-            for (std::size_t k = 0; k < sets.size() && k < 6; ++k)
-                list += (k ? ", " : " ") + std::to_string(sets[k]);
-            if (sets.size() > 6)
-                list += ", ...";
-            marks += "  \"" + job.qualified_id(t) + "\" [color=\"#ef6c00\", penwidth=3, class=\"failure-set\", xlabel=\"" +
-                     (sets.size() == 1 ? std::string("failure set") : std::string("failure sets")) + list +
-                     "\", fontcolor=\"#bf360c\"];\n";
-        }
+    }
+    auto set_list = [&](TaskId t) {
+        auto it = in_sets.find(t);
+        if (it == in_sets.end())
+            return std::string();
+        const auto& sets = it->second;
+        std::string list = sets.size() == 1 ? "failure set" : "failure sets";
+        for (std::size_t k = 0; k < sets.size() && k < 6; ++k)
+            list += (k ? ", " : " ") + std::to_string(sets[k]);
+        return list + (sets.size() > 6 ? ", ..." : "");
+    };
+    verify::DotOptions marked_options;
+    if (!r.single_points.empty())
+        marked_options.extra_legend.push_back(
+            {"single point of failure", "fillcolor=\"#ffffff\", color=\"#8e24aa\", penwidth=4"});
+    if (!in_sets.empty())
+        marked_options.extra_legend.push_back(
+            {"in a failure set (its numbers)",
+             "fillcolor=\"#ffffff\", color=\"#ef6c00\", penwidth=3, style=\"rounded,filled,dashed\""});
+    std::string dot = verify::export_dot(job, marked_options);
+    if (dot.rfind('}') != std::string::npos) {
+        std::set<TaskId> spof;
+        std::string marks;
+        for (const auto& p : r.single_points)
+            if (spof.insert(p.task).second) {
+                const std::string sets = set_list(p.task);
+                marks += "  \"" + job.qualified_id(p.task) +
+                         "\" [color=\"#8e24aa\", penwidth=4, class=\"spof\", xlabel=\"single point of failure" +
+                         (sets.empty() ? "" : "; " + sets) + "\", fontcolor=\"#8e24aa\"];\n";
+            }
+        for (const auto& [t, sets] : in_sets)
+            if (!spof.count(t))
+                marks += "  \"" + job.qualified_id(t) +
+                         "\" [color=\"#ef6c00\", penwidth=3, style=\"rounded,filled,dashed\", class=\"failure-set\", "
+                         "xlabel=\"" + set_list(t) + "\", fontcolor=\"#bf360c\"];\n";
         dot.insert(dot.rfind('}'), marks);
     }
     o << "<h2>The job</h2>\n" << zoomable("job", inline_svg(dot), "job-graph");

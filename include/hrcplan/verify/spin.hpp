@@ -44,6 +44,8 @@ struct DotOptions {
     /// by qualified task id (`T4`, `T4.restore.ask`); empty: colour by actor
     std::map<std::string, TaskMark> marks;
     bool legend = true;
+    /// more legend entries: a label and the DOT attributes of its sample box
+    std::vector<std::pair<std::string, std::string>> extra_legend;
     /// automatic: left to right while the longest precedence chain fits a page
     /// (at most 8 tasks, or no longer than the widest rank), else top to bottom,
     /// so that a long job grows down the page instead of into a strip
