@@ -14,7 +14,7 @@ seconds="${1:-60}"
 build="${HRCPLAN_FUZZ_BUILD_DIR:-$root/build-fuzz}"
 mkdir -p "$build"
 CC=clang CXX=clang++ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DHRCPLAN_FUZZ=ON \
-  -DHRCPLAN_SANITIZE=ON -DHRCPLAN_BUILD_TESTS=OFF -DHRCPLAN_BUILD_BENCHMARKS=OFF > "$build/configure.log" 2>&1 \
+  -DHRCPLAN_SANITIZE=ON -DHRCPLAN_BUILD_TESTS=OFF -DHRCPLAN_BUILD_BENCHMARKS=OFF -DHRCPLAN_MPI=OFF > "$build/configure.log" 2>&1 \
   || { cat "$build/configure.log"; exit 1; }
 targets=(parse events journal trace)
 cmake --build "$build" -j2 --target "${targets[@]/#/fuzz_}"

@@ -19,7 +19,8 @@ ctest --test-dir "$root/build" -j2 --output-on-failure --timeout 600 --no-tests=
 
 if [ "${HRCPLAN_SKIP_SANITIZERS:-0}" != "1" ]; then
   echo "== build (AddressSanitizer + UndefinedBehaviorSanitizer)"
-  HRCPLAN_BUILD_DIR="$root/build-asan" "$root/tools/build.sh" -DHRCPLAN_SANITIZE=ON -DHRCPLAN_BUILD_TESTS=ON \
+  # without Open MPI: its library is not built with the sanitizers (the mpi tests run in build/)
+  HRCPLAN_BUILD_DIR="$root/build-asan" "$root/tools/build.sh" -DHRCPLAN_SANITIZE=ON -DHRCPLAN_BUILD_TESTS=ON -DHRCPLAN_MPI=OFF \
     -DHRCPLAN_BUILD_BENCHMARKS=OFF -DCMAKE_BUILD_TYPE=Debug
   echo "== tests under the sanitizers (unit, property, cli)"
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
