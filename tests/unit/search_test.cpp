@@ -391,3 +391,25 @@ TEST(Distributed, AStateBoundStopsEveryMemberIncomplete) {
 }
 
 } // namespace
+
+namespace {
+
+TEST(Distributed, VerifyMpiNeedsTheExplorerAndSaysWhenItWasBuiltWithoutOpenMpi) {
+    const std::string casing = source_path("models/casing-assembly.job");
+    // SPIN does not spread: --mpi with another engine is a usage error, before MPI starts
+    auto both = cli_run({"verify", casing, "--mpi"});
+    EXPECT_EQ(both.code, 2);
+#if HRCPLAN_HAVE_MPI
+    EXPECT_NE(both.err.find("add --engine explore"), std::string::npos) << both.err;
+    EXPECT_NE(cli_run({"verify", "--help"}).out.find("mpirun -np N"), std::string::npos);
+#else
+    EXPECT_NE(both.err.find("built without Open MPI"), std::string::npos) << both.err;
+    auto plain = cli_run({"verify", casing, "--engine", "explore", "--mpi"});
+    EXPECT_EQ(plain.code, 2);
+    EXPECT_NE(plain.err.find("built without Open MPI"), std::string::npos) << plain.err;
+    EXPECT_NE(cli_run({"verify", "--help"}).out.find("not available: this hrcplan was built without Open MPI"),
+              std::string::npos);
+#endif
+}
+
+} // namespace
