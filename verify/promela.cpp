@@ -1077,6 +1077,8 @@ std::string export_dot(const Job& job, const DotOptions& options) {
             std::ostringstream dur;
             dur << job.duration(t);
             label += ", duration " + dur.str();
+            if (job.retries(t) > 0)
+                label += ", retries " + std::to_string(job.retries(t));
         }
         if (!job.resources(t).empty()) {
             label += "\\nuses";

@@ -225,7 +225,7 @@ TEST(Conventions, PictureOutputsRefuseAnExtensionTheyDoNotWrite) {
 TEST(Conventions, GraphNodesShowDescriptionActorDurationAndResourcesAndTheLegendNamesEveryShape) {
     auto r = cli({"export", casing, "--format", "dot"});
     ASSERT_EQ(r.code, 0) << r.err;
-    EXPECT_NE(r.out.find("label=\"T4\\nPick and place connector 1\\nR, duration 3\\nuses fixture\""),
+    EXPECT_NE(r.out.find("label=\"T4\\nPick and place connector 1\\nR, duration 3, retries 1\\nuses fixture\""),
               std::string::npos)
         << r.out.substr(0, 3000);
     for (const char* key : {"\"choice point (|)\"", "\"all of (&)\"", "\"final task\"", "\"recovery block\""})

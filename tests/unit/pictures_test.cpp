@@ -59,6 +59,8 @@ TEST(Pictures, TheGraphShowsActorsLevelsChoicePointsAndRecoveryBlocks) {
     auto r = cli_run({"export", casing, "--format", "dot"});
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_NE(node_line(r.out, "T14").find("H, level 2"), std::string::npos) << node_line(r.out, "T14");
+    EXPECT_NE(node_line(r.out, "T4").find(", retries 1"), std::string::npos) << node_line(r.out, "T4");
+    EXPECT_EQ(node_line(r.out, "T14").find("retries"), std::string::npos); // none: not said
     EXPECT_NE(node_line(r.out, "T14").find("#dbe9ff"), std::string::npos);    // human
     EXPECT_NE(node_line(r.out, "T4").find("#ffe3c2"), std::string::npos);     // robot
     EXPECT_NE(r.out.find("shape=diamond"), std::string::npos);                // choice points
