@@ -149,6 +149,27 @@ write_basic_package_version_file(${PROJECT_BINARY_DIR}/hrcplanConfigVersion.cmak
 install(FILES ${PROJECT_BINARY_DIR}/hrcplanConfig.cmake ${PROJECT_BINARY_DIR}/hrcplanConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hrcplan)
 
+# ------------------------------------------------------------ API reference
+# `cmake --build build --target docs`: Doxygen over the public headers (the
+# detail:: headers left out), into build/docs/html
+find_package(Doxygen QUIET)
+if(DOXYGEN_FOUND)
+  set(DOXYGEN_PROJECT_NAME hrcplan)
+  set(DOXYGEN_PROJECT_BRIEF "formally checked task scheduling for human-robot collaboration")
+  set(DOXYGEN_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/docs)
+  set(DOXYGEN_GENERATE_LATEX NO)
+  set(DOXYGEN_EXTRACT_ALL YES)
+  set(DOXYGEN_RECURSIVE YES)
+  set(DOXYGEN_EXCLUDE_PATTERNS "*/detail/*")
+  set(DOXYGEN_EXCLUDE_SYMBOLS "detail" "hrcplan::detail")
+  set(DOXYGEN_USE_MDFILE_AS_MAINPAGE ${PROJECT_SOURCE_DIR}/docs/api.md)
+  set(DOXYGEN_QUIET YES)
+  set(DOXYGEN_WARN_IF_UNDOCUMENTED NO)
+  doxygen_add_docs(docs ${PROJECT_SOURCE_DIR}/include/hrcplan ${PROJECT_SOURCE_DIR}/docs/api.md
+    ${PROJECT_BINARY_DIR}/include/hrcplan/version.hpp
+    COMMENT "the API reference (Doxygen) in ${PROJECT_BINARY_DIR}/docs/html")
+endif()
+
 if(HRCPLAN_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

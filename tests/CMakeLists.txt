@@ -98,5 +98,12 @@ if(TARGET hrcplan_verify_mpi AND MPIEXEC_EXECUTABLE)
   endforeach()
 endif()
 
+# the API reference builds, and has the pages of the public types
+if(TARGET docs)
+  add_test(NAME docs.api_reference COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/docs_check.cmake)
+  set_tests_properties(docs.api_reference PROPERTIES LABELS docs TIMEOUT 300)
+endif()
+
 add_test(NAME model.verify_gearbox COMMAND hrcplan verify --no-reduction ${PROJECT_SOURCE_DIR}/models/gearbox-assembly.job)
 set_tests_properties(model.verify_gearbox PROPERTIES LABELS model TIMEOUT 900)

@@ -15,6 +15,7 @@ packages=(
   graphviz                             # export --format svg, --gantt, --html
   chromium fonts-dejavu-core libpng-dev # the browser tests of verify --html and the pictures
   libopenmpi-dev openmpi-bin           # verify --mpi: one search over many processes (mpirun)
+  doxygen                              # the API reference: cmake --build build --target docs
 )
 
 missing=()

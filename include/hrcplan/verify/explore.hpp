@@ -99,7 +99,8 @@ struct ExploreResult {
 /// restorably when it has retries (the job handles it); fails non-restorably when
 /// handles_non_restorable();
 /// an optional present actor is lost while something runs. Failures and losses
-/// together stay within K.
+/// together stay within K. Time O(states x moves a state x (observe + schedule));
+/// memory: the visited set and the trace (stored_bytes) and one BFS level's states.
 [[nodiscard]] ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& options = {});
 
 /// SEMANTICS.md 9: the job handles a non-restorable failure of running task x
