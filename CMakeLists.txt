@@ -86,6 +86,11 @@ target_include_directories(hrcplan_verify PUBLIC
 target_link_libraries(hrcplan_verify PUBLIC hrcplan_core PRIVATE PkgConfig::Z3)
 target_include_directories(hrcplan_verify SYSTEM PRIVATE ${Boost_INCLUDE_DIRS})
 target_compile_options(hrcplan_verify PRIVATE ${HRCPLAN_WARNINGS})
+# the Promela scheduler is a .pml of its own, embedded as a string at build time
+file(READ ${PROJECT_SOURCE_DIR}/verify/scheduler.pml HRCPLAN_SCHEDULER_PML)
+configure_file(verify/promela_scheduler.hpp.in ${PROJECT_BINARY_DIR}/generated/promela_scheduler.hpp @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/verify/scheduler.pml)
+target_include_directories(hrcplan_verify PRIVATE ${PROJECT_BINARY_DIR}/generated)
 
 # ---------------------------------------------------------------- command line
 if(HRCPLAN_BUILD_TOOLS)
