@@ -272,7 +272,9 @@ def main():
             return 2
         chosen = [m for m in mutants if m["id"] in args.only]
     elif args.sample:
-        pool = [m for m in mutants if "equivalent" not in m]
+        # equivalent mutants and explained survivors are not sampled: CI fails on a
+        # sampled survivor, and those are known
+        pool = [m for m in mutants if "equivalent" not in m and "survives" not in m]
         rng = random.Random(int(hashlib.sha256(str(args.seed).encode()).hexdigest(), 16))
         chosen = sorted(rng.sample(pool, min(args.sample, len(pool))), key=mutants.index)
         print(f"mutation: a sample of {len(chosen)} (seed {args.seed})")
@@ -297,7 +299,8 @@ def main():
     print(f"| {'mutant':{width}} | result | killed by | rule |")
     print(f"| {'-' * width} | --- | --- | --- |")
     for m, result, what, secs in results:
-        print(f"| {m['id']:{width}} | {result} | {what.replace('|', '/')} | {m['rule']} |")
+        note = f" (known: {m['survives']})" if "survives" in m and result == "survived" else ""
+        print(f"| {m['id']:{width}} | {result}{note} | {what.replace('|', '/')} | {m['rule']} |")
     for m in skipped:
         print(f"| {m['id']:{width}} | equivalent | - | {m['rule']}: {m['equivalent']} |")
     counted = [r for r in results if "equivalent" not in r[0] and r[1] != "stillborn"]

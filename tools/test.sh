@@ -36,3 +36,10 @@ if [ "${CI:-}" = "true" ] || [ "${HRCPLAN_FUZZ:-0}" = "1" ]; then
   fi
   "$root/tools/fuzz.sh" 60
 fi
+
+if [ "${CI:-}" = "true" ]; then
+  # issue 16: a sample of the mutation campaign, 5 mutants chosen by the date
+  # (docs/mutation.md); a sampled mutant that survives fails CI
+  echo "== mutation sample (5 mutants, seed $(date -u +%Y%m%d))"
+  python3 "$root/tools/mutation.py" --sample 5 --seed "$(date -u +%Y%m%d)"
+fi

@@ -3,7 +3,9 @@
 // failures, actor loss and return, level changes and bad events). Each invariant
 // is its own named property; every start is checked on its exact pre-state
 // (schedule_step) against the slow reference of reference.hpp.
+#include "coverage.hpp"
 #include "generators.hpp"
+#include "oracle.hpp"
 #include "reference.hpp"
 
 #include <hrcplan/scheduler.hpp>
@@ -21,6 +23,32 @@ using namespace hrcplan::testing;
 struct Checks {
     bool i1 = false, i2 = false, i3 = false, i4 = false, i5 = false, reference = false, bad_events = false;
     bool failures = true, losses = true;
+    /// Of the driver's 20 actions, how many are failures (restorable and
+    /// non-restorable in turn); the rest are completions, losses, joins, levels.
+    int failure_actions = 2;
+    /// The independent oracle (oracle.hpp) follows the run and must agree with
+    /// the core after every start and event, and choose every start itself.
+    bool oracle = false;
+    /// Every schedule() starts exactly what the oracle's definition-order scan starts.
+    bool scan = false;
+    /// explain and blocked say what the oracle knows (a decided choice, the level rule).
+    bool explain = false;
+};
+
+/// What a run met: the states where each invariant bites (issue 16).
+struct Coverage {
+    bool real_choice_decided = false; ///< I1: a start decided a choice with two achievable alternatives
+    bool recovered_reachable = false; ///< I2: a failure that recovery applies to, the final task reachable
+    bool unreachable_or_reopened = false; ///< I3: the final task unreachable, or a choice re-opened
+    bool resource_wait = false;       ///< I4: a ready task waited for a held resource
+    bool level_bites = false;         ///< I5: the level rule held a ready task back from a free human
+    bool bound_or_blocked = false;    ///< I6: the failure bound stopped a recovery, or the run ended blocked
+    bool oracle_rules = false;        ///< oracle: a re-opening, a correction, a choice with no achievable way,
+                                      ///< or a start that left its choice open
+    bool busy_scan = false;           ///< scan: two ready tasks that one free actor could take
+    bool copies_scanned = false;      ///< scan: a schedule() started two or more tasks with recovery copies in the order
+    bool none_achievable = false;     ///< reference: an undecided choice with no achievable alternative
+    bool explained_rule = false;      ///< explain: named a decided choice or the level rule for a task
 };
 
 /// One operation of a run: a schedule call or an event, for replay.
@@ -33,12 +61,57 @@ struct Outcome {
     State state;
     std::vector<Op> ops;
     bool ended = false; ///< finished, or nothing left that could happen
+    Coverage cover;
 };
 
+/// A scenario of the job's space; two times in three, when the space has one, a
+/// scenario with several humans present at distinct levels (where the level rule
+/// and its team clause bite).
 Scenario gen_scenario(const Job& job) {
     auto space = scenario_space(job, 4096);
     RC_PRE(!space.empty());
+    std::vector<Scenario> team;
+    for (const Scenario& sc : space) {
+        std::set<int> levels;
+        int present = 0;
+        for (ActorId h : job.humans())
+            if (sc.present[h]) {
+                ++present;
+                levels.insert(sc.level[h]);
+            }
+        if (present >= 2 && static_cast<int>(levels.size()) == present)
+            team.push_back(sc);
+    }
+    if (!team.empty() && *rc::gen::inRange(0, 3) != 0)
+        return *rc::gen::elementOf(team);
     return *rc::gen::elementOf(space);
+}
+
+/// Did the level rule hold some ready task back from a free human who could take it?
+bool level_rule_bites(const State& s) {
+    const Job& job = s.job();
+    for (NodeId y : ready_tasks(s))
+        for (ActorId b : job.humans())
+            if (s.busy_with(b) == no_node && can_take(job, origin(s, y), b, s.scenario()) &&
+                !reference::level_rule(s, y, s.scenario().level[b]))
+                return true;
+    return false;
+}
+
+/// Does x's start decide a choice between two or more achievable alternatives?
+bool decides_a_real_choice(const State& pre, NodeId x) {
+    const auto& g = pre.graph();
+    auto ach = achievable_tasks(pre);
+    for (auto [c, i] : g.exclusive_in(x)) {
+        if (pre.decision(c).alternative >= 0)
+            continue;
+        int achievable = 0;
+        for (auto root : g.choices[c].alternatives)
+            achievable += evaluate(FormulaView(&g.formulas[root]), [&](TaskId u) { return bool(ach[u]); }) ? 1 : 0;
+        if (achievable >= 2)
+            return true;
+    }
+    return false;
 }
 
 void check_start(const State& pre, const Assignment& a, const Checks& c) {
@@ -160,24 +233,169 @@ bool recovery_applies(const State& s, NodeId x, FailureKind kind) {
     return job.correct_block(o) != no_block && admissible_block(job.correct_block(o));
 }
 
+// explain and blocked against the oracle: a discarded, achievable task exclusive to
+// a way its choice was not decided for names that choice (the first such, by id);
+// a ready human task that the level rule keeps from the first free human who could
+// take it says so; blocked() is silent while something runs or can start and the
+// goals are achievable, and names a cause when they are not.
+void check_explain(const State& s, const oracle::Oracle& o, Coverage& cov) {
+    const auto& g = s.graph();
+    const Job& job = s.job();
+    auto need = o.needed();
+    auto ach = o.achievable();
+    bool runs = false;
+    for (ActorId a = 0; a < job.actor_count(); ++a)
+        runs = runs || s.busy_with(a) != no_node;
+    auto why = blocked(s);
+    if (final_achievable(s) && (runs || schedule_step(s)))
+        RC_ASSERT(!why.has_value());
+    if (!final_achievable(s)) {
+        RC_ASSERT(why.has_value());
+        RC_ASSERT(why->find(" cannot be reached: ") != std::string::npos);
+    }
+    for (NodeId x = 0; x < s.node_count(); ++x) {
+        if (o.status(x) != Status::pending)
+            continue;
+        std::string name(node_name(s, x));
+        if (!need[x] && ach[x]) {
+            for (std::uint32_t ch = 0; ch < g.choices.size(); ++ch) {
+                const auto& cp = g.choices[ch];
+                int d = o.decision(ch);
+                if (cp.owner == no_node || d < 0)
+                    continue;
+                auto e = reference::exclusive(g, cp);
+                bool against = false;
+                for (std::size_t i = 0; i < e.sets.size(); ++i)
+                    against = against || (e.sets[i].count(x) && static_cast<int>(i) != d);
+                if (!against)
+                    continue;
+                std::string text = explain(s, x);
+                RC_ASSERT(text.rfind(name + " is discarded: the choice ", 0) == 0);
+                RC_ASSERT(text.find(" of " + std::string(node_name(s, cp.owner)) + " was decided for ") !=
+                          std::string::npos);
+                cov.explained_rule = true;
+                break;
+            }
+        }
+        if (need[x] && o.human_task(x) && o.holds_on_done(g.formula(x)) && o.resources_free(x) &&
+            !startable(s, x)) {
+            for (ActorId a = 0; a < job.actor_count(); ++a) {
+                if (!can_take(job, origin(s, x), a, s.scenario()))
+                    continue;
+                if (s.busy_with(a) != no_node)
+                    continue;
+                if (!o.level_rule(x, s.scenario().level[a], need, ach)) {
+                    std::string text = explain(s, x);
+                    if (text.find(" suits operator " + job.actor(a).name + " at level " +
+                                  std::to_string(s.scenario().level[a]) + " better") == std::string::npos)
+                        RC_FAIL("explain says: " + text);
+                    cov.explained_rule = true;
+                }
+                break;
+            }
+        }
+    }
+}
+
 Outcome drive(const Job& job, const Scenario& sc, const Checks& c, int max_steps = 300) {
     auto started = start(job, sc, StartOptions{6});
     RC_ASSERT(started.ok());
-    Outcome out{started.value(), {}, false};
+    Outcome out{started.value(), {}, false, {}};
     State& s = out.state;
+    Coverage& cov = out.cover;
+    std::optional<oracle::Oracle> orc;
+    if (c.oracle || c.scan || c.explain) {
+        orc.emplace(job, sc, 6, s);
+        if (c.oracle)
+            orc->agree(s);
+    }
+    auto cover_state = [&](const State& x) {
+        if (!final_achievable(x))
+            cov.unreachable_or_reopened = true;
+        for (std::size_t ch = 0; ch < choice_count(x); ++ch)
+            if (x.decision(ch).by == DecidedBy::reopened)
+                cov.unreachable_or_reopened = true;
+        if (x.bound_stopped_recovery())
+            cov.bound_or_blocked = true;
+    };
     for (int step = 0; step < max_steps; ++step) {
         State before = s;
         std::vector<Assignment> stepwise;
+        std::vector<Assignment> scanned; // what the semantics' definition-order scan starts
+        if (c.scan) {
+            oracle::Oracle copy = *orc;
+            while (auto a = copy.next_start()) {
+                scanned.push_back(*a);
+                copy.start(a->task, a->actor);
+            }
+        }
         while (auto next = schedule_step(s)) {
-            check_start(s, next->assignments.front(), c);
-            stepwise.push_back(next->assignments.front());
+            const Assignment& a = next->assignments.front();
+            check_start(s, a, c);
+            if (c.i1 && !cov.real_choice_decided)
+                cov.real_choice_decided = decides_a_real_choice(s, a.task);
+            if (c.i5 && !cov.level_bites && job.actor(a.actor).kind == ActorKind::human)
+                cov.level_bites = level_rule_bites(s);
+            if (c.oracle) {
+                auto expected = orc->next_start();
+                RC_ASSERT(expected.has_value());
+                RC_ASSERT(expected->task == a.task);
+                RC_ASSERT(expected->actor == a.actor);
+            }
+            if (orc && !c.scan) // with c.scan, the oracle follows the whole schedule below
+                orc->start(a.task, a.actor);
+            if (c.oracle)
+                orc->agree(next->state);
+            stepwise.push_back(a);
             s = next->state;
         }
+        if (c.oracle)
+            RC_ASSERT(!orc->next_start().has_value());
         Scheduled whole = schedule(before);
         RC_ASSERT(whole.assignments == stepwise); // one pass equals repeated single starts
         RC_ASSERT(whole.state == s);
+        if (c.scan) {
+            RC_ASSERT(whole.assignments == scanned); // and the definition-order scan of the semantics
+            for (const Assignment& a : whole.assignments)
+                orc->start(a.task, a.actor);
+            // the scan order decided: two ready tasks that one free actor could take
+            const auto& rd = ready_tasks(before);
+            for (ActorId a = 0; a < job.actor_count() && !cov.busy_scan; ++a) {
+                if (before.busy_with(a) != no_node)
+                    continue;
+                int able = 0;
+                for (NodeId y : rd)
+                    able += can_take(job, origin(before, y), a, before.scenario()) ? 1 : 0;
+                cov.busy_scan = able >= 2;
+            }
+            if (s.node_count() > job.top_level_count() && whole.assignments.size() >= 2)
+                cov.copies_scanned = true;
+        }
         out.ops.push_back({true, {}});
         check_state(s, c);
+        cover_state(s);
+        if (c.explain)
+            check_explain(s, *orc, cov);
+        if (c.i4 && !cov.resource_wait)
+            for (NodeId y : ready_tasks(s))
+                for (ResourceId r : job.resources(origin(s, y)))
+                    if (s.holder(r) != no_node)
+                        cov.resource_wait = true;
+        if (c.reference && !cov.none_achievable) {
+            auto ach = achievable_tasks(s);
+            for (std::size_t ch = 0; ch < choice_count(s); ++ch) {
+                const auto& cp = s.graph().choices[ch];
+                if (cp.owner == no_node || s.status(cp.owner) != Status::pending || s.decision(ch).alternative >= 0)
+                    continue;
+                bool some = false;
+                for (auto root : cp.alternatives)
+                    some = some || evaluate(FormulaView(&s.graph().formulas[root]), [&](TaskId u) { return bool(ach[u]); });
+                if (!some)
+                    cov.none_achievable = true;
+            }
+        }
+        if (orc)
+            cov.oracle_rules = orc->reopened || orc->corrected || orc->none_achievable || orc->start_kept_open;
         if (finished(s)) {
             out.ended = true;
             return out;
@@ -197,9 +415,13 @@ Outcome drive(const Job& job, const Scenario& sc, const Checks& c, int max_steps
         }
         if (running.empty() && (absent.empty() || !c.losses)) {
             out.ended = true;
+            if (!finished(s))
+                cov.bound_or_blocked = true;
             return out;
         }
-        int action = *rc::gen::inRange(0, 20); // 0-1 failures, 8-11 actors and levels, 11 bad events
+        // 0 .. failure_actions-1 failures, 8-11 actors and levels, 11 bad events,
+        // 12-16 a loss during recovery when one is possible
+        int action = *rc::gen::inRange(0, 20);
         std::optional<Event> ev;
         if (c.bad_events && action == 11) {
             if (auto bad = bad_event(s)) {
@@ -211,7 +433,15 @@ Outcome drive(const Job& job, const Scenario& sc, const Checks& c, int max_steps
             }
             continue;
         }
-        if (c.losses && action == 9 && !optional_present.empty())
+        // losses during recovery: an optional actor running a recovery copy is lost
+        // one time in four
+        std::vector<ActorId> recovering;
+        for (ActorId a : optional_present)
+            if (NodeId x = s.busy_with(a); x != no_node && s.graph().nodes[x].serves != no_node)
+                recovering.push_back(a);
+        if (c.losses && !recovering.empty() && action >= 12 && action < 17)
+            ev = ActorLost{job.actor(*rc::gen::elementOf(recovering)).name};
+        else if (c.losses && action == 9 && !optional_present.empty())
             ev = ActorLost{job.actor(*rc::gen::elementOf(optional_present)).name};
         else if (c.losses && action == 10 && !absent.empty())
             ev = ActorJoined{job.actor(*rc::gen::elementOf(absent)).name};
@@ -220,18 +450,37 @@ Outcome drive(const Job& job, const Scenario& sc, const Checks& c, int max_steps
             ev = LevelChanged{job.actor(h).name, *rc::gen::inRange(job.actor(h).min_level, job.actor(h).max_level + 1)};
         } else if (!running.empty()) {
             NodeId x = *rc::gen::elementOf(running);
+            if (c.failures && action < c.failure_actions && c.failure_actions > 2) {
+                // failures aimed at the tasks that declare recovery
+                std::vector<NodeId> recoverable;
+                for (NodeId y : running)
+                    if (job.restore_block(origin(s, y)) != no_block || job.correct_block(origin(s, y)) != no_block)
+                        recoverable.push_back(y);
+                if (!recoverable.empty())
+                    x = *rc::gen::elementOf(recoverable);
+            }
             std::string name(node_name(s, x));
-            if (c.failures && action < 2) {
-                FailureKind kind = action == 0 ? FailureKind::restorable : FailureKind::non_restorable;
+            if (c.failures && action < c.failure_actions) {
+                FailureKind kind = action % 2 == 0 ? FailureKind::restorable : FailureKind::non_restorable;
                 bool applies = recovery_applies(s, x, kind);
                 bool reachable = reference::achievable(s)[s.graph().final];
                 auto r = observe(s, Failed{name, kind});
                 RC_ASSERT(r.ok());
                 out.ops.push_back({false, Failed{name, kind}});
                 s = std::move(r).value();
-                if (c.i2 && applies && reachable) // recovery keeps the final task reachable
+                if (c.i2 && applies && reachable) { // recovery keeps the final task reachable
                     RC_ASSERT(reference::achievable(s)[s.graph().final]);
+                    cov.recovered_reachable = true;
+                }
                 check_state(s, c);
+                cover_state(s);
+                if (orc) {
+                    orc->observe(Failed{name, kind}, s);
+                    if (c.oracle)
+                        orc->agree(s);
+                    if (c.explain)
+                        check_explain(s, *orc, cov);
+                }
                 continue;
             }
             ev = Succeeded{name};
@@ -243,6 +492,14 @@ Outcome drive(const Job& job, const Scenario& sc, const Checks& c, int max_steps
         out.ops.push_back({false, *ev});
         s = std::move(r).value();
         check_state(s, c);
+        cover_state(s);
+        if (orc) {
+            orc->observe(*ev, s);
+            if (c.oracle)
+                orc->agree(s);
+            if (c.explain)
+                check_explain(s, *orc, cov);
+        }
     }
     return out;
 }
@@ -250,19 +507,19 @@ Outcome drive(const Job& job, const Scenario& sc, const Checks& c, int max_steps
 // Feasible by construction (the final task keeps a path the poorest scenario can
 // take), with many recovery sections, so that runs get far and recover often.
 // Up to 60 tasks; the reference comparison, quadratic per step, uses up to 25.
-GeneratedJob small_job(int max_tasks = 60) {
-    GenOptions o;
-    o.max_tasks = max_tasks;
-    o.feasible = true;
-    o.recovery_every = 3;
-    return *gen_job(o);
-}
+// Issue 16: mixed with jobs that reach the rules (generators.hpp, gen_rules_job).
+GeneratedJob small_job(int max_tasks = 60) { return *gen_mixed_job(max_tasks); }
 
-RC_GTEST_PROP(SchedulerInvariants, I1_NoTwoEquivalentPathsActive, ()) {
-    GeneratedJob g = small_job();
-    Checks c;
-    c.i1 = true;
-    drive(g.job, gen_scenario(g.job), c);
+// Each invariant below runs as a RapidCheck property inside a gtest TEST
+// (coverage.hpp): it fails when its interesting case occurred in fewer than 10%
+// of its runs.
+TEST(SchedulerInvariants, I1_NoTwoEquivalentPathsActive) {
+    check_covering("I1_NoTwoEquivalentPathsActive", "a start decided a choice between achievable ways", [] {
+        GeneratedJob g = small_job();
+        Checks c;
+        c.i1 = true;
+        return drive(g.job, gen_scenario(g.job), c).cover.real_choice_decided;
+    });
 }
 
 RC_GTEST_PROP(SchedulerInvariants, I1_WithoutSharingOrFailuresTheDoneSetIsAMinimalPlan, ()) {
@@ -300,62 +557,122 @@ RC_GTEST_PROP(SchedulerInvariants, I1_WithoutSharingOrFailuresTheDoneSetIsAMinim
     }
 }
 
-RC_GTEST_PROP(SchedulerInvariants, I2_RecoveryKeepsTheFinalTaskReachable, ()) {
-    GeneratedJob g = small_job();
-    Checks c;
-    c.i2 = true;
-    drive(g.job, gen_scenario(g.job), c);
+TEST(SchedulerInvariants, I2_RecoveryKeepsTheFinalTaskReachable) {
+    check_covering("I2_RecoveryKeepsTheFinalTaskReachable", "a recovery applied with the final task reachable", [] {
+        GeneratedJob g = small_job();
+        Checks c;
+        c.i2 = true;
+        c.failure_actions = 6; // failures where recovery applies are what I2 is about
+        return drive(g.job, gen_scenario(g.job), c).cover.recovered_reachable;
+    });
 }
 
-RC_GTEST_PROP(SchedulerInvariants, I3_ProgressNoDeadlock, ()) {
-    GeneratedJob g = small_job();
-    Checks c;
-    c.i3 = true;
-    drive(g.job, gen_scenario(g.job), c);
+TEST(SchedulerInvariants, I3_ProgressNoDeadlock) {
+    check_covering("I3_ProgressNoDeadlock", "the final task unreachable or a choice re-opened", [] {
+        GeneratedJob g = small_job();
+        Checks c;
+        c.i3 = true;
+        return drive(g.job, gen_scenario(g.job), c).cover.unreachable_or_reopened;
+    });
 }
 
-RC_GTEST_PROP(SchedulerInvariants, I4_Safety, ()) {
-    GeneratedJob g = small_job();
-    Checks c;
-    c.i4 = true;
-    Outcome out = drive(g.job, gen_scenario(g.job), c);
-    // what the runs covered, printed by RapidCheck
-    RC_CLASSIFY(finished(out.state), "finished");
-    RC_CLASSIFY(!finished(out.state), "blocked or cut off");
-    RC_CLASSIFY(out.state.node_count() > g.job.top_level_count(), "a recovery path was inserted");
-    RC_CLASSIFY(out.ops.size() > 20, "more than 20 operations");
-    RC_CLASSIFY(g.job.top_level_count() > 10, "more than 10 tasks");
+TEST(SchedulerInvariants, I4_Safety) {
+    check_covering("I4_Safety", "a ready task waited for a held resource", [] {
+        GeneratedJob g = small_job();
+        Checks c;
+        c.i4 = true;
+        Outcome out = drive(g.job, gen_scenario(g.job), c);
+        // what the runs covered, printed by RapidCheck
+        RC_CLASSIFY(finished(out.state), "finished");
+        RC_CLASSIFY(!finished(out.state), "blocked or cut off");
+        RC_CLASSIFY(out.state.node_count() > g.job.top_level_count(), "a recovery path was inserted");
+        RC_CLASSIFY(out.ops.size() > 20, "more than 20 operations");
+        RC_CLASSIFY(g.job.top_level_count() > 10, "more than 10 tasks");
+        return out.cover.resource_wait;
+    });
 }
 
-RC_GTEST_PROP(SchedulerInvariants, I5_LevelRule, ()) {
-    GeneratedJob g = small_job();
-    Checks c;
-    c.i5 = true;
-    drive(g.job, gen_scenario(g.job), c);
+TEST(SchedulerInvariants, I5_LevelRule) {
+    check_covering("I5_LevelRule", "the level rule held a ready task back from a free human", [] {
+        GeneratedJob g = small_job();
+        Checks c;
+        c.i5 = true;
+        Scenario sc = gen_scenario(g.job);
+        int humans = 0;
+        for (ActorId h : g.job.humans())
+            humans += sc.present[h] ? 1 : 0;
+        RC_TAG(humans >= 2 ? "several humans" : "one human");
+        return drive(g.job, sc, c).cover.level_bites;
+    });
 }
 
-RC_GTEST_PROP(SchedulerInvariants, I6_TerminationWithTheFailureBound, ()) {
-    GeneratedJob g = small_job();
-    Checks c;
-    c.losses = false; // loss and return may alternate forever; failures are bounded
-    Outcome out = drive(g.job, gen_scenario(g.job), c, 2000);
-    RC_ASSERT(out.ended);
-    RC_CLASSIFY(finished(out.state), "finished");
-    if (!finished(out.state)) {
-        auto why = blocked(out.state);
-        RC_ASSERT(why.has_value());
-        RC_ASSERT(!why->empty());
-        RC_ASSERT(why->find("deadlock") == std::string::npos);
-        RC_CLASSIFY(why->find(" failed") != std::string::npos, "blocked by a failed task");
-        RC_CLASSIFY(why->find(" needs ") != std::string::npos, "blocked by an inadmissible task");
-    }
+TEST(SchedulerInvariants, I6_TerminationWithTheFailureBound) {
+    check_covering("I6_TerminationWithTheFailureBound", "the run ended blocked or the bound stopped a recovery", [] {
+        GeneratedJob g = small_job();
+        Checks c;
+        c.losses = false; // loss and return may alternate forever; failures are bounded
+        Outcome out = drive(g.job, gen_scenario(g.job), c, 2000);
+        RC_ASSERT(out.ended);
+        RC_CLASSIFY(finished(out.state), "finished");
+        if (!finished(out.state)) {
+            auto why = blocked(out.state);
+            RC_ASSERT(why.has_value());
+            RC_ASSERT(!why->empty());
+            RC_ASSERT(why->find("deadlock") == std::string::npos);
+            RC_CLASSIFY(why->find(" failed") != std::string::npos, "blocked by a failed task");
+            RC_CLASSIFY(why->find(" needs ") != std::string::npos, "blocked by an inadmissible task");
+        }
+        return out.cover.bound_or_blocked;
+    });
 }
 
-RC_GTEST_PROP(SchedulerReference, CoreAgreesWithTheReferenceAtEveryStep, ()) {
-    GeneratedJob g = small_job(25);
-    Checks c;
-    c.reference = true;
-    drive(g.job, gen_scenario(g.job), c);
+TEST(SchedulerReference, CoreAgreesWithTheReferenceAtEveryStep) {
+    check_covering("CoreAgreesWithTheReferenceAtEveryStep", "an undecided choice had no achievable way", [] {
+        GeneratedJob g = small_job(25);
+        Checks c;
+        c.reference = true;
+        return drive(g.job, gen_scenario(g.job), c).cover.none_achievable;
+    });
+}
+
+// Issue 16: the oracle decides on its own, from the job, the scenario and the
+// history (oracle.hpp); the core agrees with it after every start and event, and
+// every start is the one the oracle would make.
+TEST(SchedulerReference, CoreAgreesWithTheIndependentOracleAtEveryStep) {
+    check_covering("CoreAgreesWithTheIndependentOracleAtEveryStep",
+                   "a choice re-opened, a correction, no achievable way, or a start that left its choice open", [] {
+                       GeneratedJob g = small_job(30);
+                       Checks c;
+                       c.oracle = true;
+                       Outcome out = drive(g.job, gen_scenario(g.job), c);
+                       return out.cover.oracle_rules;
+                   });
+}
+
+// Issue 16: explain and blocked say what the oracle decided.
+TEST(SchedulerQueries, ExplainAndBlockedAgreeWithTheOracle) {
+    check_covering("ExplainAndBlockedAgreeWithTheOracle", "explain named a decided choice or the level rule", [] {
+        GeneratedJob g = small_job(30);
+        Checks c;
+        c.explain = true;
+        return drive(g.job, gen_scenario(g.job), c).cover.explained_rule;
+    });
+}
+
+// Issue 16: determinism against the semantics. The tasks one schedule() starts
+// are exactly those that the definition-order scan of docs/semantics.md section 8
+// starts (the oracle's scan, not the core's ready list or scan order).
+TEST(SchedulerTransitions, ScheduleStartsWhatTheDefinitionOrderScanStarts) {
+    check_covering("ScheduleStartsWhatTheDefinitionOrderScanStarts",
+                   "two ready tasks that one free actor could take", [] {
+                       GeneratedJob g = small_job(30);
+                       Checks c;
+                       c.scan = true;
+                       c.failure_actions = 6; // recovery copies change the scan order
+                       Outcome out = drive(g.job, gen_scenario(g.job), c);
+                       RC_CLASSIFY(out.cover.copies_scanned, "two or more starts with recovery copies in the order");
+                       return out.cover.busy_scan;
+                   });
 }
 
 RC_GTEST_PROP(SchedulerTransitions, BadEventsAreRejectedAndTheStateIsUnchanged, ()) {

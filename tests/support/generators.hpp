@@ -234,6 +234,203 @@ inline rc::Gen<GeneratedJob> gen_job(GenOptions o = {}) {
     }));
 }
 
+// ------------------------------------------------ jobs that reach the rules
+//
+// The general generator seldom meets the states where the rules of
+// docs/semantics.md matter (issue 16): tasks carry a level a third of the time,
+// there is seldom more than one human, recovery blocks are chains, and the final
+// task always stays reachable. gen_rules_job() builds jobs of stages instead, each
+// a choice point whose alternatives start with human tasks of distinct levels
+// (1, 2, 3 shuffled), sometimes a robot's way, with shared tasks between the
+// alternatives (a common prefix, one alternative building on another's first
+// task, a task that is also needed under `&` elsewhere), alternatives that need
+// the optional robot (so that the final task becomes unreachable when it is
+// absent or lost), and recovery blocks of every shape, some taken by the optional
+// actors (so that losses hit recovery copies). Three humans H0 (mandatory), H1
+// and H2 (optional), each of levels 1..3; robots R0 (mandatory) and R1 (optional).
+
+namespace detail {
+inline WhoSpec who_any(ActorKind k) {
+    WhoSpec w;
+    w.any = true;
+    w.kind = k;
+    return w;
+}
+inline WhoSpec who_named(const std::string& a) {
+    WhoSpec w;
+    w.actor = a;
+    return w;
+}
+} // namespace detail
+
+inline JobSpec gen_rules_job_spec() {
+    using detail::who_any;
+    using detail::who_named;
+    JobSpec spec;
+    spec.name = "rules";
+    auto actor = [&](const std::string& name, ActorKind k, bool optional) {
+        ActorSpec a;
+        a.name = name;
+        a.kind = k;
+        if (k == ActorKind::human)
+            a.levels = std::pair{1, 3};
+        a.optional = optional;
+        spec.actors.push_back(a);
+    };
+    actor("H0", ActorKind::human, false);
+    actor("R0", ActorKind::robot, false);
+    bool h1 = *rc::gen::inRange(0, 5) != 0;
+    if (h1)
+        actor("H1", ActorKind::human, true);
+    bool h2 = h1 && *rc::gen::inRange(0, 3) == 0;
+    if (h2)
+        actor("H2", ActorKind::human, true);
+    actor("R1", ActorKind::robot, true);
+    int counter = 0;
+    auto fresh = [&](const char* p) { return std::string(p) + std::to_string(++counter); };
+    // a recovery block of some shape: 0 chain, 1 fork, 2 diamond, 3 independent
+    auto block = [&](const char* prefix) {
+        int shape = *rc::gen::inRange(0, 4);
+        int k = shape == 0 ? *rc::gen::inRange(1, 4) : shape == 2 ? 4 : *rc::gen::inRange(2, 4);
+        std::vector<TaskSpec> b;
+        for (int j = 0; j < k; ++j) {
+            TaskSpec r;
+            r.id = std::string(prefix) + std::to_string(j);
+            r.description = "Recover " + r.id;
+            switch (*rc::gen::inRange(0, 7)) {
+            case 0:
+                r.who = who_named("R1");
+                break;
+            case 1:
+                r.who = who_named(h1 ? "H1" : "H0");
+                break;
+            case 2:
+                r.who = who_named("R0");
+                break;
+            default:
+                r.who = who_any(ActorKind::human);
+            }
+            b.push_back(std::move(r));
+        }
+        auto name = [&](int j) { return std::string(prefix) + std::to_string(j); };
+        for (int j = 1; j < k; ++j)
+            if (shape == 0)
+                b[static_cast<std::size_t>(j)].after = FormulaSpec::ref(name(j - 1));
+            else if (shape == 1 || (shape == 2 && j < 3))
+                b[static_cast<std::size_t>(j)].after = FormulaSpec::ref(name(0));
+        if (shape == 2)
+            b[3].after = FormulaSpec::all({FormulaSpec::ref(name(1)), FormulaSpec::ref(name(2))});
+        return b;
+    };
+    auto maybe_recovery = [&](TaskSpec& t, int one_in) {
+        if (*rc::gen::inRange(0, one_in) != 0)
+            return;
+        t.has_recovery = true;
+        t.retries = *rc::gen::inRange(0, 3);
+        int which = *rc::gen::inRange(0, 3);
+        if (which != 1)
+            t.restore = block("r");
+        if (which != 0)
+            t.correct = block("c");
+    };
+    auto task = [&](const std::string& id, WhoSpec who, std::optional<FormulaSpec> after) {
+        TaskSpec t;
+        t.id = id;
+        t.description = "Task " + id;
+        t.who = std::move(who);
+        t.after = std::move(after);
+        if (*rc::gen::inRange(0, 3) == 0)
+            t.duration = *rc::gen::inRange(1, 10);
+        if (*rc::gen::inRange(0, 3) == 0)
+            t.uses.push_back(*rc::gen::inRange(0, 2) ? "fixture" : "press");
+        return t;
+    };
+    std::vector<FormulaSpec> final_needs;
+    int stages = *rc::gen::inRange(1, 4);
+    for (int s = 0; s < stages; ++s) {
+        std::optional<FormulaSpec> prefix;
+        if (*rc::gen::inRange(0, 2) == 0) { // a common prefix: shared by every alternative
+            TaskSpec p = task(fresh("P"), *rc::gen::inRange(0, 2) ? who_any(ActorKind::human) : who_named("R0"),
+                              std::nullopt);
+            maybe_recovery(p, 3);
+            prefix = FormulaSpec::ref(p.id);
+            spec.tasks.push_back(std::move(p));
+        }
+        int k = *rc::gen::inRange(2, 4);
+        std::vector<int> levels{1, 2, 3};
+        for (int i = 2; i > 0; --i)
+            std::swap(levels[static_cast<std::size_t>(i)], levels[static_cast<std::size_t>(*rc::gen::inRange(0, i + 1))]);
+        std::vector<FormulaSpec> alternatives;
+        std::vector<std::string> firsts;
+        for (int j = 0; j < k; ++j) {
+            bool robot_way = *rc::gen::inRange(0, 5) == 0;
+            std::optional<FormulaSpec> after = prefix;
+            if (j > 0 && *rc::gen::inRange(0, 4) == 0) // builds on the first alternative's first task: shared
+                after = FormulaSpec::ref(firsts[0]);
+            TaskSpec a = task(fresh("A"), robot_way ? who_named(*rc::gen::inRange(0, 2) ? "R1" : "R0")
+                                                    : who_any(ActorKind::human),
+                              after);
+            if (!robot_way)
+                a.level = levels[static_cast<std::size_t>(j)];
+            maybe_recovery(a, 2);
+            firsts.push_back(a.id);
+            std::string last = a.id;
+            spec.tasks.push_back(std::move(a));
+            if (*rc::gen::inRange(0, 3) == 0) { // a second task on this way
+                TaskSpec b = task(fresh("B"), *rc::gen::inRange(0, 2) ? who_any(ActorKind::human) : who_named("R0"),
+                                  FormulaSpec::ref(last));
+                maybe_recovery(b, 4);
+                last = b.id;
+                spec.tasks.push_back(std::move(b));
+            }
+            FormulaSpec alt = FormulaSpec::ref(last);
+            if (*rc::gen::inRange(0, 4) == 0) { // this way also needs the optional robot
+                TaskSpec z = task(fresh("Z"), who_named("R1"), std::nullopt);
+                alt = FormulaSpec::all({alt, FormulaSpec::ref(z.id)});
+                spec.tasks.push_back(std::move(z));
+            }
+            alternatives.push_back(std::move(alt));
+        }
+        TaskSpec c = task(fresh("C"), *rc::gen::inRange(0, 2) ? who_any(ActorKind::human) : who_named("R0"),
+                          FormulaSpec::any(std::move(alternatives)));
+        maybe_recovery(c, 4);
+        final_needs.push_back(FormulaSpec::ref(c.id));
+        spec.tasks.push_back(std::move(c));
+        if (*rc::gen::inRange(0, 3) == 0) { // the first way's first task is also needed under `&`
+            TaskSpec y = task(fresh("Y"), who_any(ActorKind::human), FormulaSpec::ref(firsts[0]));
+            final_needs.push_back(FormulaSpec::ref(y.id));
+            spec.tasks.push_back(std::move(y));
+        }
+    }
+    TaskSpec f = task("F", who_named("H0"),
+                      final_needs.size() == 1 ? final_needs[0] : FormulaSpec::all(std::move(final_needs)));
+    f.final = true;
+    spec.tasks.push_back(std::move(f));
+    return spec;
+}
+
+inline rc::Gen<GeneratedJob> gen_rules_job() {
+    return rc::gen::resize(rc::kNominalSize, rc::gen::exec([] {
+        JobSpec spec = gen_rules_job_spec();
+        Diagnostics d;
+        auto job = build_job(spec, d);
+        RC_ASSERT(!d.has_errors());
+        RC_ASSERT(job.has_value());
+        return GeneratedJob{std::move(spec), std::move(*job)};
+    }));
+}
+
+/// The property tests' mix: general feasible jobs (with recovery blocks of every
+/// shape) and, more often, jobs that reach the rules.
+inline rc::Gen<GeneratedJob> gen_mixed_job(int max_tasks = 60) {
+    GenOptions o;
+    o.max_tasks = max_tasks;
+    o.feasible = true;
+    o.recovery_every = 3;
+    o.block_shapes = true;
+    return rc::gen::weightedOneOf<GeneratedJob>({{2, gen_job(o)}, {3, gen_rules_job()}});
+}
+
 } // namespace hrcplan::testing
 
 namespace rc {
