@@ -32,12 +32,17 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 LIST = os.path.join(ROOT, "tools", "mutants.txt")
 
-# Unit tests left out of each mutant's run: slow, or about something else than the
-# core (the browser, MQTT, SPIN, the fuzz corpus, packaging). The golden runs stay.
+# Tests left out of each mutant's run, to keep it near a minute on a 2-core VM:
+# slow ones about something else than the scheduler core (MQTT, packaging, the
+# fuzz corpus, the HTML report, source conventions, hostile input, parsing,
+# printing, the journal format, the static lint) and, among the properties, the
+# job builder's, the Z3 encodings' and the verifier's storage reductions. The
+# golden tests and golden runs, the scheduler, replay, verify and CLI tests stay.
 UNIT_FILTER = "-" + ":".join([
-    "Mqtt*", "*Spin*", "Package*", "FuzzCorpus*", "Browser*", "Conventions*",
+    "Mqtt*", "*Spin*", "Package*", "FuzzCorpus*", "Browser*", "Conventions*", "Report*", "Hostile*",
+    "Parse*", "ParserEdges*", "Print*", "Journal*", "JournalFormat*", "CheckLint*",
 ])
-PROPERTY_FILTER = "*"
+PROPERTY_FILTER = "-" + ":".join(["JobProperties*", "Z3Encoding*", "Reductions*"])
 RC_PARAMS = "max_success=300"
 TIME_BOUND = 240  # seconds per test executable and mutant
 

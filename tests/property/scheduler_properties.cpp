@@ -644,6 +644,7 @@ TEST(SchedulerReference, CoreAgreesWithTheIndependentOracleAtEveryStep) {
                        GeneratedJob g = small_job(30);
                        Checks c;
                        c.oracle = true;
+                       c.failure_actions = 4; // failures re-open choices and insert recovery
                        Outcome out = drive(g.job, gen_scenario(g.job), c);
                        return out.cover.oracle_rules;
                    });

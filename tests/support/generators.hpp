@@ -362,6 +362,24 @@ inline JobSpec gen_rules_job_spec() {
             std::swap(levels[static_cast<std::size_t>(i)], levels[static_cast<std::size_t>(*rc::gen::inRange(0, i + 1))]);
         std::vector<FormulaSpec> alternatives;
         std::vector<std::string> firsts;
+        // a robot task beside the stage that holds the press, which some ways need:
+        // a better-suited way can be ready while its resource is busy
+        bool press_stage = *rc::gen::inRange(0, 3) == 0;
+        if (press_stage) {
+            TaskSpec w = task(fresh("W"), who_named("R0"), prefix);
+            w.uses = {"press"};
+            final_needs.push_back(FormulaSpec::ref(w.id));
+            spec.tasks.push_back(std::move(w));
+        }
+        // a task that every way names directly: shared, so no start decides the
+        // choice, and needed through each way (or all of them, when none is achievable)
+        std::optional<std::string> common;
+        if (*rc::gen::inRange(0, 4) == 0) {
+            TaskSpec m = task(fresh("S"), *rc::gen::inRange(0, 2) ? who_any(ActorKind::human) : who_named("R0"),
+                              prefix);
+            common = m.id;
+            spec.tasks.push_back(std::move(m));
+        }
         for (int j = 0; j < k; ++j) {
             bool robot_way = *rc::gen::inRange(0, 5) == 0;
             std::optional<FormulaSpec> after = prefix;
@@ -372,6 +390,8 @@ inline JobSpec gen_rules_job_spec() {
                               after);
             if (!robot_way)
                 a.level = levels[static_cast<std::size_t>(j)];
+            if (press_stage && a.uses.empty() && *rc::gen::inRange(0, 2) == 0)
+                a.uses.push_back("press");
             maybe_recovery(a, 2);
             firsts.push_back(a.id);
             std::string last = a.id;
@@ -384,6 +404,8 @@ inline JobSpec gen_rules_job_spec() {
                 spec.tasks.push_back(std::move(b));
             }
             FormulaSpec alt = FormulaSpec::ref(last);
+            if (common)
+                alt = FormulaSpec::all({alt, FormulaSpec::ref(*common)});
             if (*rc::gen::inRange(0, 4) == 0) { // this way also needs the optional robot
                 TaskSpec z = task(fresh("Z"), who_named("R1"), std::nullopt);
                 alt = FormulaSpec::all({alt, FormulaSpec::ref(z.id)});
@@ -401,6 +423,39 @@ inline JobSpec gen_rules_job_spec() {
             final_needs.push_back(FormulaSpec::ref(y.id));
             spec.tasks.push_back(std::move(y));
         }
+    }
+    // a cycle of level-rule waits (docs/semantics.md 7, the waiver): X1 waits for
+    // the better-suited X2, X2 for X3, and X3 needs X1 by precedence; an operator
+    // at level 3 alone can start neither until the rule is waived
+    if (*rc::gen::inRange(0, 3) == 0) {
+        TaskSpec x1 = task(fresh("X"), who_any(ActorKind::human), std::nullopt);
+        TaskSpec x2 = task(fresh("X"), who_any(ActorKind::human), std::nullopt);
+        x2.level = 2;
+        TaskSpec x3 = task(fresh("X"), who_any(ActorKind::human), FormulaSpec::ref(x1.id));
+        x3.level = 3;
+        TaskSpec o1 = task(fresh("O"), who_named("R0"), FormulaSpec::any({FormulaSpec::ref(x1.id), FormulaSpec::ref(x2.id)}));
+        TaskSpec o2 = task(fresh("O"), who_named("R0"),
+                           FormulaSpec::any({FormulaSpec::all({FormulaSpec::ref(x2.id), FormulaSpec::ref(x1.id)}),
+                                             FormulaSpec::ref(x3.id)}));
+        final_needs.push_back(FormulaSpec::ref(o1.id));
+        final_needs.push_back(FormulaSpec::ref(o2.id));
+        for (TaskSpec* t : {&x1, &x2, &x3, &o1, &o2})
+            spec.tasks.push_back(std::move(*t));
+    }
+    // a choice decided by a start whose owner then starts by the other way: V (the
+    // optional robot's) starts first and decides `U | V` of K for V; U, needed by
+    // Y anyway, is done first, so K starts while V runs; V's failure or R1's loss
+    // then leaves a running owner with a decided way that cannot be achieved,
+    // which normalization must leave as it is
+    if (*rc::gen::inRange(0, 3) == 0) {
+        TaskSpec v = task(fresh("V"), who_named("R1"), std::nullopt);
+        TaskSpec u = task(fresh("U"), who_any(ActorKind::human), std::nullopt);
+        TaskSpec k = task(fresh("K"), who_named("R0"), FormulaSpec::any({FormulaSpec::ref(u.id), FormulaSpec::ref(v.id)}));
+        TaskSpec y = task(fresh("Y"), who_any(ActorKind::human), FormulaSpec::ref(u.id));
+        final_needs.push_back(FormulaSpec::ref(k.id));
+        final_needs.push_back(FormulaSpec::ref(y.id));
+        for (TaskSpec* t : {&v, &u, &k, &y})
+            spec.tasks.push_back(std::move(*t));
     }
     TaskSpec f = task("F", who_named("H0"),
                       final_needs.size() == 1 ? final_needs[0] : FormulaSpec::all(std::move(final_needs)));
