@@ -183,6 +183,7 @@ class Campaign:
             "unit": [os.path.join(tests_dir, "unit_tests"), f"--gtest_filter={UNIT_FILTER}", "--gtest_fail_fast",
                      "--gtest_brief=1"],
         }
+        cmds = {k: v for k, v in cmds.items() if k in self.args.suites}
         procs = {}
         logs = {}
         for k, c in cmds.items():
@@ -252,9 +253,14 @@ def main():
     ap.add_argument("--rc-params", default=RC_PARAMS)
     ap.add_argument("--time-bound", type=int, default=TIME_BOUND)
     ap.add_argument("--include-equivalent", action="store_true", help="also run the mutants listed as equivalent")
+    ap.add_argument("--suites", default="unit,property",
+                    help="which test executables judge a mutant (default unit,property)")
     ap.add_argument("--check", action="store_true", help="only check the list against the sources")
     ap.add_argument("--list", action="store_true", help="print the mutants and exit")
     args = ap.parse_args()
+    args.suites = [x for x in args.suites.split(",") if x]
+    if not args.suites or set(args.suites) - {"unit", "property"}:
+        ap.error("--suites takes unit, property or both")
     try:
         mutants = parse_list(LIST)
         check_snippets(mutants, ROOT)

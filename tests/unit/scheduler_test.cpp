@@ -314,4 +314,45 @@ TEST(Scheduler, ActorReturnsAndWorksAgain) {
     EXPECT_EQ(schedule(s).assignments.size(), 1u);
 }
 
+// Normalization leaves the choices whose owner is running as they are (docs/
+// semantics.md 4; issue 16, mutant choice-normalize-any-owner): V's start decides
+// `U | V` of K for V; U, needed by Y anyway, is done first, so K starts by U while V
+// runs; the robot's loss then makes V's way unachievable, and the running K's
+// choice stays decided for V.
+TEST(Scheduler, NormalizationLeavesARunningOwnersChoiceAsItIs) {
+    Job job = parse_ok(R"(job "running-owner"
+actor H human
+actor R robot
+actor R1 robot optional
+task V "Robot way" by R1
+task U "Hand way" by H
+task K "Join" by R after U | V
+task Y "Uses the hand way" by H after U
+task F "Finish" by H after K & Y final
+)");
+    State s = start(job, full_scenario(job)).value();
+    s = schedule(s).state;
+    ASSERT_EQ(s.status(*job.find("V")), Status::running);
+    ASSERT_EQ(s.status(*job.find("U")), Status::running);
+    auto k_choice = [&] {
+        for (std::size_t c = 0; c < choice_count(s); ++c)
+            if (describe_choice(s, c).find(" of K ") != std::string::npos)
+                return describe_choice(s, c);
+        return std::string();
+    };
+    EXPECT_EQ(k_choice(), "the choice U | V of K is decided for V when V started");
+    s = observe(s, Succeeded{"U"}).value();
+    s = schedule(s).state;
+    ASSERT_EQ(s.status(*job.find("K")), Status::running);
+    s = observe(s, ActorLost{"R1"}).value();
+    EXPECT_EQ(s.status(*job.find("V")), Status::pending);
+    EXPECT_EQ(k_choice(), "the choice U | V of K is decided for V when V started");
+    s = observe(s, Succeeded{"K"}).value();
+    s = schedule(s).state;
+    s = observe(s, Succeeded{"Y"}).value();
+    s = schedule(s).state;
+    s = observe(s, Succeeded{"F"}).value();
+    EXPECT_TRUE(finished(s));
+}
+
 } // namespace
