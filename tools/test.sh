@@ -41,5 +41,7 @@ if [ "${CI:-}" = "true" ]; then
   # issue 16: a sample of the mutation campaign, 5 mutants chosen by the date
   # (docs/mutation.md); a sampled mutant that survives fails CI
   echo "== mutation sample (5 mutants, seed $(date -u +%Y%m%d))"
-  python3 "$root/tools/mutation.py" --sample 5 --seed "$(date -u +%Y%m%d)"
+  # the scratch build stays in build-mutation/ (ignored like every build*/), so a
+  # CI cache of the workspace's build directories makes the next sample incremental
+  python3 "$root/tools/mutation.py" --sample 5 --seed "$(date -u +%Y%m%d)" --workdir "$root/build-mutation"
 fi
