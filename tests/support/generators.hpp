@@ -73,6 +73,19 @@ inline FormulaSpec gen_formula(std::vector<std::string>& earlier, int depth, boo
     return choice < 9 ? FormulaSpec::all(std::move(ops)) : FormulaSpec::any(std::move(ops));
 }
 
+// A recovery block's precedence by shape, its tasks named PREFIX0, PREFIX1, ...:
+// 0 a chain, 1 a fork from the first, 2 a diamond (0 -> 1, 2 -> 3), 3 independent.
+inline void wire_block(std::vector<TaskSpec>& b, const std::string& prefix, int shape) {
+    auto name = [&](std::size_t j) { return prefix + std::to_string(j); };
+    for (std::size_t j = 1; j < b.size(); ++j)
+        if (shape == 0)
+            b[j].after = FormulaSpec::ref(name(j - 1));
+        else if (shape == 1 || (shape == 2 && j < 3))
+            b[j].after = FormulaSpec::ref(name(0));
+    if (shape == 2)
+        b[3].after = FormulaSpec::all({FormulaSpec::ref(name(1)), FormulaSpec::ref(name(2))});
+}
+
 inline TaskSpec gen_task(const std::string& id, const std::vector<ActorInfo>& actors,
                          std::vector<std::string> earlier, bool safe_only, std::vector<std::string>* pool = nullptr,
                          bool choices = true) {
@@ -176,14 +189,7 @@ inline JobSpec gen_job_spec(const GenOptions& o) {
                 int k = shape == 0 ? *rc::gen::inRange(1, o.block_shapes ? 4 : 3) : shape == 2 ? 4 : 3;
                 for (int j = 0; j < k; ++j)
                     b.push_back(task(j));
-                auto name = [&](int j) { return std::string(prefix) + std::to_string(j); };
-                for (int j = 1; j < k; ++j)
-                    if (shape == 0)
-                        b[static_cast<std::size_t>(j)].after = FormulaSpec::ref(name(j - 1));
-                    else if (shape == 1 || (shape == 2 && j < 3))
-                        b[static_cast<std::size_t>(j)].after = FormulaSpec::ref(name(0));
-                if (shape == 2)
-                    b[3].after = FormulaSpec::all({FormulaSpec::ref(name(1)), FormulaSpec::ref(name(2))});
+                detail::wire_block(b, prefix, shape);
                 return b;
             };
             int which = *rc::gen::inRange(0, 3);
@@ -312,14 +318,7 @@ inline JobSpec gen_rules_job_spec() {
             }
             b.push_back(std::move(r));
         }
-        auto name = [&](int j) { return std::string(prefix) + std::to_string(j); };
-        for (int j = 1; j < k; ++j)
-            if (shape == 0)
-                b[static_cast<std::size_t>(j)].after = FormulaSpec::ref(name(j - 1));
-            else if (shape == 1 || (shape == 2 && j < 3))
-                b[static_cast<std::size_t>(j)].after = FormulaSpec::ref(name(0));
-        if (shape == 2)
-            b[3].after = FormulaSpec::all({FormulaSpec::ref(name(1)), FormulaSpec::ref(name(2))});
+        detail::wire_block(b, prefix, shape);
         return b;
     };
     auto maybe_recovery = [&](TaskSpec& t, int one_in) {
