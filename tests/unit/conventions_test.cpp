@@ -288,6 +288,23 @@ TEST(Conventions, TheOutputOfARunColoursFinishedTasksDoneNotRunning) {
     EXPECT_EQ(partial->count("F"), 0u);
 }
 
+// a fresh journal of `job` (its path) with these events, as `hrcplan run --journal` writes it
+static ::testing::AssertionResult write_journal(const std::string& job, const std::string& journal,
+                                                const std::vector<std::string>& events) {
+    std::filesystem::remove(journal);
+    cli::Driver driver{[](const nlohmann::json&) {}};
+    cli::DriverOptions o;
+    o.file = job;
+    o.journal_path = journal;
+    std::ostringstream err;
+    if (driver.open(o, err) != 0)
+        return ::testing::AssertionFailure() << err.str();
+    std::size_t n = 0;
+    for (const auto& e : events)
+        driver.feed(e, ++n);
+    return ::testing::AssertionSuccess();
+}
+
 // the attribute line of task `id` in a dot text
 static std::string dot_line(const std::string& dot, const std::string& id) {
     auto at = dot.find("  \"" + id + "\" [");
@@ -297,17 +314,8 @@ static std::string dot_line(const std::string& dot, const std::string& id) {
 TEST(Conventions, TheJournalOfARunColoursTasksByFate) {
     std::string file = temp("journal-chain.job", chain_job(2, false));
     std::string journal = temp("chain.journal");
-    std::filesystem::remove(journal);
-    {
-        cli::Driver driver{[](const nlohmann::json&) {}};
-        cli::DriverOptions o;
-        o.file = file;
-        o.journal_path = journal;
-        std::ostringstream err;
-        ASSERT_EQ(driver.open(o, err), 0) << err.str();
-        driver.feed(R"({"event":"succeeded","task":"T0"})", 1);
-        driver.feed(R"({"event":"succeeded","task":"T1"})", 2);
-    }
+    ASSERT_TRUE(write_journal(file, journal,
+                              {R"({"event":"succeeded","task":"T0"})", R"({"event":"succeeded","task":"T1"})"}));
     auto parsed = parse_job(chain_job(2, false));
     ASSERT_TRUE(parsed.job);
     std::ostringstream e;
@@ -329,16 +337,7 @@ TEST(Conventions, AJournalReplayedThroughTheCoreShowsDiscardedAndAbandonedTasks)
     // while it runs and Y, never started, is discarded
     std::string job = source_path("models/regressions/abandon.job");
     std::string journal = temp("abandon.journal");
-    std::filesystem::remove(journal);
-    {
-        cli::Driver driver{[](const nlohmann::json&) {}};
-        cli::DriverOptions o;
-        o.file = job;
-        o.journal_path = journal;
-        std::ostringstream err;
-        ASSERT_EQ(driver.open(o, err), 0) << err.str();
-        driver.feed(R"({"event":"succeeded","task":"C"})", 1);
-    }
+    ASSERT_TRUE(write_journal(job, journal, {R"({"event":"succeeded","task":"C"})"}));
     ASSERT_NE(slurp(journal).find("\"task\":\"C\""), std::string::npos);
     auto r = cli({"export", job, "--format", "dot", "--trace", journal});
     ASSERT_EQ(r.code, 0) << r.err;
