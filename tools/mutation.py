@@ -93,6 +93,28 @@ def parse_list(path):
     return mutants
 
 
+def snippet_spans(text, snippet):
+    """Where `snippet` occurs in `text`, up to whitespace: every run of blanks and
+    newlines may differ, and whitespace may appear or vanish between any two
+    characters, so that reformatting a file (clang-format) does not break the list.
+    Returns the (start, end) spans of the non-overlapping matches."""
+    chars = [c for c in snippet if not c.isspace()]
+    if not chars:
+        return []
+    pattern = r"\s*".join(re.escape(c) for c in chars)
+    return [(m.start(), m.end()) for m in re.finditer(pattern, text)]
+
+
+def mutate(text, m):
+    """`text` with the mutant's original snippet replaced, or None when the
+    snippet does not occur exactly once."""
+    spans = snippet_spans(text, m["original"])
+    if len(spans) != 1:
+        return None
+    (start, end), = spans
+    return text[:start] + m["replacement"] + text[end:]
+
+
 def check_snippets(mutants, root):
     errors = []
     for m in mutants:
@@ -101,7 +123,7 @@ def check_snippets(mutants, root):
             errors.append(f"{m['id']}: no file {m['file']}")
             continue
         with open(p, encoding="utf-8") as f:
-            count = f.read().count(m["original"])
+            count = len(snippet_spans(f.read(), m["original"]))
         if count != 1:
             errors.append(f"{m['id']}: its original snippet occurs {count} times in {m['file']} (must be once)")
     if errors:
@@ -226,12 +248,13 @@ class Campaign:
         path = os.path.join(self.src, m["file"])
         with open(os.path.join(ROOT, m["file"]), encoding="utf-8") as f:
             pristine = f.read()
-        if pristine.count(m["original"]) != 1:
+        mutated = mutate(pristine, m)
+        if mutated is None:
             raise ListError(f"{m['id']}: snippet does not occur exactly once in {m['file']}")
         t0 = time.time()
         try:
             with open(path, "w", encoding="utf-8") as f:
-                f.write(pristine.replace(m["original"], m["replacement"]))
+                f.write(mutated)
             ok, out = self.build_tests()
             if not ok:
                 err = [l for l in out.split("\n") if "error" in l]
