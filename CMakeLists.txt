@@ -44,10 +44,15 @@ add_library(hrcplan_core
   lib/core/print.cpp
   lib/core/scenario.cpp
   lib/core/graph.cpp
+  lib/core/state.cpp
+  lib/core/needed.cpp
+  lib/core/recovery.cpp
   lib/core/scheduler.cpp
+  lib/core/observe.cpp
   lib/core/explain.cpp
   lib/core/simulate.cpp
-  lib/parse/grammar.cpp)
+  lib/parse/grammar.cpp
+  lib/parse/builder.cpp)
 add_library(hrcplan::core ALIAS hrcplan_core)
 set_target_properties(hrcplan_core PROPERTIES EXPORT_NAME core OUTPUT_NAME hrcplan_core)
 # the one version, from project(): hrcplan/version.hpp and hrcplan --version

@@ -98,6 +98,13 @@ if(TARGET hrcplan_verify_mpi AND MPIEXEC_EXECUTABLE)
   endforeach()
 endif()
 
+# every source is formatted as .clang-format says (tools/format.sh formats them)
+# (required: a test suite that skipped it would pass without checking)
+find_program(HRCPLAN_CLANG_FORMAT NAMES clang-format clang-format-14 REQUIRED)
+add_test(NAME format.check COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+  -DCLANG_FORMAT=${HRCPLAN_CLANG_FORMAT} -P ${CMAKE_CURRENT_SOURCE_DIR}/format_check.cmake)
+set_tests_properties(format.check PROPERTIES LABELS format TIMEOUT 300)
+
 # the API reference builds, and has the pages of the public types
 if(TARGET docs)
   add_test(NAME docs.api_reference COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR}

@@ -16,6 +16,7 @@ packages=(
   chromium fonts-dejavu-core libpng-dev # the browser tests of verify --html and the pictures
   libopenmpi-dev openmpi-bin           # verify --mpi: one search over many processes (mpirun)
   doxygen                              # the API reference: cmake --build build --target docs
+  clang-format                         # tools/format.sh and the format.check test
 )
 
 missing=()

@@ -58,7 +58,7 @@ const char* describe(Property p) noexcept {
 // (copies by name before the task they serve), each with its data and the
 // decisions of the choice points in its current formula, in prefix order.
 std::string state_key(const State& s) {
-    const detail::Graph& g = s.graph();
+    const detail::Graph& g = detail::graph_of(s);
     std::string k;
     const std::size_t n = s.node_count();
     k.reserve(n * 8 + 64);
@@ -132,7 +132,7 @@ bool handles_non_restorable(const State& s, NodeId x) {
     if (s.job().correct_block(origin(s, x)) != no_block)
         return true;
     // the job can still finish without x: every goal achievable with x failed
-    const detail::Graph& g = s.graph();
+    const detail::Graph& g = detail::graph_of(s);
     std::vector<bool> ach(s.node_count(), false);
     for (NodeId y : g.topo) {
         Status st = s.status(y);
@@ -157,7 +157,7 @@ std::optional<std::pair<Property, std::string>> check_start(const State& pre, co
     auto bad = [&](Property p, std::string why) { return std::make_optional(std::pair{p, name(pre, t) + " started on " + job.actor(a.actor).name + ": " + why}); };
     if (pre.status(t) != Status::pending)
         return bad(Property::safety, "it was " + std::string(to_string(pre.status(t))));
-    if (!evaluate(pre.graph().formula(t), [&](NodeId u) { return pre.status(u) == Status::done; }))
+    if (!evaluate(detail::graph_of(pre).formula(t), [&](NodeId u) { return pre.status(u) == Status::done; }))
         return bad(Property::safety, "its precedence did not hold");
     if (!sc.present[a.actor])
         return bad(Property::safety, "the actor is absent");
@@ -179,7 +179,7 @@ std::optional<std::pair<Property, std::string>> check_start(const State& pre, co
             something_runs = something_runs || pre.busy_with(b) != no_node;
         if (something_runs) {
             const int L = sc.level[a.actor];
-            for (NodeId e : pre.graph().equivalents(t)) {
+            for (NodeId e : detail::graph_of(pre).equivalents(t)) {
                 int le = job.level(origin(pre, e));
                 if (job.is_human_task(origin(pre, e)) && needed(e) && ach(e) && job.level(o) < le && le <= L)
                     return bad(Property::level_rule, "the equivalent " + name(pre, e) + " needs level " +
@@ -188,11 +188,11 @@ std::optional<std::pair<Property, std::string>> check_start(const State& pre, co
             }
             // across the team: no ready, higher-level equivalent that another free
             // human could take now under the paper's rule (SEMANTICS.md 4)
-            for (NodeId e : pre.graph().equivalents(t)) {
+            for (NodeId e : detail::graph_of(pre).equivalents(t)) {
                 const TaskId eo = origin(pre, e);
                 const int le = job.level(eo);
                 if (!job.is_human_task(eo) || !needed(e) || !ach(e) || le <= job.level(o) ||
-                    !evaluate(pre.graph().formula(e), [&](NodeId u) { return pre.status(u) == Status::done; }))
+                    !evaluate(detail::graph_of(pre).formula(e), [&](NodeId u) { return pre.status(u) == Status::done; }))
                     continue;
                 bool free_resources = true;
                 for (ResourceId r : job.resources(eo))
@@ -204,7 +204,7 @@ std::optional<std::pair<Property, std::string>> check_start(const State& pre, co
                         !can_take(job, eo, b, sc))
                         continue;
                     bool paper_rule = true;
-                    for (NodeId f : pre.graph().equivalents(e)) {
+                    for (NodeId f : detail::graph_of(pre).equivalents(e)) {
                         const int lf = job.level(origin(pre, f));
                         paper_rule = paper_rule && !(job.is_human_task(origin(pre, f)) && needed(f) && ach(f) &&
                                                      le < lf && lf <= sc.level[b]);

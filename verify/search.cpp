@@ -92,7 +92,7 @@ std::uint32_t Packer::intern(const std::string& name) {
 
 void Packer::pack(const State& s, std::vector<std::uint32_t>& out) {
     out.clear();
-    const detail::Graph& g = s.graph();
+    const detail::Graph& g = detail::graph_of(s);
     const Job& job = s.job();
     const std::uint32_t top = static_cast<std::uint32_t>(job.top_level_count());
     const std::uint32_t n = static_cast<std::uint32_t>(s.node_count());

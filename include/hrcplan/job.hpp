@@ -159,8 +159,13 @@ struct Block {
     friend bool operator==(const Block&, const Block&) = default;
 };
 
+class Job;
 namespace detail {
 struct JobData;
+/// The job's data (lib/core's own representation; not a stable API).
+const JobData& data_of(const Job& job) noexcept;
+/// A job of built data (the builder's last step).
+Job make_job(std::shared_ptr<const JobData> data);
 } // namespace detail
 
 class Job {
@@ -225,10 +230,10 @@ public:
     /// Same content (names, actors, tasks, formulas, recovery); positions ignored.
     friend bool operator==(const Job& a, const Job& b);
 
-    [[nodiscard]] const detail::JobData& data() const noexcept { return *data_; }
-    explicit Job(std::shared_ptr<const detail::JobData> data) : data_(std::move(data)) {}
-
 private:
+    explicit Job(std::shared_ptr<const detail::JobData> data) : data_(std::move(data)) {}
+    friend const detail::JobData& detail::data_of(const Job& job) noexcept;
+    friend Job detail::make_job(std::shared_ptr<const detail::JobData> data);
     std::shared_ptr<const detail::JobData> data_;
 };
 
@@ -237,48 +242,5 @@ private:
 /// position of the offending token when the spec has positions. O(n + e) plus the
 /// cycle search.
 [[nodiscard]] std::optional<Job> build_job(const JobSpec& spec, Diagnostics& diagnostics);
-
-/// Programmatic construction with the same validation as the parser.
-class TaskDef {
-public:
-    /// `who` is an actor name, `any human` or `any robot`.
-    TaskDef(std::string id, std::string description, std::string_view who);
-    TaskDef& after(FormulaSpec f);
-    /// Parses `f` in the job language (`(T3 & T4) | T5`); errors surface in build().
-    TaskDef& after(std::string_view f);
-    TaskDef& level(int l);
-    TaskDef& duration(double d);
-    TaskDef& uses(std::vector<std::string> resources);
-    TaskDef& retries(int n);
-    TaskDef& final(bool f = true);
-    TaskDef& restore(std::vector<TaskDef> tasks);
-    TaskDef& correct(std::vector<TaskDef> tasks);
-    [[nodiscard]] const TaskSpec& spec() const noexcept { return spec_; }
-
-private:
-    friend class JobBuilder;
-    TaskSpec spec_;
-    Diagnostics pending_;
-};
-
-struct BuildResult {
-    std::optional<Job> job;
-    Diagnostics diagnostics;
-};
-
-class JobBuilder {
-public:
-    explicit JobBuilder(std::string name);
-    JobBuilder& human(std::string name, int min_level = 1, int max_level = 1,
-                      bool optional = false);
-    JobBuilder& robot(std::string name, bool optional = false);
-    JobBuilder& task(TaskDef t);
-    [[nodiscard]] BuildResult build() const;
-    [[nodiscard]] const JobSpec& spec() const noexcept { return spec_; }
-
-private:
-    JobSpec spec_;
-    Diagnostics pending_;
-};
 
 } // namespace hrcplan

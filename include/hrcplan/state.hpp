@@ -27,9 +27,15 @@ enum class Status : std::uint8_t { pending, running, done, failed };
 enum class FailureKind : std::uint8_t { restorable, non_restorable };
 [[nodiscard]] std::string_view to_string(FailureKind k) noexcept;
 
+class State;
 namespace detail {
 struct Graph;
+const Graph& graph_of(const State& s) noexcept;
 } // namespace detail
+namespace internal {
+class Transient;
+struct Derived;
+} // namespace internal
 
 /// Per task: status, who runs it, how often it failed and was recovered.
 struct TaskRun {
@@ -74,7 +80,6 @@ struct Abandonment {
 class State {
 public:
     [[nodiscard]] const Job& job() const noexcept { return job_; }
-    [[nodiscard]] const detail::Graph& graph() const noexcept { return *graph_; }
     [[nodiscard]] const Scenario& scenario() const noexcept { return *scenario_; }
     [[nodiscard]] std::size_t node_count() const noexcept;
     [[nodiscard]] const TaskRun& run(NodeId n) const { return tasks_[n]; }
@@ -109,7 +114,10 @@ public:
     friend bool operator==(const State& a, const State& b);
 
 private:
-    friend struct StateAccess;
+    // the transitions change a copy through a Transient (lib/core/transition.hpp)
+    friend class internal::Transient;
+    friend struct internal::Derived;
+    friend const detail::Graph& detail::graph_of(const State& s) noexcept;
     Job job_;
     std::shared_ptr<const detail::Graph> graph_;
     std::shared_ptr<const Scenario> scenario_ = std::make_shared<const Scenario>(); ///< shared until it changes

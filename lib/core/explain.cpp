@@ -41,7 +41,7 @@ std::string formula_text(const detail::Graph& g, FormulaView f, bool inner = fal
 }
 
 std::string reason_for(const State& s, NodeId x) {
-    const auto& g = s.graph();
+    const auto& g = detail::graph_of(s);
     std::string r = inadmissible_reason(s.job(), g.nodes[x].origin, s.scenario());
     std::string qualified = s.job().qualified_id(g.nodes[x].origin);
     if (r.compare(0, qualified.size(), qualified) == 0)
@@ -69,11 +69,11 @@ struct Blockers {
                 failed.insert(x);
                 continue;
             }
-            if (!admissible(s.job(), s.graph().nodes[x].origin, s.scenario())) {
+            if (!admissible(s.job(), detail::graph_of(s).nodes[x].origin, s.scenario())) {
                 inadmissible.insert(x);
                 continue;
             }
-            formula(s.graph().formula(x));
+            formula(detail::graph_of(s).formula(x));
         }
     }
     // recursion over one formula only: the parser bounds a formula's depth
@@ -97,7 +97,7 @@ struct Blockers {
 };
 
 std::string cause_text(const State& s, const Decision& d, const std::string& chosen) {
-    const auto& g = s.graph();
+    const auto& g = detail::graph_of(s);
     switch (d.by) {
     case DecidedBy::start:
         return " when " + g.nodes[d.cause].name + " started";
@@ -115,10 +115,10 @@ std::string cause_text(const State& s, const Decision& d, const std::string& cho
 
 } // namespace
 
-std::size_t choice_count(const State& s) { return s.graph().choices.size(); }
+std::size_t choice_count(const State& s) { return detail::graph_of(s).choices.size(); }
 
 std::string describe_choice(const State& s, std::size_t c) {
-    const auto& g = s.graph();
+    const auto& g = detail::graph_of(s);
     const detail::ChoicePoint& cp = g.choices.at(c);
     if (cp.owner == no_node)
         return "a choice point that recovery rewrote";
@@ -135,7 +135,7 @@ std::string describe_choice(const State& s, std::size_t c) {
 std::optional<std::string> blocked(const State& s) {
     if (finished(s))
         return std::nullopt;
-    const auto& g = s.graph();
+    const auto& g = detail::graph_of(s);
     std::vector<bool> ach = achievable_tasks(s);
     if (!final_achievable(s)) {
         Blockers b{s, ach, std::vector<bool>(g.nodes.size(), false), {}, {}, {}};
@@ -165,7 +165,7 @@ std::optional<std::string> blocked(const State& s) {
 }
 
 std::string explain(const State& s, NodeId x) {
-    const auto& g = s.graph();
+    const auto& g = detail::graph_of(s);
     const Job& job = s.job();
     const std::string& name = g.nodes.at(x).name;
     TaskId o = g.nodes[x].origin;

@@ -111,7 +111,7 @@ void emit_order(const Graph& g, NodeId n, const std::vector<std::vector<NodeId>>
 
 Graph initial_graph(const Job& job) {
     Graph g;
-    const auto& d = job.data();
+    const auto& d = data_of(job);
     g.formulas = d.formulas;
     g.choice_at.assign(g.formulas.size(), no_choice);
     g.nodes.resize(job.top_level_count());
@@ -300,6 +300,87 @@ std::vector<NodeId> insert_block(const Job& job, Graph& g, BlockId b, NodeId ser
         g.nodes[map[x]].formula = root;
     }
     return ids;
+}
+
+// ------------------------------------------------ graph surgery for recovery
+
+namespace {
+
+void push_node(Graph& g, FormulaNode node, std::uint32_t choice = 0xFFFFFFFFu) {
+    g.formulas.push_back(node);
+    g.choice_at.push_back(choice);
+}
+
+// The conjunction of the exits (a ref when there is one), appended to g.formulas.
+void push_exits(Graph& g, const std::vector<NodeId>& exits) {
+    if (exits.size() > 1)
+        push_node(g, FormulaNode::make(FormulaNode::Kind::all, static_cast<std::uint32_t>(exits.size()) + 1));
+    for (NodeId e : exits)
+        push_node(g, FormulaNode::make(FormulaNode::Kind::ref, e));
+}
+
+} // namespace
+
+// φ & exit1 & ... & exitk, as a new formula (existing choice points keep their ids).
+std::uint32_t and_with(Graph& g, std::uint32_t root, const std::vector<NodeId>& exits) {
+    FormulaNode top = g.formulas[root];
+    auto at = static_cast<std::uint32_t>(g.formulas.size());
+    if (top.kind() == FormulaNode::Kind::truth) {
+        push_exits(g, exits);
+        return at;
+    }
+    std::uint32_t size = FormulaView(&g.formulas[root]).size();
+    bool flatten = top.kind() == FormulaNode::Kind::all;
+    auto k = static_cast<std::uint32_t>(exits.size());
+    push_node(g, FormulaNode::make(FormulaNode::Kind::all, flatten ? size + k : size + 1 + k));
+    for (std::uint32_t i = flatten ? 1 : 0; i < size; ++i)
+        push_node(g, g.formulas[root + i], g.choice_at[root + i]);
+    for (NodeId e : exits)
+        push_node(g, FormulaNode::make(FormulaNode::Kind::ref, e));
+    return at;
+}
+
+// A copy of the formula at `old` with every ref to t replaced by
+// (t | exit1 & ... & exitk), each a new choice point whose id is appended to `made`.
+std::uint32_t replace_ref(Graph& g, std::uint32_t old, NodeId t, const std::vector<NodeId>& exits,
+                          std::vector<std::uint32_t>& made) {
+    FormulaNode node = g.formulas[old];
+    auto at = static_cast<std::uint32_t>(g.formulas.size());
+    switch (node.kind()) {
+    case FormulaNode::Kind::truth:
+        g.formulas.push_back(node);
+        g.choice_at.push_back(0xFFFFFFFFu);
+        return at;
+    case FormulaNode::Kind::ref:
+        if (node.value() != t) {
+            g.formulas.push_back(node);
+            g.choice_at.push_back(0xFFFFFFFFu);
+            return at;
+        }
+        push_node(g, FormulaNode::make(FormulaNode::Kind::any,
+                                       2 + static_cast<std::uint32_t>(exits.size()) + (exits.size() > 1 ? 1 : 0)),
+                  static_cast<std::uint32_t>(g.choices.size()));
+        made.push_back(static_cast<std::uint32_t>(g.choices.size()));
+        g.choices.emplace_back();
+        g.choices.back().corrects = t;
+        push_node(g, FormulaNode::make(FormulaNode::Kind::ref, t));
+        push_exits(g, exits);
+        return at;
+    case FormulaNode::Kind::all:
+    case FormulaNode::Kind::any: {
+        std::vector<std::uint32_t> children;
+        for (FormulaView op : FormulaView(&g.formulas[old]))
+            children.push_back(g.offset(op));
+        g.formulas.push_back(node);
+        g.choice_at.push_back(g.choice_at[old]);
+        for (std::uint32_t c : children)
+            replace_ref(g, c, t, exits, made);
+        auto size = static_cast<std::uint32_t>(g.formulas.size() - at);
+        g.formulas[at] = FormulaNode::make(node.kind(), size);
+        return at;
+    }
+    }
+    return at;
 }
 
 } // namespace hrcplan::detail

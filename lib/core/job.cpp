@@ -17,6 +17,9 @@ const std::shared_ptr<const detail::JobData>& empty_job_data() {
 
 Job::Job() : data_(empty_job_data()) {}
 
+const detail::JobData& detail::data_of(const Job& job) noexcept { return *job.data_; }
+Job detail::make_job(std::shared_ptr<const JobData> data) { return Job(std::move(data)); }
+
 std::string_view Job::name() const noexcept { return data_->name; }
 SourcePos Job::pos() const noexcept { return data_->pos; }
 std::size_t Job::actor_count() const noexcept { return data_->actors.size(); }

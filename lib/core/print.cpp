@@ -163,7 +163,7 @@ void with_trailing(std::string text, const std::string& trailing, std::string& o
 } // namespace
 
 std::string print(const Job& job) {
-    const auto& d = job.data();
+    const auto& d = detail::data_of(job);
     std::string out;
     lines(d.header_comments.leading, out);
     with_trailing("job " + quote(job.name()) + "\n", d.header_comments.trailing, out);

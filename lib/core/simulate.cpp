@@ -60,7 +60,7 @@ public:
                 abandon(abandoned[next_abandoned++]);
             report_changes(need, decisions);
             if (finished(state_)) {
-                const auto& g = state_.graph();
+                const auto& g = detail::graph_of(state_);
                 record("finished", std::string(node_name(state_, g.final)), "",
                        state_.status(g.final) == Status::done ? "the final task is done"
                                                               : "the correction of the final task is done");
@@ -160,7 +160,7 @@ private:
     // Some needed pending task that actor a could take waits for a task another
     // actor is running.
     bool waits_on_another(ActorId a, const std::vector<bool>& need) const {
-        const auto& g = state_.graph();
+        const auto& g = detail::graph_of(state_);
         for (NodeId x = 0; x < g.nodes.size(); ++x) {
             if (state_.status(x) != Status::pending || x >= need.size() || !need[x] ||
                 !can_take(state_.job(), g.nodes[x].origin, a, state_.scenario()))
@@ -267,7 +267,7 @@ private:
     }
 
     void report_recovery(NodeId failed, std::size_t nodes_before) {
-        const auto& g = state_.graph();
+        const auto& g = detail::graph_of(state_);
         std::string name(node_name(state_, failed));
         for (NodeId x = static_cast<NodeId>(nodes_before); x < g.nodes.size(); ++x)
             record("recovery", g.nodes[x].name, "",

@@ -1,4 +1,5 @@
 // Builds a job with the C++ API, prints it, parses it back and checks it.
+#include <hrcplan/builder.hpp>
 #include <hrcplan/job.hpp>
 #include <hrcplan/parse.hpp>
 #include <hrcplan/print.hpp>

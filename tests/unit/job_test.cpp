@@ -1,5 +1,6 @@
 #include "test_util.hpp"
 
+#include <hrcplan/builder.hpp>
 #include <hrcplan/detail/job_data.hpp>
 #include <hrcplan/print.hpp>
 
@@ -69,7 +70,7 @@ TEST(Job, FormulasAreCompact) {
                        "task C \"c\" by H after (A & B) | B final\n");
     EXPECT_EQ(sizeof(FormulaNode), 4u);
     // `true` is one shared node; C's formula is any(all(A, B), B): 5 nodes
-    EXPECT_EQ(job.data().formulas.size(), 1u + 5u);
+    EXPECT_EQ(detail::data_of(job).formulas.size(), 1u + 5u);
     EXPECT_EQ(job.precedence(2).size(), 5u);
 }
 

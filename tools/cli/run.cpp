@@ -233,7 +233,7 @@ void Driver::report(const State& before, const State* observed, const Scheduled&
     for (NodeId x : c.recovery)
         emit({{"event", "recovery"},
               {"task", std::string(node_name(s, x))},
-              {"serves", std::string(node_name(s, s.graph().nodes[x].serves))}});
+              {"serves", std::string(node_name(s, detail::graph_of(s).nodes[x].serves))}});
     auto was_abandoned = [&](NodeId x) {
         auto is = [x](const Abandonment& a) { return a.task == x; };
         return std::any_of(s.abandoned().begin(), s.abandoned().end(), is) ||

@@ -97,4 +97,18 @@ std::vector<NodeId> insert_block(const Job& job, Graph& g, BlockId b, NodeId ser
 /// choice points. Returns the new root.
 std::uint32_t copy_formula(Graph& g, std::uint32_t root);
 
+/// The formula at `root` and every exit: `phi & exit1 & ... & exitk`, appended to
+/// g.formulas (a restore block's exits before the retry). Existing choice points
+/// keep their ids. Returns the new root.
+std::uint32_t and_with(Graph& g, std::uint32_t root, const std::vector<NodeId>& exits);
+
+/// A copy of the formula at `old` with every ref to t replaced by
+/// `(t | exit1 & ... & exitk)`, each a new choice point whose id is appended to
+/// `made` (a correct block around a failed task). Returns the new root.
+std::uint32_t replace_ref(Graph& g, std::uint32_t old, NodeId t, const std::vector<NodeId>& exits,
+                          std::vector<std::uint32_t>& made);
+
+/// The adapted graph of a state.
+[[nodiscard]] const Graph& graph_of(const State& s) noexcept;
+
 } // namespace hrcplan::detail
