@@ -39,9 +39,33 @@ private:
 /// exclusive regions of the choice points).
 [[nodiscard]] Result<State> start(const Job& job, const Scenario& scenario, StartOptions options = {});
 
+/// What a transition did besides making the new state, for the cell to act on:
+/// returned beside the state (as Scheduled returns its assignments), never kept
+/// in it, so that a State is only the job's situation.
+struct Effects {
+    /// Tasks the transition may have discarded: a superset, in no order, of the
+    /// tasks discarded now that were not before; check each with discarded(). Lets
+    /// a driver report discards in O(what changed) instead of O(n) per event.
+    std::vector<NodeId> discard_candidates;
+    /// The running tasks it abandoned, in the order it did: the cell must stop
+    /// them; their actors are free. In schedule(), `after_starts` says after how
+    /// many of the assignments each happened.
+    std::vector<Abandonment> abandoned;
+    /// It stopped a recovery at the failure bound: without the bound, the failed
+    /// task would have been restored and retried, or corrected.
+    bool bound_stopped_recovery = false;
+};
+
 struct Scheduled {
     State state;
     std::vector<Assignment> assignments; ///< in the order they were made
+    Effects effects;                     ///< what the starts discarded and abandoned
+};
+
+/// An event's transition: the new state and what it did.
+struct Observed {
+    State state;
+    Effects effects;
 };
 
 /// Starts every startable task: repeatedly the first startable one in scan order
@@ -61,6 +85,10 @@ struct Scheduled {
 /// running, a join of a present actor, a level outside the declared range: an
 /// error naming why. O(n), plus the graph copy of a recovery.
 [[nodiscard]] Result<State> observe(const State& state, const Event& event);
+/// observe(), and what the transition did beside the new state (its discard
+/// candidates, the running tasks it abandoned, a recovery the failure bound
+/// stopped): what a cell driver reports. Same cost.
+[[nodiscard]] Result<Observed> observe_effects(const State& state, const Event& event);
 /// observe() of the completion (no failure) or the failure of running node `task`,
 /// without looking its name up: for searches that already hold the node. The same
 /// transition as observe(Succeeded/Failed{node_name(state, task)}).

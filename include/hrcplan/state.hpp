@@ -91,20 +91,8 @@ public:
     /// Of failures(), those of a task whose actor was lost while it ran: one loss
     /// event, counted once by the explorer's budget of failures and losses.
     [[nodiscard]] int loss_failures() const noexcept { return loss_failures_; }
-    /// The transition that made this state stopped a recovery at the failure
-    /// bound: without the bound, the failed task would have been restored and
-    /// retried, or corrected.
-    [[nodiscard]] bool bound_stopped_recovery() const noexcept { return bound_stopped_; }
     [[nodiscard]] const StartOptions& options() const noexcept { return options_; }
     [[nodiscard]] std::uint64_t step() const noexcept { return step_; }
-    /// Tasks that the transition which made this state (start, observe, schedule,
-    /// schedule_step) may have discarded: a superset, in no order, of the tasks
-    /// discarded now that were not before; check each with discarded(). Lets a
-    /// driver report discards in O(what changed) instead of O(n) per event.
-    [[nodiscard]] const std::vector<NodeId>& discard_candidates() const noexcept;
-    /// The running tasks that the transition which made this state abandoned, in
-    /// the order it did: the cell must stop them; their actors are free.
-    [[nodiscard]] const std::vector<Abandonment>& abandoned() const noexcept;
 
     /// Bytes of this state not already in `seen` (which it then joins): summed over
     /// many states, what keeping all of them costs, structural sharing included.
@@ -127,7 +115,6 @@ private:
     PersistentVector<Decision> decisions_;
     int failures_ = 0;
     int loss_failures_ = 0;
-    bool bound_stopped_ = false; ///< of this state's transition
     StartOptions options_;
     std::uint64_t step_ = 0;
     // Derived data, kept so that the common events cost O(what changes) instead
@@ -135,8 +122,6 @@ private:
     // check it against a reference at every step) and never compared.
     std::shared_ptr<const std::vector<bool>> achievable_;
     std::shared_ptr<const std::vector<NodeId>> ready_; ///< pending, needed, precedence met; scan order
-    std::shared_ptr<std::vector<NodeId>> candidates_;  ///< of this state's transition; see discard_candidates()
-    std::shared_ptr<std::vector<Abandonment>> abandoned_; ///< of this state's transition; see abandoned()
 };
 
 // ------------------------------------------------------------------- events

@@ -122,7 +122,7 @@ Outcome on_level_changed(Transient& t, const LevelChanged& e) {
     return std::nullopt;
 }
 
-Result<State> observe_impl(const State& in, const Event& event, NodeId resolved) {
+Result<Observed> observe_impl(const State& in, const Event& event, NodeId resolved) {
     Transient t(in);
     bool fast = false;
     struct Dispatch {
@@ -143,17 +143,30 @@ Result<State> observe_impl(const State& in, const Event& event, NodeId resolved)
         abandon_unused(t);
     }
     ++t.step();
-    return std::move(t).persistent();
+    Effects effects = t.take_effects();
+    return Observed{std::move(t).persistent(), std::move(effects)};
+}
+
+Result<State> state_of(Result<Observed> r) {
+    if (!r.ok())
+        return r.error();
+    return std::move(std::move(r).value().state);
 }
 
 } // namespace
 
-Result<State> observe(const State& in, const Event& event) { return observe_impl(in, event, no_node); }
+Result<State> observe(const State& in, const Event& event) {
+    return state_of(observe_impl(in, event, no_node));
+}
+
+Result<Observed> observe_effects(const State& in, const Event& event) {
+    return observe_impl(in, event, no_node);
+}
 
 Result<State> observe_running(const State& in, NodeId task, std::optional<FailureKind> failure) {
     if (failure)
-        return observe_impl(in, Failed{std::string(), *failure}, task);
-    return observe_impl(in, Succeeded{std::string()}, task);
+        return state_of(observe_impl(in, Failed{std::string(), *failure}, task));
+    return state_of(observe_impl(in, Succeeded{std::string()}, task));
 }
 
 } // namespace hrcplan

@@ -153,19 +153,20 @@ Scheduled schedule(const State& in) {
     const State& s = t.view();
     std::vector<Assignment> assignments;
     if (finished(s))
-        return Scheduled{std::move(t).persistent(), {}};
+        return Scheduled{std::move(t).persistent(), {}, {}};
     // One start at a time, always the first startable task in scan order: a start
     // can make an earlier task startable (it may discard the better-suited
     // equivalent that held it back by the level rule).
     while (auto next = next_start(s)) {
-        std::size_t before = s.abandoned().size();
+        std::size_t before = t.effects().abandoned.size();
         start_task(t, next->task, next->actor);
         assignments.push_back(*next);
         t.stamp_abandoned(before, assignments.size());
     }
     if (!assignments.empty())
         ++t.step();
-    return Scheduled{std::move(t).persistent(), std::move(assignments)};
+    Effects effects = t.take_effects();
+    return Scheduled{std::move(t).persistent(), std::move(assignments), std::move(effects)};
 }
 
 std::optional<Scheduled> schedule_step(const State& in) {
@@ -178,7 +179,8 @@ std::optional<Scheduled> schedule_step(const State& in) {
     start_task(t, next->task, next->actor);
     t.stamp_abandoned(0, 1);
     ++t.step();
-    return Scheduled{std::move(t).persistent(), {*next}};
+    Effects effects = t.take_effects();
+    return Scheduled{std::move(t).persistent(), {*next}, std::move(effects)};
 }
 
 } // namespace hrcplan

@@ -43,7 +43,7 @@ public:
         for (std::size_t events = 0; events < script_.max_events; ++events) {
             Scheduled sched = schedule(state_);
             state_ = std::move(sched.state);
-            const auto& abandoned = state_.abandoned();
+            const auto& abandoned = sched.effects.abandoned;
             std::size_t next_abandoned = 0;
             for (std::size_t k = 0; k < sched.assignments.size(); ++k) {
                 const Assignment& a = sched.assignments[k];
@@ -181,12 +181,13 @@ private:
         Event ev = e.join ? Event{ActorJoined{e.actor}} : Event{ActorLost{e.actor}};
         auto a = state_.job().find_actor(e.actor);
         NodeId busy = a ? state_.busy_with(*a) : no_node;
-        auto r = observe(state_, ev);
+        auto r = observe_effects(state_, ev);
         if (!r.ok()) {
             record("error", "", e.actor, r.error().message);
             return;
         }
-        state_ = std::move(r).value();
+        Observed observed = std::move(r).value();
+        state_ = std::move(observed.state);
         record(e.join ? "actor_joined" : "actor_lost", "", e.actor, e.actor + (e.join ? " joins" : " is lost"));
         if (busy != no_node) {
             for (std::size_t i = 0; i < running_.size(); ++i)
@@ -197,13 +198,13 @@ private:
                 }
             record("failed", std::string(node_name(state_, busy)), e.actor,
                    std::string("restorable: its actor was lost") +
-                       (state_.bound_stopped_recovery()
+                       (observed.effects.bound_stopped_recovery
                             ? " (failure bound " + std::to_string(state_.options().max_failures) +
                                   " reached: no recovery)"
                             : ""));
             report_recovery(busy, nodes_before);
         }
-        for (const Abandonment& ab : state_.abandoned())
+        for (const Abandonment& ab : observed.effects.abandoned)
             abandon(ab);
     }
 
@@ -230,16 +231,17 @@ private:
             outcome = it->second[static_cast<std::size_t>(attempt - 1)];
         std::size_t nodes_before = state_.node_count();
         Event ev = outcome ? Event{Failed{name, *outcome}} : Event{Succeeded{name}};
-        auto res = observe(state_, ev);
+        auto res = observe_effects(state_, ev);
         if (!res.ok()) {
             record("error", name, "", res.error().message);
             return;
         }
-        state_ = std::move(res).value();
+        Observed observed = std::move(res).value();
+        state_ = std::move(observed.state);
         const std::string& actor = summary_.actors[r.actor].name;
         if (outcome) {
             waste(r, r.end - r.start);
-            bool bound = state_.bound_stopped_recovery();
+            bool bound = observed.effects.bound_stopped_recovery;
             record("failed", name, actor,
                    std::string(to_string(*outcome)) + " failure" +
                        (bound ? " (failure bound " + std::to_string(state_.options().max_failures) +
@@ -250,7 +252,7 @@ private:
             ++summary_.actors[r.actor].tasks;
             record("succeeded", name, actor, "");
         }
-        for (const Abandonment& ab : state_.abandoned())
+        for (const Abandonment& ab : observed.effects.abandoned)
             abandon(ab);
     }
 

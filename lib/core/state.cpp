@@ -107,11 +107,6 @@ bool final_achievable(const State& s) {
 
 std::span<const NodeId> goals(const State& s) { return graph_of(s).goals; }
 
-const std::vector<Abandonment>& State::abandoned() const noexcept {
-    static const std::vector<Abandonment> none;
-    return abandoned_ ? *abandoned_ : none;
-}
-
 std::vector<bool> needed_tasks(const State& s) {
     std::vector<bool> out(s.node_count());
     for (NodeId x = 0; x < s.node_count(); ++x)
@@ -123,11 +118,6 @@ bool is_achievable(const State& s, NodeId x) { return Derived::achievable(s)[x];
 const std::vector<NodeId>& ready_tasks(const State& s) { return Derived::ready(s); }
 
 bool is_needed(const State& s, NodeId x) { return Derived::needed(s, x); }
-
-const std::vector<NodeId>& State::discard_candidates() const noexcept {
-    static const std::vector<NodeId> none;
-    return candidates_ ? *candidates_ : none;
-}
 
 bool discarded(const State& s, NodeId x) { return s.status(x) == Status::pending && !Derived::needed(s, x); }
 

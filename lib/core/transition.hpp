@@ -24,13 +24,13 @@ namespace hrcplan::internal {
 /// (O(1) plus the per-actor vector: the persistent parts are shared), changes the
 /// copy in place through the members below, and hands it back as a value with
 /// `persistent()`. The argument is never touched, so every public transition is
-/// a function `(state, event) -> state`. A Transient begins a transition: the
-/// previous transition's discard candidates, abandonments and bound flag are
-/// cleared.
+/// a function `(state, event) -> state`. What the transition did beside the
+/// state (discard candidates, abandonments, the failure bound) is collected in
+/// its Effects, which `take_effects()` hands out: it is never part of the value.
 class Transient {
 public:
     /// A transient copy of `from`, for one transition.
-    explicit Transient(const State& from) : s_(from) { begin(); }
+    explicit Transient(const State& from) : s_(from) {}
     /// An empty state, for start().
     Transient() = default;
 
@@ -38,6 +38,10 @@ public:
     [[nodiscard]] const State& view() const noexcept { return s_; }
     /// The finished value. The Transient is spent.
     [[nodiscard]] State persistent() && { return std::move(s_); }
+    /// What the transition did so far.
+    [[nodiscard]] const Effects& effects() const noexcept { return effects_; }
+    /// The effects, handed out once.
+    [[nodiscard]] Effects take_effects() { return std::move(effects_); }
 
     Job& job() { return s_.job_; }
     std::shared_ptr<const detail::Graph>& graph() { return s_.graph_; }
@@ -55,7 +59,7 @@ public:
     PersistentVector<Decision>& decisions() { return s_.decisions_; }
     int& failures() { return s_.failures_; }
     int& loss_failures() { return s_.loss_failures_; }
-    void bound_stopped() { s_.bound_stopped_ = true; }
+    void bound_stopped() { effects_.bound_stopped_recovery = true; }
     StartOptions& options() { return s_.options_; }
     std::uint64_t& step() { return s_.step_; }
     std::shared_ptr<const std::vector<bool>>& achievable() { return s_.achievable_; }
@@ -67,31 +71,16 @@ public:
     std::shared_ptr<const std::vector<NodeId>>& ready() { return s_.ready_; }
     /// The abandonments from index `from` on happened after `starts` starts.
     void stamp_abandoned(std::size_t from, std::size_t starts) {
-        if (s_.abandoned_)
-            for (std::size_t i = from; i < s_.abandoned_->size(); ++i)
-                (*s_.abandoned_)[i].after_starts = static_cast<std::uint32_t>(starts);
+        for (std::size_t i = from; i < effects_.abandoned.size(); ++i)
+            effects_.abandoned[i].after_starts = static_cast<std::uint32_t>(starts);
     }
-    void abandoned(Abandonment a) {
-        if (!s_.abandoned_)
-            s_.abandoned_ = std::make_shared<std::vector<Abandonment>>();
-        s_.abandoned_->push_back(a);
-    }
+    void abandoned(Abandonment a) { effects_.abandoned.push_back(a); }
     /// x may have been discarded by this transition.
-    void candidate(NodeId x) {
-        if (!s_.candidates_)
-            s_.candidates_ = std::make_shared<std::vector<NodeId>>();
-        s_.candidates_->push_back(x);
-    }
+    void candidate(NodeId x) { effects_.discard_candidates.push_back(x); }
 
 private:
-    // the transition's own lists start empty: a fresh vector, never the
-    // argument's (which other states share)
-    void begin() {
-        s_.bound_stopped_ = false;
-        s_.candidates_.reset();
-        s_.abandoned_.reset();
-    }
     State s_;
+    Effects effects_;
 };
 
 /// Read access to a state's derived data (kept by the transitions, never compared).

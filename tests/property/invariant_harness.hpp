@@ -312,13 +312,13 @@ inline Outcome drive(const Job& job, const Scenario& sc, const Checks& c, int ma
         if (c.oracle)
             orc->agree(s);
     }
-    auto cover_state = [&](const State& x) {
+    auto cover_state = [&](const State& x, bool bound_stopped = false) {
         if (!final_achievable(x))
             cov.unreachable_or_reopened = true;
         for (std::size_t ch = 0; ch < choice_count(x); ++ch)
             if (x.decision(ch).by == DecidedBy::reopened)
                 cov.unreachable_or_reopened = true;
-        if (x.bound_stopped_recovery())
+        if (bound_stopped)
             cov.bound_or_blocked = true;
     };
     for (int step = 0; step < max_steps; ++step) {
@@ -467,16 +467,17 @@ inline Outcome drive(const Job& job, const Scenario& sc, const Checks& c, int ma
                 FailureKind kind = action % 2 == 0 ? FailureKind::restorable : FailureKind::non_restorable;
                 bool applies = recovery_applies(s, x, kind);
                 bool reachable = reference::achievable(s)[detail::graph_of(s).final];
-                auto r = observe(s, Failed{name, kind});
+                auto r = observe_effects(s, Failed{name, kind});
                 RC_ASSERT(r.ok());
                 out.ops.push_back({false, Failed{name, kind}});
-                s = std::move(r).value();
+                const bool bound_stopped = r.value().effects.bound_stopped_recovery;
+                s = std::move(r).value().state;
                 if (c.i2 && applies && reachable) { // recovery keeps the final task reachable
                     RC_ASSERT(reference::achievable(s)[detail::graph_of(s).final]);
                     cov.recovered_reachable = true;
                 }
                 check_state(s, c);
-                cover_state(s);
+                cover_state(s, bound_stopped);
                 if (orc) {
                     orc->observe(Failed{name, kind}, s);
                     if (c.oracle)
@@ -490,12 +491,13 @@ inline Outcome drive(const Job& job, const Scenario& sc, const Checks& c, int ma
         }
         if (!ev)
             continue;
-        auto r = observe(s, *ev);
+        auto r = observe_effects(s, *ev);
         RC_ASSERT(r.ok());
         out.ops.push_back({false, *ev});
-        s = std::move(r).value();
+        const bool bound_stopped = r.value().effects.bound_stopped_recovery;
+        s = std::move(r).value().state;
         check_state(s, c);
-        cover_state(s);
+        cover_state(s, bound_stopped);
         if (orc) {
             orc->observe(*ev, s);
             if (c.oracle)

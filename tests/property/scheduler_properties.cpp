@@ -234,8 +234,8 @@ namespace {
 
 // What a driver reports as discarded (hrcplan run) it finds among the core's
 // candidates: every task discarded after a transition and not before is one.
-void check_candidates(const State& before, const State& after) {
-    std::set<NodeId> c(after.discard_candidates().begin(), after.discard_candidates().end());
+void check_candidates(const State& before, const State& after, const Effects& effects) {
+    std::set<NodeId> c(effects.discard_candidates.begin(), effects.discard_candidates.end());
     for (NodeId x = 0; x < after.node_count(); ++x) {
         bool was = x < before.node_count() && discarded(before, x);
         if (discarded(after, x) && !was)
@@ -250,14 +250,21 @@ RC_GTEST_PROP(SchedulerTransitions, EveryNewDiscardIsAmongTheTransitionsCandidat
     c.losses = true;
     Scenario sc = gen_scenario(g.job);
     Outcome o = drive(g.job, sc, c);
+    // (a driver reports the discards of start() by looking at every task)
     State s = start(g.job, sc, StartOptions{6}).value();
-    // at the start: every discarded task
-    for (NodeId x = 0; x < s.node_count(); ++x)
-        if (discarded(s, x))
-            RC_ASSERT(std::count(s.discard_candidates().begin(), s.discard_candidates().end(), x) >= 1);
     for (const Op& op : o.ops) {
-        State next = op.schedule ? schedule(s).state : observe(s, op.event).value();
-        check_candidates(s, next);
+        Effects effects;
+        State next;
+        if (op.schedule) {
+            Scheduled sch = schedule(s);
+            next = std::move(sch.state);
+            effects = std::move(sch.effects);
+        } else {
+            Observed obs = observe_effects(s, op.event).value();
+            next = std::move(obs.state);
+            effects = std::move(obs.effects);
+        }
+        check_candidates(s, next, effects);
         s = std::move(next);
     }
 }

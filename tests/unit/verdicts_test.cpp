@@ -238,13 +238,14 @@ TEST(Abandon, TheCoreNamesTheAbandonmentInTheTransitionThatCausedIt) {
     Job job = regression("abandon");
     State s = start(job, full_scenario(job)).value();
     s = schedule(s).state; // C on H, A on R
-    s = observe(s, Succeeded{"C"}).value();
-    EXPECT_TRUE(s.abandoned().empty());
+    Observed done = observe_effects(s, Succeeded{"C"}).value();
+    EXPECT_TRUE(done.effects.abandoned.empty());
+    s = done.state;
     auto sch = schedule(s); // X starts, deciding F's choice for X: A is of no more use
-    ASSERT_EQ(sch.state.abandoned().size(), 1u);
-    EXPECT_EQ(node_name(sch.state, sch.state.abandoned()[0].task), "A");
-    EXPECT_EQ(sch.state.abandoned()[0].actor, *job.find_actor("R"));
-    EXPECT_EQ(sch.state.abandoned()[0].after_starts, 1u); // after X's start
+    ASSERT_EQ(sch.effects.abandoned.size(), 1u);
+    EXPECT_EQ(node_name(sch.state, sch.effects.abandoned[0].task), "A");
+    EXPECT_EQ(sch.effects.abandoned[0].actor, *job.find_actor("R"));
+    EXPECT_EQ(sch.effects.abandoned[0].after_starts, 1u); // after X's start
     EXPECT_EQ(sch.state.busy_with(*job.find_actor("R")), no_node);
     // a late report of the abandoned task is an error, and the state stays
     auto late = observe(sch.state, Succeeded{"A"});

@@ -35,12 +35,13 @@ nlohmann::json to_json(const Event& e);
 
 /// What a transition (an observed event, then schedule()) brought: the recovery
 /// copies it inserted and the tasks it discarded, in node order. `observed` is
-/// the discard candidates of the state observe() returned; `first`: everything
-/// in `after` is new (the start of a run).
+/// the discard candidates of the event's transition (observe_effects); `first`:
+/// everything in `after` is new (the start of a run).
 struct Changes {
     std::vector<NodeId> recovery, discarded;
 };
-Changes changes(const State& before, const std::vector<NodeId>& observed, const State& after, bool first);
+Changes changes(const State& before, const std::vector<NodeId>& observed, const Scheduled& after,
+                bool first);
 
 struct DriverOptions {
     std::string file;
@@ -75,7 +76,7 @@ private:
     void emit(const nlohmann::json& j) { sink_(j); }
     /// `observed`: the state observe() returned (its discard candidates and
     /// abandonments), none at the start of a run.
-    void report(const State& before, const State* observed, const Scheduled& after, bool first);
+    void report(const State& before, const Observed* observed, const Scheduled& after, bool first);
 
     Sink sink_;
     std::optional<Job> job_;

@@ -186,7 +186,9 @@ Driver::~Driver() {
 bool Driver::finished() const { return cur_ && hrcplan::finished(cur_->state); }
 
 // what changed between two states, as output lines
-Changes changes(const State& before, const std::vector<NodeId>& observed, const State& after, bool first) {
+Changes changes(const State& before, const std::vector<NodeId>& observed, const Scheduled& scheduled,
+                bool first) {
+    const State& after = scheduled.state;
     Changes c;
     for (NodeId x = static_cast<NodeId>(first ? 0 : before.node_count()); x < after.node_count(); ++x)
         if (x >= after.job().top_level_count())
@@ -199,7 +201,8 @@ Changes changes(const State& before, const std::vector<NodeId>& observed, const 
             maybe.push_back(x);
     } else {
         maybe = observed;
-        maybe.insert(maybe.end(), after.discard_candidates().begin(), after.discard_candidates().end());
+        const auto& more = scheduled.effects.discard_candidates;
+        maybe.insert(maybe.end(), more.begin(), more.end());
         std::sort(maybe.begin(), maybe.end());
         maybe.erase(std::unique(maybe.begin(), maybe.end()), maybe.end());
     }
@@ -211,10 +214,11 @@ Changes changes(const State& before, const std::vector<NodeId>& observed, const 
     return c;
 }
 
-void Driver::report(const State& before, const State* observed, const Scheduled& after, bool first) {
+void Driver::report(const State& before, const Observed* observed, const Scheduled& after, bool first) {
     const State& s = after.state;
     static const std::vector<NodeId> none;
-    Changes c = changes(before, observed ? observed->discard_candidates() : none, s, first);
+    Changes c = changes(before, observed ? observed->effects.discard_candidates : none, after, first);
+    const std::vector<Abandonment>& starts_abandoned = after.effects.abandoned;
     // a running task of no more use: the cell stops it, its actor is free
     auto abandoned = [&](const Abandonment& a) {
         emit({{"event", "abandoned"},
@@ -223,11 +227,11 @@ void Driver::report(const State& before, const State* observed, const Scheduled&
               {"why", explain(s, a.task)}});
     };
     if (observed) {
-        if (observed->bound_stopped_recovery())
+        if (observed->effects.bound_stopped_recovery)
             emit({{"event", "failure_bound"},
-                  {"why", "the failure bound " + std::to_string(observed->options().max_failures) +
+                  {"why", "the failure bound " + std::to_string(observed->state.options().max_failures) +
                               " is reached: no recovery path is inserted any more"}});
-        for (const Abandonment& a : observed->abandoned())
+        for (const Abandonment& a : observed->effects.abandoned)
             abandoned(a);
     }
     for (NodeId x : c.recovery)
@@ -236,8 +240,8 @@ void Driver::report(const State& before, const State* observed, const Scheduled&
               {"serves", std::string(node_name(s, detail::graph_of(s).nodes[x].serves))}});
     auto was_abandoned = [&](NodeId x) {
         auto is = [x](const Abandonment& a) { return a.task == x; };
-        return std::any_of(s.abandoned().begin(), s.abandoned().end(), is) ||
-               (observed && std::any_of(observed->abandoned().begin(), observed->abandoned().end(), is));
+        return std::any_of(starts_abandoned.begin(), starts_abandoned.end(), is) ||
+               (observed && std::any_of(observed->effects.abandoned.begin(), observed->effects.abandoned.end(), is));
     };
     for (NodeId x : c.discarded)
         if (!was_abandoned(x)) // said by its `abandoned` line
@@ -249,11 +253,11 @@ void Driver::report(const State& before, const State* observed, const Scheduled&
               {"task", std::string(node_name(s, a.task))},
               {"actor", s.job().actor(a.actor).name},
               {"description", std::string(s.job().description(origin(s, a.task)))}});
-        while (next_abandoned < s.abandoned().size() && s.abandoned()[next_abandoned].after_starts <= k + 1)
-            abandoned(s.abandoned()[next_abandoned++]);
+        while (next_abandoned < starts_abandoned.size() && starts_abandoned[next_abandoned].after_starts <= k + 1)
+            abandoned(starts_abandoned[next_abandoned++]);
     }
-    while (next_abandoned < s.abandoned().size())
-        abandoned(s.abandoned()[next_abandoned++]);
+    while (next_abandoned < starts_abandoned.size())
+        abandoned(starts_abandoned[next_abandoned++]);
     if (hrcplan::finished(s))
         emit({{"event", "finished"}, {"task", std::string(s.job().id(s.job().final_task()))}});
     else if (auto why = blocked(s))
@@ -446,7 +450,7 @@ bool Driver::feed(std::string_view text, std::size_t number) {
     }
     if (finished())
         return error("the job is finished: no event applies any more");
-    auto next = observe(cur_->state, e.value());
+    auto next = observe_effects(cur_->state, e.value());
     if (!next.ok())
         return error(next.error().message);
     // accepted: on disk before it is acted on
@@ -468,7 +472,7 @@ bool Driver::feed(std::string_view text, std::size_t number) {
         emit({{"event", "accepted"}, {"line", number}, {"id", j["id"]}});
     }
     ++accepted_;
-    Scheduled after = schedule(next.value());
+    Scheduled after = schedule(next.value().state);
     report(cur_->state, &next.value(), after, false);
     cur_ = std::move(after);
     return true;

@@ -69,10 +69,11 @@ std::vector<Step> replay(const Job& job, const verify::Counterexample& c, int ma
         end = started.error().message;
         return steps;
     }
-    auto record = [&](const State& before, const State* observed, const Scheduled& after, bool first, Step step) {
+    auto record = [&](const State& before, const Observed* observed, const Scheduled& after, bool first, Step step) {
         const State& s = after.state;
         static const std::vector<NodeId> none;
-        Changes ch = changes(before, observed ? observed->discard_candidates() : none, s, first);
+        Changes ch = changes(before, observed ? observed->effects.discard_candidates : none, after, first);
+        const std::vector<Abandonment>& starts_abandoned = after.effects.abandoned;
         for (NodeId x : ch.recovery) {
             step.recovery.emplace_back(node_name(s, x));
             marks.apply("recovery", step.recovery.back());
@@ -87,23 +88,23 @@ std::vector<Step> replay(const Job& job, const verify::Counterexample& c, int ma
             marks.apply("abandoned", std::string(node_name(s, a.task)));
         };
         if (observed)
-            for (const Abandonment& a : observed->abandoned())
+            for (const Abandonment& a : observed->effects.abandoned)
                 abandon(a);
         for (std::size_t k = 0; k < after.assignments.size(); ++k) {
             const auto& a = after.assignments[k];
             step.started.push_back(std::string(node_name(s, a.task)) + " on " + s.job().actor(a.actor).name);
             marks.apply("start", std::string(node_name(s, a.task)));
-            while (next_abandoned < s.abandoned().size() && s.abandoned()[next_abandoned].after_starts <= k + 1)
-                abandon(s.abandoned()[next_abandoned++]);
+            while (next_abandoned < starts_abandoned.size() && starts_abandoned[next_abandoned].after_starts <= k + 1)
+                abandon(starts_abandoned[next_abandoned++]);
         }
-        while (next_abandoned < s.abandoned().size())
-            abandon(s.abandoned()[next_abandoned++]);
+        while (next_abandoned < starts_abandoned.size())
+            abandon(starts_abandoned[next_abandoned++]);
         steps.push_back(std::move(step));
     };
     Scheduled cur = schedule(started.value());
     record(started.value(), nullptr, cur, true, Step{"(start)", {}, {}, {}, true, ""});
     for (const Event& e : c.events) {
-        auto next = observe(cur.state, e);
+        auto next = observe_effects(cur.state, e);
         if (!next.ok()) {
             steps.push_back(Step{describe(e), {}, {}, {}, false, next.error().message});
             break;
@@ -115,7 +116,7 @@ std::vector<Step> replay(const Job& job, const verify::Counterexample& c, int ma
         else if (const auto* l = std::get_if<ActorLost>(&e)) // its running task fails restorably
             if (auto a = job.find_actor(l->actor); a && cur.state.busy_with(*a) != no_node)
                 marks.apply("failed", std::string(node_name(cur.state, cur.state.busy_with(*a))));
-        Scheduled after = schedule(next.value());
+        Scheduled after = schedule(next.value().state);
         record(cur.state, &next.value(), after, false, Step{describe(e), {}, {}, {}, true, ""});
         cur = std::move(after);
     }

@@ -6,7 +6,7 @@
 // says which tasks to start on which actors. Here a simulated monitor reports
 // each running task after its duration, and the robot's first attempt at T4
 // fails, so the job recovers on the way. A running task the scheduler abandons
-// (another path made it useless: State::abandoned()) is stopped, and its pending
+// (another path made it useless: Effects::abandoned) is stopped, and its pending
 // report is dropped.
 //
 //   cmake -S tools/examples/cell-loop -B build-example -DCMAKE_PREFIX_PATH=<hrcplan's prefix>
@@ -52,8 +52,8 @@ int main(int argc, char** argv) {
     std::map<std::string, int> attempts, current_attempt;
     double now = 0;
     // the cell stops an abandoned task: its report, still queued, is stale
-    auto stop = [&](const hrcplan::State& s) {
-        for (const auto& ab : s.abandoned()) {
+    auto stop = [&](const hrcplan::State& s, const hrcplan::Effects& effects) {
+        for (const auto& ab : effects.abandoned) {
             std::string task(hrcplan::node_name(s, ab.task));
             std::cout << now << ": stop " << task << " on " << job.actor(ab.actor).name << " (abandoned)\n";
             ++current_attempt[task];
@@ -70,7 +70,7 @@ int main(int argc, char** argv) {
             else
                 queue.push({done, hrcplan::Succeeded{task}, attempt});
         }
-        stop(s.state);
+        stop(s.state, s.effects);
     };
     hrcplan::Scheduled current = hrcplan::schedule(started.value());
     dispatch(current);
@@ -89,15 +89,15 @@ int main(int argc, char** argv) {
         if (!task.empty() && attempt != current_attempt[task])
             continue; // the report of an attempt the cell stopped
         now = time;
-        auto next = hrcplan::observe(current.state, event);
+        auto next = hrcplan::observe_effects(current.state, event);
         if (!next.ok()) { // the state is unchanged: log and go on
             std::cerr << "rejected " << hrcplan::describe(event) << ": " << next.error().message << "\n";
             ++rejected;
             continue;
         }
         std::cout << now << ": " << hrcplan::describe(event) << "\n";
-        stop(next.value());
-        current = hrcplan::schedule(next.value());
+        stop(next.value().state, next.value().effects);
+        current = hrcplan::schedule(next.value().state);
         dispatch(current);
     }
     // a late duplicate report is an error value, never a corrupt state
