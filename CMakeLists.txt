@@ -83,6 +83,7 @@ add_library(hrcplan_verify
   verify/search.cpp
   verify/failure_sets.cpp
   verify/promela.cpp
+  verify/pictures.cpp
   verify/spin.cpp)
 add_library(hrcplan::verify ALIAS hrcplan_verify)
 set_target_properties(hrcplan_verify PROPERTIES EXPORT_NAME verify OUTPUT_NAME hrcplan_verify)
@@ -171,7 +172,7 @@ if(DOXYGEN_FOUND)
   set(DOXYGEN_EXTRACT_ALL YES)
   set(DOXYGEN_RECURSIVE YES)
   set(DOXYGEN_EXCLUDE_PATTERNS "*/detail/*")
-  set(DOXYGEN_EXCLUDE_SYMBOLS "detail" "hrcplan::detail")
+  set(DOXYGEN_EXCLUDE_SYMBOLS "detail" "hrcplan::detail" "internal" "hrcplan::internal")
   set(DOXYGEN_USE_MDFILE_AS_MAINPAGE ${PROJECT_SOURCE_DIR}/docs/api.md)
   set(DOXYGEN_QUIET YES)
   set(DOXYGEN_WARN_IF_UNDOCUMENTED NO)

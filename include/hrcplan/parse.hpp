@@ -10,10 +10,6 @@
 
 namespace hrcplan {
 
-/// Brackets may nest this deep in a precedence formula; deeper is an error, not a
-/// stack overflow.
-inline constexpr int max_formula_depth = 64;
-
 /// Syntax errors stop after this many; a file that is not a job file would
 /// otherwise print one error per line.
 inline constexpr std::size_t max_syntax_errors = 20;

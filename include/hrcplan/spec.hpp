@@ -11,6 +11,10 @@
 
 namespace hrcplan {
 
+/// Brackets may nest this deep in a precedence formula; deeper is an error, not a
+/// stack overflow (the parser and build_job both refuse it).
+inline constexpr int max_formula_depth = 64;
+
 enum class ActorKind : std::uint8_t { human, robot };
 
 [[nodiscard]] std::string_view to_string(ActorKind k) noexcept;

@@ -5,6 +5,7 @@
 #include "cli/commands.hpp"
 #include "cli/pictures.hpp"
 
+#include <hrcplan/verify/pictures.hpp>
 #include <hrcplan/verify/spin.hpp>
 
 #include <algorithm>

@@ -17,6 +17,7 @@
 #include <hrcplan/verify/explore.hpp>
 #include <hrcplan/verify/failure_sets.hpp>
 #include <hrcplan/verify/replay.hpp>
+#include <hrcplan/verify/pictures.hpp>
 #include <hrcplan/verify/spin.hpp>
 
 #include <nlohmann/json.hpp>

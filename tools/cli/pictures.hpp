@@ -3,7 +3,7 @@
 #pragma once
 
 #include <hrcplan/simulate.hpp>
-#include <hrcplan/verify/spin.hpp>
+#include <hrcplan/verify/pictures.hpp>
 
 #include <iosfwd>
 #include <map>

@@ -4,6 +4,7 @@
 
 #include <hrcplan/verify/explore.hpp>
 #include <hrcplan/verify/failure_sets.hpp>
+#include <hrcplan/verify/pictures.hpp>
 #include <hrcplan/verify/spin.hpp>
 
 #include <optional>
