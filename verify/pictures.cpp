@@ -3,6 +3,7 @@
 #include <hrcplan/verify/pictures.hpp>
 
 #include <algorithm>
+#include <functional>
 #include <map>
 #include <set>
 #include <sstream>

@@ -103,7 +103,7 @@ inline bool level_rule_bites(const State& s) {
 
 /// Does x's start decide a choice between two or more achievable alternatives?
 inline bool decides_a_real_choice(const State& pre, NodeId x) {
-    const auto& g = detail::graph_of(pre);
+    const auto& g = hrcplan::detail::graph_of(pre);
     auto ach = achievable_tasks(pre);
     for (auto [c, i] : g.exclusive_in(x)) {
         if (pre.decision(c).alternative >= 0)
@@ -118,7 +118,7 @@ inline bool decides_a_real_choice(const State& pre, NodeId x) {
 }
 
 inline void check_start(const State& pre, const Assignment& a, const Checks& c) {
-    const auto& g = detail::graph_of(pre);
+    const auto& g = hrcplan::detail::graph_of(pre);
     const Job& job = pre.job();
     NodeId x = a.task;
     TaskId o = g.nodes[x].origin;
@@ -142,13 +142,13 @@ inline void check_start(const State& pre, const Assignment& a, const Checks& c) 
             for (ActorId b = 0; b < job.actor_count(); ++b)
                 if (can_take(job, g.nodes[y].origin, b, pre.scenario()) && job.actor(b).kind == ActorKind::human)
                     RC_ASSERT(!reference::level_rule(pre, y, pre.scenario().level[b]) || y == x ||
-                              detail::graph_of(pre).position[y] > detail::graph_of(pre).position[x] ||
+                              hrcplan::detail::graph_of(pre).position[y] > hrcplan::detail::graph_of(pre).position[x] ||
                               !evaluate(g.formula(y), [&](TaskId u) { return pre.status(u) == Status::done; }));
     }
 }
 
 inline void check_state(const State& s, const Checks& c) {
-    const auto& g = detail::graph_of(s);
+    const auto& g = hrcplan::detail::graph_of(s);
     const Job& job = s.job();
     if (c.i4) {
         for (ActorId a = 0; a < job.actor_count(); ++a)
@@ -242,7 +242,7 @@ inline bool recovery_applies(const State& s, NodeId x, FailureKind kind) {
 // take it says so; blocked() is silent while something runs or can start and the
 // goals are achievable, and names a cause when they are not.
 inline void check_explain(const State& s, const oracle::Oracle& o, Coverage& cov) {
-    const auto& g = detail::graph_of(s);
+    const auto& g = hrcplan::detail::graph_of(s);
     const Job& job = s.job();
     auto need = o.needed();
     auto ach = o.achievable();
@@ -387,12 +387,12 @@ inline Outcome drive(const Job& job, const Scenario& sc, const Checks& c, int ma
         if (c.reference && !cov.none_achievable) {
             auto ach = achievable_tasks(s);
             for (std::size_t ch = 0; ch < choice_count(s); ++ch) {
-                const auto& cp = detail::graph_of(s).choices[ch];
+                const auto& cp = hrcplan::detail::graph_of(s).choices[ch];
                 if (cp.owner == no_node || s.status(cp.owner) != Status::pending || s.decision(ch).alternative >= 0)
                     continue;
                 bool some = false;
                 for (auto root : cp.alternatives)
-                    some = some || evaluate(FormulaView(&detail::graph_of(s).formulas[root]), [&](TaskId u) { return bool(ach[u]); });
+                    some = some || evaluate(FormulaView(&hrcplan::detail::graph_of(s).formulas[root]), [&](TaskId u) { return bool(ach[u]); });
                 if (!some)
                     cov.none_achievable = true;
             }
@@ -407,7 +407,7 @@ inline Outcome drive(const Job& job, const Scenario& sc, const Checks& c, int ma
         for (NodeId x = 0; x < s.node_count(); ++x)
             if (s.status(x) == Status::running)
                 running.push_back(x);
-        if (c.i3 && reference::achievable(s)[detail::graph_of(s).final])
+        if (c.i3 && reference::achievable(s)[hrcplan::detail::graph_of(s).final])
             RC_ASSERT(!running.empty()); // progress: no deadlock while the final task is achievable
         std::vector<ActorId> absent, optional_present;
         for (ActorId a = 0; a < job.actor_count(); ++a) {
@@ -440,7 +440,7 @@ inline Outcome drive(const Job& job, const Scenario& sc, const Checks& c, int ma
         // one time in four
         std::vector<ActorId> recovering;
         for (ActorId a : optional_present)
-            if (NodeId x = s.busy_with(a); x != no_node && detail::graph_of(s).nodes[x].serves != no_node)
+            if (NodeId x = s.busy_with(a); x != no_node && hrcplan::detail::graph_of(s).nodes[x].serves != no_node)
                 recovering.push_back(a);
         if (c.losses && !recovering.empty() && action >= 12 && action < 17)
             ev = ActorLost{job.actor(*rc::gen::elementOf(recovering)).name};
@@ -466,14 +466,14 @@ inline Outcome drive(const Job& job, const Scenario& sc, const Checks& c, int ma
             if (c.failures && action < c.failure_actions) {
                 FailureKind kind = action % 2 == 0 ? FailureKind::restorable : FailureKind::non_restorable;
                 bool applies = recovery_applies(s, x, kind);
-                bool reachable = reference::achievable(s)[detail::graph_of(s).final];
+                bool reachable = reference::achievable(s)[hrcplan::detail::graph_of(s).final];
                 auto r = observe_effects(s, Failed{name, kind});
                 RC_ASSERT(r.ok());
                 out.ops.push_back({false, Failed{name, kind}});
                 const bool bound_stopped = r.value().effects.bound_stopped_recovery;
                 s = std::move(r).value().state;
                 if (c.i2 && applies && reachable) { // recovery keeps the final task reachable
-                    RC_ASSERT(reference::achievable(s)[detail::graph_of(s).final]);
+                    RC_ASSERT(reference::achievable(s)[hrcplan::detail::graph_of(s).final]);
                     cov.recovered_reachable = true;
                 }
                 check_state(s, c);

@@ -39,7 +39,7 @@ public:
     Oracle(const Job& job, const Scenario& sc, int max_failures, const State& initial)
         : job_(job), scenario_(sc), max_failures_(max_failures) {
         // the initial graph is the job's own: its structure is the job's formulas
-        graph_ = std::make_shared<Graph>(detail::graph_of(initial));
+        graph_ = std::make_shared<Graph>(hrcplan::detail::graph_of(initial));
         RC_ASSERT(graph_->nodes.size() == job.top_level_count());
         for (TaskId t = 0; t < job.top_level_count(); ++t)
             RC_ASSERT(graph_->nodes[t].name == std::string(job.id(t)));
@@ -510,7 +510,7 @@ private:
     /// `x.<kind><k>.<id>`, of the block's tasks in order. Returns the copy of each
     /// exit.
     std::vector<NodeId> adopt(NodeId x, BlockId b, int k, const State& after) {
-        const Graph& ng = detail::graph_of(after);
+        const Graph& ng = hrcplan::detail::graph_of(after);
         const Block& blk = job_.block(b);
         std::size_t first = graph_->nodes.size();
         RC_ASSERT(ng.nodes.size() == first + blk.count);

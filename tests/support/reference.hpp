@@ -21,7 +21,7 @@ inline std::vector<bool> achievable(const State& s);
 // alternative of a decided `|`, under every achievable alternative of an undecided
 // one (every alternative when none is achievable: the project's decision, README).
 inline void named_for_needed(const State& s, FormulaView f, const std::vector<bool>& ach, std::set<NodeId>& out) {
-    const Graph& g = detail::graph_of(s);
+    const Graph& g = hrcplan::detail::graph_of(s);
     switch (f.kind()) {
     case FormulaView::Kind::truth:
         return;
@@ -49,7 +49,7 @@ inline void named_for_needed(const State& s, FormulaView f, const std::vector<bo
 
 /// The least set closed under the rules of SEMANTICS.md 4, by plain iteration.
 inline std::vector<bool> needed(const State& s) {
-    const Graph& g = detail::graph_of(s);
+    const Graph& g = hrcplan::detail::graph_of(s);
     std::vector<bool> need(g.nodes.size(), false);
     auto ach = achievable(s);
     if (s.status(g.final) == Status::pending)
@@ -73,7 +73,7 @@ inline std::vector<bool> needed(const State& s) {
 
 /// SEMANTICS.md 6, by iteration to a fixpoint (no topological order).
 inline std::vector<bool> achievable(const State& s) {
-    const Graph& g = detail::graph_of(s);
+    const Graph& g = hrcplan::detail::graph_of(s);
     std::vector<bool> ach(g.nodes.size(), false);
     for (bool changed = true; changed;) {
         changed = false;
@@ -155,7 +155,7 @@ inline std::set<NodeId> equivalents(const Graph& g, NodeId x) {
 /// Paper Algorithm 2 with SEMANTICS.md's departure: may human task x start on an
 /// operator at `level`?
 inline bool level_rule(const State& s, NodeId x, int level) {
-    const Graph& g = detail::graph_of(s);
+    const Graph& g = hrcplan::detail::graph_of(s);
     const Job& job = s.job();
     auto need = needed(s);
     auto ach = achievable(s);

@@ -12,7 +12,7 @@ namespace {
 TEST(Job, CopiesShareTheirData) {
     Job a = parse_ok(slurp(source_path("models/casing-assembly.job")));
     Job b = a;
-    EXPECT_EQ(&a.data(), &b.data());
+    EXPECT_EQ(&detail::data_of(a), &detail::data_of(b));
     EXPECT_EQ(a, b);
 }
 
