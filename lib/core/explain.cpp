@@ -1,4 +1,6 @@
 // Explanations in the job's words, and the blocked verdict.
+#include "transition.hpp"
+
 #include <hrcplan/detail/graph.hpp>
 #include <hrcplan/scheduler.hpp>
 
@@ -78,7 +80,7 @@ struct Blockers {
     }
     // recursion over one formula only: the parser bounds a formula's depth
     void formula(FormulaView f) {
-        auto ok = [&](FormulaView op) { return evaluate(op, [&](TaskId u) { return bool(ach[u]); }); };
+        auto ok = [&](FormulaView op) { return internal::achievable_under(op, ach); };
         switch (f.kind()) {
         case FormulaView::Kind::truth:
             return;

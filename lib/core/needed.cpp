@@ -32,7 +32,7 @@ std::vector<bool> compute_achievable(const State& s) {
             ok[x] = false;
         else
             ok[x] = admissible(s.job(), g.nodes[x].origin, s.scenario()) &&
-                    evaluate(g.formula(x), [&](TaskId u) { return bool(ok[u]); });
+                    achievable_under(g.formula(x), ok);
     }
     return ok;
 }
