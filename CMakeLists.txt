@@ -78,7 +78,8 @@ add_library(hrcplan_verify
   verify/search.cpp
   verify/failure_sets.cpp
   verify/promela.cpp
-  verify/spin.cpp)
+  verify/spin.cpp
+  verify/verify_job.cpp)
 add_library(hrcplan::verify ALIAS hrcplan_verify)
 set_target_properties(hrcplan_verify PROPERTIES EXPORT_NAME verify OUTPUT_NAME hrcplan_verify)
 target_include_directories(hrcplan_verify PUBLIC
@@ -99,7 +100,7 @@ if(HRCPLAN_BUILD_TOOLS)
   add_library(hrcplan_cli STATIC tools/cli/commands.cpp tools/cli/check.cpp tools/cli/fmt.cpp
     tools/cli/scenario_options.cpp tools/cli/simulate.cpp tools/cli/schedule.cpp tools/cli/replay.cpp
     tools/cli/verify.cpp tools/cli/export.cpp tools/cli/run.cpp tools/cli/mqtt.cpp tools/cli/pictures.cpp
-    tools/cli/verify_report.cpp tools/cli/digest.cpp tools/cli/journal.cpp tools/cli/findings.cpp)
+    tools/cli/verify_report.cpp tools/cli/verify_text.cpp tools/cli/digest.cpp tools/cli/journal.cpp tools/cli/findings.cpp)
   pkg_check_modules(MOSQUITTO REQUIRED IMPORTED_TARGET libmosquitto)
   find_package(Threads REQUIRED)
   target_include_directories(hrcplan_cli PUBLIC ${PROJECT_SOURCE_DIR}/tools)

@@ -24,6 +24,7 @@ hrcplan_test(unit_tests unit
   unit/golden_runs_test.cpp
   unit/replay_test.cpp
   unit/verify_test.cpp
+  unit/verify_job_test.cpp
   unit/run_test.cpp
   unit/edges_test.cpp
   unit/journal_test.cpp

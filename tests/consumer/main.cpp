@@ -1,8 +1,10 @@
-// Builds a job with the C++ API, prints it, parses it back and checks it.
+// Builds a job with the C++ API, prints it, parses it back, checks it and
+// verifies it (verify_job: the explorer on every scenario).
 #include <hrcplan/job.hpp>
 #include <hrcplan/parse.hpp>
 #include <hrcplan/print.hpp>
 #include <hrcplan/verify/checks.hpp>
+#include <hrcplan/verify/verify_job.hpp>
 #include <hrcplan/version.hpp>
 
 #include <iostream>
@@ -28,5 +30,28 @@ int main() {
     }
     auto diagnostics = hrcplan::verify::check_job(*parsed.job);
     std::cout << "hrcplan " << HRCPLAN_VERSION << "\n" << text << "errors: " << diagnostics.error_count() << "\n";
-    return diagnostics.has_errors() ? 1 : 0;
+    if (diagnostics.has_errors())
+        return 1;
+    // the whole verification, as `hrcplan verify --engine explore` does it
+    hrcplan::verify::VerifyOptions options;
+    options.spin = false;
+    options.max_failures = 1;
+    auto report = hrcplan::verify::verify_job(*parsed.job, options);
+    std::cout << "verify: " << hrcplan::verify::to_string(report.verdict) << ", " << report.scenarios.size()
+              << " scenarios, " << report.explored << " states\n";
+    // the robot is optional: losing it during A leaves B, so the job holds
+    if (report.verdict != hrcplan::verify::Verdict::holds || report.scenarios.empty() || report.explored == 0)
+        return 1;
+    // and with K = 1 and the robot's path as the only way, a lost robot blocks it
+    auto fragile = hrcplan::JobBuilder("fragile")
+                       .human("H", 1, 1)
+                       .robot("R", true)
+                       .task(TaskDef("A", "Place", "R"))
+                       .task(TaskDef("C", "Finish", "H").after("A").final())
+                       .build();
+    if (!fragile.job)
+        return 1;
+    auto broken = hrcplan::verify::verify_job(*fragile.job, options);
+    std::cout << "fragile: " << hrcplan::verify::to_string(broken.verdict) << "\n";
+    return broken.verdict == hrcplan::verify::Verdict::violated && !broken.counterexamples().empty() ? 0 : 1;
 }

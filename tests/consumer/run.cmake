@@ -20,7 +20,8 @@ message("${out}")
 if(rc)
   message(FATAL_ERROR "the consumer failed: ${rc}")
 endif()
-if(NOT out MATCHES "errors: 0" OR NOT out MATCHES "hrcplan [0-9]+\\.[0-9]+\\.[0-9]+")
+if(NOT out MATCHES "errors: 0" OR NOT out MATCHES "hrcplan [0-9]+\\.[0-9]+\\.[0-9]+"
+   OR NOT out MATCHES "verify: holds, [0-9]+ scenarios" OR NOT out MATCHES "fragile: violated")
   message(FATAL_ERROR "unexpected consumer output")
 endif()
 

@@ -166,26 +166,26 @@ std::map<std::string, verify::TaskMark> marks_from_events(const Job& job, const 
     return marks.marks();
 }
 
-std::string verify_html(const Job& job, const VerifyReport& r) {
+std::string verify_html(const Job& job, const verify::VerifyReport& r, const VerifyPage& page) {
     std::ostringstream o;
     std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
     char when[64];
     std::strftime(when, sizeof when, "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
-    const std::string verdict_class = r.verdict_ok ? "ok" : !r.all_complete ? "unknown" : "failed";
+    const std::string verdict_class = r.ok ? "ok" : !r.complete ? "unknown" : "failed";
     o << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>hrcplan verify: "
       << h(job.name()) << "</title>\n<style>" << css << "</style>\n</head>\n<body>\n";
     // the job's own tasks, as check counts them (recovery templates are not)
-    o << "<h1>Verification of " << h(job.name()) << "</h1>\n<div class=\"meta\">" << h(r.file) << " &middot; "
+    o << "<h1>Verification of " << h(job.name()) << "</h1>\n<div class=\"meta\">" << h(page.file) << " &middot; "
       << "<span id=\"task-count\">" << job.top_level_count() << " tasks</span>, " << job.actor_count()
       << " actors &middot; up to " << r.max_failures << " failures"
       << (r.actor_loss ? " or losses of optional actors" : "") << " a run &middot; hrcplan verify, "
       << when << "</div>\n";
     // what an audit needs to tie the page to the file and the tool
     o << "<table id=\"provenance\" class=\"meta\">\n<tr><th>hrcplan</th><td id=\"version\">" << h(HRCPLAN_VERSION)
-      << "</td></tr>\n<tr><th>job file SHA-256</th><td id=\"sha256\"><code>" << h(r.sha256)
+      << "</td></tr>\n<tr><th>job file SHA-256</th><td id=\"sha256\"><code>" << h(page.sha256)
       << "</code></td></tr>\n<tr><th>date</th><td id=\"date\">" << when
-      << "</td></tr>\n<tr><th>options</th><td id=\"options\"><code>" << h(r.options) << "</code></td></tr>\n</table>\n";
-    o << "<div id=\"verdict\" class=\"verdict " << verdict_class << "\">verdict: " << h(r.verdict) << "</div>\n";
+      << "</td></tr>\n<tr><th>options</th><td id=\"options\"><code>" << h(page.options) << "</code></td></tr>\n</table>\n";
+    o << "<div id=\"verdict\" class=\"verdict " << verdict_class << "\">verdict: " << h(page.verdict) << "</div>\n";
     if (r.static_errors)
         o << "<p class=\"warn\">hrcplan check reports " << r.static_errors
           << " error(s) in this job; the runs below show what they do.</p>\n";
@@ -243,19 +243,19 @@ std::string verify_html(const Job& job, const VerifyReport& r) {
 
     // scenarios by engine
     o << "<h2>Scenarios by engine</h2>\n<table id=\"engines\">\n<tr><th>scenario</th>";
-    const auto& engines = r.rows.empty() ? std::vector<EngineRun>{} : r.rows.front().runs;
+    const auto& engines = r.scenarios.empty() ? std::vector<verify::EngineResult>{} : r.scenarios.front().engines;
     for (const auto& e : engines)
-        o << "<th>" << h(e.engine) << ": verdict</th><th>states</th><th>time</th><th>memory</th>";
+        o << "<th>" << h(verify::to_string(e.engine)) << ": verdict</th><th>states</th><th>time</th><th>memory</th>";
     o << "</tr>\n";
-    for (const auto& row : r.rows) {
+    for (const auto& row : r.scenarios) {
         o << "<tr><td>" << h(describe(job, row.scenario)) << "</td>";
-        for (const auto& e : row.runs) {
+        for (const auto& e : row.engines) {
             std::string v = !e.complete ? "<span class=\"unknown\">incomplete</span>"
                             : e.holds   ? "<span class=\"holds\">all hold</span>"
                                         : "<span class=\"fails\">fails " +
-                                            std::string(e.cex ? verify::to_string(e.cex->property) : "?") + "</span>";
+                                            std::string(e.counterexample ? verify::to_string(e.counterexample->property) : "?") + "</span>";
             o << "<td>" << v << "</td><td class=\"num\">" << e.states << "</td><td class=\"num\">"
-              << fixed(e.seconds, 3) << " s</td><td class=\"num\">" << megabytes(e.memory) << "</td>";
+              << fixed(e.seconds, 3) << " s</td><td class=\"num\">" << megabytes(e.memory_bytes) << "</td>";
         }
         o << "</tr>\n";
     }
@@ -280,7 +280,7 @@ std::string verify_html(const Job& job, const VerifyReport& r) {
         if (!s.note.empty())
             o << "<p class=\"warn\">" << h(s.note) << "</p>\n";
     }
-    if (r.disagree)
+    if (!r.engines_agree)
         o << "<p class=\"warn\"><b>The engines disagree: one of them is wrong.</b></p>\n";
 
     // scenarios by property
@@ -294,14 +294,14 @@ std::string verify_html(const Job& job, const VerifyReport& r) {
     for (auto p : props)
         o << "<th title=\"" << h(verify::describe(p)) << "\">" << verify::to_string(p) << "</th>";
     o << "</tr>\n";
-    for (const auto& row : r.rows) {
+    for (const auto& row : r.scenarios) {
         o << "<tr><td>" << h(describe(job, row.scenario)) << "</td>";
         bool complete = true;
         std::optional<verify::Property> failed;
-        for (const auto& e : row.runs) {
+        for (const auto& e : row.engines) {
             complete = complete && e.complete;
-            if (e.cex && !failed)
-                failed = e.cex->property;
+            if (e.counterexample && !failed)
+                failed = e.counterexample->property;
         }
         // SPIN's one model: its search stops at the first violation, in some scenario
         if (r.spin) {
@@ -310,7 +310,7 @@ std::string verify_html(const Job& job, const VerifyReport& r) {
                 const auto& c = r.spin->counterexample;
                 if (c && describe(job, c->scenario) == describe(job, row.scenario) && !failed)
                     failed = c->property;
-                else if (row.runs.empty())
+                else if (row.engines.empty())
                     complete = false; // not established for this scenario
             }
         }
@@ -335,10 +335,10 @@ std::string verify_html(const Job& job, const VerifyReport& r) {
         const verify::Counterexample* c;
     };
     std::vector<Cex> cexes;
-    for (const auto& row : r.rows)
-        for (const auto& e : row.runs)
-            if (e.cex)
-                cexes.push_back({e.engine, &*e.cex});
+    for (const auto& row : r.scenarios)
+        for (const auto& e : row.engines)
+            if (e.counterexample)
+                cexes.push_back({verify::to_string(e.engine), &*e.counterexample});
     if (r.spin && r.spin->counterexample)
         cexes.push_back({"spin (" + r.spin->failed_search + " search)", &*r.spin->counterexample});
     o << "<h2>Counterexamples</h2>\n";
@@ -395,7 +395,7 @@ std::string verify_html(const Job& job, const VerifyReport& r) {
         o << "<p id=\"spof\">None: no task's non-restorable failure alone blocks the job.</p>\n";
     else {
         o << "<p>A non-restorable failure of one of these alone blocks the job"
-          << (r.strict ? " (errors: --strict)" : " (findings; errors with --strict)") << ".</p>\n"
+          << (page.strict ? " (errors: --strict)" : " (findings; errors with --strict)") << ".</p>\n"
           << "<table id=\"spof\"><tr><th>task</th><th>scenario</th><th>why</th></tr>\n";
         for (const auto& p : r.single_points)
             o << "<tr><td>" << h(job.id(p.task)) << "</td><td>" << h(describe(job, p.scenario)) << "</td><td>"
@@ -416,7 +416,7 @@ std::string verify_html(const Job& job, const VerifyReport& r) {
     else {
         o << "<p>Each set of failures together blocks the job, and no smaller part of it does: the job's minimal "
              "cut sets, failures of any kind included"
-          << (r.strict ? " (errors: --strict)" : " (findings; errors with --strict)")
+          << (page.strict ? " (errors: --strict)" : " (findings; errors with --strict)")
           << (sets_complete ? "" : "; a search was incomplete, so there may be more") << "."
           << " In the job's graph, their tasks have a dashed orange border and the numbers of their sets.</p>\n"
           << "<table id=\"failure-sets\"><tr><th>set</th><th>failures</th><th>scenario</th><th>why</th></tr>\n";

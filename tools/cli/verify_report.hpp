@@ -5,6 +5,9 @@
 #include <hrcplan/verify/explore.hpp>
 #include <hrcplan/verify/failure_sets.hpp>
 #include <hrcplan/verify/spin.hpp>
+#include <hrcplan/verify/verify_job.hpp>
+
+#include <map>
 
 #include <optional>
 #include <string>
@@ -12,45 +15,12 @@
 
 namespace hrcplan::cli {
 
-struct EngineRun {
-    std::string engine;
-    bool complete = true;
-    bool holds = true;
-    std::size_t states = 0;
-    double seconds = 0;
-    std::size_t memory = 0;
-    std::optional<verify::Counterexample> cex;
-    std::string note; ///< e.g. SPIN's own words on an incomplete search
-    // the explorer's figures
-    std::size_t transitions = 0;
-    std::size_t stored_bytes = 0;        ///< visited set and trace
-    std::vector<std::string> reductions; ///< "symmetry", "hash-compaction"
-    double omission_probability = 0;
-    unsigned threads = 1;
-    int processes = 1; ///< verify --mpi: the processes that shared the search
-};
-
-struct ScenarioRow {
-    Scenario scenario;
-    std::vector<EngineRun> runs;
-};
-
-struct VerifyReport {
+/// What the page says besides the report: where the job came from, how verify ran.
+struct VerifyPage {
     std::string file;
     std::string sha256;  ///< of the job file's text
     std::string options; ///< the options verify ran with, as flags
-    int max_failures = 2;
-    bool actor_loss = true;
     bool strict = false;
-    std::size_t static_errors = 0;
-    std::vector<ScenarioRow> rows;
-    std::optional<verify::SpinResult> spin;
-    std::size_t explored = 0; ///< the explorer's states over every scenario
-    bool states_agree = true;
-    bool disagree = false;
-    bool all_hold = true, all_complete = true, verdict_ok = true;
-    std::vector<verify::SinglePoint> single_points;
-    std::vector<verify::FailureSetsResult> failure_sets; ///< per scenario
     std::string verdict; ///< the text line's words
 };
 
@@ -59,7 +29,7 @@ struct VerifyReport {
 /// engine with figures, a table of scenarios by property, SPIN's figures, each
 /// counterexample as a timeline with the graph coloured by it, and the single
 /// points of failure.
-std::string verify_html(const Job& job, const VerifyReport& report);
+std::string verify_html(const Job& job, const verify::VerifyReport& report, const VerifyPage& page);
 
 /// What happened to each task when `events` are observed one by one from the
 /// start of `scenario`, through the core itself (so starts, discards, abandonments
