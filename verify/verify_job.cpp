@@ -113,7 +113,7 @@ void for_each_scenario(const Job& job, std::size_t count, unsigned workers, Fn f
     auto work = [&] {
         std::optional<Job> own;
         if (parallel > 1)
-            own.emplace(std::make_shared<const detail::JobData>(job.data()));
+            own = detail::make_job(std::make_shared<const detail::JobData>(detail::data_of(job)));
         const Job& mine = own ? *own : job;
         for (std::size_t i; (i = next.fetch_add(1)) < count;)
             fn(mine, i);
