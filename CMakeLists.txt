@@ -60,6 +60,26 @@ target_include_directories(hrcplan_core SYSTEM PRIVATE ${Boost_INCLUDE_DIRS})
 target_compile_features(hrcplan_core PUBLIC cxx_std_20)
 target_compile_options(hrcplan_core PRIVATE ${HRCPLAN_WARNINGS})
 
+# ------------------------------------------------------------- hrcplan::runtime
+# The cell driver on top of the core: the journal (fsync before acting, resume),
+# duplicate ids, typed outputs, observers, and the JSON codec of the line
+# protocol. nlohmann_json is used inside it (the journal is JSON lines) but is no
+# dependency of its users: linked for the build only (header-only), so that the
+# installed hrcplan::runtime asks for nothing but the core. Only the opt-in codec
+# header <hrcplan/runtime/json.hpp> needs nlohmann_json (hrcplan::runtime_json).
+find_package(nlohmann_json 3 CONFIG REQUIRED)
+add_library(hrcplan_runtime
+  lib/runtime/cell.cpp
+  lib/runtime/journal.cpp
+  lib/runtime/json.cpp
+  lib/runtime/digest.cpp)
+add_library(hrcplan::runtime ALIAS hrcplan_runtime)
+set_target_properties(hrcplan_runtime PROPERTIES EXPORT_NAME runtime OUTPUT_NAME hrcplan_runtime)
+target_include_directories(hrcplan_runtime PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(hrcplan_runtime PUBLIC hrcplan_core PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
+target_compile_options(hrcplan_runtime PRIVATE ${HRCPLAN_WARNINGS})
+
 # -------------------------------------------------------------- hrcplan::verify
 # Everything that proves: static checks (Boost.Graph), the Z3 encoding; SPIN later.
 # Z3 through its pkg-config file (Debian ships no CMake package for it): an
@@ -95,15 +115,14 @@ target_include_directories(hrcplan_verify PRIVATE ${PROJECT_BINARY_DIR}/generate
 # ---------------------------------------------------------------- command line
 if(HRCPLAN_BUILD_TOOLS)
   find_package(CLI11 CONFIG REQUIRED)
-  find_package(nlohmann_json 3 CONFIG REQUIRED)
   add_library(hrcplan_cli STATIC tools/cli/commands.cpp tools/cli/check.cpp tools/cli/fmt.cpp
     tools/cli/scenario_options.cpp tools/cli/simulate.cpp tools/cli/schedule.cpp tools/cli/replay.cpp
     tools/cli/verify.cpp tools/cli/export.cpp tools/cli/run.cpp tools/cli/mqtt.cpp tools/cli/pictures.cpp
-    tools/cli/verify_report.cpp tools/cli/digest.cpp tools/cli/journal.cpp tools/cli/findings.cpp)
+    tools/cli/verify_report.cpp tools/cli/findings.cpp)
   pkg_check_modules(MOSQUITTO REQUIRED IMPORTED_TARGET libmosquitto)
   find_package(Threads REQUIRED)
   target_include_directories(hrcplan_cli PUBLIC ${PROJECT_SOURCE_DIR}/tools)
-  target_link_libraries(hrcplan_cli PUBLIC hrcplan_verify CLI11::CLI11 nlohmann_json::nlohmann_json
+  target_link_libraries(hrcplan_cli PUBLIC hrcplan_verify hrcplan_runtime CLI11::CLI11 nlohmann_json::nlohmann_json
     PkgConfig::MOSQUITTO Threads::Threads)
   target_compile_options(hrcplan_cli PRIVATE ${HRCPLAN_WARNINGS})
   # Open MPI for `verify --mpi` (one search over many processes), when it is there
@@ -130,20 +149,24 @@ endif()
 
 # -------------------------------------------------------------------- install
 # one export set per component, so that find_package(hrcplan COMPONENTS core)
-# asks for nothing else (COMPONENTS verify: Z3 through pkg-config)
+# asks for nothing else (COMPONENTS verify: Z3 through pkg-config; COMPONENTS
+# runtime: the core only)
 install(TARGETS hrcplan_core EXPORT hrcplanCoreTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS hrcplan_verify EXPORT hrcplanVerifyTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS hrcplan_runtime EXPORT hrcplanRuntimeTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/hrcplan DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(FILES ${PROJECT_BINARY_DIR}/include/hrcplan/version.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/hrcplan)
 install(EXPORT hrcplanCoreTargets NAMESPACE hrcplan:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hrcplan)
 install(EXPORT hrcplanVerifyTargets NAMESPACE hrcplan:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hrcplan)
+install(EXPORT hrcplanRuntimeTargets NAMESPACE hrcplan:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hrcplan)
 # pkg-config, one file a library; relocatable (the prefix found from the file's
 # own directory), so that `cmake --install --prefix P` works
 file(RELATIVE_PATH HRCPLAN_PC_TO_PREFIX ${CMAKE_INSTALL_FULL_LIBDIR}/pkgconfig ${CMAKE_INSTALL_PREFIX})
 string(REGEX REPLACE "/$" "" HRCPLAN_PC_TO_PREFIX "${HRCPLAN_PC_TO_PREFIX}")
-foreach(pc core verify)
+foreach(pc core verify runtime)
   configure_file(cmake/hrcplan-${pc}.pc.in ${PROJECT_BINARY_DIR}/hrcplan-${pc}.pc @ONLY)
   install(FILES ${PROJECT_BINARY_DIR}/hrcplan-${pc}.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 endforeach()

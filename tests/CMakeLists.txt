@@ -33,7 +33,8 @@ hrcplan_test(unit_tests unit
   unit/verdicts_test.cpp
   unit/package_test.cpp
   unit/search_test.cpp
-  unit/conventions_test.cpp)
+  unit/conventions_test.cpp
+  unit/runtime_test.cpp)
 
 # verify --html and the pictures in headless Chromium (label browser: not rerun
 # under the sanitizers, which would check Chromium's time rather than ours)

@@ -1,7 +1,11 @@
-// Builds a job with the C++ API, prints it, parses it back and checks it.
+// Builds a job with the C++ API, prints it, parses it back and checks it; then
+// runs it in a hrcplan::runtime Cell, its outputs through the JSON codec.
 #include <hrcplan/job.hpp>
 #include <hrcplan/parse.hpp>
 #include <hrcplan/print.hpp>
+#include <hrcplan/runtime/cell.hpp>
+#include <hrcplan/runtime/digest.hpp>
+#include <hrcplan/runtime/json.hpp>
 #include <hrcplan/verify/checks.hpp>
 #include <hrcplan/version.hpp>
 
@@ -27,6 +31,20 @@ int main() {
         return 1;
     }
     auto diagnostics = hrcplan::verify::check_job(*parsed.job);
-    std::cout << "hrcplan " << HRCPLAN_VERSION << "\n" << text << "errors: " << diagnostics.error_count() << "\n";
+    std::cout << "hrcplan " << HRCPLAN_VERSION << "\n"
+              << text << "errors: " << diagnostics.error_count() << "\n";
+    auto cell = hrcplan::runtime::Cell::open(*parsed.job, hrcplan::runtime::sha256_hex(text));
+    if (!cell.ok()) {
+        std::cerr << cell.error().message << "\n";
+        return 1;
+    }
+    for (const auto& o : cell.value().opening())
+        std::cout << hrcplan::runtime::to_json(o).dump() << "\n";
+    auto event =
+        hrcplan::runtime::parse_event(nlohmann::json::parse(R"({"event":"succeeded","task":"A"})"));
+    if (!event.ok() || !cell.value().apply(event.value(), 1).ok()) {
+        std::cerr << "the runtime did not take A's completion\n";
+        return 1;
+    }
     return diagnostics.has_errors() ? 1 : 0;
 }

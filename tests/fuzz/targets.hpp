@@ -5,13 +5,13 @@
 // as a failure.
 #pragma once
 
-#include "cli/digest.hpp"
-#include "cli/driver.hpp"
-#include "cli/journal.hpp"
 #include "cli/trace.hpp"
 
 #include <hrcplan/parse.hpp>
 #include <hrcplan/print.hpp>
+#include <hrcplan/runtime/digest.hpp>
+#include <hrcplan/runtime/journal.hpp>
+#include <hrcplan/runtime/json.hpp>
 #include <hrcplan/scheduler.hpp>
 #include <hrcplan/verify/replay.hpp>
 
@@ -86,12 +86,12 @@ inline void events(std::string_view data) {
         auto j = nlohmann::json::parse(line, nullptr, false);
         if (j.is_discarded())
             return;
-        auto e = cli::parse_event(j);
+        auto e = runtime::parse_event(j);
         if (!e.ok())
             return;
-        const nlohmann::json canonical = cli::to_json(e.value());
-        auto again = cli::parse_event(canonical);
-        require(again.ok() && cli::to_json(again.value()) == canonical,
+        const nlohmann::json canonical = runtime::to_json(e.value());
+        auto again = runtime::parse_event(canonical);
+        require(again.ok() && runtime::to_json(again.value()) == canonical,
                 "to_json does not round-trip: " + std::string(line.substr(0, 200)));
         const State before = s;
         auto next = observe(s, e.value());
@@ -103,7 +103,7 @@ inline void events(std::string_view data) {
     });
 }
 
-inline void replay_journal(const cli::JournalRead& r, std::string_view data) {
+inline void replay_journal(const runtime::JournalRead& r, std::string_view data) {
     const Job& job = casing_job();
     if (!r.error.empty()) {
         require(r.error_line >= 1, "an error without a line");
@@ -129,18 +129,18 @@ inline void replay_journal(const cli::JournalRead& r, std::string_view data) {
 /// validation is reached). What it accepts starts and replays without a crash.
 inline void journal(std::string_view data) {
     const Job& job = casing_job();
-    static const std::string sha = cli::sha256_hex(casing_text());
-    replay_journal(cli::read_journal(job, sha, data), data);
+    static const std::string sha = runtime::sha256_hex(casing_text());
+    replay_journal(runtime::read_journal(job, sha, data), data);
     std::string sealed;
     std::uint32_t crc = 0;
     for_each_line(data, [&](std::string_view line) {
         if (line.size() < 2 || line.front() != '{' || line.back() != '}')
             return;
         std::uint32_t next = 0;
-        sealed += cli::journal_line(line, crc, next) + "\n";
+        sealed += runtime::journal_line(line, crc, next) + "\n";
         crc = next;
     });
-    replay_journal(cli::read_journal(job, sha, sealed), sealed);
+    replay_journal(runtime::read_journal(job, sha, sealed), sealed);
 }
 
 /// replay's trace reader: what it accepts, the core's checker judges.

@@ -1,16 +1,17 @@
-// The journal's format and reader (tools/cli/journal.hpp) and its checksums
-// (tools/cli/digest.hpp), as pure functions of bytes.
+// The journal's format and reader (hrcplan/runtime/journal.hpp) and its checksums
+// (hrcplan/runtime/digest.hpp), as pure functions of bytes.
 #include "test_util.hpp"
 
-#include "cli/digest.hpp"
-#include "cli/journal.hpp"
+#include <hrcplan/runtime/digest.hpp>
+#include <hrcplan/runtime/journal.hpp>
+#include <hrcplan/runtime/json.hpp>
 
 #include <functional>
 #include <set>
 
 using namespace hrcplan;
 using namespace hrcplan::testing;
-using namespace hrcplan::cli;
+using namespace hrcplan::runtime;
 
 namespace {
 

@@ -1,13 +1,14 @@
 // hrcplan export FILE --format promela|dot|svg|smt2: the job for SPIN, Graphviz
 // (or a picture through it, coloured by a run with --trace) or Z3.
 #include "cli/commands.hpp"
-#include "cli/digest.hpp"
-#include "cli/journal.hpp"
 #include "cli/pictures.hpp"
 #include "cli/report.hpp"
 #include "cli/scenario_options.hpp"
 #include "cli/verify_report.hpp"
 
+#include <hrcplan/runtime/digest.hpp>
+#include <hrcplan/runtime/journal.hpp>
+#include <hrcplan/runtime/json.hpp>
 #include <hrcplan/verify/spin.hpp>
 #include <hrcplan/verify/z3_schedule.hpp>
 
@@ -113,7 +114,7 @@ struct Export : Command {
                 if (is_journal(*t)) {
                     // a journal holds what was observed: replayed through the core from its
                     // scenario, it gives every task's fate (started, discarded, abandoned, recovery)
-                    JournalRead jr = read_journal(job, sha256_hex(loaded.text), *t);
+                    runtime::JournalRead jr = runtime::read_journal(job, runtime::sha256_hex(loaded.text), *t);
                     if (!jr.error.empty()) {
                         err << display_name(trace) << ":" << jr.error_line << ":1: error: " << jr.error << "\n";
                         return failed;

@@ -3,11 +3,12 @@
 // writes, or plain lines `START END ACTOR TASK` (`#` starts a comment). Both the
 // core's direct check and Z3 judge it; they must agree.
 #include "cli/commands.hpp"
-#include "cli/journal.hpp"
 #include "cli/report.hpp"
 #include "cli/scenario_options.hpp"
 #include "cli/trace.hpp"
 
+#include <hrcplan/runtime/journal.hpp>
+#include <hrcplan/runtime/json.hpp>
 #include <hrcplan/verify/replay.hpp>
 
 #include <nlohmann/json.hpp>
@@ -91,7 +92,7 @@ ReadTrace read_trace(const Job& job, const std::string& text) {
                 if (j.is_discarded() || !j.is_object()) {
                     r.diagnostics.error("trace-syntax", "not a JSON object", at(begin + first));
                 } else if (event == "scenario") {
-                    auto s = scenario_from_json(job, j.value("present", nlohmann::json()),
+                    auto s = runtime::scenario_from_json(job, j.value("present", nlohmann::json()),
                                                 j.value("levels", nlohmann::json::object()), false);
                     if (s.ok())
                         r.scenario = s.value();

@@ -1,12 +1,20 @@
-#include "cli/journal.hpp"
+// The journal (hrcplan/runtime/journal.hpp): its checksummed lines, the reader
+// a resume trusts only after every check, and the file a Cell appends to.
+#include <hrcplan/runtime/digest.hpp>
+#include <hrcplan/runtime/journal.hpp>
+#include <hrcplan/runtime/json.hpp>
 
-#include "cli/digest.hpp"
-#include "cli/driver.hpp"
-
+#include <cerrno>
+#include <cstring>
+#include <fcntl.h>
 #include <limits>
 #include <set>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <utility>
 
-namespace hrcplan::cli {
+namespace hrcplan::runtime {
 
 namespace {
 
@@ -52,66 +60,6 @@ std::string journal_line(std::string_view payload, std::uint32_t previous, std::
     return line;
 }
 
-nlohmann::json journal_header(const Job& job, std::string_view job_sha256, const Scenario& s,
-                              int max_failures) {
-    nlohmann::json present = nlohmann::json::array(), levels = nlohmann::json::object();
-    for (ActorId a = 0; a < job.actor_count(); ++a) {
-        if (s.present[a])
-            present.push_back(job.actor(a).name);
-        levels[job.actor(a).name] = s.level[a];
-    }
-    return {{"journal", journal_format},
-            {"job", std::string(job.name())},
-            {"job_sha256", std::string(job_sha256)},
-            {"scenario", {{"present", present}, {"levels", levels}}},
-            {"max_failures", max_failures}};
-}
-
-Result<Scenario> scenario_from_json(const Job& job, const nlohmann::json& present,
-                                    const nlohmann::json& levels, bool all_levels) {
-    if (!present.is_array())
-        return InputError{"\"present\" must be an array of actor names"};
-    if (!levels.is_object())
-        return InputError{"\"levels\" must be an object of actor: level"};
-    Scenario s = full_scenario(job);
-    std::fill(s.present.begin(), s.present.end(), false);
-    for (const auto& n : present) {
-        if (!n.is_string())
-            return InputError{"\"present\" must be an array of actor names, not " + n.dump()};
-        auto a = job.find_actor(n.get<std::string>());
-        if (!a)
-            return InputError{"\"present\" names " + n.dump() + ", which the job does not have"};
-        if (s.present[*a])
-            return InputError{"\"present\" names " + n.dump() + " twice"};
-        s.present[*a] = true;
-    }
-    for (ActorId a = 0; a < job.actor_count(); ++a)
-        if (!s.present[a] && !job.actor(a).optional)
-            return InputError{"\"present\" leaves out " + job.actor(a).name +
-                              ", which is not optional"};
-    std::size_t given = 0;
-    for (const auto& [n, v] : levels.items()) {
-        auto a = job.find_actor(n);
-        if (!a)
-            return InputError{"\"levels\" names \"" + n + "\", which the job does not have"};
-        const Actor& actor = job.actor(*a);
-        if (!v.is_number_integer())
-            return InputError{"the level of " + n + " must be an integer, not " + v.dump()};
-        bool fits = v.is_number_unsigned()
-                        ? v.get<std::uint64_t>() <= static_cast<std::uint64_t>(actor.max_level)
-                        : v.get<std::int64_t>() <= actor.max_level;
-        if (!fits || v.get<std::int64_t>() < actor.min_level)
-            return InputError{"the level of " + n + " is " + v.dump() + ", outside its levels " +
-                              std::to_string(actor.min_level) + ".." +
-                              std::to_string(actor.max_level)};
-        s.level[*a] = static_cast<int>(v.get<std::int64_t>());
-        ++given;
-    }
-    if (all_levels && given != job.actor_count())
-        return InputError{"\"levels\" must give every actor's level"};
-    return s;
-}
-
 JournalRead read_journal(const Job& job, std::string_view job_sha256, std::string_view bytes) {
     JournalRead r;
     r.keep = bytes.size();
@@ -139,9 +87,11 @@ JournalRead read_journal(const Job& job, std::string_view job_sha256, std::strin
         if (!payload && number == 1) {
             auto old = nlohmann::json::parse(line, nullptr, false);
             if (old.is_object() && old.contains("job") && !old.contains("journal"))
-                return fail(number, "no format version: a journal of an earlier hrcplan, without checksums (this "
-                                    "one reads format " +
-                                        std::to_string(journal_format) + ")");
+                return fail(
+                    number,
+                    "no format version: a journal of an earlier hrcplan, without checksums (this "
+                    "one reads format " +
+                        std::to_string(journal_format) + ")");
         }
         if (!payload)
             return fail(number, why);
@@ -206,7 +156,7 @@ JournalRead read_journal(const Job& job, std::string_view job_sha256, std::strin
         if (j.contains("id")) {
             if (!ids.insert(j["id"].dump()).second)
                 return fail(number, "the id " + j["id"].dump() + " is in the journal twice");
-            entry.id = j["id"];
+            entry.id = event_id(j);
         }
         r.entries.push_back(std::move(entry));
     }
@@ -225,4 +175,125 @@ JournalRead read_journal(const Job& job, std::string_view job_sha256, std::strin
     return r;
 }
 
-} // namespace hrcplan::cli
+namespace {
+
+bool write_all(int fd, std::string_view text) {
+    const char* p = text.data();
+    std::size_t left = text.size();
+    while (left) {
+        ssize_t n = ::write(fd, p, left);
+        if (n < 0 && errno == EINTR)
+            continue;
+        if (n <= 0)
+            return false;
+        p += n;
+        left -= static_cast<std::size_t>(n);
+    }
+    return ::fsync(fd) == 0;
+}
+
+Error io_error(ErrorKind kind, std::string message) {
+    return Error{kind, std::move(message)};
+}
+
+} // namespace
+
+Expected<Journal> Journal::open(const std::string& path, const Job& job,
+                                std::string_view job_sha256, bool resume) {
+    Journal j;
+    j.path_ = path;
+    j.sha_ = std::string(job_sha256);
+    j.resume_ = resume;
+    j.read_.fresh = true;
+    // one descriptor for the life of the run, locked: a second run on the same
+    // journal stops at once instead of appending beside this one
+    j.fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+    if (j.fd_ < 0)
+        return io_error(ErrorKind::journal_io, "cannot open " + path + ": " + std::strerror(errno));
+    struct stat st {};
+    if (::fstat(j.fd_, &st) != 0 || !S_ISREG(st.st_mode))
+        return io_error(ErrorKind::journal_io,
+                        path + " is not a regular file: a journal must be one");
+    if (::flock(j.fd_, LOCK_EX | LOCK_NB) != 0) {
+        if (errno == EWOULDBLOCK)
+            return io_error(ErrorKind::journal_in_use,
+                            path + " is in use by another hrcplan run (it is locked)");
+        return io_error(ErrorKind::journal_io, "cannot lock " + path + ": " + std::strerror(errno));
+    }
+    std::string bytes;
+    for (;;) {
+        char buf[1 << 16];
+        ssize_t n = ::pread(j.fd_, buf, sizeof buf, static_cast<off_t>(bytes.size()));
+        if (n < 0 && errno == EINTR)
+            continue;
+        if (n < 0)
+            return io_error(ErrorKind::journal_io,
+                            "cannot read " + path + ": " + std::strerror(errno));
+        if (n == 0)
+            break;
+        bytes.append(buf, static_cast<std::size_t>(n));
+    }
+    if (!resume && !bytes.empty())
+        return io_error(ErrorKind::journal_exists,
+                        path + " exists and is not empty: resume to go on from it");
+    if (!resume)
+        return j;
+    j.read_ = read_journal(job, job_sha256, bytes);
+    if (!j.read_.error.empty())
+        return io_error(ErrorKind::journal_damaged,
+                        path + ":" + std::to_string(j.read_.error_line) + ": " + j.read_.error);
+    if (j.read_.keep < bytes.size()) {
+        // a last line without its newline was cut by a crash before its fsync
+        // finished: it was never acknowledged, so it is dropped
+        if (::ftruncate(j.fd_, static_cast<off_t>(j.read_.keep)) != 0 || ::fsync(j.fd_) != 0)
+            return io_error(ErrorKind::journal_io, "cannot cut the torn last line of " + path +
+                                                       ": " + std::strerror(errno));
+    }
+    j.last_crc_ = j.read_.fresh ? 0 : j.read_.last_crc;
+    return j;
+}
+
+bool Journal::append(std::string_view payload) {
+    if (fd_ < 0) {
+        errno = EBADF;
+        return false;
+    }
+    std::uint32_t crc = 0;
+    std::string line = journal_line(payload, last_crc_, crc);
+    line += '\n';
+    if (!write_all(fd_, line)) {
+        // the line may be half there: nothing more is appended after it
+        int why = errno;
+        ::close(fd_);
+        fd_ = -1;
+        errno = why;
+        return false;
+    }
+    last_crc_ = crc;
+    return true;
+}
+
+Journal::Journal(Journal&& other) noexcept
+    : fd_(std::exchange(other.fd_, -1)), resume_(other.resume_), path_(std::move(other.path_)),
+      sha_(std::move(other.sha_)), read_(std::move(other.read_)), last_crc_(other.last_crc_) {}
+
+Journal& Journal::operator=(Journal&& other) noexcept {
+    if (this != &other) {
+        if (fd_ >= 0)
+            ::close(fd_);
+        fd_ = std::exchange(other.fd_, -1);
+        resume_ = other.resume_;
+        path_ = std::move(other.path_);
+        sha_ = std::move(other.sha_);
+        read_ = std::move(other.read_);
+        last_crc_ = other.last_crc_;
+    }
+    return *this;
+}
+
+Journal::~Journal() {
+    if (fd_ >= 0)
+        ::close(fd_);
+}
+
+} // namespace hrcplan::runtime

@@ -1,9 +1,9 @@
-#include "cli/digest.hpp"
+#include <hrcplan/runtime/digest.hpp>
 
 #include <array>
 #include <cstdio>
 
-namespace hrcplan::cli {
+namespace hrcplan::runtime {
 
 namespace {
 
@@ -112,4 +112,4 @@ std::string hex32(std::uint32_t crc) {
     return std::string(buf, 8);
 }
 
-} // namespace hrcplan::cli
+} // namespace hrcplan::runtime
