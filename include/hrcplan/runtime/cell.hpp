@@ -30,7 +30,8 @@ struct Changes {
 [[nodiscard]] Changes changes(const State& before, const std::vector<NodeId>& observed,
                               const State& after, bool first);
 
-/// One step of a cell, as an observer sees it.
+/// One step of a cell, as an observer sees it. The pointers and the span are
+/// valid during the observer's call only.
 struct Transition {
     /// The events accepted when it happened, the journal's included: 1, 2, ...
     /// for an event; for the opening (event null, after a resume's replayed
