@@ -1,9 +1,13 @@
-// Builds a job with the C++ API, prints it, parses it back, checks it and
+// Builds a job with the C++ API, prints it, parses it back and checks it; runs
+// it in a hrcplan::runtime Cell, its outputs through the JSON codec; and
 // verifies it (verify_job: the explorer on every scenario).
 #include <hrcplan/builder.hpp>
 #include <hrcplan/job.hpp>
 #include <hrcplan/parse.hpp>
 #include <hrcplan/print.hpp>
+#include <hrcplan/runtime/cell.hpp>
+#include <hrcplan/runtime/digest.hpp>
+#include <hrcplan/runtime/json.hpp>
 #include <hrcplan/verify/checks.hpp>
 #include <hrcplan/verify/verify_job.hpp>
 #include <hrcplan/version.hpp>
@@ -30,9 +34,23 @@ int main() {
         return 1;
     }
     auto diagnostics = hrcplan::verify::check_job(*parsed.job);
-    std::cout << "hrcplan " << HRCPLAN_VERSION << "\n" << text << "errors: " << diagnostics.error_count() << "\n";
+    std::cout << "hrcplan " << HRCPLAN_VERSION << "\n"
+              << text << "errors: " << diagnostics.error_count() << "\n";
     if (diagnostics.has_errors())
         return 1;
+    auto cell = hrcplan::runtime::Cell::open(*parsed.job, hrcplan::runtime::sha256_hex(text));
+    if (!cell.ok()) {
+        std::cerr << cell.error().message << "\n";
+        return 1;
+    }
+    for (const auto& o : cell.value().opening())
+        std::cout << hrcplan::runtime::to_json(o).dump() << "\n";
+    auto event =
+        hrcplan::runtime::parse_event(nlohmann::json::parse(R"({"event":"succeeded","task":"A"})"));
+    if (!event.ok() || !cell.value().apply(event.value(), 1).ok()) {
+        std::cerr << "the runtime did not take A's completion\n";
+        return 1;
+    }
     // the whole verification, as `hrcplan verify --engine explore` does it
     hrcplan::verify::VerifyOptions options;
     options.spin = false;
