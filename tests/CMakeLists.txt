@@ -32,6 +32,7 @@ hrcplan_test(unit_tests unit
   unit/mqtt_test.cpp
   unit/pictures_test.cpp
   unit/verdicts_test.cpp
+  unit/abandon_test.cpp
   unit/package_test.cpp
   unit/search_test.cpp
   unit/conventions_test.cpp

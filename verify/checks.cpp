@@ -68,7 +68,8 @@ std::vector<std::string> core_reasons(const std::vector<std::string>& why) {
     if (more)
         rules.resize(shown);
     if (!rules.empty())
-        tasks.push_back("by the rules " + join(rules, ", ") + (more ? " and " + std::to_string(more) + " more" : "") +
+        tasks.push_back("by the rules " + join(rules, ", ") +
+                        (more ? " and " + std::to_string(more) + " more" : "") +
                         " (Z3's unsat core)");
     return tasks;
 }
@@ -86,14 +87,17 @@ void check_scenarios(const Job& job, Diagnostics& d) {
             ++timeouts;
         else if (v.z3 != v.fixpoint)
             d.error("z3-disagrees",
-                    "internal error: in scenario " + describe(job, v.scenario) + " Z3 finds the job " +
-                        (v.z3 ? "feasible" : "infeasible") + " and the fixpoint check " +
-                        (v.fixpoint ? "feasible" : "infeasible") + "; please report it",
+                    "internal error: in scenario " + describe(job, v.scenario) +
+                        " Z3 finds the job " + (v.z3 ? "feasible" : "infeasible") +
+                        " and the fixpoint check " + (v.fixpoint ? "feasible" : "infeasible") +
+                        "; please report it",
                     job.pos(job.final_task()));
     }
     if (timeouts)
-        d.warning("z3-timeout", std::to_string(timeouts) + " scenarios were not decided by Z3 in time; the fixpoint "
-                                                          "check alone judged them",
+        d.warning("z3-timeout",
+                  std::to_string(timeouts) +
+                      " scenarios were not decided by Z3 in time; the fixpoint "
+                      "check alone judged them",
                   job.pos());
     // Feasibility is monotone in actors and levels: when the poorest scenario of
     // the space is feasible, every scenario is.
@@ -114,9 +118,10 @@ void check_scenarios(const Job& job, Diagnostics& d) {
     };
     if (size > enumeration_limit) {
         Scenario s = poorest_scenario(job);
-        d.warning("scenario-space", "the scenario space has " + std::to_string(size) +
-                                        " scenarios, more than the " + std::to_string(enumeration_limit) +
-                                        " enumerated; only the poorest one is reported",
+        d.warning("scenario-space",
+                  "the scenario space has " + std::to_string(size) + " scenarios, more than the " +
+                      std::to_string(enumeration_limit) +
+                      " enumerated; only the poorest one is reported",
                   job.pos());
         report({s, false, blocking_reasons(job, s, achievable_tasks(job, s))});
         return;
@@ -175,8 +180,9 @@ void check_recovery(const Job& job, Diagnostics& d) {
             }
             std::string owner = job.qualified_id(blk.owner);
             d.error("recovery-inadmissible",
-                    "scenario " + describe(job, space[i]) + ": the " + std::string(to_string(blk.kind)) +
-                        " path of " + owner + " cannot run where " + owner + " can: " + join(why, "; "),
+                    "scenario " + describe(job, space[i]) + ": the " +
+                        std::string(to_string(blk.kind)) + " path of " + owner +
+                        " cannot run where " + owner + " can: " + join(why, "; "),
                     pos);
         }
     }
@@ -230,7 +236,8 @@ void check_unused_restore(const Job& job, Diagnostics& d) {
             }
         d.warning("restore-without-retries",
                   "the restore path of " + job.qualified_id(t) + " " +
-                      (losable ? "runs only when its optional actor is lost mid-task: " : "can never run: ") +
+                      (losable ? "runs only when its optional actor is lost mid-task: "
+                               : "can never run: ") +
                       job.qualified_id(t) + " has no retries, so a restorable failure " +
                       (job.correct_block(t) != no_block ? "goes to its correct path" : "fails it") +
                       " (add `retries N`)",
@@ -248,17 +255,18 @@ Diagnostics check_job(const Job& job) {
     std::vector<TaskId> unreachable = unreachable_tasks(job);
     for (TaskId t : unreachable)
         d.warning("unreachable",
-                  "no route from the final task " + final_id + " reaches " + std::string(job.id(t)) +
-                      ": it can never be needed",
+                  "no route from the final task " + final_id + " reaches " +
+                      std::string(job.id(t)) + ": it can never be needed",
                   job.pos(t));
     // Relevance by Z3 (one query per task); past this size the check stays linear.
     if (job.top_level_count() <= relevance_limit)
         for (TaskId t : irrelevant_tasks(job))
             if (!std::binary_search(unreachable.begin(), unreachable.end(), t))
                 d.warning("irrelevant",
-                          std::string(job.id(t)) + " is in no minimal plan: every plan that uses it still works "
-                                                   "without it or without a task only it enables, so it can never "
-                                                   "be useful",
+                          std::string(job.id(t)) +
+                              " is in no minimal plan: every plan that uses it still works "
+                              "without it or without a task only it enables, so it can never "
+                              "be useful",
                           job.pos(t));
     check_scenarios(job, d);
     check_recovery(job, d);

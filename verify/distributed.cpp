@@ -19,16 +19,19 @@ namespace hrcplan::verify {
 namespace {
 
 class Single final : public Exchange {
-public:
+  public:
     int rank() const override { return 0; }
     int size() const override { return 1; }
-    std::vector<std::uint32_t> all_to_all(const std::vector<std::vector<std::uint32_t>>& out) override {
+    std::vector<std::uint32_t>
+    all_to_all(const std::vector<std::vector<std::uint32_t>>& out) override {
         return out.empty() ? std::vector<std::uint32_t>{} : out[0];
     }
     std::uint64_t sum(std::uint64_t v) override { return v; }
     std::uint64_t max(std::uint64_t v) override { return v; }
     std::uint64_t min(std::uint64_t v) override { return v; }
-    std::vector<std::uint32_t> broadcast(std::vector<std::uint32_t> words, int) override { return words; }
+    std::vector<std::uint32_t> broadcast(std::vector<std::uint32_t> words, int) override {
+        return words;
+    }
 };
 
 // which member owns a key: a 64-bit mix of its words (FNV-1a, then a finaliser)
@@ -72,9 +75,12 @@ std::string get_text(const std::vector<std::uint32_t>& w, std::size_t& at) {
 
 } // namespace
 
-std::unique_ptr<Exchange> single_exchange() { return std::make_unique<Single>(); }
+std::unique_ptr<Exchange> single_exchange() {
+    return std::make_unique<Single>();
+}
 
-ExploreResult explore_distributed(const Job& job, const Scenario& s, const ExploreOptions& options, Exchange& group) {
+ExploreResult explore_distributed(const Job& job, const Scenario& s, const ExploreOptions& options,
+                                  Exchange& group) {
     using Clock = std::chrono::steady_clock;
     const auto t0 = Clock::now();
     const int members = std::max(1, group.size()), me = group.rank();
@@ -94,10 +100,12 @@ ExploreResult explore_distributed(const Job& job, const Scenario& s, const Explo
         result.violation = Counterexample{bad->first, bad->second, s, {}};
         return result;
     }
-    search::Packer packer(job, options.symmetry, /*portable=*/true); // one key for a state in every process
+    search::Packer packer(job, options.symmetry,
+                          /*portable=*/true); // one key for a state in every process
     result.symmetry_classes = packer.classes().size();
     search::Visited visited(options.compact, 1);
-    const std::size_t memory_bound = options.max_memory ? options.max_memory : default_memory_bound();
+    const std::size_t memory_bound =
+        options.max_memory ? options.max_memory : default_memory_bound();
     const std::size_t resident_at_start = search::memory_use().resident;
     std::size_t peak = resident_at_start;
 
@@ -120,7 +128,8 @@ ExploreResult explore_distributed(const Job& job, const Scenario& s, const Explo
         for (std::size_t p = 0; p < frontier.size() && !found && !over_bound; ++p) {
             const Owned& item = frontier[p];
             found = search::expand_state(
-                job, s, options, item.state, 0, p, finished_here, transitions, [&](State&& st, std::uint32_t m) {
+                job, s, options, item.state, 0, p, finished_here, transitions,
+                [&](State&& st, std::uint32_t m) {
                     packer.pack(st, key);
                     const int owner = owner_of(key, members);
                     if (owner == me) {
@@ -141,12 +150,15 @@ ExploreResult explore_distributed(const Job& job, const Scenario& s, const Explo
             found_at = p;
             if ((p & 255) == 255) {
                 peak = std::max(peak, search::memory_use().resident);
-                over_bound = peak > memory_bound ||
-                             (options.max_states && visited.size() * static_cast<std::size_t>(members) > options.max_states);
+                over_bound =
+                    peak > memory_bound ||
+                    (options.max_states &&
+                     visited.size() * static_cast<std::size_t>(members) > options.max_states);
             }
         }
         // a violation at this level: the lowest member that met one tells the others
-        const auto first = group.min(found ? static_cast<std::uint64_t>(me) : static_cast<std::uint64_t>(members));
+        const auto first =
+            group.min(found ? static_cast<std::uint64_t>(me) : static_cast<std::uint64_t>(members));
         if (first < static_cast<std::uint64_t>(members)) {
             std::vector<std::uint32_t> words;
             if (static_cast<std::uint64_t>(me) == first) {
@@ -163,15 +175,16 @@ ExploreResult explore_distributed(const Job& job, const Scenario& s, const Explo
             const auto property = static_cast<Property>(words.at(at++));
             std::string message = get_text(words, at);
             const std::size_t n = words.at(at++);
-            std::vector<search::Step> trace{{0, 0}}; // the path as a trace: index i + 1 after move i
+            std::vector<search::Step> trace{
+                {0, 0}}; // the path as a trace: index i + 1 after move i
             for (std::size_t i = 0; i < n; ++i)
                 trace.push_back({static_cast<std::uint32_t>(i), words.at(at++)});
             const bool has_move = words.at(at++) != 0;
             const std::uint32_t move = words.at(at++);
-            result.violation =
-                Counterexample{property, std::move(message), s,
-                               search::events_to(root, trace, static_cast<std::uint32_t>(n),
-                                                 has_move ? std::optional<std::uint32_t>(move) : std::nullopt)};
+            result.violation = Counterexample{
+                property, std::move(message), s,
+                search::events_to(root, trace, static_cast<std::uint32_t>(n),
+                                  has_move ? std::optional<std::uint32_t>(move) : std::nullopt)};
             break;
         }
         if (group.max(over_bound ? 1 : 0)) {
@@ -200,9 +213,10 @@ ExploreResult explore_distributed(const Job& job, const Scenario& s, const Explo
         const std::uint64_t left = group.sum(frontier.size());
         const std::uint64_t states = group.sum(visited.size());
         if (options.progress && me == 0)
-            options.progress(ExploreProgress{static_cast<std::size_t>(states), transitions.load(), depth,
-                                             std::chrono::duration<double>(Clock::now() - t0).count(),
-                                             search::memory_use().resident});
+            options.progress(
+                ExploreProgress{static_cast<std::size_t>(states), transitions.load(), depth,
+                                std::chrono::duration<double>(Clock::now() - t0).count(),
+                                search::memory_use().resident});
         if (left == 0)
             break;
         result.max_depth = ++depth;
@@ -219,7 +233,8 @@ ExploreResult explore_distributed(const Job& job, const Scenario& s, const Explo
         const double n = static_cast<double>(result.states);
         result.omission_probability = n * (n - 1) / 2 / 18446744073709551616.0;
     }
-    result.memory_bytes = static_cast<std::size_t>(group.max(peak > resident_at_start ? peak - resident_at_start : 0));
+    result.memory_bytes = static_cast<std::size_t>(
+        group.max(peak > resident_at_start ? peak - resident_at_start : 0));
     result.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
     return result;
 }

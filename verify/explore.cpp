@@ -9,13 +9,13 @@
 #include "search.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <deque>
 #include <functional>
-#include <unordered_map>
-#include <atomic>
 #include <mutex>
 #include <thread>
+#include <unordered_map>
 #include <unordered_set>
 
 #include <sys/resource.h>
@@ -28,26 +28,40 @@ namespace hrcplan::verify {
 
 const char* to_string(Property p) noexcept {
     switch (p) {
-    case Property::needed: return "I1";
-    case Property::recovery: return "I2";
-    case Property::progress: return "I3";
-    case Property::safety: return "I4";
-    case Property::level_rule: return "I5";
-    case Property::termination: return "I6";
-    case Property::resilience: return "I7";
+    case Property::needed:
+        return "I1";
+    case Property::recovery:
+        return "I2";
+    case Property::progress:
+        return "I3";
+    case Property::safety:
+        return "I4";
+    case Property::level_rule:
+        return "I5";
+    case Property::termination:
+        return "I6";
+    case Property::resilience:
+        return "I7";
     }
     return "?";
 }
 
 const char* describe(Property p) noexcept {
     switch (p) {
-    case Property::needed: return "no two equivalent paths active (a task starts only while needed)";
-    case Property::recovery: return "recovery keeps the final task reachable";
-    case Property::progress: return "progress: no deadlock";
-    case Property::safety: return "safety: actors, resources, precedence, availability and levels";
-    case Property::level_rule: return "the level rule";
-    case Property::termination: return "termination";
-    case Property::resilience: return "resilience: every run within the failure bound finishes";
+    case Property::needed:
+        return "no two equivalent paths active (a task starts only while needed)";
+    case Property::recovery:
+        return "recovery keeps the final task reachable";
+    case Property::progress:
+        return "progress: no deadlock";
+    case Property::safety:
+        return "safety: actors, resources, precedence, availability and levels";
+    case Property::level_rule:
+        return "the level rule";
+    case Property::termination:
+        return "termination";
+    case Property::resilience:
+        return "resilience: every run within the failure bound finishes";
     }
     return "?";
 }
@@ -107,7 +121,9 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-std::string name(const State& s, NodeId x) { return std::string(node_name(s, x)); }
+std::string name(const State& s, NodeId x) {
+    return std::string(node_name(s, x));
+}
 
 // failures and losses used so far: the core counts failures; a loss is an
 // optional actor present at the start and absent now; the loss of a busy actor
@@ -136,9 +152,10 @@ bool handles_non_restorable(const State& s, NodeId x) {
     std::vector<bool> ach(s.node_count(), false);
     for (NodeId y : g.topo) {
         Status st = s.status(y);
-        ach[y] = y != x && (st == Status::done ||
-                            (st != Status::failed && admissible(s.job(), g.nodes[y].origin, s.scenario()) &&
-                             evaluate(g.formula(y), [&](NodeId u) { return bool(ach[u]); })));
+        ach[y] = y != x &&
+                 (st == Status::done ||
+                  (st != Status::failed && admissible(s.job(), g.nodes[y].origin, s.scenario()) &&
+                   evaluate(g.formula(y), [&](NodeId u) { return bool(ach[u]); })));
     }
     for (NodeId goal : goals(s))
         if (!ach[goal])
@@ -154,10 +171,14 @@ std::optional<std::pair<Property, std::string>> check_start(const State& pre, co
     const NodeId t = a.task;
     const TaskId o = origin(pre, t);
     const Scenario& sc = pre.scenario();
-    auto bad = [&](Property p, std::string why) { return std::make_optional(std::pair{p, name(pre, t) + " started on " + job.actor(a.actor).name + ": " + why}); };
+    auto bad = [&](Property p, std::string why) {
+        return std::make_optional(
+            std::pair{p, name(pre, t) + " started on " + job.actor(a.actor).name + ": " + why});
+    };
     if (pre.status(t) != Status::pending)
         return bad(Property::safety, "it was " + std::string(to_string(pre.status(t))));
-    if (!evaluate(detail::graph_of(pre).formula(t), [&](NodeId u) { return pre.status(u) == Status::done; }))
+    if (!evaluate(detail::graph_of(pre).formula(t),
+                  [&](NodeId u) { return pre.status(u) == Status::done; }))
         return bad(Property::safety, "its precedence did not hold");
     if (!sc.present[a.actor])
         return bad(Property::safety, "the actor is absent");
@@ -165,7 +186,8 @@ std::optional<std::pair<Property, std::string>> check_start(const State& pre, co
         return bad(Property::safety, "the actor was running " + name(pre, pre.busy_with(a.actor)));
     for (ResourceId r : job.resources(o))
         if (pre.holder(r) != no_node)
-            return bad(Property::safety, std::string(job.resource_name(r)) + " was held by " + name(pre, pre.holder(r)));
+            return bad(Property::safety, std::string(job.resource_name(r)) + " was held by " +
+                                             name(pre, pre.holder(r)));
     if (!can_take(job, o, a.actor, sc))
         return bad(Property::safety, "the actor cannot take it (kind or level)");
     auto needed = [&](NodeId u) { return is_needed(pre, u); };
@@ -181,9 +203,11 @@ std::optional<std::pair<Property, std::string>> check_start(const State& pre, co
             const int L = sc.level[a.actor];
             for (NodeId e : detail::graph_of(pre).equivalents(t)) {
                 int le = job.level(origin(pre, e));
-                if (job.is_human_task(origin(pre, e)) && needed(e) && ach(e) && job.level(o) < le && le <= L)
-                    return bad(Property::level_rule, "the equivalent " + name(pre, e) + " needs level " +
-                                                         std::to_string(le) + ", which " + job.actor(a.actor).name +
+                if (job.is_human_task(origin(pre, e)) && needed(e) && ach(e) && job.level(o) < le &&
+                    le <= L)
+                    return bad(Property::level_rule, "the equivalent " + name(pre, e) +
+                                                         " needs level " + std::to_string(le) +
+                                                         ", which " + job.actor(a.actor).name +
                                                          " has (level " + std::to_string(L) + ")");
             }
             // across the team: no ready, higher-level equivalent that another free
@@ -192,7 +216,8 @@ std::optional<std::pair<Property, std::string>> check_start(const State& pre, co
                 const TaskId eo = origin(pre, e);
                 const int le = job.level(eo);
                 if (!job.is_human_task(eo) || !needed(e) || !ach(e) || le <= job.level(o) ||
-                    !evaluate(detail::graph_of(pre).formula(e), [&](NodeId u) { return pre.status(u) == Status::done; }))
+                    !evaluate(detail::graph_of(pre).formula(e),
+                              [&](NodeId u) { return pre.status(u) == Status::done; }))
                     continue;
                 bool free_resources = true;
                 for (ResourceId r : job.resources(eo))
@@ -200,19 +225,21 @@ std::optional<std::pair<Property, std::string>> check_start(const State& pre, co
                 if (!free_resources)
                     continue;
                 for (ActorId b = 0; b < job.actor_count(); ++b) {
-                    if (b == a.actor || job.actor(b).kind != ActorKind::human || pre.busy_with(b) != no_node ||
-                        !can_take(job, eo, b, sc))
+                    if (b == a.actor || job.actor(b).kind != ActorKind::human ||
+                        pre.busy_with(b) != no_node || !can_take(job, eo, b, sc))
                         continue;
                     bool paper_rule = true;
                     for (NodeId f : detail::graph_of(pre).equivalents(e)) {
                         const int lf = job.level(origin(pre, f));
-                        paper_rule = paper_rule && !(job.is_human_task(origin(pre, f)) && needed(f) && ach(f) &&
-                                                     le < lf && lf <= sc.level[b]);
+                        paper_rule =
+                            paper_rule && !(job.is_human_task(origin(pre, f)) && needed(f) &&
+                                            ach(f) && le < lf && lf <= sc.level[b]);
                     }
                     if (paper_rule)
-                        return bad(Property::level_rule, "the equivalent " + name(pre, e) + " (level " +
-                                                             std::to_string(le) + ") could start on " +
-                                                             job.actor(b).name + ", who suits it better");
+                        return bad(Property::level_rule,
+                                   "the equivalent " + name(pre, e) + " (level " +
+                                       std::to_string(le) + ") could start on " +
+                                       job.actor(b).name + ", who suits it better");
                 }
             }
         }
@@ -222,7 +249,8 @@ std::optional<std::pair<Property, std::string>> check_start(const State& pre, co
 
 // A state of the frontier and its index in the trace.
 struct Item {
-    std::optional<State> state; ///< released once expanded: one BFS level's states live at a time, about
+    std::optional<State>
+        state; ///< released once expanded: one BFS level's states live at a time, about
     std::uint32_t index;
 };
 
@@ -255,8 +283,9 @@ std::optional<std::pair<Property, std::string>> settle(State& st) {
 }
 
 // one state's moves and successors
-std::optional<Found> expand_state(const Job& job, const Scenario& s, const ExploreOptions& options, const State& cur,
-                                  std::uint32_t index, std::size_t position, std::size_t& finished_count,
+std::optional<Found> expand_state(const Job& job, const Scenario& s, const ExploreOptions& options,
+                                  const State& cur, std::uint32_t index, std::size_t position,
+                                  std::size_t& finished_count,
                                   std::atomic<std::size_t>& transitions, const Emit& emit) {
     std::vector<NodeId> running;
     for (NodeId x = 0; x < cur.node_count(); ++x)
@@ -272,9 +301,16 @@ std::optional<Found> expand_state(const Job& job, const Scenario& s, const Explo
                          "nothing runs and nothing can start, though the final task " +
                              std::string(job.id(job.final_task())) +
                              " is still achievable: " + blocked(cur).value_or("deadlock"),
-                         index, std::nullopt, position, 0};
-        return Found{Property::resilience, "the run ends blocked: " + blocked(cur).value_or("?"), index,
-                     std::nullopt, position, 0};
+                         index,
+                         std::nullopt,
+                         position,
+                         0};
+        return Found{Property::resilience,
+                     "the run ends blocked: " + blocked(cur).value_or("?"),
+                     index,
+                     std::nullopt,
+                     position,
+                     0};
     }
     using search::MoveKind;
     using search::pack_move;
@@ -294,7 +330,8 @@ std::optional<Found> expand_state(const Job& job, const Scenario& s, const Explo
             if (job.actor(a).optional && cur.scenario().present[a])
                 moves.push_back(pack_move(MoveKind::lost, a));
     const bool achievable_before = final_achievable(cur);
-    const auto progress = std::pair(budget_used(cur, s), done_count(cur)); // I6's ranking before the move
+    const auto progress =
+        std::pair(budget_used(cur, s), done_count(cur)); // I6's ranking before the move
     transitions.fetch_add(moves.size(), std::memory_order_relaxed);
     for (std::size_t k = 0; k < moves.size(); ++k) {
         const std::uint32_t m = moves[k];
@@ -304,22 +341,26 @@ std::optional<Found> expand_state(const Job& job, const Scenario& s, const Explo
         auto next = search::apply_move(cur, m);
         auto ev = [&] { return search::unpack_move(cur, m); }; // names, for messages only
         if (!next.ok())
-            return found(Property::safety, "the core rejected a fitting event: " + next.error().message);
+            return found(Property::safety,
+                         "the core rejected a fitting event: " + next.error().message);
         // I2: a failure the job's recovery paths cover keeps the final task achievable
         const auto kind = static_cast<MoveKind>(m >> 30);
-        if ((kind == MoveKind::restorable || kind == MoveKind::non_restorable) && achievable_before &&
-            !final_achievable(next.value())) {
+        if ((kind == MoveKind::restorable || kind == MoveKind::non_restorable) &&
+            achievable_before && !final_achievable(next.value())) {
             const TaskId o = origin(cur, m & 0x3FFFFFFFu);
             BlockId b = kind == MoveKind::restorable ? job.restore_block(o) : job.correct_block(o);
             bool covered = b != no_block;
             if (covered)
-                for (TaskId y = job.block(b).first; y < job.block(b).first + job.block(b).count; ++y)
+                for (TaskId y = job.block(b).first; y < job.block(b).first + job.block(b).count;
+                     ++y)
                     covered = covered && admissible(job, y, next.value().scenario());
             if (covered)
                 return found(Property::recovery,
-                             "after " + describe(ev()) + " the final task is no longer achievable, though the " +
+                             "after " + describe(ev()) +
+                                 " the final task is no longer achievable, though the " +
                                  std::string(to_string(job.block(b).kind)) + " path of " +
-                                 std::string(job.id(o)) + " is admissible: " + blocked(next.value()).value_or("?"));
+                                 std::string(job.id(o)) +
+                                 " is admissible: " + blocked(next.value()).value_or("?"));
         }
         State st = std::move(next).value();
         if (auto bad = settle(st))
@@ -354,14 +395,17 @@ void release_memory() {
 #endif
 }
 
-std::string megabytes(std::size_t bytes) { return std::to_string((bytes + 500'000) / 1'000'000) + " MB"; }
+std::string megabytes(std::size_t bytes) {
+    return std::to_string((bytes + 500'000) / 1'000'000) + " MB";
+}
 
 } // namespace
 
 std::size_t default_memory_bound() {
     const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGESIZE);
-    std::size_t bound = pages > 0 && page > 0 ? static_cast<std::size_t>(pages) * static_cast<std::size_t>(page) / 2
-                                              : std::size_t{4} << 30;
+    std::size_t bound = pages > 0 && page > 0
+                            ? static_cast<std::size_t>(pages) * static_cast<std::size_t>(page) / 2
+                            : std::size_t{4} << 30;
     rlimit rl{};
     if (getrlimit(RLIMIT_AS, &rl) == 0 && rl.rlim_cur != RLIM_INFINITY)
         bound = std::min(bound, static_cast<std::size_t>(rl.rlim_cur) / 10 * 8);
@@ -388,7 +432,8 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
     result.symmetry_classes = packer.classes().size();
     search::Visited visited(options.compact, std::max(1u, options.threads));
     std::vector<search::Step> trace;
-    const std::size_t memory_bound = options.max_memory ? options.max_memory : default_memory_bound();
+    const std::size_t memory_bound =
+        options.max_memory ? options.max_memory : default_memory_bound();
     const std::size_t virtual_bound = virtual_memory_bound();
     const std::size_t resident_at_start = search::memory_use().resident;
     std::size_t peak_resident = resident_at_start;
@@ -409,13 +454,14 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
     std::atomic<std::size_t> transitions{0};
 
     // one state's moves and successors, each new one kept for the next level
-    auto expand = [&](const Item& item, std::size_t position, Local& local) -> std::optional<Found> {
-        return search::expand_state(job, s, options, *item.state, item.index, position, local.finished, transitions,
-                            [&](State&& st, std::uint32_t m) {
-                                packer.pack(st, local.key);
-                                if (visited.insert(local.key))
-                                    local.out.push_back({std::move(st), item.index, m});
-                            });
+    auto expand = [&](const Item& item, std::size_t position,
+                      Local& local) -> std::optional<Found> {
+        return search::expand_state(job, s, options, *item.state, item.index, position,
+                                    local.finished, transitions, [&](State&& st, std::uint32_t m) {
+                                        packer.pack(st, local.key);
+                                        if (visited.insert(local.key))
+                                            local.out.push_back({std::move(st), item.index, m});
+                                    });
     };
 
     std::mutex report_mutex; // the finding, the stop reason, progress
@@ -433,7 +479,8 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
         std::vector<Local> locals(threads);
         // bounds and progress, by whichever worker gets there about once in a while
         auto watch = [&](bool now_anyway) {
-            const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count();
+            const auto ns =
+                std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count();
             if (!now_anyway && ns - last_watch.load(std::memory_order_relaxed) < 50'000'000)
                 return;
             last_watch = ns;
@@ -445,7 +492,8 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
             const std::size_t states = visited.size();
             if (stopped.empty()) {
                 if (mem.resident > memory_bound)
-                    stopped = "the memory bound (" + megabytes(memory_bound) + " resident; --max-memory)";
+                    stopped =
+                        "the memory bound (" + megabytes(memory_bound) + " resident; --max-memory)";
                 else if (virtual_bound && mem.virtual_size > virtual_bound)
                     stopped = "the address-space limit (ulimit -v)";
                 else if (options.max_states && states > options.max_states)
@@ -454,10 +502,12 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
                     halt = true;
             }
             const auto now = Clock::now();
-            if (options.progress && now - last_report >= std::chrono::duration<double>(options.progress_interval)) {
+            if (options.progress &&
+                now - last_report >= std::chrono::duration<double>(options.progress_interval)) {
                 last_report = now;
-                options.progress(ExploreProgress{states, transitions.load(std::memory_order_relaxed), depth,
-                                                 std::chrono::duration<double>(now - t0).count(), mem.resident});
+                options.progress(
+                    ExploreProgress{states, transitions.load(std::memory_order_relaxed), depth,
+                                    std::chrono::duration<double>(now - t0).count(), mem.resident});
             }
         };
         auto worker = [&](unsigned w) {
@@ -469,7 +519,8 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
                         break;
                     const std::size_t e = std::min(b + chunk, frontier.size());
                     for (std::size_t p = b; p < e && p < stop_at.load(); ++p)
-                        if (auto f = expand(frontier[p], p, local); (frontier[p].state.reset(), f)) {
+                        if (auto f = expand(frontier[p], p, local);
+                            (frontier[p].state.reset(), f)) {
                             std::lock_guard lock(report_mutex);
                             if (!found || f->before(*found))
                                 found = std::move(f);
@@ -499,7 +550,9 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
         if (!found)
             watch(true); // the bounds, at least once a level
         if (found) {
-            result.violation = Counterexample{found->property, found->message, s, search::events_to(root, trace, found->parent, found->move)};
+            result.violation =
+                Counterexample{found->property, found->message, s,
+                               search::events_to(root, trace, found->parent, found->move)};
             break;
         }
         if (!stopped.empty()) {
@@ -533,7 +586,8 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
     return result;
 }
 
-std::vector<SinglePoint> single_points_of_failure(const Job& job, const std::vector<Scenario>& scenarios) {
+std::vector<SinglePoint> single_points_of_failure(const Job& job,
+                                                  const std::vector<Scenario>& scenarios) {
     std::vector<SinglePoint> out;
     auto space = scenarios.empty() ? scenario_space(job, 4096) : scenarios;
     for (TaskId t = 0; t < job.top_level_count(); ++t)
@@ -552,7 +606,8 @@ std::vector<SinglePoint> single_points_of_failure(const Job& job, const std::vec
     return out;
 }
 
-Replayed replay_events(const Job& job, const Scenario& s, const std::vector<Event>& events, int max_failures) {
+Replayed replay_events(const Job& job, const Scenario& s, const std::vector<Event>& events,
+                       int max_failures) {
     Replayed r;
     StartOptions so;
     so.max_failures = max_failures;
@@ -576,14 +631,16 @@ Replayed replay_events(const Job& job, const Scenario& s, const std::vector<Even
         auto next = observe(cur, events[i]);
         if (!next.ok()) {
             r.fits = false;
-            r.lines.push_back("event " + describe(events[i]) + " does not fit: " + next.error().message);
+            r.lines.push_back("event " + describe(events[i]) +
+                              " does not fit: " + next.error().message);
             return r;
         }
         sch = schedule(next.value());
         std::string ev = describe(events[i]);
         std::string num = std::to_string(i + 1);
-        r.lines.push_back(std::string(4 - std::min<std::size_t>(4, num.size()), ' ') + num + "  " + ev +
-                          std::string(ev.size() < 35 ? 35 - ev.size() : 1, ' ') + started_text(sch));
+        r.lines.push_back(std::string(4 - std::min<std::size_t>(4, num.size()), ' ') + num + "  " +
+                          ev + std::string(ev.size() < 35 ? 35 - ev.size() : 1, ' ') +
+                          started_text(sch));
         cur = sch.state;
     }
     r.finished = finished(cur);

@@ -34,7 +34,9 @@ namespace {
 using Atoms = std::vector<FailureAtom>;
 
 // is a a sub-multiset of b (both sorted)?
-bool includes(const Atoms& b, const Atoms& a) { return std::includes(b.begin(), b.end(), a.begin(), a.end()); }
+bool includes(const Atoms& b, const Atoms& a) {
+    return std::includes(b.begin(), b.end(), a.begin(), a.end());
+}
 
 // A state of the frontier: its trace index and the atoms used to reach it.
 struct Item {
@@ -45,7 +47,8 @@ struct Item {
 
 } // namespace
 
-FailureSetsResult minimal_failure_sets(const Job& job, const Scenario& s, const ExploreOptions& options) {
+FailureSetsResult minimal_failure_sets(const Job& job, const Scenario& s,
+                                       const ExploreOptions& options) {
     struct Release {
         ~Release() { // last: freed states go back to the system before the next search
 #if defined(__GLIBC__)
@@ -66,10 +69,13 @@ FailureSetsResult minimal_failure_sets(const Job& job, const Scenario& s, const 
     search::Packer packer(job, false);
     search::Visited visited(false, 1);
     std::vector<search::Step> trace;
-    std::map<Atoms, std::pair<std::uint32_t, std::string>> blocking; // multiset -> (trace index, why), first found: shortest
-    const std::size_t memory_bound = options.max_memory ? options.max_memory : default_memory_bound();
+    std::map<Atoms, std::pair<std::uint32_t, std::string>>
+        blocking; // multiset -> (trace index, why), first found: shortest
+    const std::size_t memory_bound =
+        options.max_memory ? options.max_memory : default_memory_bound();
     auto settle = [](State st) {
-        return schedule(st).state; // the moves below are the only choices; schedule() is deterministic
+        return schedule(st)
+            .state; // the moves below are the only choices; schedule() is deterministic
     };
     std::vector<std::uint32_t> key;
     std::vector<Item> frontier, next;
@@ -125,7 +131,8 @@ FailureSetsResult minimal_failure_sets(const Job& job, const Scenario& s, const 
                             result.nominal_blocks = true;
                             break;
                         }
-                        blocking.emplace(used, std::pair(item.index, blocked(cur).value_or("the job cannot finish")));
+                        blocking.emplace(used, std::pair(item.index, blocked(cur).value_or(
+                                                                         "the job cannot finish")));
                     }
                     continue;
                 }
@@ -138,16 +145,18 @@ FailureSetsResult minimal_failure_sets(const Job& job, const Scenario& s, const 
                     // without retries a restorable failure does what a non-restorable one does
                     // (the same next state): one atom, `T fails`
                     if (job.retries(origin(cur, x)) > 0)
-                        moves.push_back({pack_move(MoveKind::restorable, x),
-                                         FailureAtom{origin(cur, x), no_actor, FailureAtom::Kind::restorable}});
-                    moves.push_back({pack_move(MoveKind::non_restorable, x),
-                                     FailureAtom{origin(cur, x), no_actor, FailureAtom::Kind::non_restorable}});
+                        moves.push_back(
+                            {pack_move(MoveKind::restorable, x),
+                             FailureAtom{origin(cur, x), no_actor, FailureAtom::Kind::restorable}});
+                    moves.push_back(
+                        {pack_move(MoveKind::non_restorable, x),
+                         FailureAtom{origin(cur, x), no_actor, FailureAtom::Kind::non_restorable}});
                 }
                 if (budget && options.actor_loss)
                     for (ActorId a = 0; a < job.actor_count(); ++a)
                         if (job.actor(a).optional && cur.scenario().present[a])
-                            moves.push_back(
-                                {pack_move(MoveKind::lost, a), FailureAtom{no_task, a, FailureAtom::Kind::loss}});
+                            moves.push_back({pack_move(MoveKind::lost, a),
+                                             FailureAtom{no_task, a, FailureAtom::Kind::loss}});
                 for (auto& [move, atom] : moves) {
                     auto after = search::apply_move(cur, move);
                     if (!after.ok())
@@ -171,7 +180,8 @@ FailureSetsResult minimal_failure_sets(const Job& job, const Scenario& s, const 
     std::vector<const Atoms*> order;
     for (const auto& [b, node] : blocking)
         order.push_back(&b);
-    std::stable_sort(order.begin(), order.end(), [](const Atoms* a, const Atoms* b) { return a->size() < b->size(); });
+    std::stable_sort(order.begin(), order.end(),
+                     [](const Atoms* a, const Atoms* b) { return a->size() < b->size(); });
     std::vector<const Atoms*> kept;
     for (const Atoms* b : order) {
         bool minimal = true;

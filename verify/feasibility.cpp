@@ -8,7 +8,8 @@ namespace hrcplan::verify {
 std::vector<bool> achievable_tasks(const Job& job, const Scenario& s) {
     std::vector<bool> ok(job.top_level_count(), false);
     for (TaskId t : job.topological_order())
-        ok[t] = admissible(job, t, s) && evaluate(job.precedence(t), [&](TaskId u) { return bool(ok[u]); });
+        ok[t] = admissible(job, t, s) &&
+                evaluate(job.precedence(t), [&](TaskId u) { return bool(ok[u]); });
     return ok;
 }
 
@@ -66,7 +67,8 @@ struct Blockers {
 
 } // namespace
 
-std::vector<std::string> blocking_reasons(const Job& job, const Scenario& s, const std::vector<bool>& achievable) {
+std::vector<std::string> blocking_reasons(const Job& job, const Scenario& s,
+                                          const std::vector<bool>& achievable) {
     Blockers b{job, s, achievable, std::vector<bool>(job.top_level_count(), false), {}, {}};
     b.task(job.final_task());
     std::vector<std::string> out;
@@ -91,7 +93,8 @@ std::vector<InfeasibleClass> infeasible_scenarios(const Job& job) {
             continue;
         bool maximal = true;
         for (std::size_t j = 0; j < space.size() && maximal; ++j)
-            if (j != i && infeasible[j] && dominated_by(job, space[i], space[j]) && !(space[i] == space[j]))
+            if (j != i && infeasible[j] && dominated_by(job, space[i], space[j]) &&
+                !(space[i] == space[j]))
                 maximal = false;
         if (!maximal)
             continue;

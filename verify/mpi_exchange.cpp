@@ -22,7 +22,7 @@ void check(int rc, const char* what) {
 }
 
 class World final : public Exchange {
-public:
+  public:
     World() {
         check(MPI_Comm_rank(MPI_COMM_WORLD, &rank_), "MPI_Comm_rank");
         check(MPI_Comm_size(MPI_COMM_WORLD, &size_), "MPI_Comm_size");
@@ -30,7 +30,8 @@ public:
     int rank() const override { return rank_; }
     int size() const override { return size_; }
 
-    std::vector<std::uint32_t> all_to_all(const std::vector<std::vector<std::uint32_t>>& out) override {
+    std::vector<std::uint32_t>
+    all_to_all(const std::vector<std::vector<std::uint32_t>>& out) override {
         const auto n = static_cast<std::size_t>(size_);
         constexpr std::size_t round = std::size_t{1} << 30; // words a member sends in one round
         std::vector<std::uint32_t> in;
@@ -48,7 +49,8 @@ public:
                                 out[r].begin() + static_cast<std::ptrdiff_t>(sent[r] + now));
                 sent[r] += now;
             }
-            check(MPI_Alltoall(send_counts.data(), 1, MPI_INT, recv_counts.data(), 1, MPI_INT, MPI_COMM_WORLD),
+            check(MPI_Alltoall(send_counts.data(), 1, MPI_INT, recv_counts.data(), 1, MPI_INT,
+                               MPI_COMM_WORLD),
                   "MPI_Alltoall");
             std::size_t total = 0;
             for (std::size_t r = 0; r < n; ++r) {
@@ -57,8 +59,9 @@ public:
             }
             const std::size_t base = in.size();
             in.resize(base + total);
-            check(MPI_Alltoallv(send.data(), send_counts.data(), send_displs.data(), MPI_UINT32_T, in.data() + base,
-                                recv_counts.data(), recv_displs.data(), MPI_UINT32_T, MPI_COMM_WORLD),
+            check(MPI_Alltoallv(send.data(), send_counts.data(), send_displs.data(), MPI_UINT32_T,
+                                in.data() + base, recv_counts.data(), recv_displs.data(),
+                                MPI_UINT32_T, MPI_COMM_WORLD),
                   "MPI_Alltoallv");
             // another round while any member has more to send
             std::uint64_t more = 0;
@@ -78,11 +81,12 @@ public:
         if (n > static_cast<std::uint64_t>(std::numeric_limits<int>::max()))
             throw std::runtime_error("MPI: a broadcast of more than 2^31 words");
         words.resize(static_cast<std::size_t>(n));
-        check(MPI_Bcast(words.data(), static_cast<int>(n), MPI_UINT32_T, from, MPI_COMM_WORLD), "MPI_Bcast");
+        check(MPI_Bcast(words.data(), static_cast<int>(n), MPI_UINT32_T, from, MPI_COMM_WORLD),
+              "MPI_Bcast");
         return words;
     }
 
-private:
+  private:
     std::uint64_t reduce(std::uint64_t v, MPI_Op op) {
         std::uint64_t r = 0;
         check(MPI_Allreduce(&v, &r, 1, MPI_UINT64_T, op, MPI_COMM_WORLD), "MPI_Allreduce");
@@ -107,6 +111,8 @@ MpiSession::~MpiSession() {
         MPI_Finalize();
 }
 
-std::unique_ptr<Exchange> mpi_exchange() { return std::make_unique<World>(); }
+std::unique_ptr<Exchange> mpi_exchange() {
+    return std::make_unique<World>();
+}
 
 } // namespace hrcplan::verify

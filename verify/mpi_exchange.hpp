@@ -12,7 +12,7 @@ namespace hrcplan::verify {
 /// MPI_Init on construction (a process started without mpirun is a group of
 /// one), MPI_Finalize on destruction. One a process.
 class MpiSession {
-public:
+  public:
     MpiSession();
     ~MpiSession();
     MpiSession(const MpiSession&) = delete;

@@ -10,24 +10,23 @@
 
 namespace hrcplan::verify::detail {
 
-
 struct PlanSat::Impl {
     static constexpr std::size_t minimize_limit = 64;
 
     struct Rule {
-        std::string name;        ///< in the job's words
+        std::string name;          ///< in the job's words
         TaskId actor_of = no_task; ///< the rule "t has an actor": its words depend on the scenario
     };
 
     Job job;
     z3::context c;
     z3::solver s;
-    std::vector<z3::expr> x;                                 ///< per top-level task
+    std::vector<z3::expr> x;                                   ///< per top-level task
     std::vector<std::vector<std::pair<ActorId, z3::expr>>> on; ///< per task, its candidates
-    std::vector<z3::expr> present;                           ///< per actor
-    std::map<std::pair<ActorId, int>, z3::expr> at_least;    ///< human a works at level >= L
-    std::vector<z3::expr> guards;                            ///< per rule
-    z3::expr_vector asserted;                                ///< as written (the solver's own are preprocessed)
+    std::vector<z3::expr> present;                             ///< per actor
+    std::map<std::pair<ActorId, int>, z3::expr> at_least;      ///< human a works at level >= L
+    std::vector<z3::expr> guards;                              ///< per rule
+    z3::expr_vector asserted; ///< as written (the solver's own are preprocessed)
     std::vector<Rule> rules;
 
     // QF_FD: Z3's SAT solver, incremental under assumptions; on 10,001 tasks it
@@ -87,13 +86,15 @@ struct PlanSat::Impl {
         for (TaskId t = 0; t < job.top_level_count(); ++t)
             if (job.precedence(t).kind() != FormulaView::Kind::truth)
                 rule(z3::implies(x[t], formula(job.precedence(t))),
-                     std::string(job.id(t)) + " comes after " + print_formula(job, job.precedence(t)));
+                     std::string(job.id(t)) + " comes after " +
+                         print_formula(job, job.precedence(t)));
     }
 
     z3::expr level_literal(ActorId a, int level) {
         auto [it, fresh] = at_least.try_emplace({a, level}, c.bool_val(true));
         if (fresh)
-            it->second = c.bool_const(("level." + job.actor(a).name + "." + std::to_string(level)).c_str());
+            it->second =
+                c.bool_const(("level." + job.actor(a).name + "." + std::to_string(level)).c_str());
         return it->second;
     }
 
@@ -102,7 +103,8 @@ struct PlanSat::Impl {
     // meaning of on_{t,a}: untracked, the scenario's literals carry the blame)
     void encode_actors() {
         on.resize(job.top_level_count());
-        // could a take t in some scenario: the richest one (every actor present, at the top of its levels)
+        // could a take t in some scenario: the richest one (every actor present, at the top of its
+        // levels)
         const Scenario richest = full_scenario(job);
         for (TaskId t = 0; t < job.top_level_count(); ++t) {
             std::string id(job.id(t));
@@ -118,7 +120,8 @@ struct PlanSat::Impl {
                 on[t].emplace_back(a, v);
                 any.push_back(v);
             }
-            rule(z3::implies(x[t], any.empty() ? c.bool_val(false) : z3::mk_or(any)), id + " has an actor", t);
+            rule(z3::implies(x[t], any.empty() ? c.bool_val(false) : z3::mk_or(any)),
+                 id + " has an actor", t);
         }
     }
 
@@ -127,7 +130,8 @@ struct PlanSat::Impl {
         for (ActorId a = 0; a < job.actor_count(); ++a)
             out.push_back(a < sc.present.size() && sc.present[a] ? present[a] : !present[a]);
         for (const auto& [key, lit] : at_least)
-            out.push_back(key.first < sc.level.size() && sc.level[key.first] >= key.second ? lit : !lit);
+            out.push_back(key.first < sc.level.size() && sc.level[key.first] >= key.second ? lit
+                                                                                           : !lit);
         return out;
     }
 
@@ -241,13 +245,15 @@ struct PlanSat::Impl {
         std::vector<std::string> out;
         for (std::size_t index : core) {
             const Rule& r = rules.at(index);
-            std::string w = r.actor_of == no_task ? r.name : inadmissible_reason(job, r.actor_of, sc);
+            std::string w =
+                r.actor_of == no_task ? r.name : inadmissible_reason(job, r.actor_of, sc);
             if (!w.empty() && std::find(out.begin(), out.end(), w) == out.end())
                 out.push_back(std::move(w));
         }
         std::sort(out.begin(), out.end()); // Z3's order is not stable across versions
-        std::stable_partition(out.begin(), out.end(),
-                              [](const std::string& w) { return w.find(" needs ") != std::string::npos; });
+        std::stable_partition(out.begin(), out.end(), [](const std::string& w) {
+            return w.find(" needs ") != std::string::npos;
+        });
         return out;
     }
 
@@ -261,7 +267,8 @@ struct PlanSat::Impl {
     }
 };
 
-PlanSat::PlanSat(const Job& job, unsigned timeout_ms) : impl_(std::make_unique<Impl>(job, timeout_ms)) {}
+PlanSat::PlanSat(const Job& job, unsigned timeout_ms)
+    : impl_(std::make_unique<Impl>(job, timeout_ms)) {}
 
 PlanSat::~PlanSat() = default;
 
@@ -286,7 +293,8 @@ PlanAnswer PlanSat::check(const Scenario& sc, bool smt2) {
     return r;
 }
 
-std::vector<ScheduledTask> list_schedule(const Job& job, const std::vector<std::pair<TaskId, ActorId>>& plan) {
+std::vector<ScheduledTask> list_schedule(const Job& job,
+                                         const std::vector<std::pair<TaskId, ActorId>>& plan) {
     const std::size_t n = job.top_level_count();
     std::vector<bool> in(n, false);
     std::vector<double> end(n, 0);
@@ -309,8 +317,9 @@ std::vector<ScheduledTask> list_schedule(const Job& job, const std::vector<std::
             resource_free[r] = end[t];
         out.push_back({t, a, start, end[t]});
     }
-    std::stable_sort(out.begin(), out.end(),
-                     [](const ScheduledTask& a, const ScheduledTask& b) { return a.start < b.start; });
+    std::stable_sort(out.begin(), out.end(), [](const ScheduledTask& a, const ScheduledTask& b) {
+        return a.start < b.start;
+    });
     return out;
 }
 

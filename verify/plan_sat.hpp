@@ -33,7 +33,7 @@ struct PlanAnswer {
 };
 
 class PlanSat {
-public:
+  public:
     /// Encodes the job once. timeout_ms: per check, 0 for none.
     explicit PlanSat(const Job& job, unsigned timeout_ms = 0);
     ~PlanSat();
@@ -43,7 +43,7 @@ public:
     /// The scenario as assumptions on the one solver.
     [[nodiscard]] PlanAnswer check(const Scenario& s, bool smt2 = false);
 
-private:
+  private:
     struct Impl;
     std::unique_ptr<Impl> impl_;
 };
@@ -52,7 +52,7 @@ private:
 /// starts when the tasks its precedence needs have ended and its actor and its
 /// resources are free. Every plan serialises (SEMANTICS.md 15), so this is a
 /// valid timed schedule; sorted by start.
-[[nodiscard]] std::vector<ScheduledTask> list_schedule(const Job& job,
-                                                       const std::vector<std::pair<TaskId, ActorId>>& plan);
+[[nodiscard]] std::vector<ScheduledTask>
+list_schedule(const Job& job, const std::vector<std::pair<TaskId, ActorId>>& plan);
 
 } // namespace hrcplan::verify::detail

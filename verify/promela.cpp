@@ -32,7 +32,8 @@ struct FNode {
 struct PNode {
     std::string name;
     TaskId origin = 0;
-    int cond_kind = 0; ///< 0 always; 1 restore copy (rest[serves] >= k); 2 correct copy (corr[serves])
+    int cond_kind =
+        0; ///< 0 always; 1 restore copy (rest[serves] >= k); 2 correct copy (corr[serves])
     int serves = 0, k = 0;
     int root = 0;
 };
@@ -54,12 +55,15 @@ struct Builder {
     std::map<std::pair<TaskId, int>, std::vector<int>> restore_copy; // (t, k) -> node ids
     std::map<TaskId, std::vector<int>> correct_copy;
 
-    bool correctable(TaskId t) const { return job.is_top_level(t) && job.correct_block(t) != no_block; }
+    bool correctable(TaskId t) const {
+        return job.is_top_level(t) && job.correct_block(t) != no_block;
+    }
 
     // Appends formula f (refs mapped by `map`) owned by `owner`; refs to a
     // correctable top-level task become correction nodes; `gates`: restore
     // copies' last tasks appended under `&` (for a top-level task with a restore path).
-    int emit(FormulaView f, int owner, const std::function<int(TaskId)>& map, const std::vector<std::pair<int, int>>& gates) {
+    int emit(FormulaView f, int owner, const std::function<int(TaskId)>& map,
+             const std::vector<std::pair<int, int>>& gates) {
         int root = static_cast<int>(m.f.size());
         if (!gates.empty()) {
             m.f.push_back({F_AND, 0, 0, 255, M_PLAIN, 0});
@@ -93,7 +97,8 @@ struct Builder {
                     const int conj = at + 2;
                     m.f.push_back({F_AND, 0, 0, 255, M_PLAIN, 0});
                     for (int e : exits)
-                        m.f.push_back({F_REF, e, static_cast<int>(m.f.size()) + 1, 255, M_PLAIN, 0});
+                        m.f.push_back(
+                            {F_REF, e, static_cast<int>(m.f.size()) + 1, 255, M_PLAIN, 0});
                     m.f[static_cast<std::size_t>(conj)].end = static_cast<int>(m.f.size());
                 } else {
                     m.f.push_back({F_REF, exits.front(), at + 3, 255, M_PLAIN, 0});
@@ -146,7 +151,8 @@ struct Builder {
         return out;
     }
     std::vector<int> correct_exits(int t) const {
-        return exits_of(job.correct_block(static_cast<TaskId>(t)), correct_copy.at(static_cast<TaskId>(t)));
+        return exits_of(job.correct_block(static_cast<TaskId>(t)),
+                        correct_copy.at(static_cast<TaskId>(t)));
     }
 
     std::vector<int> add_block(BlockId b, int served, int cond_kind, int k) {
@@ -154,8 +160,9 @@ struct Builder {
         std::vector<int> ids;
         for (TaskId x = blk.first; x < blk.first + blk.count; ++x) {
             PNode p;
-            p.name = std::string(job.id(static_cast<TaskId>(served))) + "." + std::string(to_string(blk.kind)) +
-                     std::to_string(k) + "." + std::string(job.id(x));
+            p.name = std::string(job.id(static_cast<TaskId>(served))) + "." +
+                     std::string(to_string(blk.kind)) + std::to_string(k) + "." +
+                     std::string(job.id(x));
             p.origin = x;
             p.cond_kind = cond_kind;
             p.serves = served;
@@ -174,7 +181,8 @@ struct Builder {
         for (TaskId t = 0; t < n; ++t) {
             if (job.restore_block(t) != no_block)
                 for (int k = 1; k <= K; ++k)
-                    restore_copy[{t, k}] = add_block(job.restore_block(t), static_cast<int>(t), 1, k);
+                    restore_copy[{t, k}] =
+                        add_block(job.restore_block(t), static_cast<int>(t), 1, k);
             if (job.correct_block(t) != no_block)
                 correct_copy[t] = add_block(job.correct_block(t), static_cast<int>(t), 2, 1);
         }
@@ -203,7 +211,8 @@ struct Builder {
             block_formulas(ids, job.restore_block(key.first), -1);
         for (auto& [t, ids] : correct_copy)
             block_formulas(ids, job.correct_block(t), m.nodes[t].root);
-        // scan order: copies just before the task they serve (restores in order, then the correction)
+        // scan order: copies just before the task they serve (restores in order, then the
+        // correction)
         for (TaskId t = 0; t < n; ++t) {
             for (int k = 1; k <= K && job.restore_block(t) != no_block; ++k)
                 for (int x : restore_copy[{t, k}])
@@ -269,15 +278,16 @@ std::string export_promela(const Job& job, const PromelaOptions& options) {
     Builder b{job, options.max_failures, {}, {}, {}};
     b.build();
     const Model& m = b.m;
-    std::vector<Scenario> space =
-        options.scenario            ? std::vector<Scenario>{*options.scenario}
-        : !options.scenarios.empty() ? options.scenarios
-                                     : scenario_space(job, 4096);
-    const std::size_t N = m.nodes.size(), F = m.f.size(), C = std::max<std::size_t>(1, m.choices.size());
+    std::vector<Scenario> space = options.scenario ? std::vector<Scenario>{*options.scenario}
+                                  : !options.scenarios.empty() ? options.scenarios
+                                                               : scenario_space(job, 4096);
+    const std::size_t N = m.nodes.size(), F = m.f.size(),
+                      C = std::max<std::size_t>(1, m.choices.size());
     const std::size_t A = job.actor_count(), n = job.top_level_count();
     std::ostringstream o;
-    o << "/* hrcplan export --format promela: job \"" << job.name() << "\", failure bound K = "
-      << options.max_failures << (options.actor_loss ? ", optional actors may be lost" : "") << ".\n"
+    o << "/* hrcplan export --format promela: job \"" << job.name()
+      << "\", failure bound K = " << options.max_failures
+      << (options.actor_loss ? ", optional actors may be lost" : "") << ".\n"
       << "   Generated; the scheduler of SEMANTICS.md section 4 over the tables below.\n"
       << "   Nodes:";
     for (std::size_t x = 0; x < N; ++x)
@@ -288,8 +298,8 @@ std::string export_promela(const Job& job, const PromelaOptions& options) {
     o << " */\n\n";
     o << "#define N " << N << "\n#define F " << F << "\n#define C " << C << "\n#define A " << A
       << "\n#define NTOP " << n << "\n#define K " << options.max_failures << "\n#define FINAL "
-      << job.final_task() << "\n#define LOSS " << (options.actor_loss ? 1 : 0) << "\n#define NSC " << space.size()
-      << "\n";
+      << job.final_task() << "\n#define LOSS " << (options.actor_loss ? 1 : 0) << "\n#define NSC "
+      << space.size() << "\n";
     // the real choice points (C is at least 1: Promela has no empty arrays)
     o << "#define NCH " << m.choices.size() << "\n";
     // the goals (SEMANTICS.md 5): the final task, or the exits of its correction
@@ -305,14 +315,16 @@ std::string export_promela(const Job& job, const PromelaOptions& options) {
     if (final_exits.empty()) {
         o << "#define GOAL_ACH (ach[FINAL])\n#define GOAL_DONE (st[FINAL] == 2)\n";
     } else {
-        o << "#define GOAL_ACH ((!corr[FINAL] && ach[FINAL]) || (corr[FINAL]" << all_of_exits("ach[", "]") << "))\n"
-          << "#define GOAL_DONE (st[FINAL] == 2 || (corr[FINAL]" << all_of_exits("st[", "] == 2") << "))\n";
+        o << "#define GOAL_ACH ((!corr[FINAL] && ach[FINAL]) || (corr[FINAL]"
+          << all_of_exits("ach[", "]") << "))\n"
+          << "#define GOAL_DONE (st[FINAL] == 2 || (corr[FINAL]" << all_of_exits("st[", "] == 2")
+          << "))\n";
     }
     // (before the status names are defined: 0 pending, 1 running)
     o << "inline goals_needed() {\n  need[FINAL] = (st[FINAL] == 0); use[FINAL] = (st[FINAL] == 1)";
     for (int e : final_exits)
-        o << ";\n  if :: corr[FINAL] -> need[" << e << "] = (st[" << e << "] == 0); use[" << e << "] = (st[" << e
-          << "] == 1) :: else -> skip fi";
+        o << ";\n  if :: corr[FINAL] -> need[" << e << "] = (st[" << e << "] == 0); use[" << e
+          << "] = (st[" << e << "] == 1) :: else -> skip fi";
     o << "\n}\n";
     o << "#define BUDGET ((failures - lostf";
     for (ActorId a = 0; a < A; ++a)
@@ -326,9 +338,10 @@ std::string export_promela(const Job& job, const PromelaOptions& options) {
 
     for (std::size_t i = 0; i < F; ++i) {
         const FNode& f = m.f[i];
-        tables << "    fk[" << i << "] = " << f.kind << "; fref[" << i << "] = " << f.ref << "; fend[" << i
-          << "] = " << f.end << "; fch[" << i << "] = " << f.choice << "; fmode[" << i << "] = " << f.mode
-          << "; fcond[" << i << "] = " << f.cond << ";\n";
+        tables << "    fk[" << i << "] = " << f.kind << "; fref[" << i << "] = " << f.ref
+               << "; fend[" << i << "] = " << f.end << "; fch[" << i << "] = " << f.choice
+               << "; fmode[" << i << "] = " << f.mode << "; fcond[" << i << "] = " << f.cond
+               << ";\n";
     }
     for (std::size_t x = 0; x < N; ++x) {
         const PNode& p = m.nodes[x];
@@ -336,28 +349,35 @@ std::string export_promela(const Job& job, const PromelaOptions& options) {
         std::uint32_t res = 0;
         for (ResourceId r : job.resources(p.origin))
             res |= 1u << r;
-        tables << "    froot[" << x << "] = " << p.root << "; condk[" << x << "] = " << p.cond_kind << "; serves[" << x
-          << "] = " << p.serves << "; copyk[" << x << "] = " << p.k << "; who_kind[" << x << "] = "
-          << (w.kind == Who::Kind::actor ? 0 : w.kind == Who::Kind::any_human ? 1 : 2) << "; who_actor[" << x
-          << "] = " << w.actor << "; tlevel[" << x << "] = " << (job.is_human_task(p.origin) ? job.level(p.origin) : 0)
-          << "; retries[" << x << "] = " << job.retries(p.origin) << "; tres[" << x << "] = " << res
-          << "; has_restore[" << x << "] = " << (p.cond_kind == 0 && job.restore_block(p.origin) != no_block)
-          << "; has_correct[" << x << "] = " << (p.cond_kind == 0 && job.correct_block(p.origin) != no_block)
-          << "; human_task[" << x << "] = " << job.is_human_task(p.origin) << "; topo[" << x << "] = " << m.topo[x]
-          << "; scan[" << x << "] = " << m.scan[x] << ";\n";
+        tables << "    froot[" << x << "] = " << p.root << "; condk[" << x << "] = " << p.cond_kind
+               << "; serves[" << x << "] = " << p.serves << "; copyk[" << x << "] = " << p.k
+               << "; who_kind[" << x << "] = "
+               << (w.kind == Who::Kind::actor       ? 0
+                   : w.kind == Who::Kind::any_human ? 1
+                                                    : 2)
+               << "; who_actor[" << x << "] = " << w.actor << "; tlevel[" << x
+               << "] = " << (job.is_human_task(p.origin) ? job.level(p.origin) : 0) << "; retries["
+               << x << "] = " << job.retries(p.origin) << "; tres[" << x << "] = " << res
+               << "; has_restore[" << x
+               << "] = " << (p.cond_kind == 0 && job.restore_block(p.origin) != no_block)
+               << "; has_correct[" << x
+               << "] = " << (p.cond_kind == 0 && job.correct_block(p.origin) != no_block)
+               << "; human_task[" << x << "] = " << job.is_human_task(p.origin) << "; topo[" << x
+               << "] = " << m.topo[x] << "; scan[" << x << "] = " << m.scan[x] << ";\n";
     }
     for (std::size_t c = 0; c < m.choices.size(); ++c)
-        tables << "    chowner[" << c << "] = " << m.choices[c].owner << "; chat[" << c << "] = " << m.choices[c].at
-          << "; chcorr[" << c << "] = " << (m.choices[c].corr_of < 0 ? 255 : m.choices[c].corr_of) << ";\n";
+        tables << "    chowner[" << c << "] = " << m.choices[c].owner << "; chat[" << c
+               << "] = " << m.choices[c].at << "; chcorr[" << c
+               << "] = " << (m.choices[c].corr_of < 0 ? 255 : m.choices[c].corr_of) << ";\n";
     if (m.choices.empty())
         tables << "    chowner[0] = 0; chat[0] = 0; chcorr[0] = 255;\n";
     for (ActorId a = 0; a < A; ++a)
-        tables << "    a_human[" << a << "] = " << (job.actor(a).kind == ActorKind::human) << "; a_optional[" << a
-          << "] = " << job.actor(a).optional << ";\n";
+        tables << "    a_human[" << a << "] = " << (job.actor(a).kind == ActorKind::human)
+               << "; a_optional[" << a << "] = " << job.actor(a).optional << ";\n";
     for (std::size_t i = 0; i < space.size(); ++i)
         for (ActorId a = 0; a < A; ++a)
-            tables << "    sc_present[" << i * A + a << "] = " << space[i].present[a] << "; sc_level[" << i * A + a
-              << "] = " << space[i].level[a] << ";\n";
+            tables << "    sc_present[" << i * A + a << "] = " << space[i].present[a]
+                   << "; sc_level[" << i * A + a << "] = " << space[i].level[a] << ";\n";
     o << "active proctype cell() {\n  atomic {\n  d_step {\n    skip;\n";
     {
         std::istringstream lines(tables.str());
@@ -388,13 +408,14 @@ end:
         o << "       :: started && st[" << X << "] == RUNNING -> mv = 1; mx = " << X << "\n";
         o << "       :: started && st[" << X << "] == RUNNING && fails[" << X << "] < retries[" << X
           << "] && BUDGET -> mv = 2; mx = " << X << "\n";
-        o << "       :: started && st[" << X << "] == RUNNING && nrok[" << X << "] && BUDGET -> mv = 3; mx = " << X
-          << "\n";
+        o << "       :: started && st[" << X << "] == RUNNING && nrok[" << X
+          << "] && BUDGET -> mv = 3; mx = " << X << "\n";
     }
     if (options.actor_loss)
         for (ActorId a = 0; a < A; ++a)
             if (job.actor(a).optional)
-                o << "       :: started && !ended && present[" << a << "] && BUDGET -> mv = 4; mx = " << a << "\n";
+                o << "       :: started && !ended && present[" << a
+                  << "] && BUDGET -> mv = 4; mx = " << a << "\n";
     o << R"PML(       fi;
        d_step { skip; step(); skip }
      }

@@ -15,7 +15,7 @@ namespace {
 // that one without u" is three terms, not a copy of the node. (Copying φ_w for
 // each u it names made `A | (A & T1) | ... | (A & T2000)` take 16 s and 1.5 GB.)
 class Dropped {
-public:
+  public:
     Dropped(z3::context& c, z3::solver& s, const std::vector<z3::expr>& x) : c_(c), s_(s), x_(x) {}
 
     struct Node {
@@ -73,7 +73,7 @@ public:
         return n;
     }
 
-private:
+  private:
     z3::expr define(const z3::expr& e) {
         z3::expr v = c_.bool_const(("d." + std::to_string(fresh_++)).c_str());
         s_.add(v == e);
@@ -95,7 +95,7 @@ private:
 // with t), each group dependents first. Linear in the job per pass; it may
 // fail for a relevant task (the order matters), which Z3 then decides.
 class Greedy {
-public:
+  public:
     explicit Greedy(const Job& job) : job_(job), in_(job.top_level_count()) {}
 
     bool minimal_plan_with(TaskId t, const std::vector<bool>& relevant) {
@@ -119,7 +119,7 @@ public:
 
     const std::vector<bool>& plan() const { return in_; }
 
-private:
+  private:
     // still a plan without u: every dependent in the plan keeps its formula
     bool droppable(TaskId u) const {
         for (TaskId w : job_.dependents(u))

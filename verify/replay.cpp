@@ -21,21 +21,31 @@ namespace hrcplan::verify {
 
 const char* to_string(Rule r) noexcept {
     switch (r) {
-    case Rule::duration: return "duration";
-    case Rule::absent_actor: return "absent-actor";
-    case Rule::wrong_actor: return "wrong-actor";
-    case Rule::level: return "level";
-    case Rule::precedence: return "precedence";
-    case Rule::actor_busy: return "actor-busy";
-    case Rule::resource_busy: return "resource-busy";
-    case Rule::alternatives: return "alternatives";
-    case Rule::final_missing: return "final-missing";
+    case Rule::duration:
+        return "duration";
+    case Rule::absent_actor:
+        return "absent-actor";
+    case Rule::wrong_actor:
+        return "wrong-actor";
+    case Rule::level:
+        return "level";
+    case Rule::precedence:
+        return "precedence";
+    case Rule::actor_busy:
+        return "actor-busy";
+    case Rule::resource_busy:
+        return "resource-busy";
+    case Rule::alternatives:
+        return "alternatives";
+    case Rule::final_missing:
+        return "final-missing";
     }
     return "?";
 }
 
 bool operator<(const Violation& a, const Violation& b) {
-    return std::tie(a.time, a.rule, a.tasks, a.message) < std::tie(b.time, b.rule, b.tasks, b.message);
+    return std::tie(a.time, a.rule, a.tasks, a.message) <
+           std::tie(b.time, b.rule, b.tasks, b.message);
 }
 
 std::vector<ChoiceAlternatives> choice_alternatives(const Job& job) {
@@ -46,7 +56,8 @@ std::vector<ChoiceAlternatives> choice_alternatives(const Job& job) {
         p.owner = c.owner;
         p.choice = print_formula(job, FormulaView(&g.formulas[c.at]));
         for (std::size_t i = 0; i < c.alternatives.size(); ++i) {
-            p.alternative.push_back(print_formula(job, FormulaView(&g.formulas[c.alternatives[i]])));
+            p.alternative.push_back(
+                print_formula(job, FormulaView(&g.formulas[c.alternatives[i]])));
             p.tasks.emplace_back(c.exclusive[i].begin(), c.exclusive[i].end());
         }
         out.push_back(std::move(p));
@@ -57,7 +68,9 @@ std::vector<ChoiceAlternatives> choice_alternatives(const Job& job) {
 namespace {
 
 using Ms = std::int64_t;
-Ms ms(double t) { return std::llround(t * 1000); }
+Ms ms(double t) {
+    return std::llround(t * 1000);
+}
 constexpr double never = std::numeric_limits<double>::infinity();
 
 std::string num(Ms v) {
@@ -95,7 +108,8 @@ struct Facts {
     bool ran(TaskId t) const { return at[t] >= 0; }
     // the pair (later, earlier) by (start, id)
     std::vector<TaskId> pair(TaskId t, TaskId u) const {
-        return std::tie(start[t], t) > std::tie(start[u], u) ? std::vector{t, u} : std::vector{u, t};
+        return std::tie(start[t], t) > std::tie(start[u], u) ? std::vector{t, u}
+                                                             : std::vector{u, t};
     }
     double later_start(TaskId t, TaskId u) const {
         return static_cast<double>(std::max(start[t], start[u])) / 1000;
@@ -114,33 +128,41 @@ struct Words {
     std::string span(TaskId t) const { return num(f.start[t]) + "-" + num(f.end[t]); }
 
     Violation duration(TaskId t) const {
-        return {Rule::duration, time(t), {t},
-                id(t) + " runs from " + num(f.start[t]) + " to " + num(f.end[t]) + ", but it takes " +
-                    num(ms(job.duration(t)))};
+        return {Rule::duration,
+                time(t),
+                {t},
+                id(t) + " runs from " + num(f.start[t]) + " to " + num(f.end[t]) +
+                    ", but it takes " + num(ms(job.duration(t)))};
     }
     Violation absent(TaskId t) const {
-        return {Rule::absent_actor, time(t), {t},
-                id(t) + " runs on " + actor(f.actor[t]) + " at " + num(f.start[t]) + ", but " + actor(f.actor[t]) +
-                    " is absent in the scenario"};
+        return {Rule::absent_actor,
+                time(t),
+                {t},
+                id(t) + " runs on " + actor(f.actor[t]) + " at " + num(f.start[t]) + ", but " +
+                    actor(f.actor[t]) + " is absent in the scenario"};
     }
     Violation wrong(TaskId t) const {
-        return {Rule::wrong_actor, time(t), {t},
-                id(t) + " runs on " + actor(f.actor[t]) + " at " + num(f.start[t]) + ", but it is for " +
-                    job.who_text(t)};
+        return {Rule::wrong_actor,
+                time(t),
+                {t},
+                id(t) + " runs on " + actor(f.actor[t]) + " at " + num(f.start[t]) +
+                    ", but it is for " + job.who_text(t)};
     }
     Violation level(TaskId t) const {
         ActorId a = f.actor[t];
-        return {Rule::level, time(t), {t},
-                id(t) + " runs on " + actor(a) + " at " + num(f.start[t]) + ", but it needs level " +
-                    std::to_string(job.level(t)) + " and " + actor(a) + " works at level " +
-                    std::to_string(s.level[a])};
+        return {Rule::level,
+                time(t),
+                {t},
+                id(t) + " runs on " + actor(a) + " at " + num(f.start[t]) +
+                    ", but it needs level " + std::to_string(job.level(t)) + " and " + actor(a) +
+                    " works at level " + std::to_string(s.level[a])};
     }
     Violation precedence(TaskId t) const {
         std::vector<std::string> unmet;
         for_each_ref(job.precedence(t), [&](TaskId u) {
-            std::string w = !f.done(u)                 ? id(u) + " is never done"
-                            : f.end[u] > f.start[t]    ? id(u) + " ends at " + num(f.end[u])
-                                                       : std::string();
+            std::string w = !f.done(u)              ? id(u) + " is never done"
+                            : f.end[u] > f.start[t] ? id(u) + " ends at " + num(f.end[u])
+                                                    : std::string();
             if (!w.empty() && std::find(unmet.begin(), unmet.end(), w) == unmet.end())
                 unmet.push_back(w);
         });
@@ -153,14 +175,14 @@ struct Words {
     Violation actor_busy(TaskId t, TaskId u) const {
         auto p = f.pair(t, u);
         return {Rule::actor_busy, f.later_start(t, u), p,
-                actor(f.actor[t]) + " runs " + id(p[0]) + " (" + span(p[0]) + ") while it runs " + id(p[1]) + " (" +
-                    span(p[1]) + "): one task at a time"};
+                actor(f.actor[t]) + " runs " + id(p[0]) + " (" + span(p[0]) + ") while it runs " +
+                    id(p[1]) + " (" + span(p[1]) + "): one task at a time"};
     }
     Violation resource_busy(TaskId t, TaskId u, ResourceId r) const {
         auto p = f.pair(t, u);
         return {Rule::resource_busy, f.later_start(t, u), p,
-                std::string(job.resource_name(r)) + " is held by " + id(p[0]) + " (" + span(p[0]) + ") and by " +
-                    id(p[1]) + " (" + span(p[1]) + ") at once"};
+                std::string(job.resource_name(r)) + " is held by " + id(p[0]) + " (" + span(p[0]) +
+                    ") and by " + id(p[1]) + " (" + span(p[1]) + ") at once"};
     }
     // alternative j of c was worked on beside another one, and the schedule is a
     // plan without it: it breaks when the later of the two was first worked on
@@ -168,7 +190,8 @@ struct Words {
         auto earliest = [&](const std::vector<TaskId>& set) {
             TaskId best = no_task;
             for (TaskId u : set)
-                if (f.done(u) && (best == no_task || std::tie(f.start[u], u) < std::tie(f.start[best], best)))
+                if (f.done(u) &&
+                    (best == no_task || std::tie(f.start[u], u) < std::tie(f.start[best], best)))
                     best = u;
             return best;
         };
@@ -176,7 +199,8 @@ struct Words {
         for (std::size_t i = 0; i < c.tasks.size(); ++i)
             if (i != j) {
                 TaskId e = earliest(c.tasks[i]);
-                if (e != no_task && (other == no_task || std::tie(f.start[e], e) < std::tie(f.start[other], other)))
+                if (e != no_task &&
+                    (other == no_task || std::tie(f.start[e], e) < std::tie(f.start[other], other)))
                     other = e;
             }
         std::vector<std::string> wasted;
@@ -186,10 +210,12 @@ struct Words {
         std::string list;
         for (std::size_t k = 0; k < wasted.size(); ++k)
             list += (k ? ", " : "") + wasted[k];
-        return {Rule::alternatives, static_cast<double>(std::max(f.start[mine], f.start[other])) / 1000,
+        return {Rule::alternatives,
+                static_cast<double>(std::max(f.start[mine], f.start[other])) / 1000,
                 {mine, other},
-                list + " (alternative " + c.alternative[j] + " of the choice " + c.choice + " of " + id(c.owner) +
-                    ") worked on beside " + id(other) + " (another alternative), though the schedule is complete without " +
+                list + " (alternative " + c.alternative[j] + " of the choice " + c.choice + " of " +
+                    id(c.owner) + ") worked on beside " + id(other) +
+                    " (another alternative), though the schedule is complete without " +
                     (wasted.size() == 1 ? "it" : "them") + ": two equivalent paths"};
     }
     Violation final_missing() const {
@@ -206,14 +232,19 @@ bool uses(const Job& job, TaskId u, ResourceId r) {
 bool allowed(const Job& job, TaskId t, ActorId a) {
     Who w = job.who(t);
     switch (w.kind) {
-    case Who::Kind::actor: return w.actor == a;
-    case Who::Kind::any_human: return job.actor(a).kind == ActorKind::human;
-    case Who::Kind::any_robot: return job.actor(a).kind == ActorKind::robot;
+    case Who::Kind::actor:
+        return w.actor == a;
+    case Who::Kind::any_human:
+        return job.actor(a).kind == ActorKind::human;
+    case Who::Kind::any_robot:
+        return job.actor(a).kind == ActorKind::robot;
     }
     return false;
 }
 
-bool is_human(const Job& job, ActorId a) { return job.actor(a).kind == ActorKind::human; }
+bool is_human(const Job& job, ActorId a) {
+    return job.actor(a).kind == ActorKind::human;
+}
 
 } // namespace
 
@@ -225,7 +256,8 @@ TraceVerdict check_trace(const Job& job, const Scenario& s, const std::vector<Tr
     for (const TraceEntry& e : trace) {
         TaskId t = e.task;
         ActorId a = e.actor;
-        if (e.abandoned ? f.end[t] - f.start[t] > ms(job.duration(t)) : f.end[t] - f.start[t] != ms(job.duration(t)))
+        if (e.abandoned ? f.end[t] - f.start[t] > ms(job.duration(t))
+                        : f.end[t] - f.start[t] != ms(job.duration(t)))
             out.push_back(w.duration(t));
         if (!s.present[a])
             out.push_back(w.absent(t));
@@ -233,7 +265,8 @@ TraceVerdict check_trace(const Job& job, const Scenario& s, const std::vector<Tr
             out.push_back(w.wrong(t));
         if (is_human(job, a) && s.level[a] < job.level(t))
             out.push_back(w.level(t));
-        if (!evaluate(job.precedence(t), [&](TaskId u) { return f.done(u) && f.end[u] <= f.start[t]; }))
+        if (!evaluate(job.precedence(t),
+                      [&](TaskId u) { return f.done(u) && f.end[u] <= f.start[t]; }))
             out.push_back(w.precedence(t));
     }
     for (std::size_t i = 0; i < trace.size(); ++i)
@@ -250,7 +283,8 @@ TraceVerdict check_trace(const Job& job, const Scenario& s, const std::vector<Tr
         }
     for (const auto& c : choice_alternatives(job)) {
         auto used = [&](std::size_t i) {
-            return std::any_of(c.tasks[i].begin(), c.tasks[i].end(), [&](TaskId u) { return f.done(u); });
+            return std::any_of(c.tasks[i].begin(), c.tasks[i].end(),
+                               [&](TaskId u) { return f.done(u); });
         };
         for (std::size_t j = 0; j < c.tasks.size(); ++j) {
             bool another = false;
@@ -276,7 +310,8 @@ TraceVerdict check_trace(const Job& job, const Scenario& s, const std::vector<Tr
     return v;
 }
 
-TraceVerdict z3_check_trace(const Job& job, const Scenario& s, const std::vector<TraceEntry>& trace, bool smt2) {
+TraceVerdict z3_check_trace(const Job& job, const Scenario& s, const std::vector<TraceEntry>& trace,
+                            bool smt2) {
     Facts f(job, trace);
     Words w{job, s, f};
     z3::context c;
@@ -340,10 +375,13 @@ TraceVerdict z3_check_trace(const Job& job, const Scenario& s, const std::vector
         rule(z3::implies(ran(t), z3::mk_and(levels)), w.level(t));
     }
     // encode_precedence: a ref u reads as (x_u and e_u <= s_t)
-    std::function<z3::expr(FormulaView, TaskId)> formula = [&](FormulaView g, TaskId t) -> z3::expr {
+    std::function<z3::expr(FormulaView, TaskId)> formula = [&](FormulaView g,
+                                                               TaskId t) -> z3::expr {
         switch (g.kind()) {
-        case FormulaView::Kind::truth: return c.bool_val(true);
-        case FormulaView::Kind::ref: return x[g.task()] && en[g.task()] <= st[t];
+        case FormulaView::Kind::truth:
+            return c.bool_val(true);
+        case FormulaView::Kind::ref:
+            return x[g.task()] && en[g.task()] <= st[t];
         case FormulaView::Kind::all:
         case FormulaView::Kind::any: {
             z3::expr_vector ops(c);
@@ -360,7 +398,8 @@ TraceVerdict z3_check_trace(const Job& job, const Scenario& s, const std::vector
     for (std::size_t i = 0; i < in_trace.size(); ++i)
         for (std::size_t j = i + 1; j < in_trace.size(); ++j) {
             TaskId t = in_trace[i], u = in_trace[j];
-            rule(z3::implies(ran(t) && ran(u) && act[t] == act[u], disjoint(t, u)), w.actor_busy(t, u));
+            rule(z3::implies(ran(t) && ran(u) && act[t] == act[u], disjoint(t, u)),
+                 w.actor_busy(t, u));
             for (ResourceId r : job.resources(t))
                 if (uses(job, u, r))
                     rule(z3::implies(ran(t) && ran(u), disjoint(t, u)), w.resource_busy(t, u, r));
@@ -370,8 +409,10 @@ TraceVerdict z3_check_trace(const Job& job, const Scenario& s, const std::vector
     std::function<z3::expr(FormulaView, const std::vector<z3::expr>&)> holds =
         [&](FormulaView g, const std::vector<z3::expr>& in) -> z3::expr {
         switch (g.kind()) {
-        case FormulaView::Kind::truth: return c.bool_val(true);
-        case FormulaView::Kind::ref: return in[g.task()];
+        case FormulaView::Kind::truth:
+            return c.bool_val(true);
+        case FormulaView::Kind::ref:
+            return in[g.task()];
         case FormulaView::Kind::all:
         case FormulaView::Kind::any: {
             z3::expr_vector ops(c);
@@ -393,7 +434,9 @@ TraceVerdict z3_check_trace(const Job& job, const Scenario& s, const std::vector
         for (std::size_t j = 0; j < p.tasks.size(); ++j) {
             std::vector<z3::expr> kept;
             for (TaskId u = 0; u < n; ++u)
-                kept.push_back(std::binary_search(p.tasks[j].begin(), p.tasks[j].end(), u) ? c.bool_val(false) : x[u]);
+                kept.push_back(std::binary_search(p.tasks[j].begin(), p.tasks[j].end(), u)
+                                   ? c.bool_val(false)
+                                   : x[u]);
             z3::expr_vector plan(c), others(c);
             plan.push_back(kept[job.final_task()]);
             for (TaskId t = 0; t < n; ++t)
@@ -408,7 +451,8 @@ TraceVerdict z3_check_trace(const Job& job, const Scenario& s, const std::vector
             for (std::size_t i = 0; i < p.tasks.size(); ++i)
                 for (TaskId u : p.tasks[i])
                     other_done = other_done || (i != j && f.done(u));
-            Violation v = words && other_done ? w.alternatives(p, j) : Violation{Rule::alternatives, 0, {p.owner}, ""};
+            Violation v = words && other_done ? w.alternatives(p, j)
+                                              : Violation{Rule::alternatives, 0, {p.owner}, ""};
             rule(!(used[j] && z3::mk_or(others) && z3::mk_and(plan)), v);
         }
     }

@@ -4,9 +4,9 @@
 #include <hrcplan/scheduler.hpp>
 
 #include <algorithm>
-#include <stdexcept>
 #include <cmath>
 #include <fstream>
+#include <stdexcept>
 #include <tuple>
 #include <unistd.h>
 
@@ -114,20 +114,23 @@ void Packer::pack(const State& s, std::vector<std::uint32_t>& out) {
     auto canonical = [&](NodeId x) -> std::uint32_t {
         if (x < top)
             return x;
-        auto it = std::find_if(copies.begin(), copies.end(), [&](const auto& c) { return c.second == x; });
+        auto it = std::find_if(copies.begin(), copies.end(),
+                               [&](const auto& c) { return c.second == x; });
         return top + static_cast<std::uint32_t>(it - copies.begin());
     };
     // actors: identity, or renumbered within each interchangeable class
     const Scenario& sc = s.scenario();
     const std::size_t actors = sc.present.size();
-    std::vector<ActorId> rename(actors), slot(actors); // rename[a]: a's canonical id; slot[c]: who has id c
+    std::vector<ActorId> rename(actors),
+        slot(actors); // rename[a]: a's canonical id; slot[c]: who has id c
     for (ActorId a = 0; a < actors; ++a)
         rename[a] = slot[a] = a;
     for (const auto& cls : classes_) {
         std::vector<std::tuple<bool, int, std::uint32_t, ActorId>> sig;
         for (ActorId a : cls) {
             NodeId busy = s.busy_with(a);
-            sig.emplace_back(sc.present[a], sc.level[a], busy == no_node ? 0xFFFFFFFFu : canonical(busy), a);
+            sig.emplace_back(sc.present[a], sc.level[a],
+                             busy == no_node ? 0xFFFFFFFFu : canonical(busy), a);
         }
         std::sort(sig.begin(), sig.end());
         for (std::size_t k = 0; k < cls.size(); ++k) {
@@ -163,7 +166,8 @@ void Packer::pack(const State& s, std::vector<std::uint32_t>& out) {
         const std::uint32_t size = FormulaView(&g.formulas[root]).size();
         for (std::uint32_t i = 0; i < size; ++i)
             if (g.formulas[root + i].kind() == FormulaNode::Kind::any)
-                b.small(static_cast<std::uint32_t>(s.decision(g.choice_at[root + i]).alternative + 1));
+                b.small(
+                    static_cast<std::uint32_t>(s.decision(g.choice_at[root + i]).alternative + 1));
     };
     for (NodeId x = 0; x < top && x < n; ++x)
         node(x);
@@ -195,13 +199,15 @@ std::uint64_t hash_words(std::span<const std::uint32_t> key) {
     std::uint64_t h = 0x9E3779B97F4A7C15ull ^ key.size();
     std::size_t i = 0;
     for (; i + 1 < key.size(); i += 2)
-        h = mix(h ^ (static_cast<std::uint64_t>(key[i]) | (static_cast<std::uint64_t>(key[i + 1]) << 32)));
+        h = mix(h ^ (static_cast<std::uint64_t>(key[i]) |
+                     (static_cast<std::uint64_t>(key[i + 1]) << 32)));
     if (i < key.size())
         h = mix(h ^ key[i] ^ 0x5555555500000000ull);
     return mix(h + 0x632BE59BD9B4E019ull);
 }
 
-constexpr std::uint32_t block_words = 1u << 14; // 64 KB blocks: no copying as the arena grows, little slack
+constexpr std::uint32_t block_words =
+    1u << 14; // 64 KB blocks: no copying as the arena grows, little slack
 
 } // namespace
 
@@ -209,8 +215,8 @@ struct Visited::Shard {
     std::mutex mutex;
     std::vector<std::unique_ptr<std::uint32_t[]>> blocks; ///< exact: [length, words...] per key
     std::uint32_t used = block_words;                     ///< words used in the last block
-    std::vector<std::uint32_t> slots;  ///< exact: arena offset + 1; 0 empty
-    std::vector<std::uint64_t> prints; ///< compact: fingerprint; 0 empty
+    std::vector<std::uint32_t> slots;                     ///< exact: arena offset + 1; 0 empty
+    std::vector<std::uint64_t> prints;                    ///< compact: fingerprint; 0 empty
     std::size_t count = 0;
     [[nodiscard]] const std::uint32_t* at(std::uint32_t off) const {
         return blocks[off / block_words].get() + off % block_words;
@@ -218,7 +224,8 @@ struct Visited::Shard {
 };
 
 Visited::Visited(bool compact, unsigned threads)
-    : compact_(compact), shard_bits_(threads > 1 ? 6 : 0), shards_(new Shard[std::size_t{1} << shard_bits_]) {}
+    : compact_(compact), shard_bits_(threads > 1 ? 6 : 0),
+      shards_(new Shard[std::size_t{1} << shard_bits_]) {}
 Visited::~Visited() = default;
 
 bool Visited::insert(std::span<const std::uint32_t> key) {
@@ -276,7 +283,8 @@ bool Visited::insert(std::span<const std::uint32_t> key) {
                 sh.blocks.push_back(std::make_unique<std::uint32_t[]>(block_words));
                 sh.used = 0;
             }
-            const auto off = static_cast<std::uint32_t>((sh.blocks.size() - 1) * block_words + sh.used);
+            const auto off =
+                static_cast<std::uint32_t>((sh.blocks.size() - 1) * block_words + sh.used);
             std::uint32_t* p = sh.blocks.back().get() + sh.used;
             p[0] = static_cast<std::uint32_t>(key.size());
             std::copy(key.begin(), key.end(), p + 1);
@@ -319,10 +327,14 @@ double Visited::omission_probability() const {
 Event unpack_move(const State& s, std::uint32_t move) {
     const std::uint32_t id = move & 0x3FFFFFFFu;
     switch (static_cast<MoveKind>(move >> 30)) {
-    case MoveKind::succeeded: return Succeeded{std::string(node_name(s, id))};
-    case MoveKind::restorable: return Failed{std::string(node_name(s, id)), FailureKind::restorable};
-    case MoveKind::non_restorable: return Failed{std::string(node_name(s, id)), FailureKind::non_restorable};
-    case MoveKind::lost: return ActorLost{s.job().actor(id).name};
+    case MoveKind::succeeded:
+        return Succeeded{std::string(node_name(s, id))};
+    case MoveKind::restorable:
+        return Failed{std::string(node_name(s, id)), FailureKind::restorable};
+    case MoveKind::non_restorable:
+        return Failed{std::string(node_name(s, id)), FailureKind::non_restorable};
+    case MoveKind::lost:
+        return ActorLost{s.job().actor(id).name};
     }
     return Succeeded{};
 }
@@ -350,10 +362,14 @@ std::vector<Event> events_to(const State& root, const std::vector<Step>& trace, 
 Result<State> apply_move(const State& s, std::uint32_t move) {
     const std::uint32_t id = move & 0x3FFFFFFFu;
     switch (static_cast<MoveKind>(move >> 30)) {
-    case MoveKind::succeeded: return observe_running(s, id);
-    case MoveKind::restorable: return observe_running(s, id, FailureKind::restorable);
-    case MoveKind::non_restorable: return observe_running(s, id, FailureKind::non_restorable);
-    case MoveKind::lost: return observe(s, ActorLost{s.job().actor(id).name});
+    case MoveKind::succeeded:
+        return observe_running(s, id);
+    case MoveKind::restorable:
+        return observe_running(s, id, FailureKind::restorable);
+    case MoveKind::non_restorable:
+        return observe_running(s, id, FailureKind::non_restorable);
+    case MoveKind::lost:
+        return observe(s, ActorLost{s.job().actor(id).name});
     }
     return InputError{"not a move"};
 }

@@ -39,7 +39,7 @@ namespace hrcplan::verify::search {
 /// level, the task they run), so that states differing by a permutation of such
 /// actors get one key. Thread-safe.
 class Packer {
-public:
+  public:
     /// portable: the copies' names go into the key as text, ordered by name, so
     /// that every process of a distributed search packs a state alike (interned
     /// ids depend on the order in which a process met the names)
@@ -47,9 +47,11 @@ public:
     void pack(const State& s, std::vector<std::uint32_t>& out);
     /// Extra words appended by the caller (failure sets: the atoms used).
     [[nodiscard]] bool symmetric() const noexcept { return !classes_.empty(); }
-    [[nodiscard]] const std::vector<std::vector<ActorId>>& classes() const noexcept { return classes_; }
+    [[nodiscard]] const std::vector<std::vector<ActorId>>& classes() const noexcept {
+        return classes_;
+    }
 
-private:
+  private:
     std::uint32_t intern(const std::string& name);
     std::vector<std::vector<ActorId>> classes_;
     std::vector<std::uint8_t> actor_bits_;
@@ -66,7 +68,7 @@ private:
 /// distinct states with one fingerprint make the second look visited, so the
 /// search may miss states, with the probability omission_probability().
 class Visited {
-public:
+  public:
     Visited(bool compact, unsigned threads);
     ~Visited();
     Visited(const Visited&) = delete;
@@ -80,7 +82,7 @@ public:
     /// share a fingerprint (n(n-1)/2 pairs, each 2^-64); 0 when exact.
     [[nodiscard]] double omission_probability() const;
 
-private:
+  private:
     struct Shard;
     bool compact_;
     unsigned shard_bits_;
@@ -101,7 +103,8 @@ enum class MoveKind : std::uint32_t { succeeded = 0, restorable = 1, non_restora
 [[nodiscard]] Event unpack_move(const State& s, std::uint32_t move);
 /// The events from `root` (settled) to trace index i, then `last` if given, replayed
 /// through the core (observe, then schedule) for their names.
-[[nodiscard]] std::vector<Event> events_to(const State& root, const std::vector<Step>& trace, std::uint32_t i,
+[[nodiscard]] std::vector<Event> events_to(const State& root, const std::vector<Step>& trace,
+                                           std::uint32_t i,
                                            std::optional<std::uint32_t> last = std::nullopt);
 /// The move applied: completions and failures by node (observe_running), no names.
 [[nodiscard]] Result<State> apply_move(const State& s, std::uint32_t move);
@@ -132,9 +135,10 @@ using Emit = std::function<void(State&&, std::uint32_t move)>;
 /// its level), each applied, settled and checked (I2, I6 and the starts), and each
 /// successor given to `emit`. An end state counts in `finished` when the final task
 /// is done, else it is a violation (I3 or I7). Returns the first violation.
-std::optional<Found> expand_state(const Job& job, const Scenario& s, const ExploreOptions& options, const State& cur,
-                                  std::uint32_t index, std::size_t position, std::size_t& finished,
-                                  std::atomic<std::size_t>& transitions, const Emit& emit);
+std::optional<Found> expand_state(const Job& job, const Scenario& s, const ExploreOptions& options,
+                                  const State& cur, std::uint32_t index, std::size_t position,
+                                  std::size_t& finished, std::atomic<std::size_t>& transitions,
+                                  const Emit& emit);
 
 /// The process's resident and virtual memory, bytes (from /proc/self/statm; 0 when
 /// it cannot be read).

@@ -6,18 +6,18 @@
 #include <hrcplan/state.hpp>
 
 #include <array>
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <fcntl.h>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <regex>
-#include <sstream>
-#include <cerrno>
-#include <cstring>
-#include <fcntl.h>
 #include <spawn.h>
+#include <sstream>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -107,9 +107,11 @@ std::size_t state_vector_bytes(const std::string& model) {
             defines[m[1]] = std::stoul(m[2]);
             continue;
         }
-        if (line.rfind("hidden", 0) == 0 || line.rfind("inline", 0) == 0 || line.rfind("  ", 0) == 0)
+        if (line.rfind("hidden", 0) == 0 || line.rfind("inline", 0) == 0 ||
+            line.rfind("  ", 0) == 0)
             continue;
-        for (auto it = std::sregex_iterator(line.begin(), line.end(), decl); it != std::sregex_iterator(); ++it) {
+        for (auto it = std::sregex_iterator(line.begin(), line.end(), decl);
+             it != std::sregex_iterator(); ++it) {
             const auto& d = *it;
             std::size_t count = 1;
             if (d[4].matched) {
@@ -119,11 +121,14 @@ std::size_t state_vector_bytes(const std::string& model) {
                 while (std::getline(dims, factor, '*')) {
                     factor.erase(0, factor.find_first_not_of(' '));
                     factor.erase(factor.find_last_not_of(' ') + 1);
-                    count *= defines.count(factor) ? defines[factor] : std::strtoul(factor.c_str(), nullptr, 10);
+                    count *= defines.count(factor) ? defines[factor]
+                                                   : std::strtoul(factor.c_str(), nullptr, 10);
                 }
             }
             std::string type = d[1];
-            bytes += type == "int" ? 4 * count : type == "short" ? 2 * count : count; // bits take a byte each, at most
+            bytes += type == "int"     ? 4 * count
+                     : type == "short" ? 2 * count
+                                       : count; // bits take a byte each, at most
         }
     }
     return bytes;
@@ -212,7 +217,8 @@ std::optional<std::string> spin_missing() {
     return std::nullopt;
 }
 
-SpinResult spin_verify(const Job& job, const std::vector<Scenario>& scenarios, const SpinOptions& options) {
+SpinResult spin_verify(const Job& job, const std::vector<Scenario>& scenarios,
+                       const SpinOptions& options) {
     SpinResult result;
     if (auto why = promela_unsupported(job, options.max_failures)) {
         result.complete = false;
@@ -285,12 +291,14 @@ SpinResult spin_verify(const Job& job, const std::vector<Scenario>& scenarios, c
             return fail("compiling pan.c for liveness failed", cl);
     }
     result.compile_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-    // -w22: a 32 MB hash table (the default 128 MB costs more to clear than small models take to search)
+    // -w22: a 32 MB hash table (the default 128 MB costs more to clear than small models take to
+    // search)
     const std::string depth = "-m" + std::to_string(options.max_depth);
     auto t1 = Clock::now();
     // bitstate: -w30, a 128 MB bit array
     const std::string hash = options.storage == Storage::bitstate ? "-w30" : "-w22";
-    std::vector<std::pair<std::string, std::vector<std::string>>> searches{{"safety", {"./pan_safety", hash, depth}}};
+    std::vector<std::pair<std::string, std::vector<std::string>>> searches{
+        {"safety", {"./pan_safety", hash, depth}}};
     if (options.liveness)
         for (const char* ltl : {"recovery", "termination", "resilience"})
             searches.push_back({ltl, {"./pan_live", "-a", "-f", "-N", ltl, hash, depth}});
@@ -310,8 +318,9 @@ SpinResult spin_verify(const Job& job, const std::vector<Scenario>& scenarios, c
         }
         if (rep.depth_too_small || rep.out_of_memory) {
             result.complete = false;
-            result.note = name + " search incomplete: " +
-                          (rep.depth_too_small ? "max search depth too small (raise -m)" : "out of memory");
+            result.note =
+                name + " search incomplete: " +
+                (rep.depth_too_small ? "max search depth too small (raise -m)" : "out of memory");
         }
         if (rep.errors == 0)
             continue;
@@ -321,7 +330,8 @@ SpinResult spin_verify(const Job& job, const std::vector<Scenario>& scenarios, c
         Ran t = run(dir.string(), {"spin", "-t", "-T", "model.pml"});
         Counterexample cex;
         cex.property = property_of(rep.violation, name);
-        cex.message = "SPIN, " + name + " search: " + (rep.violation.empty() ? "acceptance cycle" : rep.violation);
+        cex.message = "SPIN, " + name +
+                      " search: " + (rep.violation.empty() ? "acceptance cycle" : rep.violation);
         auto names = node_names(model);
         std::istringstream lines(t.out);
         std::string line;
@@ -342,22 +352,27 @@ SpinResult spin_verify(const Job& job, const std::vector<Scenario>& scenarios, c
                 else if (x < names.size() && kind == "succeeded")
                     cex.events.push_back(Succeeded{names[x]});
                 else if (x < names.size())
-                    cex.events.push_back(Failed{names[x], kind == "restorable" ? FailureKind::restorable
-                                                                                : FailureKind::non_restorable});
+                    cex.events.push_back(Failed{names[x], kind == "restorable"
+                                                              ? FailureKind::restorable
+                                                              : FailureKind::non_restorable});
             }
         }
         if (cex.scenario.present.empty()) // no trail to replay: nothing was established
-            return fail("SPIN reported an error without a trail that names a scenario (" + name + ")", t);
+            return fail(
+                "SPIN reported an error without a trail that names a scenario (" + name + ")", t);
         result.counterexample = std::move(cex);
         break;
     }
     result.seconds = std::chrono::duration<double>(Clock::now() - t1).count();
     if (options.storage == Storage::bitstate && result.holds && result.complete) {
-        // a counterexample from a bitstate search is real; "no error" covers only what the bits kept apart
+        // a counterexample from a bitstate search is real; "no error" covers only what the bits
+        // kept apart
         result.complete = false;
-        result.note = "bitstate search (-DBITSTATE): coverage is not exhaustive, so no error found proves nothing";
+        result.note = "bitstate search (-DBITSTATE): coverage is not exhaustive, so no error found "
+                      "proves nothing";
     } else if (options.storage == Storage::hash_compact && result.note.empty()) {
-        result.note = "hash compaction (-DHC4): a state may have been missed, with a small probability";
+        result.note =
+            "hash compaction (-DHC4): a state may have been missed, with a small probability";
     }
     if (temporary)
         fs::remove_all(dir);

@@ -20,7 +20,7 @@ namespace {
 constexpr double scale = 1000; // durations in thousandths: integers for QF_IDL
 
 class Encoding {
-public:
+  public:
     Encoding(const Job& job, const Scenario& s, z3::context& c) : job_(job), s_(s), c_(c) {
         const std::size_t n = job.top_level_count();
         for (TaskId t = 0; t < n; ++t) {
@@ -42,10 +42,14 @@ public:
     z3::expr end(TaskId t) const { return start_[t] + c_.int_val(duration_[t]); }
     const z3::expr& in_plan(TaskId t) const { return x_[t]; }
     const z3::expr& start(TaskId t) const { return start_[t]; }
-    const std::vector<std::pair<ActorId, z3::expr>>& candidates(TaskId t) const { return on_.at(t); }
+    const std::vector<std::pair<ActorId, z3::expr>>& candidates(TaskId t) const {
+        return on_.at(t);
+    }
 
-private:
-    void add(z3::expr e, std::string name) { assertions_.emplace_back(std::move(e), std::move(name)); }
+  private:
+    void add(z3::expr e, std::string name) {
+        assertions_.emplace_back(std::move(e), std::move(name));
+    }
 
     void encode_plan() {
         TaskId f = job_.final_task();
@@ -73,7 +77,8 @@ private:
         for (TaskId t = 0; t < job_.top_level_count(); ++t)
             if (job_.precedence(t).kind() != FormulaView::Kind::truth)
                 add(z3::implies(x_[t], formula(job_.precedence(t), t)),
-                    std::string(job_.id(t)) + " comes after " + print_formula(job_, job_.precedence(t)));
+                    std::string(job_.id(t)) + " comes after " +
+                        print_formula(job_, job_.precedence(t)));
     }
 
     // Who can take t in the scenario: present, the right actor or kind, level high enough.
@@ -83,7 +88,8 @@ private:
             auto& on = on_[t];
             for (ActorId a = 0; a < job_.actor_count(); ++a)
                 if (can_take(job_, t, a, s_))
-                    on.emplace_back(a, c_.bool_const(("on_" + id + "_" + job_.actor(a).name).c_str()));
+                    on.emplace_back(a,
+                                    c_.bool_const(("on_" + id + "_" + job_.actor(a).name).c_str()));
             if (on.empty()) {
                 add(!x_[t], inadmissible_reason(job_, t, s_));
                 continue;
@@ -139,7 +145,8 @@ private:
                 for (auto& [a, vt] : on_[t])
                     for (auto& [b, vu] : on_[u])
                         if (a == b)
-                            no_overlap(t, u, vt && vu, job_.actor(a).name + " does one task at a time");
+                            no_overlap(t, u, vt && vu,
+                                       job_.actor(a).name + " does one task at a time");
     }
 
     void encode_resources() {
@@ -150,7 +157,8 @@ private:
                     auto ru = job_.resources(u);
                     if (std::find(ru.begin(), ru.end(), r) != ru.end())
                         no_overlap(t, u, x_[t] && x_[u],
-                                   std::string(job_.resource_name(r)) + " is held by one task at a time");
+                                   std::string(job_.resource_name(r)) +
+                                       " is held by one task at a time");
                 }
     }
 
@@ -185,14 +193,16 @@ template <class Model> ScheduleResult witness(const Job& job, const Encoding& en
         r.makespan = std::max(r.makespan, st.end);
         r.schedule.push_back(st);
     }
-    std::stable_sort(r.schedule.begin(), r.schedule.end(),
-                     [](const ScheduledTask& a, const ScheduledTask& b) { return a.start < b.start; });
+    std::stable_sort(
+        r.schedule.begin(), r.schedule.end(),
+        [](const ScheduledTask& a, const ScheduledTask& b) { return a.start < b.start; });
     return r;
 }
 
 } // namespace
 
-ScheduleResult z3_schedule(const Job& job, const Scenario& scenario, const ScheduleOptions& options) {
+ScheduleResult z3_schedule(const Job& job, const Scenario& scenario,
+                           const ScheduleOptions& options) {
     z3::context c;
     Encoding enc(job, scenario, c);
     z3::params p(c);
@@ -237,8 +247,9 @@ ScheduleResult z3_schedule(const Job& job, const Scenario& scenario, const Sched
                     r.why.push_back(why);
             }
             std::sort(r.why.begin(), r.why.end()); // Z3's order is not stable across versions
-            std::stable_partition(r.why.begin(), r.why.end(),
-                                  [](const std::string& w) { return w.find(" needs ") != std::string::npos; });
+            std::stable_partition(r.why.begin(), r.why.end(), [](const std::string& w) {
+                return w.find(" needs ") != std::string::npos;
+            });
             break;
         case z3::unknown:
             r.timed_out = true;
@@ -255,7 +266,8 @@ ScheduleResult z3_schedule(const Job& job, const Scenario& scenario, const Sched
         o.add(z3::implies(enc.in_plan(t), enc.end(t) <= makespan));
     o.add(makespan >= 0);
     if (options.upper_bound)
-        o.add(makespan <= c.int_val(static_cast<int64_t>(std::llround(*options.upper_bound * scale))));
+        o.add(makespan <=
+              c.int_val(static_cast<int64_t>(std::llround(*options.upper_bound * scale))));
     o.minimize(makespan);
     ScheduleResult r;
     auto verdict = o.check();

@@ -16,7 +16,7 @@ namespace hrcplan {
 
 /// Programmatic construction with the same validation as the parser.
 class TaskDef {
-public:
+  public:
     /// `who` is an actor name, `any human` or `any robot`.
     TaskDef(std::string id, std::string description, std::string_view who);
     TaskDef& after(FormulaSpec f);
@@ -31,7 +31,7 @@ public:
     TaskDef& correct(std::vector<TaskDef> tasks);
     [[nodiscard]] const TaskSpec& spec() const noexcept { return spec_; }
 
-private:
+  private:
     friend class JobBuilder;
     TaskSpec spec_;
     Diagnostics pending_;
@@ -43,7 +43,7 @@ struct BuildResult {
 };
 
 class JobBuilder {
-public:
+  public:
     explicit JobBuilder(std::string name);
     JobBuilder& human(std::string name, int min_level = 1, int max_level = 1,
                       bool optional = false);
@@ -52,7 +52,7 @@ public:
     [[nodiscard]] BuildResult build() const;
     [[nodiscard]] const JobSpec& spec() const noexcept { return spec_; }
 
-private:
+  private:
     JobSpec spec_;
     Diagnostics pending_;
 };

@@ -39,7 +39,7 @@ struct Diagnostic {
 
 /// An ordered list of diagnostics. Cheap to append to; O(n) queries.
 class Diagnostics {
-public:
+  public:
     void error(std::string code, std::string message, SourcePos pos = {});
     void warning(std::string code, std::string message, SourcePos pos = {});
     void add(Diagnostic d);
@@ -55,20 +55,20 @@ public:
     /// Turns every warning into an error (`--werror`).
     void promote_warnings();
 
-private:
+  private:
     std::vector<Diagnostic> items_;
 };
 
 /// Maps byte offsets of a text to lines and code-point columns. O(n) to build,
 /// O(log lines) per query.
 class LineIndex {
-public:
+  public:
     explicit LineIndex(std::string_view text);
     [[nodiscard]] SourcePos position(std::size_t offset) const;
     /// The text of line `line` (1-based) without its line break.
     [[nodiscard]] std::string_view line_text(std::uint32_t line) const;
 
-private:
+  private:
     std::string_view text_;
     std::vector<std::size_t> starts_;
     // Positions are mostly asked in increasing order on one line: continue the

@@ -71,7 +71,7 @@ struct FormulaNode {
 
 /// A read-only view of one (sub)formula in a job's node pool.
 class FormulaView {
-public:
+  public:
     using Kind = FormulaNode::Kind;
     explicit FormulaView(const FormulaNode* node) noexcept : node_(node) {}
 
@@ -84,7 +84,7 @@ public:
     }
 
     class iterator {
-    public:
+      public:
         using iterator_category = std::forward_iterator_tag;
         using value_type = FormulaView;
         using difference_type = std::ptrdiff_t;
@@ -104,7 +104,7 @@ public:
         }
         bool operator==(const iterator&) const = default;
 
-    private:
+      private:
         const FormulaNode* n_ = nullptr;
     };
     /// Operands of all/any (empty range otherwise).
@@ -114,7 +114,7 @@ public:
     [[nodiscard]] iterator end() const noexcept { return iterator(node_ + size()); }
     [[nodiscard]] const FormulaNode* data() const noexcept { return node_; }
 
-private:
+  private:
     const FormulaNode* node_;
 };
 
@@ -169,7 +169,7 @@ Job make_job(std::shared_ptr<const JobData> data);
 } // namespace detail
 
 class Job {
-public:
+  public:
     /// An empty job with no task (a placeholder; every built job has a final task).
     Job();
 
@@ -230,7 +230,7 @@ public:
     /// Same content (names, actors, tasks, formulas, recovery); positions ignored.
     friend bool operator==(const Job& a, const Job& b);
 
-private:
+  private:
     explicit Job(std::shared_ptr<const detail::JobData> data) : data_(std::move(data)) {}
     friend const detail::JobData& detail::data_of(const Job& job) noexcept;
     friend Job detail::make_job(std::shared_ptr<const detail::JobData> data);

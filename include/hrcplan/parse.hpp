@@ -25,9 +25,11 @@ struct ParseResult {
 [[nodiscard]] ParseResult parse_job(std::string_view text);
 
 /// Syntax only: the spec as written, positions filled in. nullopt on any error.
-[[nodiscard]] std::optional<JobSpec> parse_job_spec(std::string_view text, Diagnostics& diagnostics);
+[[nodiscard]] std::optional<JobSpec> parse_job_spec(std::string_view text,
+                                                    Diagnostics& diagnostics);
 
 /// One precedence formula, e.g. `(T3 & T4) | T5`; positions relative to `text`.
-[[nodiscard]] std::optional<FormulaSpec> parse_formula(std::string_view text, Diagnostics& diagnostics);
+[[nodiscard]] std::optional<FormulaSpec> parse_formula(std::string_view text,
+                                                       Diagnostics& diagnostics);
 
 } // namespace hrcplan

@@ -29,7 +29,7 @@ template <class T> class PersistentVector {
         std::array<T, leaf_width> values{};
     };
 
-public:
+  public:
     PersistentVector() = default;
 
     /// O(n).
@@ -71,7 +71,9 @@ public:
 
     /// Bytes of the nodes reachable from this vector that `seen` does not hold yet;
     /// adds them to `seen`. For measuring structural sharing.
-    template <class Set> std::size_t unshared_bytes(Set& seen) const { return bytes(root_.get(), depth_, seen); }
+    template <class Set> std::size_t unshared_bytes(Set& seen) const {
+        return bytes(root_.get(), depth_, seen);
+    }
 
     friend bool operator==(const PersistentVector& a, const PersistentVector& b) {
         if (a.size_ != b.size_)
@@ -84,10 +86,11 @@ public:
         return true;
     }
 
-private:
+  private:
     [[nodiscard]] std::size_t capacity() const noexcept { return leaf_width << (depth_ * bits); }
 
-    static std::shared_ptr<const Node> build(const std::vector<T>& values, std::size_t first, unsigned level) {
+    static std::shared_ptr<const Node> build(const std::vector<T>& values, std::size_t first,
+                                             unsigned level) {
         if (level == 0) {
             auto leaf = std::make_shared<Leaf>();
             for (std::size_t k = 0; k < leaf_width && first + k < values.size(); ++k)
@@ -101,7 +104,8 @@ private:
         return inner;
     }
 
-    static std::shared_ptr<const Node> set_in(const Node* n, unsigned level, std::size_t i, T value) {
+    static std::shared_ptr<const Node> set_in(const Node* n, unsigned level, std::size_t i,
+                                              T value) {
         if (level == 0) {
             auto leaf = std::make_shared<Leaf>(*static_cast<const Leaf*>(n));
             leaf->values[i & (leaf_width - 1)] = std::move(value);

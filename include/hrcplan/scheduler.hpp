@@ -22,7 +22,7 @@ struct InputError {
 
 /// A value or an InputError.
 template <class T> class Result {
-public:
+  public:
     Result(T value) : v_(std::move(value)) {}
     Result(InputError e) : v_(std::move(e)) {}
     [[nodiscard]] bool ok() const noexcept { return v_.index() == 0; }
@@ -30,14 +30,15 @@ public:
     [[nodiscard]] T&& value() && { return std::get<0>(std::move(v_)); }
     [[nodiscard]] const InputError& error() const { return std::get<1>(v_); }
 
-private:
+  private:
     std::variant<T, InputError> v_;
 };
 
 /// The state before anything ran. The scenario must fit the job's actors: only
 /// optional actors absent, present humans' levels in their ranges. O(n + the
 /// exclusive regions of the choice points).
-[[nodiscard]] Result<State> start(const Job& job, const Scenario& scenario, StartOptions options = {});
+[[nodiscard]] Result<State> start(const Job& job, const Scenario& scenario,
+                                  StartOptions options = {});
 
 /// What a transition did besides making the new state, for the cell to act on:
 /// returned beside the state (as Scheduled returns its assignments), never kept
@@ -73,7 +74,8 @@ struct Observed {
 /// re-deriving choices and Needed after each start (paper Algorithm 1, lines
 /// 8-16), until none is left. When none is startable and nothing runs, the level
 /// rule is waived for the first ready task an actor can take: level-rule waits
-/// can form a cycle, and the rule must never stop the cell. O(ready tasks + what the start discards) per start.
+/// can form a cycle, and the rule must never stop the cell. O(ready tasks + what the start
+/// discards) per start.
 [[nodiscard]] Scheduled schedule(const State& state);
 
 /// One start: the first startable task in scan order, or nothing. Repeating it

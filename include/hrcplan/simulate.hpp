@@ -27,7 +27,8 @@ struct SimulationScript {
 
 struct TraceEvent {
     double time = 0;
-    std::string kind; ///< start, succeeded, failed, choice, discarded, recovery, actor_lost, actor_joined, blocked, finished
+    std::string kind;  ///< start, succeeded, failed, choice, discarded, recovery, actor_lost,
+                       ///< actor_joined, blocked, finished
     std::string task;  ///< when it concerns a task
     std::string actor; ///< when it concerns an actor
     std::string description;
@@ -36,11 +37,11 @@ struct TraceEvent {
 struct ActorSummary {
     std::string name;
     ActorKind kind = ActorKind::human;
-    int tasks = 0;        ///< attempts that succeeded
-    double busy = 0;      ///< time spent on tasks, failed attempts included
-    double wasted = 0;    ///< time spent on attempts that failed
-    double idle = 0;      ///< present and not busy
-    double present = 0;   ///< time present
+    int tasks = 0;               ///< attempts that succeeded
+    double busy = 0;             ///< time spent on tasks, failed attempts included
+    double wasted = 0;           ///< time spent on attempts that failed
+    double idle = 0;             ///< present and not busy
+    double present = 0;          ///< time present
     double functional_delay = 0; ///< idle while its next task waited for another actor's work
 };
 
@@ -72,7 +73,8 @@ struct Simulation {
 /// Runs the job to its end (finished or blocked). Deterministic: the earliest
 /// ending task reports first, ties in scan order. The scenario must fit the job
 /// (see start()); otherwise the error says why.
-[[nodiscard]] Result<Simulation> simulate(const Job& job, const Scenario& scenario, const SimulationScript& script,
+[[nodiscard]] Result<Simulation> simulate(const Job& job, const Scenario& scenario,
+                                          const SimulationScript& script,
                                           StartOptions options = {});
 
 } // namespace hrcplan

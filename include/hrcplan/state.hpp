@@ -40,12 +40,12 @@ struct Derived;
 /// Per task: status, who runs it, how often it failed and was recovered.
 struct TaskRun {
     Status status = Status::pending;
-    std::uint8_t restores = 0;     ///< restore paths inserted for it
-    std::uint8_t corrections = 0;  ///< correct paths inserted for it
-    std::uint8_t failures = 0;     ///< restorable failures so far
-    std::uint8_t needed = 0;       ///< derived (SEMANTICS.md 4), kept up to date by the transitions
-    std::uint8_t abandons = 0;     ///< times it was abandoned while it ran (for explanations)
-    ActorId actor = no_actor;      ///< while running
+    std::uint8_t restores = 0;    ///< restore paths inserted for it
+    std::uint8_t corrections = 0; ///< correct paths inserted for it
+    std::uint8_t failures = 0;    ///< restorable failures so far
+    std::uint8_t needed = 0;      ///< derived (SEMANTICS.md 4), kept up to date by the transitions
+    std::uint8_t abandons = 0;    ///< times it was abandoned while it ran (for explanations)
+    ActorId actor = no_actor;     ///< while running
     friend bool operator==(const TaskRun&, const TaskRun&) = default;
 };
 
@@ -78,7 +78,7 @@ struct Abandonment {
 };
 
 class State {
-public:
+  public:
     [[nodiscard]] const Job& job() const noexcept { return job_; }
     [[nodiscard]] const Scenario& scenario() const noexcept { return *scenario_; }
     [[nodiscard]] std::size_t node_count() const noexcept;
@@ -101,14 +101,15 @@ public:
     /// Same job, graph, scenario and per-task, per-actor, per-resource and choice data.
     friend bool operator==(const State& a, const State& b);
 
-private:
+  private:
     // the transitions change a copy through a Transient (lib/core/transition.hpp)
     friend class internal::Transient;
     friend struct internal::Derived;
     friend const detail::Graph& detail::graph_of(const State& s) noexcept;
     Job job_;
     std::shared_ptr<const detail::Graph> graph_;
-    std::shared_ptr<const Scenario> scenario_ = std::make_shared<const Scenario>(); ///< shared until it changes
+    std::shared_ptr<const Scenario> scenario_ =
+        std::make_shared<const Scenario>(); ///< shared until it changes
     PersistentVector<TaskRun> tasks_;
     std::vector<NodeId> actor_task_;
     PersistentVector<NodeId> resource_holder_;
@@ -121,7 +122,8 @@ private:
     // of O(n); always equal to what SEMANTICS.md derives (the property tests
     // check it against a reference at every step) and never compared.
     std::shared_ptr<const std::vector<bool>> achievable_;
-    std::shared_ptr<const std::vector<NodeId>> ready_; ///< pending, needed, precedence met; scan order
+    std::shared_ptr<const std::vector<NodeId>>
+        ready_; ///< pending, needed, precedence met; scan order
 };
 
 // ------------------------------------------------------------------- events

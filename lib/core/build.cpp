@@ -30,7 +30,7 @@ struct PendingTask {
 /// entry. A job of 100,000 tasks spends a third of its validation in a node-based
 /// map otherwise.
 class IdTable {
-public:
+  public:
     void reserve(std::size_t n) {
         std::size_t cap = 16;
         while (cap < 2 * n)
@@ -56,7 +56,7 @@ public:
         return s.used ? std::optional<TaskId>(s.value) : std::nullopt;
     }
 
-private:
+  private:
     struct Slot {
         std::string_view id;
         TaskId value = 0;
@@ -96,7 +96,7 @@ struct Scope {
 };
 
 class JobAssembler {
-public:
+  public:
     JobAssembler(const JobSpec& spec, Diagnostics& diag) : spec_(spec), diag_(diag) {}
 
     std::optional<Job> run() {
@@ -126,7 +126,7 @@ public:
         return detail::make_job(std::make_shared<const detail::JobData>(std::move(data_)));
     }
 
-private:
+  private:
     void collect_actors() {
         std::unordered_map<std::string_view, const ActorSpec*> seen;
         for (const auto& a : spec_.actors) {
@@ -146,17 +146,24 @@ private:
                 auto [lo, hi] = *a.levels;
                 SourcePos p = a.levels_pos.known() ? a.levels_pos : a.pos;
                 if (a.kind == ActorKind::robot) {
-                    diag_.error("bad-levels", "robot " + a.name + " cannot have levels (only humans do)", p);
+                    diag_.error("bad-levels",
+                                "robot " + a.name + " cannot have levels (only humans do)", p);
                 } else if (lo < 1) {
-                    diag_.error("bad-levels", "levels of " + a.name + " must start at 1 or above, not " +
-                                                  std::to_string(lo), p);
+                    diag_.error("bad-levels",
+                                "levels of " + a.name + " must start at 1 or above, not " +
+                                    std::to_string(lo),
+                                p);
                 } else if (lo > hi) {
-                    diag_.error("bad-levels", "levels " + std::to_string(lo) + ".." + std::to_string(hi) +
-                                                  " of " + a.name + " are empty: the lower bound is above the upper",
+                    diag_.error("bad-levels",
+                                "levels " + std::to_string(lo) + ".." + std::to_string(hi) +
+                                    " of " + a.name +
+                                    " are empty: the lower bound is above the upper",
                                 p);
                 } else if (hi > max_level_value) {
-                    diag_.error("bad-levels", "levels of " + a.name + " go up to " + std::to_string(hi) +
-                                                  "; at most " + std::to_string(max_level_value) + " is supported",
+                    diag_.error("bad-levels",
+                                "levels of " + a.name + " go up to " + std::to_string(hi) +
+                                    "; at most " + std::to_string(max_level_value) +
+                                    " is supported",
                                 p);
                 } else {
                     actor.min_level = lo;
@@ -164,8 +171,8 @@ private:
                 }
             }
             if (!a.comments.empty() || !a.trailing_comment.empty())
-                data_.actor_comments.push_back(
-                    {static_cast<std::uint32_t>(data_.actors.size()), a.comments, a.trailing_comment});
+                data_.actor_comments.push_back({static_cast<std::uint32_t>(data_.actors.size()),
+                                                a.comments, a.trailing_comment});
             actor_ids_.emplace(a.name, static_cast<ActorId>(data_.actors.size()));
             data_.actors.push_back(std::move(actor));
         }
@@ -210,7 +217,8 @@ private:
             const TaskSpec& s = *tasks_[owner].spec;
             if (s.has_recovery && !s.restore && !s.correct)
                 diag_.error("empty-recovery",
-                            "the recovery section of " + tasks_[owner].qualified + " has neither restore nor correct",
+                            "the recovery section of " + tasks_[owner].qualified +
+                                " has neither restore nor correct",
                             s.pos);
             if (s.restore)
                 queue.emplace_back(owner, BlockKind::restore);
@@ -226,18 +234,20 @@ private:
             const auto& specs = kind == BlockKind::restore ? *s.restore : *s.correct;
             if (specs.empty()) {
                 diag_.error("empty-recovery",
-                            "the " + std::string(to_string(kind)) + " block of " + tasks_[owner].qualified +
-                                " has no task",
+                            "the " + std::string(to_string(kind)) + " block of " +
+                                tasks_[owner].qualified + " has no task",
                             s.pos);
                 continue;
             }
             auto b = static_cast<BlockId>(data_.blocks.size());
             std::size_t before = tasks_.size();
             add_scope(specs, b, tasks_[owner].qualified + "." + std::string(to_string(kind)) + ".");
-            data_.blocks.push_back(
-                Block{static_cast<TaskId>(before), static_cast<std::uint32_t>(tasks_.size() - before), owner, kind});
+            data_.blocks.push_back(Block{static_cast<TaskId>(before),
+                                         static_cast<std::uint32_t>(tasks_.size() - before), owner,
+                                         kind});
             data_.tasks.resize(tasks_.size());
-            (kind == BlockKind::restore ? data_.tasks[owner].restore : data_.tasks[owner].correct) = b;
+            (kind == BlockKind::restore ? data_.tasks[owner].restore : data_.tasks[owner].correct) =
+                b;
             for (std::size_t t = before; t < tasks_.size(); ++t)
                 enqueue(static_cast<TaskId>(t));
         }
@@ -273,7 +283,8 @@ private:
         if (s.duration) {
             double d = *s.duration;
             if (!std::isfinite(d) || d < 0 || d > max_duration)
-                diag_.error("bad-duration", "duration of " + pending.qualified + " must be between 0 and 1e9",
+                diag_.error("bad-duration",
+                            "duration of " + pending.qualified + " must be between 0 and 1e9",
                             s.duration_pos);
             else
                 r.duration = d;
@@ -281,26 +292,31 @@ private:
         if (s.retries) {
             if (*s.retries < 0 || *s.retries > max_retries)
                 diag_.error("bad-retries",
-                            "retries of " + pending.qualified + " must be between 0 and " + std::to_string(max_retries),
+                            "retries of " + pending.qualified + " must be between 0 and " +
+                                std::to_string(max_retries),
                             s.retries_pos);
             else
                 r.retries = static_cast<std::uint16_t>(*s.retries);
         }
         r.res_off = static_cast<std::uint32_t>(data_.resource_refs.size());
         for (const auto& name : s.uses) {
-            auto [it, inserted] = resource_ids_.try_emplace(name, static_cast<ResourceId>(data_.resources.size()));
+            auto [it, inserted] =
+                resource_ids_.try_emplace(name, static_cast<ResourceId>(data_.resources.size()));
             if (inserted)
                 data_.resources.push_back(name);
             auto begin = data_.resource_refs.begin() + r.res_off;
-            if (std::find(begin, data_.resource_refs.end(), it->second) != data_.resource_refs.end()) {
-                diag_.error("duplicate-resource", pending.qualified + " uses '" + name + "' twice", s.uses_pos);
+            if (std::find(begin, data_.resource_refs.end(), it->second) !=
+                data_.resource_refs.end()) {
+                diag_.error("duplicate-resource", pending.qualified + " uses '" + name + "' twice",
+                            s.uses_pos);
                 continue;
             }
             data_.resource_refs.push_back(it->second);
         }
         r.res_count = static_cast<std::uint16_t>(data_.resource_refs.size() - r.res_off);
         if (s.final && pending.block != no_block)
-            diag_.error("final-in-block", "recovery task " + pending.qualified + " cannot be final", s.final_pos);
+            diag_.error("final-in-block", "recovery task " + pending.qualified + " cannot be final",
+                        s.final_pos);
         if (s.after) {
             if (depth(*s.after) > max_formula_depth) {
                 diag_.error("formula-depth",
@@ -311,7 +327,8 @@ private:
             } else {
                 r.formula = static_cast<std::uint32_t>(data_.formulas.size());
                 emit(*s.after, t, scope_of(t), FormulaSpec::Kind::truth);
-                if (data_.formulas.size() == r.formula + 1 && data_.formulas.back().kind() == FormulaNode::Kind::truth) {
+                if (data_.formulas.size() == r.formula + 1 &&
+                    data_.formulas.back().kind() == FormulaNode::Kind::truth) {
                     data_.formulas.pop_back(); // `after true` is `true`
                     r.formula = 0;
                 }
@@ -329,13 +346,15 @@ private:
     void resolve_who(TaskId t, const TaskSpec& s, detail::TaskRecord& r) {
         const PendingTask& pending = tasks_[t];
         if (s.who.any) {
-            r.who.kind = s.who.kind == ActorKind::human ? Who::Kind::any_human : Who::Kind::any_robot;
+            r.who.kind =
+                s.who.kind == ActorKind::human ? Who::Kind::any_human : Who::Kind::any_robot;
             bool some = std::any_of(data_.actors.begin(), data_.actors.end(),
                                     [&](const Actor& a) { return a.kind == s.who.kind; });
             if (!some)
                 diag_.error("undeclared-actor",
-                            pending.qualified + " is done by any " + std::string(to_string(s.who.kind)) +
-                                ", but no " + std::string(to_string(s.who.kind)) + " is declared",
+                            pending.qualified + " is done by any " +
+                                std::string(to_string(s.who.kind)) + ", but no " +
+                                std::string(to_string(s.who.kind)) + " is declared",
                             s.who.pos);
             return;
         }
@@ -343,7 +362,8 @@ private:
         auto it = actor_ids_.find(s.who.actor);
         if (it == actor_ids_.end()) {
             diag_.error("undeclared-actor",
-                        pending.qualified + " is done by '" + s.who.actor + "', which is not a declared actor",
+                        pending.qualified + " is done by '" + s.who.actor +
+                            "', which is not a declared actor",
                         s.who.pos);
             return;
         }
@@ -357,18 +377,21 @@ private:
         int level = *s.level;
         SourcePos p = s.level_pos;
         if (level < 1 || level > max_level_value) {
-            diag_.error("level-range", "level of " + pending.qualified + " must be between 1 and " +
-                                           std::to_string(max_level_value) + ", not " + std::to_string(level),
+            diag_.error("level-range",
+                        "level of " + pending.qualified + " must be between 1 and " +
+                            std::to_string(max_level_value) + ", not " + std::to_string(level),
                         p);
             return;
         }
         r.level = static_cast<std::uint16_t>(level);
-        bool robot = s.who.any ? s.who.kind == ActorKind::robot
-                               : (actor_ids_.count(s.who.actor) &&
-                                  data_.actors[actor_ids_.at(s.who.actor)].kind == ActorKind::robot);
+        bool robot = s.who.any
+                         ? s.who.kind == ActorKind::robot
+                         : (actor_ids_.count(s.who.actor) &&
+                            data_.actors[actor_ids_.at(s.who.actor)].kind == ActorKind::robot);
         if (robot) {
-            diag_.warning("robot-level", "level " + std::to_string(level) + " on robot task " + pending.qualified +
-                                             " has no effect (levels are for humans)",
+            diag_.warning("robot-level",
+                          "level " + std::to_string(level) + " on robot task " + pending.qualified +
+                              " has no effect (levels are for humans)",
                           p);
             return;
         }
@@ -391,8 +414,9 @@ private:
         const Actor& a = data_.actors[it->second];
         if (level > a.max_level)
             diag_.error("level-range",
-                        pending.qualified + " needs level " + std::to_string(level) + ", but " + a.name +
-                            "'s levels are " + std::to_string(a.min_level) + ".." + std::to_string(a.max_level),
+                        pending.qualified + " needs level " + std::to_string(level) + ", but " +
+                            a.name + "'s levels are " + std::to_string(a.min_level) + ".." +
+                            std::to_string(a.max_level),
                         p);
     }
 
@@ -419,8 +443,9 @@ private:
         case K::all:
         case K::any: {
             if (f.operands.empty()) {
-                diag_.error("empty-formula", "empty " + std::string(f.kind == K::all ? "&" : "|") + " in the precedence of " +
-                                                 tasks_[owner].qualified,
+                diag_.error("empty-formula",
+                            "empty " + std::string(f.kind == K::all ? "&" : "|") +
+                                " in the precedence of " + tasks_[owner].qualified,
                             f.pos);
                 data_.formulas.push_back(FormulaNode{});
                 return;
@@ -449,14 +474,17 @@ private:
     void report_unknown(const FormulaSpec& f, TaskId owner, const Scope& scope) {
         const std::string& who = tasks_[owner].qualified;
         if (scope.block == no_block) {
-            diag_.error("unknown-task", "unknown task '" + f.id + "' in the precedence of " + who, f.pos);
+            diag_.error("unknown-task", "unknown task '" + f.id + "' in the precedence of " + who,
+                        f.pos);
             return;
         }
         bool top = scopes_.front().ids.find(f.id).has_value();
         const Block& b = data_.blocks.at(scope.block);
-        std::string block_name = std::string(to_string(b.kind)) + " block of " + tasks_[b.owner].qualified;
+        std::string block_name =
+            std::string(to_string(b.kind)) + " block of " + tasks_[b.owner].qualified;
         diag_.error("recovery-ref",
-                    "'" + f.id + "' is not a task of the " + block_name + (top ? " (recovery tasks may name only tasks of their own block)" : ""),
+                    "'" + f.id + "' is not a task of the " + block_name +
+                        (top ? " (recovery tasks may name only tasks of their own block)" : ""),
                     f.pos);
     }
 
@@ -506,8 +534,9 @@ private:
             return;
         Graph g = scope_graph(scope);
         std::vector<int> component(scope.count);
-        int n = boost::strong_components(g, boost::make_iterator_property_map(component.begin(),
-                                                                               boost::get(boost::vertex_index, g)));
+        int n =
+            boost::strong_components(g, boost::make_iterator_property_map(
+                                            component.begin(), boost::get(boost::vertex_index, g)));
         std::vector<int> size(static_cast<std::size_t>(n), 0);
         for (int c : component)
             ++size[static_cast<std::size_t>(c)];
@@ -517,7 +546,8 @@ private:
             if (reported[c])
                 continue;
             bool self = false;
-            for (auto [w, e] = boost::adjacent_vertices(Graph::vertex_descriptor{v}, g); w != e; ++w)
+            for (auto [w, e] = boost::adjacent_vertices(Graph::vertex_descriptor{v}, g); w != e;
+                 ++w)
                 self = self || *w == v;
             if (size[c] < 2 && !self)
                 continue;
@@ -526,7 +556,8 @@ private:
         }
     }
 
-    void report_cycle(const Scope& scope, std::uint32_t start, const Graph& g, const std::vector<int>& component) {
+    void report_cycle(const Scope& scope, std::uint32_t start, const Graph& g,
+                      const std::vector<int>& component) {
         // BFS from start back to start inside its component.
         std::vector<std::uint32_t> parent(scope.count, no_task);
         std::deque<std::uint32_t> queue{start};
@@ -534,7 +565,8 @@ private:
         while (!queue.empty() && last == no_task) {
             std::uint32_t v = queue.front();
             queue.pop_front();
-            for (auto [it, e] = boost::adjacent_vertices(Graph::vertex_descriptor{v}, g); it != e; ++it) {
+            for (auto [it, e] = boost::adjacent_vertices(Graph::vertex_descriptor{v}, g); it != e;
+                 ++it) {
                 auto w = static_cast<std::uint32_t>(*it);
                 if (component[w] != component[start])
                     continue;
@@ -558,7 +590,8 @@ private:
             text += tasks_[scope.first + v].spec->id + " after ";
         text += tasks_[scope.first + start].spec->id;
         std::uint32_t next = path.size() > 1 ? path[1] : start;
-        diag_.error("cycle", "precedence cycle: " + text, ref_pos(scope.first + start, scope.first + next));
+        diag_.error("cycle", "precedence cycle: " + text,
+                    ref_pos(scope.first + start, scope.first + next));
     }
 
     void finish() {

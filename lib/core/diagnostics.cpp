@@ -25,23 +25,28 @@ void Diagnostics::warning(std::string code, std::string message, SourcePos pos) 
     items_.push_back({Severity::warning, std::move(code), std::move(message), pos});
 }
 
-void Diagnostics::add(Diagnostic d) { items_.push_back(std::move(d)); }
+void Diagnostics::add(Diagnostic d) {
+    items_.push_back(std::move(d));
+}
 
 void Diagnostics::append(const Diagnostics& other) {
     items_.insert(items_.end(), other.items_.begin(), other.items_.end());
 }
 
-bool Diagnostics::has_errors() const noexcept { return error_count() != 0; }
+bool Diagnostics::has_errors() const noexcept {
+    return error_count() != 0;
+}
 
 std::size_t Diagnostics::error_count() const noexcept {
-    return static_cast<std::size_t>(std::count_if(
-        items_.begin(), items_.end(), [](const Diagnostic& d) { return d.severity == Severity::error; }));
+    return static_cast<std::size_t>(
+        std::count_if(items_.begin(), items_.end(),
+                      [](const Diagnostic& d) { return d.severity == Severity::error; }));
 }
 
 std::size_t Diagnostics::warning_count() const noexcept {
-    return static_cast<std::size_t>(std::count_if(items_.begin(), items_.end(), [](const Diagnostic& d) {
-        return d.severity == Severity::warning;
-    }));
+    return static_cast<std::size_t>(
+        std::count_if(items_.begin(), items_.end(),
+                      [](const Diagnostic& d) { return d.severity == Severity::warning; }));
 }
 
 void Diagnostics::promote_warnings() {
@@ -95,7 +100,8 @@ std::pair<std::string, std::size_t> echo_line(std::string_view line, std::size_t
     std::size_t from = 0;
     if (caret_byte > window / 2 && line.size() > window)
         from = caret_byte - window / 2;
-    while (from > 0 && from < line.size() && (static_cast<unsigned char>(line[from]) & 0xC0u) == 0x80u)
+    while (from > 0 && from < line.size() &&
+           (static_cast<unsigned char>(line[from]) & 0xC0u) == 0x80u)
         --from;
     std::size_t to = std::min(line.size(), from + window);
     std::string out;
@@ -108,7 +114,10 @@ std::pair<std::string, std::size_t> echo_line(std::string_view line, std::size_t
             caret = out.size();
         auto c = static_cast<unsigned char>(line[i]);
         if (c >= 0x80) { // copy a well-formed UTF-8 sequence whole, escape anything else
-            std::size_t n = (c & 0xE0u) == 0xC0u ? 2 : (c & 0xF0u) == 0xE0u ? 3 : (c & 0xF8u) == 0xF0u ? 4 : 0;
+            std::size_t n = (c & 0xE0u) == 0xC0u   ? 2
+                            : (c & 0xF0u) == 0xE0u ? 3
+                            : (c & 0xF8u) == 0xF0u ? 4
+                                                   : 0;
             bool valid = n != 0 && i + n <= line.size();
             for (std::size_t k = 1; valid && k < n; ++k)
                 valid = (static_cast<unsigned char>(line[i + k]) & 0xC0u) == 0x80u;

@@ -117,20 +117,25 @@ std::string cause_text(const State& s, const Decision& d, const std::string& cho
 
 } // namespace
 
-std::size_t choice_count(const State& s) { return detail::graph_of(s).choices.size(); }
+std::size_t choice_count(const State& s) {
+    return detail::graph_of(s).choices.size();
+}
 
 std::string describe_choice(const State& s, std::size_t c) {
     const auto& g = detail::graph_of(s);
     const detail::ChoicePoint& cp = g.choices.at(c);
     if (cp.owner == no_node)
         return "a choice point that recovery rewrote";
-    std::string text = "the choice " + formula_text(g, FormulaView(&g.formulas[cp.at])) + " of " + g.nodes[cp.owner].name;
+    std::string text = "the choice " + formula_text(g, FormulaView(&g.formulas[cp.at])) + " of " +
+                       g.nodes[cp.owner].name;
     const Decision& d = s.decision(c);
     if (d.alternative < 0)
-        return text + (d.by == DecidedBy::reopened
-                           ? " is open again: the alternative it was decided for can no longer be achieved"
-                           : " is undecided");
-    std::string chosen = formula_text(g, FormulaView(&g.formulas[cp.alternatives[d.alternative]]), true);
+        return text +
+               (d.by == DecidedBy::reopened
+                    ? " is open again: the alternative it was decided for can no longer be achieved"
+                    : " is undecided");
+    std::string chosen =
+        formula_text(g, FormulaView(&g.formulas[cp.alternatives[d.alternative]]), true);
     return text + " is decided for " + chosen + cause_text(s, d, chosen);
 }
 
@@ -152,9 +157,10 @@ std::optional<std::string> blocked(const State& s) {
             why += (why.empty() ? "" : "; ") + g.nodes[x].name + " failed";
         for (NodeId x : b.inadmissible)
             why += (why.empty() ? "" : "; ") + reason_for(s, x);
-        std::string subject = g.goals.size() == 1 && g.goals.front() == g.final
-                                  ? "final task " + g.nodes[g.final].name
-                                  : "the correction of final task " + g.nodes[g.final].name + " (" + what + ")";
+        std::string subject =
+            g.goals.size() == 1 && g.goals.front() == g.final
+                ? "final task " + g.nodes[g.final].name
+                : "the correction of final task " + g.nodes[g.final].name + " (" + what + ")";
         return subject + " cannot be reached" + (why.empty() ? "" : ": " + why);
     }
     // something runs: not stuck (every running task has its actor; O(actors))
@@ -163,7 +169,8 @@ std::optional<std::string> blocked(const State& s) {
             return std::nullopt;
     if (schedule_step(s))
         return std::nullopt;
-    return std::string("nothing runs and nothing can start although the final task is achievable (deadlock)");
+    return std::string(
+        "nothing runs and nothing can start although the final task is achievable (deadlock)");
 }
 
 std::string explain(const State& s, NodeId x) {
@@ -182,13 +189,16 @@ std::string explain(const State& s, NodeId x) {
             if (g.nodes[y].serves == x && g.nodes[y].kind == BlockKind::correct)
                 fix = y;
         if (fix != no_node)
-            return name + " failed; the correct path ending in " + g.nodes[fix].name + " goes around it";
+            return name + " failed; the correct path ending in " + g.nodes[fix].name +
+                   " goes around it";
         return name + " failed and has no correct path";
     }
     case Status::pending:
         break;
     }
-    auto need = [&](NodeId y) { return is_needed(s, y); }; // O(log n) each: explain runs per discard
+    auto need = [&](NodeId y) {
+        return is_needed(s, y);
+    }; // O(log n) each: explain runs per discard
     std::vector<bool> ach = achievable_tasks(s);
     if (!need(x) && !ach[x]) {
         Blockers b{s, ach, std::vector<bool>(g.nodes.size(), false), {}, {}, {}};
@@ -198,7 +208,8 @@ std::string explain(const State& s, NodeId x) {
             why += (why.empty() ? "" : "; ") + g.nodes[y].name + " failed";
         for (NodeId y : b.inadmissible)
             why += (why.empty() ? "" : "; ") + reason_for(s, y);
-        return name + " is discarded: it cannot be achieved" + (why.empty() ? "" : " (" + why + ")");
+        return name + " is discarded: it cannot be achieved" +
+               (why.empty() ? "" : " (" + why + ")");
     }
     const std::string abandoned =
         s.run(x).abandons > 0 ? " (it was abandoned while it ran: it was no longer of use)" : "";
@@ -208,29 +219,35 @@ std::string explain(const State& s, NodeId x) {
             if (d.alternative < 0 || static_cast<std::uint32_t>(d.alternative) == i)
                 continue;
             const detail::ChoicePoint& cp = g.choices[c];
-            std::string chosen = formula_text(g, FormulaView(&g.formulas[cp.alternatives[d.alternative]]), true);
-            return name + " is discarded: the choice " + formula_text(g, FormulaView(&g.formulas[cp.at])) + " of " +
-                   g.nodes[cp.owner].name + " was decided for " + chosen + cause_text(s, d, chosen) + abandoned;
+            std::string chosen =
+                formula_text(g, FormulaView(&g.formulas[cp.alternatives[d.alternative]]), true);
+            return name + " is discarded: the choice " +
+                   formula_text(g, FormulaView(&g.formulas[cp.at])) + " of " +
+                   g.nodes[cp.owner].name + " was decided for " + chosen +
+                   cause_text(s, d, chosen) + abandoned;
         }
         std::string users;
         for (NodeId d : g.dependents_of(x))
             if (s.status(d) != Status::pending)
-                users += (users.empty() ? "" : ", ") + g.nodes[d].name + " (" + std::string(to_string(s.status(d))) + ")";
-        return name + " is discarded: no task still waiting needs it" + (users.empty() ? "" : "; its users: " + users) +
-               abandoned;
+                users += (users.empty() ? "" : ", ") + g.nodes[d].name + " (" +
+                         std::string(to_string(s.status(d))) + ")";
+        return name + " is discarded: no task still waiting needs it" +
+               (users.empty() ? "" : "; its users: " + users) + abandoned;
     }
     if (auto a = startable(s, x))
         return name + " is startable on " + job.actor(*a).name;
     std::string waiting;
     for_each_ref(g.formula(x), [&](TaskId u) {
         if (s.status(u) != Status::done)
-            waiting += (waiting.empty() ? "" : ", ") + g.nodes[u].name + " " + std::string(to_string(s.status(u)));
+            waiting += (waiting.empty() ? "" : ", ") + g.nodes[u].name + " " +
+                       std::string(to_string(s.status(u)));
     });
     if (!evaluate(g.formula(x), [&](TaskId u) { return s.status(u) == Status::done; }))
         return name + " waits for " + formula_text(g, g.formula(x)) + " (" + waiting + ")";
     for (ResourceId r : job.resources(o))
         if (NodeId h = s.holder(r); h != no_node)
-            return name + " waits: " + std::string(job.resource_name(r)) + " is held by " + g.nodes[h].name;
+            return name + " waits: " + std::string(job.resource_name(r)) + " is held by " +
+                   g.nodes[h].name;
     if (!admissible(job, o, s.scenario()))
         return name + " waits: " + reason_for(s, x);
     std::string busy;
@@ -238,24 +255,27 @@ std::string explain(const State& s, NodeId x) {
         if (!can_take(job, o, a, s.scenario()))
             continue;
         if (NodeId b = s.busy_with(a); b != no_node) {
-            busy += (busy.empty() ? "" : ", ") + job.actor(a).name + " is busy with " + g.nodes[b].name;
+            busy +=
+                (busy.empty() ? "" : ", ") + job.actor(a).name + " is busy with " + g.nodes[b].name;
             continue;
         }
         // free and able: the level rule holds it back
         int level = s.scenario().level[a];
         for (NodeId e : g.equivalents(x)) {
             TaskId eo = g.nodes[e].origin;
-            if (job.is_human_task(eo) && need(e) && ach[e] && job.level(o) < job.level(eo) && job.level(eo) <= level)
-                return name + " waits: " + g.nodes[e].name + " (level " + std::to_string(job.level(eo)) +
-                       ") suits operator " + job.actor(a).name + " at level " + std::to_string(level) + " better";
+            if (job.is_human_task(eo) && need(e) && ach[e] && job.level(o) < job.level(eo) &&
+                job.level(eo) <= level)
+                return name + " waits: " + g.nodes[e].name + " (level " +
+                       std::to_string(job.level(eo)) + ") suits operator " + job.actor(a).name +
+                       " at level " + std::to_string(level) + " better";
         }
         if (job.actor(a).kind == ActorKind::human)
             if (auto better = detail::better_suited_human(s, x, a))
                 return name + " waits: its equivalent " + g.nodes[better->first].name + " (level " +
-                       std::to_string(job.level(g.nodes[better->first].origin)) + ") goes first to operator " +
-                       job.actor(better->second).name + " at level " +
-                       std::to_string(s.scenario().level[better->second]) + ", who suits it better than " +
-                       job.actor(a).name;
+                       std::to_string(job.level(g.nodes[better->first].origin)) +
+                       ") goes first to operator " + job.actor(better->second).name + " at level " +
+                       std::to_string(s.scenario().level[better->second]) +
+                       ", who suits it better than " + job.actor(a).name;
     }
     if (!busy.empty())
         return name + " waits: " + busy;

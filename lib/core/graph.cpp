@@ -47,7 +47,8 @@ struct Scratch {
     }
 };
 
-void exclusive_sets(const Graph& g, ChoicePoint& c, const std::vector<std::uint32_t>& rank, Scratch& scratch) {
+void exclusive_sets(const Graph& g, ChoicePoint& c, const std::vector<std::uint32_t>& rank,
+                    Scratch& scratch) {
     const std::size_t k = c.alternatives.size();
     c.exclusive.assign(k, {});
     c.entries.assign(k, {});
@@ -74,7 +75,8 @@ void exclusive_sets(const Graph& g, ChoicePoint& c, const std::vector<std::uint3
         }
     };
     for (std::size_t i = 0; i < k; ++i)
-        for_each_ref(FormulaView(&g.formulas[c.alternatives[i]]), [&](TaskId u) { reach(u, std::uint64_t{1} << i); });
+        for_each_ref(FormulaView(&g.formulas[c.alternatives[i]]),
+                     [&](TaskId u) { reach(u, std::uint64_t{1} << i); });
     while (!queue.empty() && single_in_queue > 0) {
         NodeId u = queue.top().second;
         queue.pop();
@@ -101,7 +103,8 @@ void exclusive_sets(const Graph& g, ChoicePoint& c, const std::vector<std::uint3
     scratch.reset();
 }
 
-void emit_order(const Graph& g, NodeId n, const std::vector<std::vector<NodeId>>& copies, std::vector<NodeId>& out) {
+void emit_order(const Graph& g, NodeId n, const std::vector<std::vector<NodeId>>& copies,
+                std::vector<NodeId>& out) {
     for (NodeId c : copies[n])
         emit_order(g, c, copies, out);
     out.push_back(n);
@@ -224,7 +227,8 @@ void analyse(const Job& job, Graph& g) {
     std::stable_sort(memberships.begin(), memberships.end(),
                      [](const auto& a, const auto& b) { return std::get<0>(a) < std::get<0>(b); });
     std::sort(equivalent_pairs.begin(), equivalent_pairs.end());
-    equivalent_pairs.erase(std::unique(equivalent_pairs.begin(), equivalent_pairs.end()), equivalent_pairs.end());
+    equivalent_pairs.erase(std::unique(equivalent_pairs.begin(), equivalent_pairs.end()),
+                           equivalent_pairs.end());
     g.exclusive_off.assign(n + 1, 0);
     g.equivalents_off.assign(n + 1, 0);
     g.exclusive_of_nodes.clear();
@@ -269,7 +273,8 @@ std::vector<NodeId> insert_block(const Job& job, Graph& g, BlockId b, NodeId ser
     const Block& blk = job.block(b);
     std::vector<NodeId> ids;
     std::unordered_map<TaskId, NodeId> map;
-    std::string prefix = g.nodes[served].name + "." + std::string(to_string(blk.kind)) + std::to_string(k) + ".";
+    std::string prefix =
+        g.nodes[served].name + "." + std::string(to_string(blk.kind)) + std::to_string(k) + ".";
     for (TaskId x = blk.first; x < blk.first + blk.count; ++x) {
         auto id = static_cast<NodeId>(g.nodes.size());
         map[x] = id;
@@ -314,7 +319,8 @@ void push_node(Graph& g, FormulaNode node, std::uint32_t choice = 0xFFFFFFFFu) {
 // The conjunction of the exits (a ref when there is one), appended to g.formulas.
 void push_exits(Graph& g, const std::vector<NodeId>& exits) {
     if (exits.size() > 1)
-        push_node(g, FormulaNode::make(FormulaNode::Kind::all, static_cast<std::uint32_t>(exits.size()) + 1));
+        push_node(g, FormulaNode::make(FormulaNode::Kind::all,
+                                       static_cast<std::uint32_t>(exits.size()) + 1));
     for (NodeId e : exits)
         push_node(g, FormulaNode::make(FormulaNode::Kind::ref, e));
 }
@@ -357,9 +363,11 @@ std::uint32_t replace_ref(Graph& g, std::uint32_t old, NodeId t, const std::vect
             g.choice_at.push_back(0xFFFFFFFFu);
             return at;
         }
-        push_node(g, FormulaNode::make(FormulaNode::Kind::any,
-                                       2 + static_cast<std::uint32_t>(exits.size()) + (exits.size() > 1 ? 1 : 0)),
-                  static_cast<std::uint32_t>(g.choices.size()));
+        push_node(
+            g,
+            FormulaNode::make(FormulaNode::Kind::any, 2 + static_cast<std::uint32_t>(exits.size()) +
+                                                          (exits.size() > 1 ? 1 : 0)),
+            static_cast<std::uint32_t>(g.choices.size()));
         made.push_back(static_cast<std::uint32_t>(g.choices.size()));
         g.choices.emplace_back();
         g.choices.back().corrects = t;

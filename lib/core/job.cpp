@@ -5,8 +5,12 @@
 
 namespace hrcplan {
 
-std::string_view to_string(ActorKind k) noexcept { return k == ActorKind::human ? "human" : "robot"; }
-std::string_view to_string(BlockKind k) noexcept { return k == BlockKind::restore ? "restore" : "correct"; }
+std::string_view to_string(ActorKind k) noexcept {
+    return k == ActorKind::human ? "human" : "robot";
+}
+std::string_view to_string(BlockKind k) noexcept {
+    return k == BlockKind::restore ? "restore" : "correct";
+}
 
 namespace {
 const std::shared_ptr<const detail::JobData>& empty_job_data() {
@@ -17,13 +21,25 @@ const std::shared_ptr<const detail::JobData>& empty_job_data() {
 
 Job::Job() : data_(empty_job_data()) {}
 
-const detail::JobData& detail::data_of(const Job& job) noexcept { return *job.data_; }
-Job detail::make_job(std::shared_ptr<const JobData> data) { return Job(std::move(data)); }
+const detail::JobData& detail::data_of(const Job& job) noexcept {
+    return *job.data_;
+}
+Job detail::make_job(std::shared_ptr<const JobData> data) {
+    return Job(std::move(data));
+}
 
-std::string_view Job::name() const noexcept { return data_->name; }
-SourcePos Job::pos() const noexcept { return data_->pos; }
-std::size_t Job::actor_count() const noexcept { return data_->actors.size(); }
-const Actor& Job::actor(ActorId a) const { return data_->actors.at(a); }
+std::string_view Job::name() const noexcept {
+    return data_->name;
+}
+SourcePos Job::pos() const noexcept {
+    return data_->pos;
+}
+std::size_t Job::actor_count() const noexcept {
+    return data_->actors.size();
+}
+const Actor& Job::actor(ActorId a) const {
+    return data_->actors.at(a);
+}
 
 std::optional<ActorId> Job::find_actor(std::string_view name) const {
     for (std::size_t i = 0; i < data_->actors.size(); ++i)
@@ -48,14 +64,19 @@ std::vector<ActorId> Job::robots() const {
     return out;
 }
 
-std::size_t Job::task_count() const noexcept { return data_->tasks.size(); }
-std::size_t Job::top_level_count() const noexcept { return data_->top_level; }
+std::size_t Job::task_count() const noexcept {
+    return data_->tasks.size();
+}
+std::size_t Job::top_level_count() const noexcept {
+    return data_->top_level;
+}
 
 std::optional<TaskId> Job::find(std::string_view id) const {
     const auto& d = *data_;
-    auto it = std::lower_bound(d.by_id.begin(), d.by_id.end(), id, [&](TaskId t, std::string_view key) {
-        return d.str(d.tasks[t].id_off, d.tasks[t].id_len) < key;
-    });
+    auto it =
+        std::lower_bound(d.by_id.begin(), d.by_id.end(), id, [&](TaskId t, std::string_view key) {
+            return d.str(d.tasks[t].id_off, d.tasks[t].id_len) < key;
+        });
     if (it != d.by_id.end() && d.str(d.tasks[*it].id_off, d.tasks[*it].id_len) == id)
         return *it;
     return std::nullopt;
@@ -71,7 +92,8 @@ std::string Job::qualified_id(TaskId t) const {
     if (b == no_block)
         return std::string(id(t));
     const Block& blk = block(b);
-    return qualified_id(blk.owner) + "." + std::string(to_string(blk.kind)) + "." + std::string(id(t));
+    return qualified_id(blk.owner) + "." + std::string(to_string(blk.kind)) + "." +
+           std::string(id(t));
 }
 
 std::string_view Job::description(TaskId t) const {
@@ -79,7 +101,9 @@ std::string_view Job::description(TaskId t) const {
     return data_->str(r.desc_off, r.desc_len);
 }
 
-Who Job::who(TaskId t) const { return data_->tasks.at(t).who; }
+Who Job::who(TaskId t) const {
+    return data_->tasks.at(t).who;
+}
 
 std::string Job::who_text(TaskId t) const {
     Who w = who(t);
@@ -101,23 +125,45 @@ bool Job::is_human_task(TaskId t) const {
     return w.kind == Who::Kind::any_human;
 }
 
-int Job::level(TaskId t) const { return data_->tasks.at(t).level; }
-double Job::duration(TaskId t) const { return data_->tasks.at(t).duration; }
-int Job::retries(TaskId t) const { return data_->tasks.at(t).retries; }
+int Job::level(TaskId t) const {
+    return data_->tasks.at(t).level;
+}
+double Job::duration(TaskId t) const {
+    return data_->tasks.at(t).duration;
+}
+int Job::retries(TaskId t) const {
+    return data_->tasks.at(t).retries;
+}
 
 std::span<const ResourceId> Job::resources(TaskId t) const {
     const auto& r = data_->tasks.at(t);
     return std::span<const ResourceId>(data_->resource_refs).subspan(r.res_off, r.res_count);
 }
 
-FormulaView Job::precedence(TaskId t) const { return FormulaView(&data_->formulas.at(data_->tasks.at(t).formula)); }
-TaskId Job::final_task() const noexcept { return data_->final; }
-SourcePos Job::pos(TaskId t) const { return data_->task_pos.at(t); }
-BlockId Job::restore_block(TaskId t) const { return data_->tasks.at(t).restore; }
-BlockId Job::correct_block(TaskId t) const { return data_->tasks.at(t).correct; }
-BlockId Job::block_of(TaskId t) const { return data_->tasks.at(t).block; }
-std::size_t Job::block_count() const noexcept { return data_->blocks.size(); }
-const Block& Job::block(BlockId b) const { return data_->blocks.at(b); }
+FormulaView Job::precedence(TaskId t) const {
+    return FormulaView(&data_->formulas.at(data_->tasks.at(t).formula));
+}
+TaskId Job::final_task() const noexcept {
+    return data_->final;
+}
+SourcePos Job::pos(TaskId t) const {
+    return data_->task_pos.at(t);
+}
+BlockId Job::restore_block(TaskId t) const {
+    return data_->tasks.at(t).restore;
+}
+BlockId Job::correct_block(TaskId t) const {
+    return data_->tasks.at(t).correct;
+}
+BlockId Job::block_of(TaskId t) const {
+    return data_->tasks.at(t).block;
+}
+std::size_t Job::block_count() const noexcept {
+    return data_->blocks.size();
+}
+const Block& Job::block(BlockId b) const {
+    return data_->blocks.at(b);
+}
 std::vector<TaskId> Job::block_exits(BlockId b) const {
     const Block& blk = block(b);
     std::vector<char> named(blk.count, 0);
@@ -132,16 +178,22 @@ std::vector<TaskId> Job::block_exits(BlockId b) const {
             exits.push_back(blk.first + i);
     return exits;
 }
-std::size_t Job::resource_count() const noexcept { return data_->resources.size(); }
-std::string_view Job::resource_name(ResourceId r) const { return data_->resources.at(r); }
-std::span<const TaskId> Job::topological_order() const noexcept { return data_->topo; }
+std::size_t Job::resource_count() const noexcept {
+    return data_->resources.size();
+}
+std::string_view Job::resource_name(ResourceId r) const {
+    return data_->resources.at(r);
+}
+std::span<const TaskId> Job::topological_order() const noexcept {
+    return data_->topo;
+}
 
 std::span<const TaskId> Job::dependents(TaskId t) const {
     const auto& d = *data_;
     if (t >= d.top_level)
         return {};
-    return std::span<const TaskId>(d.dependents).subspan(d.dependents_off[t],
-                                                         d.dependents_off[t + 1] - d.dependents_off[t]);
+    return std::span<const TaskId>(d.dependents)
+        .subspan(d.dependents_off[t], d.dependents_off[t + 1] - d.dependents_off[t]);
 }
 
 std::size_t Job::memory_bytes() const noexcept {

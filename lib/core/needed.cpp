@@ -10,7 +10,9 @@
 namespace hrcplan::internal {
 
 namespace {
-bool done(const State& s, NodeId n) { return s.status(n) == Status::done; }
+bool done(const State& s, NodeId n) {
+    return s.status(n) == Status::done;
+}
 } // namespace
 
 bool holds_on_done(const State& s, FormulaView f) {
@@ -42,8 +44,8 @@ namespace {
 // Needed (SEMANTICS.md 4), with one decision of ours: an undecided `|` makes
 // needed its achievable alternatives only (every one when none is), so that no
 // work starts on a path the scenario cannot finish while another path can.
-void mark_needed(const State& s, FormulaView f, const std::vector<bool>& ach, std::vector<bool>& need,
-                 std::vector<NodeId>& stack) {
+void mark_needed(const State& s, FormulaView f, const std::vector<bool>& ach,
+                 std::vector<bool>& need, std::vector<NodeId>& stack) {
     switch (f.kind()) {
     case FormulaView::Kind::truth:
         return;
@@ -83,7 +85,6 @@ std::vector<bool> compute_needed(const State& s, const std::vector<bool>& ach) {
     return need;
 }
 
-
 // The level rule (paper Algorithm 2, with SEMANTICS.md's departure): no needed,
 // achievable human equivalent e with T.level < e.level <= L.
 bool level_rule(const State& s, NodeId x, int level) {
@@ -120,8 +121,9 @@ std::optional<std::pair<NodeId, ActorId>> better_suited(const State& s, NodeId x
     int own = job.level(g.nodes[x].origin);
     for (NodeId e : g.equivalents(x)) {
         TaskId eo = g.nodes[e].origin;
-        if (!job.is_human_task(eo) || job.level(eo) <= own || s.status(e) != Status::pending || !Derived::needed(s, e) ||
-            !Derived::achievable(s)[e] || !holds_on_done(s, g.formula(e)) || !resources_free(s, e))
+        if (!job.is_human_task(eo) || job.level(eo) <= own || s.status(e) != Status::pending ||
+            !Derived::needed(s, e) || !Derived::achievable(s)[e] ||
+            !holds_on_done(s, g.formula(e)) || !resources_free(s, e))
             continue;
         for (ActorId b = 0; b < job.actor_count(); ++b)
             if (b != a && job.actor(b).kind == ActorKind::human && s.busy_with(b) == no_node &&
@@ -208,14 +210,15 @@ bool has_needed_source(const State& s, NodeId u) {
     if (is_goal(g, u))
         return true;
     for (NodeId d : g.dependents_of(u))
-        if (s.status(d) == Status::pending && Derived::needed(s, d) && in_needed_position(s, g.formula(d), u))
+        if (s.status(d) == Status::pending && Derived::needed(s, d) &&
+            in_needed_position(s, g.formula(d), u))
             return true;
     return false;
 }
 
 // A set of nodes that is usually tiny: a vector, and a hash set once it grows.
 class NodeSet {
-public:
+  public:
     bool insert(NodeId x) {
         if (big_.empty()) {
             if (std::find(small_.begin(), small_.end(), x) != small_.end())
@@ -228,11 +231,12 @@ public:
         return big_.insert(x).second;
     }
     [[nodiscard]] bool contains(NodeId x) const {
-        return big_.empty() ? std::find(small_.begin(), small_.end(), x) != small_.end() : big_.count(x) != 0;
+        return big_.empty() ? std::find(small_.begin(), small_.end(), x) != small_.end()
+                            : big_.count(x) != 0;
     }
     [[nodiscard]] bool empty() const { return small_.empty(); }
 
-private:
+  private:
     std::vector<NodeId> small_;
     std::unordered_set<NodeId> big_;
 };
@@ -301,7 +305,8 @@ void losers(const State& s, std::uint32_t c, std::int32_t i, std::vector<NodeId>
     const auto& cp = graph_of(s).choices[c];
     for (std::size_t j = 0; j < cp.alternatives.size(); ++j)
         if (static_cast<std::int32_t>(j) != i)
-            for_each_ref(FormulaView(&graph_of(s).formulas[cp.alternatives[j]]), [&](TaskId u) { out.push_back(u); });
+            for_each_ref(FormulaView(&graph_of(s).formulas[cp.alternatives[j]]),
+                         [&](TaskId u) { out.push_back(u); });
 }
 
 void release(Transient& t, NodeId x) {
@@ -332,10 +337,12 @@ void normalize(Transient& t) {
             if (d.alternative < 0) {
                 for (std::size_t i = 0; i < cp.alternatives.size(); ++i)
                     if (holds_on_done(s, FormulaView(&g.formulas[cp.alternatives[i]]))) {
-                        next = Decision{static_cast<std::int32_t>(i), DecidedBy::satisfied, no_node};
+                        next =
+                            Decision{static_cast<std::int32_t>(i), DecidedBy::satisfied, no_node};
                         break;
                     }
-            } else if (!achievable_under(FormulaView(&g.formulas[cp.alternatives[d.alternative]]), ach)) {
+            } else if (!achievable_under(FormulaView(&g.formulas[cp.alternatives[d.alternative]]),
+                                         ach)) {
                 // re-opened: undecided again, so that the next start (by the level
                 // rule) or completion decides it, not the formula's writing order
                 for (std::size_t i = 0; i < cp.alternatives.size(); ++i)

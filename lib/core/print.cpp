@@ -90,7 +90,8 @@ void block(const Job& job, BlockId b, const std::string& indent, std::string& ou
 }
 
 void task(const Job& job, TaskId t, const std::string& indent, std::string& out) {
-    out += indent + "task " + std::string(job.id(t)) + " " + quote(job.description(t)) + " by " + job.who_text(t);
+    out += indent + "task " + std::string(job.id(t)) + " " + quote(job.description(t)) + " by " +
+           job.who_text(t);
     FormulaView f = job.precedence(t);
     if (f.kind() != FormulaView::Kind::truth)
         out += " after " + print_formula(job, f);
@@ -140,9 +141,11 @@ std::string print_formula(const FormulaSpec& f) {
 
 namespace {
 
-const detail::Comments* comments_of(const std::vector<detail::Comments>& sparse, std::uint32_t index) {
-    auto it = std::lower_bound(sparse.begin(), sparse.end(), index,
-                               [](const detail::Comments& c, std::uint32_t i) { return c.index < i; });
+const detail::Comments* comments_of(const std::vector<detail::Comments>& sparse,
+                                    std::uint32_t index) {
+    auto it =
+        std::lower_bound(sparse.begin(), sparse.end(), index,
+                         [](const detail::Comments& c, std::uint32_t i) { return c.index < i; });
     return it != sparse.end() && it->index == index ? &*it : nullptr;
 }
 
@@ -176,7 +179,8 @@ std::string print(const Job& job) {
             lines(c->leading, out);
         std::string line = "actor " + actor.name + " " + std::string(to_string(actor.kind));
         if (actor.kind == ActorKind::human && (actor.min_level != 1 || actor.max_level != 1))
-            line += " levels " + std::to_string(actor.min_level) + ".." + std::to_string(actor.max_level);
+            line += " levels " + std::to_string(actor.min_level) + ".." +
+                    std::to_string(actor.max_level);
         if (actor.optional)
             line += " optional";
         with_trailing(line + "\n", c ? c->trailing : std::string(), out);

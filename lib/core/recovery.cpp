@@ -9,7 +9,8 @@ namespace hrcplan::internal {
 namespace {
 
 // After the graph grew: per-node and per-choice vectors follow it.
-void install_graph(Transient& t, detail::Graph g, const std::vector<std::pair<std::uint32_t, Decision>>& preset) {
+void install_graph(Transient& t, detail::Graph g,
+                   const std::vector<std::pair<std::uint32_t, Decision>>& preset) {
     auto tasks = t.tasks().to_vector();
     tasks.resize(g.nodes.size());
     auto decisions = t.decisions().to_vector();
@@ -38,8 +39,9 @@ void fail(Transient& t, NodeId x, FailureKind kind, bool lost) {
     run.actor = no_actor;
     TaskId o = graph_of(s).nodes[x].origin;
     bool within = failures <= s.options().max_failures;
-    const bool recoverable = (kind == FailureKind::restorable && (lost || run.failures < job.retries(o))) ||
-                             job.correct_block(o) != no_block;
+    const bool recoverable =
+        (kind == FailureKind::restorable && (lost || run.failures < job.retries(o))) ||
+        job.correct_block(o) != no_block;
     if (!within && recoverable)
         t.bound_stopped();
     if (within && kind == FailureKind::restorable && (lost || run.failures < job.retries(o))) {
@@ -51,7 +53,8 @@ void fail(Transient& t, NodeId x, FailureKind kind, bool lost) {
             ++run.restores;
             detail::Graph g = graph_of(s);
             auto ids = detail::insert_block(job, g, b, x, run.restores, 0);
-            g.nodes[x].formula = detail::and_with(g, g.nodes[x].formula, detail::block_exit_copies(job, b, ids));
+            g.nodes[x].formula =
+                detail::and_with(g, g.nodes[x].formula, detail::block_exit_copies(job, b, ids));
             detail::analyse(job, g);
             install_graph(t, std::move(g), {});
         }

@@ -77,7 +77,8 @@ std::string describe(const Job& job, const Scenario& s) {
         if (!s.present[a]) {
             absent += (absent.empty() ? "" : ", ") + actor.name;
         } else if (actor.kind == ActorKind::human) {
-            levels += (levels.empty() ? "" : ", ") + actor.name + " at level " + std::to_string(s.level[a]);
+            levels += (levels.empty() ? "" : ", ") + actor.name + " at level " +
+                      std::to_string(s.level[a]);
         }
     }
     std::string out;
@@ -143,7 +144,8 @@ std::vector<Scenario> scenario_space(const Job& job, std::size_t limit) {
                 s.present[a] = false;
                 s.level[a] = actor.min_level;
             } else {
-                s.level[a] = actor.kind == ActorKind::human ? actor.max_level - option[a] : actor.max_level;
+                s.level[a] =
+                    actor.kind == ActorKind::human ? actor.max_level - option[a] : actor.max_level;
             }
         }
         out.push_back(std::move(s));
@@ -165,7 +167,8 @@ bool dominated_by(const Job& job, const Scenario& a, const Scenario& b) {
     for (ActorId x = 0; x < job.actor_count(); ++x) {
         if (a.present[x] && !b.present[x])
             return false;
-        if (a.present[x] && b.present[x] && job.actor(x).kind == ActorKind::human && a.level[x] > b.level[x])
+        if (a.present[x] && b.present[x] && job.actor(x).kind == ActorKind::human &&
+            a.level[x] > b.level[x])
             return false;
     }
     return true;

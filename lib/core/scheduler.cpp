@@ -12,15 +12,16 @@ Result<State> start(const Job& job, const Scenario& scenario, StartOptions optio
     if (job.final_task() == no_task)
         return InputError{"the job has no final task"};
     if (scenario.present.size() != job.actor_count() || scenario.level.size() != job.actor_count())
-        return InputError{"the scenario does not list the job's " + std::to_string(job.actor_count()) + " actors"};
+        return InputError{"the scenario does not list the job's " +
+                          std::to_string(job.actor_count()) + " actors"};
     for (ActorId a = 0; a < job.actor_count(); ++a) {
         const Actor& actor = job.actor(a);
         if (!scenario.present[a] && !actor.optional)
             return InputError{actor.name + " is not optional: every scenario has it"};
         if (scenario.present[a] && actor.kind == ActorKind::human &&
             (scenario.level[a] < actor.min_level || scenario.level[a] > actor.max_level))
-            return InputError{"level " + std::to_string(scenario.level[a]) + " is outside " + actor.name +
-                              "'s levels " + std::to_string(actor.min_level) + ".." +
+            return InputError{"level " + std::to_string(scenario.level[a]) + " is outside " +
+                              actor.name + "'s levels " + std::to_string(actor.min_level) + ".." +
                               std::to_string(actor.max_level)};
     }
     Transient t;
@@ -78,7 +79,8 @@ void start_task(Transient& t, NodeId x, ActorId actor) {
     for_each_ref(g.formula(x), [&](TaskId u) { candidates.push_back(u); });
     for (auto [c, i] : g.exclusive_in(x))
         if (s.decision(c).alternative < 0 && may_decide(s, c, i)) {
-            t.decisions() = t.decisions().set(c, Decision{static_cast<std::int32_t>(i), DecidedBy::start, x});
+            t.decisions() =
+                t.decisions().set(c, Decision{static_cast<std::int32_t>(i), DecidedBy::start, x});
             losers(s, c, static_cast<std::int32_t>(i), candidates);
         }
     recheck(t, candidates);
@@ -106,17 +108,18 @@ void internal::completed(Transient& t, NodeId x) {
             const auto& cp = g.choices[c];
             for (std::size_t i = 0; i < cp.alternatives.size(); ++i)
                 if (holds_on_done(s, FormulaView(&g.formulas[cp.alternatives[i]]))) {
-                    t.decisions() =
-                        t.decisions().set(c, Decision{static_cast<std::int32_t>(i), DecidedBy::satisfied, no_node});
+                    t.decisions() = t.decisions().set(
+                        c, Decision{static_cast<std::int32_t>(i), DecidedBy::satisfied, no_node});
                     losers(s, c, static_cast<std::int32_t>(i), candidates);
                     break;
                 }
         }
         if (Derived::needed(s, d) && holds_on_done(s, g.formula(d)) &&
             std::find(ready.begin(), ready.end(), d) == ready.end())
-            ready.insert(std::upper_bound(ready.begin(), ready.end(), d,
-                                          [&](NodeId a, NodeId b) { return g.position[a] < g.position[b]; }),
-                         d);
+            ready.insert(
+                std::upper_bound(ready.begin(), ready.end(), d,
+                                 [&](NodeId a, NodeId b) { return g.position[a] < g.position[b]; }),
+                d);
     }
     t.ready() = std::make_shared<const std::vector<NodeId>>(std::move(ready));
     recheck(t, candidates);

@@ -22,7 +22,7 @@ struct External {
 };
 
 class Simulator {
-public:
+  public:
     Simulator(State s, const SimulationScript& script) : state_(std::move(s)), script_(script) {
         for (const auto& [a, t] : script.losses)
             externals_.push_back({t, false, a});
@@ -53,7 +53,8 @@ public:
                 running_.push_back({x, a.actor, now_, now_ + d});
                 record("start", std::string(node_name(state_, x)), job.actor(a.actor).name,
                        std::string(job.description(origin(state_, x))));
-                while (next_abandoned < abandoned.size() && abandoned[next_abandoned].after_starts <= k + 1)
+                while (next_abandoned < abandoned.size() &&
+                       abandoned[next_abandoned].after_starts <= k + 1)
                     abandon(abandoned[next_abandoned++]);
             }
             while (next_abandoned < abandoned.size())
@@ -62,8 +63,9 @@ public:
             if (finished(state_)) {
                 const auto& g = detail::graph_of(state_);
                 record("finished", std::string(node_name(state_, g.final)), "",
-                       state_.status(g.final) == Status::done ? "the final task is done"
-                                                              : "the correction of the final task is done");
+                       state_.status(g.final) == Status::done
+                           ? "the final task is done"
+                           : "the correction of the final task is done");
                 summary_.finished = true;
                 break;
             }
@@ -77,11 +79,13 @@ public:
             double next_end = std::numeric_limits<double>::infinity();
             std::size_t next = running_.size();
             for (std::size_t i = 0; i < running_.size(); ++i)
-                if (running_[i].end < next_end) { // ties: the first started, which is the first in scan order
+                if (running_[i].end <
+                    next_end) { // ties: the first started, which is the first in scan order
                     next_end = running_[i].end;
                     next = i;
                 }
-            bool external = next_external_ < externals_.size() && externals_[next_external_].time <= next_end;
+            bool external =
+                next_external_ < externals_.size() && externals_[next_external_].time <= next_end;
             if (next == running_.size() && !external) {
                 auto why = blocked(state_);
                 summary_.blocked = why ? *why : "nothing runs and nothing can start";
@@ -103,7 +107,7 @@ public:
         return Simulation{std::move(events_), std::move(summary_), std::move(state_)};
     }
 
-private:
+  private:
     static std::vector<Decision> decisions_of(const State& s) {
         std::vector<Decision> out;
         for (std::size_t c = 0; c < choice_count(s); ++c)
@@ -112,7 +116,8 @@ private:
     }
 
     void record(std::string kind, std::string task, std::string actor, std::string description) {
-        events_.push_back({now_, std::move(kind), std::move(task), std::move(actor), std::move(description)});
+        events_.push_back(
+            {now_, std::move(kind), std::move(task), std::move(actor), std::move(description)});
     }
 
     // Newly decided or re-decided choices, newly discarded tasks.
@@ -127,7 +132,8 @@ private:
         decisions = std::move(now_decisions);
         std::vector<bool> now_need = needed_tasks(state_);
         for (NodeId x : scan_order(state_))
-            if (state_.status(x) == Status::pending && !now_need[x] && (x >= need.size() || need[x]))
+            if (state_.status(x) == Status::pending && !now_need[x] &&
+                (x >= need.size() || need[x]))
                 record("discarded", std::string(node_name(state_, x)), "", explain(state_, x));
         need = std::move(now_need);
     }
@@ -188,7 +194,8 @@ private:
         }
         Observed observed = std::move(r).value();
         state_ = std::move(observed.state);
-        record(e.join ? "actor_joined" : "actor_lost", "", e.actor, e.actor + (e.join ? " joins" : " is lost"));
+        record(e.join ? "actor_joined" : "actor_lost", "", e.actor,
+               e.actor + (e.join ? " joins" : " is lost"));
         if (busy != no_node) {
             for (std::size_t i = 0; i < running_.size(); ++i)
                 if (running_[i].node == busy) {
@@ -226,8 +233,8 @@ private:
         std::string name(node_name(state_, r.node));
         int attempt = ++attempts_[name];
         std::optional<FailureKind> outcome;
-        if (auto it = script_.failures.find(name); it != script_.failures.end() &&
-                                                    static_cast<std::size_t>(attempt) <= it->second.size())
+        if (auto it = script_.failures.find(name);
+            it != script_.failures.end() && static_cast<std::size_t>(attempt) <= it->second.size())
             outcome = it->second[static_cast<std::size_t>(attempt - 1)];
         std::size_t nodes_before = state_.node_count();
         Event ev = outcome ? Event{Failed{name, *outcome}} : Event{Succeeded{name}};
@@ -264,8 +271,8 @@ private:
                 running_.erase(running_.begin() + static_cast<std::ptrdiff_t>(i));
                 break;
             }
-        record("abandoned", std::string(node_name(state_, ab.task)), state_.job().actor(ab.actor).name,
-               explain(state_, ab.task));
+        record("abandoned", std::string(node_name(state_, ab.task)),
+               state_.job().actor(ab.actor).name, explain(state_, ab.task));
     }
 
     void report_recovery(NodeId failed, std::size_t nodes_before) {
@@ -273,14 +280,16 @@ private:
         std::string name(node_name(state_, failed));
         for (NodeId x = static_cast<NodeId>(nodes_before); x < g.nodes.size(); ++x)
             record("recovery", g.nodes[x].name, "",
-                   std::string(g.nodes[x].kind == BlockKind::restore ? "restore" : "correct") + " path for " + name +
-                       ": " + std::string(state_.job().description(g.nodes[x].origin)));
+                   std::string(g.nodes[x].kind == BlockKind::restore ? "restore" : "correct") +
+                       " path for " + name + ": " +
+                       std::string(state_.job().description(g.nodes[x].origin)));
         if (g.nodes.size() == nodes_before && state_.status(failed) == Status::pending)
             record("recovery", name, "", "retry of " + name);
     }
 
     void finish_summary() {
-        double human_present = 0, robot_present = 0, human_idle = 0, robot_idle = 0, delay = 0, present = 0;
+        double human_present = 0, robot_present = 0, human_idle = 0, robot_idle = 0, delay = 0,
+               present = 0;
         for (std::size_t a = 0; a < summary_.actors.size(); ++a) {
             const ActorSummary& s = summary_.actors[a];
             double p = s.present;
@@ -310,8 +319,8 @@ private:
 
 } // namespace
 
-Result<Simulation> simulate(const Job& job, const Scenario& scenario, const SimulationScript& script,
-                            StartOptions options) {
+Result<Simulation> simulate(const Job& job, const Scenario& scenario,
+                            const SimulationScript& script, StartOptions options) {
     auto s = start(job, scenario, options);
     if (!s.ok())
         return s.error();

@@ -33,7 +33,9 @@ std::string describe(const Event& e) {
             return "failed(" + x.task + ", " + std::string(to_string(x.kind)) + ")";
         }
         std::string operator()(const ActorLost& x) const { return "actor_lost(" + x.actor + ")"; }
-        std::string operator()(const ActorJoined& x) const { return "actor_joined(" + x.actor + ")"; }
+        std::string operator()(const ActorJoined& x) const {
+            return "actor_joined(" + x.actor + ")";
+        }
         std::string operator()(const LevelChanged& x) const {
             return "level_changed(" + x.human + ", " + std::to_string(x.level) + ")";
         }
@@ -41,27 +43,36 @@ std::string describe(const Event& e) {
     return std::visit(v, e);
 }
 
-const detail::Graph& detail::graph_of(const State& s) noexcept { return *s.graph_; }
+const detail::Graph& detail::graph_of(const State& s) noexcept {
+    return *s.graph_;
+}
 
-std::size_t State::node_count() const noexcept { return graph_->nodes.size(); }
+std::size_t State::node_count() const noexcept {
+    return graph_->nodes.size();
+}
 
 std::size_t State::memory_bytes(std::unordered_set<const void*>& seen) const {
     std::size_t bytes = sizeof(State) + actor_task_.capacity() * sizeof(NodeId);
-    bytes += tasks_.unshared_bytes(seen) + resource_holder_.unshared_bytes(seen) + decisions_.unshared_bytes(seen);
+    bytes += tasks_.unshared_bytes(seen) + resource_holder_.unshared_bytes(seen) +
+             decisions_.unshared_bytes(seen);
     if (seen.insert(scenario_.get()).second)
-        bytes += sizeof(Scenario) + scenario_->level.capacity() * sizeof(int) + scenario_->present.capacity() / 8;
+        bytes += sizeof(Scenario) + scenario_->level.capacity() * sizeof(int) +
+                 scenario_->present.capacity() / 8;
     if (seen.insert(ready_.get()).second)
         bytes += ready_->capacity() * sizeof(NodeId);
     if (seen.insert(achievable_.get()).second)
         bytes += achievable_->capacity() / 8;
     if (seen.insert(graph_.get()).second) {
         const auto& g = *graph_;
-        bytes += g.nodes.capacity() * sizeof(detail::GraphNode) + g.formulas.capacity() * sizeof(FormulaNode) +
-                 g.choice_at.capacity() * 4 + g.order.capacity() * 4 * 4 + g.dependents.capacity() * 4 +
+        bytes += g.nodes.capacity() * sizeof(detail::GraphNode) +
+                 g.formulas.capacity() * sizeof(FormulaNode) + g.choice_at.capacity() * 4 +
+                 g.order.capacity() * 4 * 4 + g.dependents.capacity() * 4 +
                  g.choices.capacity() * sizeof(detail::ChoicePoint);
         for (const auto& n : g.nodes)
             bytes += n.name.capacity() > 15 ? n.name.capacity() : 0;
-        bytes += (g.exclusive_off.capacity() + g.equivalents_off.capacity() + g.equivalents_of_nodes.capacity()) * 4 +
+        bytes += (g.exclusive_off.capacity() + g.equivalents_off.capacity() +
+                  g.equivalents_of_nodes.capacity()) *
+                     4 +
                  g.exclusive_of_nodes.capacity() * 8;
         bytes += g.by_name.size() * 48;
     }
@@ -72,12 +83,13 @@ namespace {
 bool same_graph(const detail::Graph& a, const detail::Graph& b) {
     if (&a == &b)
         return true;
-    if (a.nodes.size() != b.nodes.size() || a.choices.size() != b.choices.size() || a.order != b.order)
+    if (a.nodes.size() != b.nodes.size() || a.choices.size() != b.choices.size() ||
+        a.order != b.order)
         return false;
     for (NodeId x = 0; x < a.nodes.size(); ++x) {
         FormulaView fa = a.formula(x), fb = b.formula(x);
-        if (a.nodes[x].name != b.nodes[x].name || a.nodes[x].origin != b.nodes[x].origin || fa.size() != fb.size() ||
-            !std::equal(fa.data(), fa.data() + fa.size(), fb.data()))
+        if (a.nodes[x].name != b.nodes[x].name || a.nodes[x].origin != b.nodes[x].origin ||
+            fa.size() != fb.size() || !std::equal(fa.data(), fa.data() + fa.size(), fb.data()))
             return false;
     }
     return true;
@@ -85,10 +97,10 @@ bool same_graph(const detail::Graph& a, const detail::Graph& b) {
 } // namespace
 
 bool operator==(const State& a, const State& b) {
-    return a.job_ == b.job_ && same_graph(*a.graph_, *b.graph_) &&
-           *a.scenario_ == *b.scenario_ && a.tasks_ == b.tasks_ && a.actor_task_ == b.actor_task_ &&
-           a.resource_holder_ == b.resource_holder_ && a.decisions_ == b.decisions_ && a.failures_ == b.failures_ &&
-           a.loss_failures_ == b.loss_failures_;
+    return a.job_ == b.job_ && same_graph(*a.graph_, *b.graph_) && *a.scenario_ == *b.scenario_ &&
+           a.tasks_ == b.tasks_ && a.actor_task_ == b.actor_task_ &&
+           a.resource_holder_ == b.resource_holder_ && a.decisions_ == b.decisions_ &&
+           a.failures_ == b.failures_ && a.loss_failures_ == b.loss_failures_;
 }
 
 bool finished(const State& s) {
@@ -105,7 +117,9 @@ bool final_achievable(const State& s) {
     return true;
 }
 
-std::span<const NodeId> goals(const State& s) { return graph_of(s).goals; }
+std::span<const NodeId> goals(const State& s) {
+    return graph_of(s).goals;
+}
 
 std::vector<bool> needed_tasks(const State& s) {
     std::vector<bool> out(s.node_count());
@@ -113,13 +127,23 @@ std::vector<bool> needed_tasks(const State& s) {
         out[x] = Derived::needed(s, x);
     return out;
 }
-std::vector<bool> achievable_tasks(const State& s) { return Derived::achievable(s); }
-bool is_achievable(const State& s, NodeId x) { return Derived::achievable(s)[x]; }
-const std::vector<NodeId>& ready_tasks(const State& s) { return Derived::ready(s); }
+std::vector<bool> achievable_tasks(const State& s) {
+    return Derived::achievable(s);
+}
+bool is_achievable(const State& s, NodeId x) {
+    return Derived::achievable(s)[x];
+}
+const std::vector<NodeId>& ready_tasks(const State& s) {
+    return Derived::ready(s);
+}
 
-bool is_needed(const State& s, NodeId x) { return Derived::needed(s, x); }
+bool is_needed(const State& s, NodeId x) {
+    return Derived::needed(s, x);
+}
 
-bool discarded(const State& s, NodeId x) { return s.status(x) == Status::pending && !Derived::needed(s, x); }
+bool discarded(const State& s, NodeId x) {
+    return s.status(x) == Status::pending && !Derived::needed(s, x);
+}
 
 std::optional<ActorId> startable(const State& s, NodeId x) {
     if (auto a = pick_actor(s, x))
@@ -130,13 +154,21 @@ std::optional<ActorId> startable(const State& s, NodeId x) {
     return std::nullopt;
 }
 
-std::string_view node_name(const State& s, NodeId x) { return graph_of(s).nodes.at(x).name; }
+std::string_view node_name(const State& s, NodeId x) {
+    return graph_of(s).nodes.at(x).name;
+}
 
-std::optional<NodeId> find_node(const State& s, std::string_view name) { return lookup(s, name); }
+std::optional<NodeId> find_node(const State& s, std::string_view name) {
+    return lookup(s, name);
+}
 
-TaskId origin(const State& s, NodeId x) { return graph_of(s).nodes.at(x).origin; }
+TaskId origin(const State& s, NodeId x) {
+    return graph_of(s).nodes.at(x).origin;
+}
 
-const std::vector<NodeId>& scan_order(const State& s) { return graph_of(s).order; }
+const std::vector<NodeId>& scan_order(const State& s) {
+    return graph_of(s).order;
+}
 
 namespace detail {
 std::optional<std::pair<NodeId, ActorId>> better_suited_human(const State& s, NodeId x, ActorId a) {

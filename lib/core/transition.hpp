@@ -28,7 +28,7 @@ namespace hrcplan::internal {
 /// state (discard candidates, abandonments, the failure bound) is collected in
 /// its Effects, which `take_effects()` hands out: it is never part of the value.
 class Transient {
-public:
+  public:
     /// A transient copy of `from`, for one transition.
     explicit Transient(const State& from) : s_(from) {}
     /// An empty state, for start().
@@ -45,7 +45,9 @@ public:
 
     Job& job() { return s_.job_; }
     std::shared_ptr<const detail::Graph>& graph() { return s_.graph_; }
-    void set_scenario(Scenario sc) { s_.scenario_ = std::make_shared<const Scenario>(std::move(sc)); }
+    void set_scenario(Scenario sc) {
+        s_.scenario_ = std::make_shared<const Scenario>(std::move(sc));
+    }
     /// Copy on write: states share their scenario until one changes it.
     Scenario& scenario() {
         auto fresh = std::make_shared<Scenario>(*s_.scenario_);
@@ -78,7 +80,7 @@ public:
     /// x may have been discarded by this transition.
     void candidate(NodeId x) { effects_.discard_candidates.push_back(x); }
 
-private:
+  private:
     State s_;
     Effects effects_;
 };
@@ -92,7 +94,9 @@ struct Derived {
 
 // ------------------------------------------------- shared by the transitions
 
-inline const detail::Graph& graph_of(const State& s) { return detail::graph_of(s); }
+inline const detail::Graph& graph_of(const State& s) {
+    return detail::graph_of(s);
+}
 
 /// f holds when exactly the done tasks are true.
 bool holds_on_done(const State& s, FormulaView f);

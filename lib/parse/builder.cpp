@@ -29,7 +29,8 @@ TaskDef& TaskDef::after(std::string_view f) {
         spec_.after = std::move(*parsed);
     } else {
         for (auto item : d.items()) {
-            item.message = "in the precedence of " + spec_.id + " (\"" + std::string(f) + "\"): " + item.message;
+            item.message = "in the precedence of " + spec_.id + " (\"" + std::string(f) +
+                           "\"): " + item.message;
             item.pos = {};
             pending_.add(std::move(item));
         }
@@ -78,7 +79,9 @@ TaskDef& TaskDef::correct(std::vector<TaskDef> tasks) {
     return *this;
 }
 
-JobBuilder::JobBuilder(std::string name) { spec_.name = std::move(name); }
+JobBuilder::JobBuilder(std::string name) {
+    spec_.name = std::move(name);
+}
 
 JobBuilder& JobBuilder::human(std::string name, int min_level, int max_level, bool optional) {
     ActorSpec a;

@@ -21,7 +21,9 @@ const char* skip_blank(const char* it, const char* end) noexcept {
     return it;
 }
 
-SourcePos ParseState::pos(const char* it) const { return at(skip_blank(it, end)); }
+SourcePos ParseState::pos(const char* it) const {
+    return at(skip_blank(it, end));
+}
 
 SourcePos ParseState::at(const char* it) const {
     SourcePos p = lines->position(static_cast<std::size_t>(it - begin));
@@ -35,8 +37,11 @@ bool ParseState::may_report() {
         return false;
     if (++reported > max_parse_diagnostics) {
         capped = true;
-        diagnostics->add({Severity::note, "too-many-errors",
-                          "too many errors; stopping after " + std::to_string(max_parse_diagnostics), {}});
+        diagnostics->add(
+            {Severity::note,
+             "too-many-errors",
+             "too many errors; stopping after " + std::to_string(max_parse_diagnostics),
+             {}});
         return false;
     }
     return true;
@@ -66,7 +71,8 @@ std::string describe_token(const char* it, const char* end) {
     auto c = static_cast<unsigned char>(*it);
     if (c >= 0x80) {
         std::size_t n = c >= 0xF0 ? 4 : c >= 0xE0 ? 3 : 2;
-        return "'" + std::string(it, std::min<std::size_t>(n, static_cast<std::size_t>(end - it))) + "'";
+        return "'" + std::string(it, std::min<std::size_t>(n, static_cast<std::size_t>(end - it))) +
+               "'";
     }
     return "'" + std::string(1, *it) + "'";
 }
@@ -174,8 +180,8 @@ std::size_t count_lines_starting_with(const char* it, const char* end, std::stri
 }
 
 struct CommentGap {
-    std::string trailing;            ///< on the line where the gap starts
-    std::vector<std::string> lines;  ///< on lines of their own
+    std::string trailing;           ///< on the line where the gap starts
+    std::vector<std::string> lines; ///< on lines of their own
 };
 
 // The comments between two declarations: one on the first line belongs to the
@@ -192,7 +198,8 @@ CommentGap comments_between(const char* from, const char* to, bool first_line_tr
             while (e < to && *e != '\n')
                 ++e;
             std::string text(it, e);
-            while (!text.empty() && (text.back() == '\r' || text.back() == ' ' || text.back() == '\t'))
+            while (!text.empty() &&
+                   (text.back() == '\r' || text.back() == ' ' || text.back() == '\t'))
                 text.pop_back();
             (first_line ? gap.trailing : gap.lines.emplace_back()) = std::move(text);
             it = e;
@@ -204,16 +211,17 @@ CommentGap comments_between(const char* from, const char* to, bool first_line_tr
 }
 
 template <class Parser, class Attr>
-bool parse_with_state(const char*& it, const char* end, const Parser& p, ParseState& st, Attr& attr) {
+bool parse_with_state(const char*& it, const char* end, const Parser& p, ParseState& st,
+                      Attr& attr) {
     auto const parser = x3::with<state_tag>(std::ref(st))[p];
     return x3::phrase_parse(it, end, parser, skipper, attr, x3::skip_flag::dont_post_skip);
 }
 
 class Driver {
-public:
+  public:
     Driver(std::string_view text, Diagnostics& diag)
-        : text_(text), lines_(text), diag_(diag),
-          state_{text.data(), text.data() + text.size(), &lines_, &diag, 0} {}
+        : text_(text), lines_(text),
+          diag_(diag), state_{text.data(), text.data() + text.size(), &lines_, &diag, 0} {}
 
     std::optional<JobSpec> run() {
         const char* begin = text_.data();
@@ -224,7 +232,8 @@ public:
         }
         if (const char* bad = invalid_utf8(begin, end)) {
             char buf[8];
-            std::snprintf(buf, sizeof buf, "0x%02X", static_cast<unsigned>(static_cast<unsigned char>(*bad)));
+            std::snprintf(buf, sizeof buf, "0x%02X",
+                          static_cast<unsigned>(static_cast<unsigned char>(*bad)));
             error(bad, std::string("invalid UTF-8 (byte ") + buf + "): job files are UTF-8 text");
             return std::nullopt;
         }
@@ -296,8 +305,9 @@ public:
                 }
                 if (last_was_task && ident_byte(*i) &&
                     std::find(last_end, static_cast<const char*>(i), '\n') == i)
-                    throw SyntaxError{i, "unknown task attribute " + describe_token(i, end) +
-                                             " (expected after, level, duration, uses, retries, final or '{')"};
+                    throw SyntaxError{
+                        i, "unknown task attribute " + describe_token(i, end) +
+                               " (expected after, level, duration, uses, retries, final or '{')"};
                 throw SyntaxError{i, "expected 'task' or 'actor', found " + describe_token(i, end)};
             });
             if (it == before) { // a parse that neither advanced nor threw: never loop
@@ -332,7 +342,7 @@ public:
         return f;
     }
 
-private:
+  private:
     // Runs one declaration's parse; on an error reports it and moves `it` to where
     // parsing can resume.
     template <class F> void attempt(const char*& it, const char* end, F&& body) {
@@ -360,8 +370,11 @@ private:
         }
         if (++syntax_errors_ > max_syntax_errors) {
             if (!stopped_)
-                diag_.add({Severity::note, "too-many-errors",
-                           "too many syntax errors; stopping after " + std::to_string(max_syntax_errors), {}});
+                diag_.add(
+                    {Severity::note,
+                     "too-many-errors",
+                     "too many syntax errors; stopping after " + std::to_string(max_syntax_errors),
+                     {}});
             stopped_ = true;
             return;
         }

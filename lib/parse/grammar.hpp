@@ -25,9 +25,9 @@ struct ParseState {
     const LineIndex* lines;
     Diagnostics* diagnostics;
     int block_depth = 0;
-    bool bom = false;          ///< the text starts with a UTF-8 byte order mark (skipped)
-    std::size_t reported = 0;  ///< diagnostics of this parse so far
-    bool capped = false;       ///< the "too many errors" note is out
+    bool bom = false;         ///< the text starts with a UTF-8 byte order mark (skipped)
+    std::size_t reported = 0; ///< diagnostics of this parse so far
+    bool capped = false;      ///< the "too many errors" note is out
 
     /// Position of the first token at or after `it` (skips blanks and comments).
     [[nodiscard]] SourcePos pos(const char* it) const;

@@ -37,7 +37,9 @@ namespace x3 = boost::spirit::x3;
 
 struct state_tag;
 
-template <class Ctx> ParseState& state(Ctx const& ctx) { return x3::get<state_tag>(ctx).get(); }
+template <class Ctx> ParseState& state(Ctx const& ctx) {
+    return x3::get<state_tag>(ctx).get();
+}
 
 /// Where a token starts; turned into a line and column only by the action that
 /// keeps it (alternatives that fail never pay for the line lookup).
@@ -60,14 +62,18 @@ struct position_parser : x3::parser<position_parser> {
 };
 position_parser const pos{};
 
-template <class Ctx> SourcePos to_pos(Ctx& ctx, Mark m) { return state(ctx).pos(m.at); }
+template <class Ctx> SourcePos to_pos(Ctx& ctx, Mark m) {
+    return state(ctx).pos(m.at);
+}
 
 template <class Ctx> decltype(auto) at(Ctx& ctx, auto index) {
     return boost::fusion::at_c<decltype(index)::value>(x3::_attr(ctx));
 }
 
 /// The position in element 0 of the action's attribute.
-template <class Ctx> SourcePos pos_at(Ctx& ctx) { return to_pos(ctx, boost::fusion::at_c<0>(x3::_attr(ctx))); }
+template <class Ctx> SourcePos pos_at(Ctx& ctx) {
+    return to_pos(ctx, boost::fusion::at_c<0>(x3::_attr(ctx)));
+}
 using _0 = std::integral_constant<int, 0>;
 using _1 = std::integral_constant<int, 1>;
 using _2 = std::integral_constant<int, 2>;
@@ -90,7 +96,8 @@ struct string_parser : x3::parser<string_parser> {
         std::string out;
         for (;;) {
             if (i == last || *i == '\n' || *i == '\r')
-                throw SyntaxError{&*open, "unterminated string: the closing '\"' is missing on this line"};
+                throw SyntaxError{&*open,
+                                  "unterminated string: the closing '\"' is missing on this line"};
             char c = *i;
             if (c == '"') {
                 ++i;
@@ -100,7 +107,8 @@ struct string_parser : x3::parser<string_parser> {
                 It esc = i;
                 ++i;
                 if (i == last || (*i != '"' && *i != '\\'))
-                    throw SyntaxError{&*esc, "unknown escape in string: only \\\" and \\\\ are allowed"};
+                    throw SyntaxError{&*esc,
+                                      "unknown escape in string: only \\\" and \\\\ are allowed"};
                 out += *i;
                 ++i;
                 continue;
@@ -118,7 +126,8 @@ struct string_parser : x3::parser<string_parser> {
 
 inline bool formula_char(char c) {
     return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
-           c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '&' || c == '|' || c == '(' || c == ')';
+           c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '&' || c == '|' || c == '(' ||
+           c == ')';
 }
 
 /// Looks ahead over the formula that follows and refuses brackets nested deeper
@@ -137,15 +146,18 @@ struct depth_guard_parser : x3::parser<depth_guard_parser> {
                     ++i;
                 continue;
             }
-            if (static_cast<unsigned char>(c) == 0xE2 && last - i >= 3 && static_cast<unsigned char>(i[1]) == 0x88 &&
-                (static_cast<unsigned char>(i[2]) == 0xA7 || static_cast<unsigned char>(i[2]) == 0xA8)) {
+            if (static_cast<unsigned char>(c) == 0xE2 && last - i >= 3 &&
+                static_cast<unsigned char>(i[1]) == 0x88 &&
+                (static_cast<unsigned char>(i[2]) == 0xA7 ||
+                 static_cast<unsigned char>(i[2]) == 0xA8)) {
                 i += 3; // ∧ ∨
                 continue;
             }
             if (!formula_char(c))
                 break;
             if (c == '(' && ++depth > 64)
-                throw SyntaxError{&*i, "brackets nested deeper than 64 levels in a precedence formula"};
+                throw SyntaxError{&*i,
+                                  "brackets nested deeper than 64 levels in a precedence formula"};
             if (c == ')')
                 --depth;
             ++i;
@@ -162,9 +174,9 @@ inline bool ident_byte_x3(char c) {
     return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_';
 }
 
-#define HRCPLAN_KEYWORD(word)                                                                                          \
-    x3::rule<class kw_##word##_r> const kw_##word = "'" #word "'";                                                     \
-    auto const kw_##word##_def = x3::lexeme[x3::lit(#word) >> !ident_char];                                           \
+#define HRCPLAN_KEYWORD(word)                                                                      \
+    x3::rule<class kw_##word##_r> const kw_##word = "'" #word "'";                                 \
+    auto const kw_##word##_def = x3::lexeme[x3::lit(#word) >> !ident_char];                        \
     BOOST_SPIRIT_DEFINE(kw_##word)
 
 HRCPLAN_KEYWORD(job)
@@ -189,9 +201,9 @@ HRCPLAN_KEYWORD(true)
 #undef HRCPLAN_KEYWORD
 
 inline bool is_keyword(std::string_view s) {
-    static constexpr std::string_view words[] = {"job",     "actor", "human", "robot",    "levels", "optional",
-                                                 "task",    "by",    "any",   "after",    "level",  "duration",
-                                                 "uses",    "retries", "final", "restore", "correct", "true"};
+    static constexpr std::string_view words[] = {
+        "job",   "actor", "human",    "robot", "levels",  "optional", "task",    "by",      "any",
+        "after", "level", "duration", "uses",  "retries", "final",    "restore", "correct", "true"};
     for (auto w : words)
         if (w == s)
             return true;
@@ -229,7 +241,8 @@ auto const ident_def = x3::raw[x3::lexeme[x3::char_("a-zA-Z_") >> *ident_char]][
 
 /// The end of what a user meant as one number: `3.5`, `1e308`, `2x`.
 inline const char* number_token_end(const char* i, const char* last) {
-    while (i != last && (ident_byte_x3(*i) || *i == '.' || ((*i == '+' || *i == '-') && (i[-1] == 'e' || i[-1] == 'E'))))
+    while (i != last && (ident_byte_x3(*i) || *i == '.' ||
+                         ((*i == '+' || *i == '-') && (i[-1] == 'e' || i[-1] == 'E'))))
         ++i;
     return i;
 }
@@ -254,7 +267,8 @@ struct whole_parser : x3::parser<whole_parser> {
             return false;
         bool fraction = i != last && *i == '.' && i + 1 != last && i[1] >= '0' && i[1] <= '9';
         if (fraction || (i != last && ident_byte_x3(*i)))
-            throw SyntaxError{first, std::string(what) + " must be a whole number" + range + ", found '" +
+            throw SyntaxError{first, std::string(what) + " must be a whole number" + range +
+                                         ", found '" +
                                          std::string(first, number_token_end(i, last)) + "'"};
         unsigned value = 0;
         auto res = std::from_chars(&*first, &*first + (i - first), value);
@@ -273,26 +287,31 @@ auto const retries_value_def = whole_parser{{}, "retries"};
 // A duration: digits with at most three decimals, because the checks (Z3, the
 // simulator, replay) count time in thousandths: `0.0004` would be 0 there.
 auto const number_def =
-    x3::raw[x3::lexeme[+x3::char_("0-9") >> -(x3::char_('.') >> +x3::char_("0-9"))]][([](auto& ctx) {
-        auto& r = x3::_attr(ctx);
-        std::string s(r.begin(), r.end());
-        const char* end = &*r.begin() + s.size();
-        const char* last = state(ctx).end;
-        if (end != last && (ident_byte_x3(*end) || *end == '.'))
-            throw SyntaxError{&*r.begin(), "a duration is a decimal number such as 2 or 0.5, found '" +
-                                               std::string(&*r.begin(), number_token_end(end, last)) + "'"};
-        if (auto dot = s.find('.'); dot != std::string::npos) {
-            auto significant = s.find_last_not_of('0');
-            if (significant > dot + 3)
-                throw SyntaxError{&*r.begin(), "duration " + s +
-                                                   " is not a whole number of thousandths: durations have at most "
-                                                   "3 decimals"};
-        }
-        double d = 0;
-        auto res = std::from_chars(s.data(), s.data() + s.size(), d);
-        x3::_pass(ctx) = res.ec == std::errc{};
-        x3::_val(ctx) = d;
-    })];
+    x3::raw[x3::lexeme[+x3::char_("0-9") >> -(x3::char_('.') >> +x3::char_("0-9"))]]
+           [([](auto& ctx) {
+               auto& r = x3::_attr(ctx);
+               std::string s(r.begin(), r.end());
+               const char* end = &*r.begin() + s.size();
+               const char* last = state(ctx).end;
+               if (end != last && (ident_byte_x3(*end) || *end == '.'))
+                   throw SyntaxError{&*r.begin(),
+                                     "a duration is a decimal number such as 2 or 0.5, found '" +
+                                         std::string(&*r.begin(), number_token_end(end, last)) +
+                                         "'"};
+               if (auto dot = s.find('.'); dot != std::string::npos) {
+                   auto significant = s.find_last_not_of('0');
+                   if (significant > dot + 3)
+                       throw SyntaxError{
+                           &*r.begin(),
+                           "duration " + s +
+                               " is not a whole number of thousandths: durations have at most "
+                               "3 decimals"};
+               }
+               double d = 0;
+               auto res = std::from_chars(s.data(), s.data() + s.size(), d);
+               x3::_pass(ctx) = res.ec == std::errc{};
+               x3::_val(ctx) = d;
+           })];
 
 auto const description_def = string_lit;
 
@@ -323,10 +342,13 @@ template <FormulaSpec::Kind K> struct append_operand {
 auto const factor_def = (pos >> ident)[([](auto& ctx) {
                             x3::_val(ctx) = FormulaSpec::ref(std::move(at(ctx, _1{})), pos_at(ctx));
                         })] |
-                        (pos >> kw_true)[([](auto& ctx) { x3::_val(ctx) = FormulaSpec::truth(to_pos(ctx, x3::_attr(ctx))); })] |
+                        (pos >> kw_true)[([](auto& ctx) {
+                            x3::_val(ctx) = FormulaSpec::truth(to_pos(ctx, x3::_attr(ctx)));
+                        })] |
                         (x3::lit('(') > expr > x3::lit(')'))[set_val];
 
-auto const term_def = factor[set_val] >> *(and_op > factor[append_operand<FormulaSpec::Kind::all>{}]);
+auto const term_def = factor[set_val] >>
+                      *(and_op > factor[append_operand<FormulaSpec::Kind::all>{}]);
 auto const expr_def = term[set_val] >> *(or_op > term[append_operand<FormulaSpec::Kind::any>{}]);
 
 auto const kind_def = kw_human[([](auto& ctx) { x3::_val(ctx) = ActorKind::human; })] |
@@ -348,7 +370,8 @@ auto const who_def = ((pos >> kw_any) > kind)[([](auto& ctx) {
 
 template <class Ctx> void duplicate(Ctx& ctx, std::string_view what, SourcePos p) {
     if (state(ctx).may_report())
-        state(ctx).diagnostics->error("duplicate-attribute", "'" + std::string(what) + "' is given twice", p);
+        state(ctx).diagnostics->error("duplicate-attribute",
+                                      "'" + std::string(what) + "' is given twice", p);
 }
 
 auto const actor_def =
@@ -370,59 +393,61 @@ auto const actor_def =
           a.optional = true;
       })]);
 
-auto const task_attribute =
-    ((pos >> kw_after) > depth_guard > expr)[([](auto& ctx) {
-        auto& t = x3::_val(ctx);
-        if (t.after)
-            return duplicate(ctx, "after", pos_at(ctx));
-        t.after = std::move(at(ctx, _1{}));
-    })] |
-    ((pos >> kw_level) > level_value)[([](auto& ctx) {
-        auto& t = x3::_val(ctx);
-        if (t.level)
-            return duplicate(ctx, "level", pos_at(ctx));
-        t.level = static_cast<int>(at(ctx, _1{}));
-        t.level_pos = pos_at(ctx);
-    })] |
-    ((pos >> kw_duration) > number)[([](auto& ctx) {
-        auto& t = x3::_val(ctx);
-        if (t.duration)
-            return duplicate(ctx, "duration", pos_at(ctx));
-        t.duration = at(ctx, _1{});
-        t.duration_pos = pos_at(ctx);
-    })] |
-    ((pos >> kw_uses) > (ident % ','))[([](auto& ctx) {
-        auto& t = x3::_val(ctx);
-        if (t.uses_pos.known())
-            return duplicate(ctx, "uses", pos_at(ctx));
-        t.uses = std::move(at(ctx, _1{}));
-        t.uses_pos = pos_at(ctx);
-    })] |
-    ((pos >> kw_retries) > retries_value)[([](auto& ctx) {
-        auto& t = x3::_val(ctx);
-        if (t.retries)
-            return duplicate(ctx, "retries", pos_at(ctx));
-        t.retries = static_cast<int>(at(ctx, _1{}));
-        t.retries_pos = pos_at(ctx);
-    })] |
-    (pos >> kw_final)[([](auto& ctx) {
-        auto& t = x3::_val(ctx);
-        if (t.final_pos.known())
-            return duplicate(ctx, "final", to_pos(ctx, x3::_attr(ctx)));
-        t.final = true;
-        t.final_pos = to_pos(ctx, x3::_attr(ctx));
-    })];
+auto const task_attribute = ((pos >> kw_after) > depth_guard > expr)[([](auto& ctx) {
+                                auto& t = x3::_val(ctx);
+                                if (t.after)
+                                    return duplicate(ctx, "after", pos_at(ctx));
+                                t.after = std::move(at(ctx, _1{}));
+                            })] |
+                            ((pos >> kw_level) > level_value)[([](auto& ctx) {
+                                auto& t = x3::_val(ctx);
+                                if (t.level)
+                                    return duplicate(ctx, "level", pos_at(ctx));
+                                t.level = static_cast<int>(at(ctx, _1{}));
+                                t.level_pos = pos_at(ctx);
+                            })] |
+                            ((pos >> kw_duration) > number)[([](auto& ctx) {
+                                auto& t = x3::_val(ctx);
+                                if (t.duration)
+                                    return duplicate(ctx, "duration", pos_at(ctx));
+                                t.duration = at(ctx, _1{});
+                                t.duration_pos = pos_at(ctx);
+                            })] |
+                            ((pos >> kw_uses) > (ident % ','))[([](auto& ctx) {
+                                auto& t = x3::_val(ctx);
+                                if (t.uses_pos.known())
+                                    return duplicate(ctx, "uses", pos_at(ctx));
+                                t.uses = std::move(at(ctx, _1{}));
+                                t.uses_pos = pos_at(ctx);
+                            })] |
+                            ((pos >> kw_retries) > retries_value)[([](auto& ctx) {
+                                auto& t = x3::_val(ctx);
+                                if (t.retries)
+                                    return duplicate(ctx, "retries", pos_at(ctx));
+                                t.retries = static_cast<int>(at(ctx, _1{}));
+                                t.retries_pos = pos_at(ctx);
+                            })] |
+                            (pos >> kw_final)[([](auto& ctx) {
+                                auto& t = x3::_val(ctx);
+                                if (t.final_pos.known())
+                                    return duplicate(ctx, "final", to_pos(ctx, x3::_attr(ctx)));
+                                t.final = true;
+                                t.final_pos = to_pos(ctx, x3::_attr(ctx));
+                            })];
 
-auto const recovery = x3::lit('{')[([](auto& ctx) { x3::_val(ctx).has_recovery = true; })] >
-                      -(kw_restore > block)[([](auto& ctx) { x3::_val(ctx).restore = std::move(x3::_attr(ctx)); })] >
-                      -(kw_correct > block)[([](auto& ctx) { x3::_val(ctx).correct = std::move(x3::_attr(ctx)); })] >
-                      close_recovery;
+auto const recovery =
+    x3::lit('{')[([](auto& ctx) { x3::_val(ctx).has_recovery = true; })] >
+    -(kw_restore > block)[([](auto& ctx) { x3::_val(ctx).restore = std::move(x3::_attr(ctx)); })] >
+    -(kw_correct > block)[([](auto& ctx) { x3::_val(ctx).correct = std::move(x3::_attr(ctx)); })] >
+    close_recovery;
 
 auto const task_def = kw_task > (pos >> ident)[([](auto& ctx) {
                           x3::_val(ctx).id = at(ctx, _1{});
                           x3::_val(ctx).pos = pos_at(ctx);
-                      })] > description[([](auto& ctx) { x3::_val(ctx).description = std::move(x3::_attr(ctx)); })] >
-                      kw_by > who[([](auto& ctx) { x3::_val(ctx).who = std::move(x3::_attr(ctx)); })] >
+                      })] > description[([](auto& ctx) {
+                          x3::_val(ctx).description = std::move(x3::_attr(ctx));
+                      })] > kw_by
+                      > who[([](auto& ctx) { x3::_val(ctx).who = std::move(x3::_attr(ctx)); })] >
                       *task_attribute > -recovery;
 
 auto const enter_block = [](auto& ctx) {
@@ -432,11 +457,12 @@ auto const enter_block = [](auto& ctx) {
 };
 auto const leave_block = [](auto& ctx) { --state(ctx).block_depth; };
 
-auto const block_def = x3::omit[(pos >> x3::lit('{'))[enter_block]] > *task > close_block[leave_block];
+auto const block_def =
+    x3::omit[(pos >> x3::lit('{'))[enter_block]] > *task > close_block[leave_block];
 
 auto const header_def = kw_job > description;
 
-BOOST_SPIRIT_DEFINE(ident, level_value, levels_value, retries_value, number, description, factor, term, expr, kind, who, actor, task, block, header,
-                    close_recovery, close_block)
+BOOST_SPIRIT_DEFINE(ident, level_value, levels_value, retries_value, number, description, factor,
+                    term, expr, kind, who, actor, task, block, header, close_recovery, close_block)
 
 } // namespace hrcplan::parse

@@ -130,7 +130,8 @@ std::vector<Output> Cell::report(const State& before, const Observed* observed,
     std::vector<Output> out;
     const State& s = after.state;
     static const std::vector<NodeId> none;
-    Changes c = changes(before, observed ? observed->effects.discard_candidates : none, after, first);
+    Changes c =
+        changes(before, observed ? observed->effects.discard_candidates : none, after, first);
     const std::vector<Abandonment>& starts_abandoned = after.effects.abandoned;
     // a running task of no more use: the cell stops it, its actor is free
     auto abandoned = [&](const Abandonment& a) {

@@ -1,8 +1,8 @@
 // Parse + check of generated jobs of 1,000 to 100,000 tasks: chains of stations,
-// each with a robot, a novice and an expert alternative (tests/support/stations.hpp). The reference in the same
-// run is nlohmann::json parsing the same job written as JSON: a widely used,
-// well-tuned parser of a simpler language, so the ratio says how our X3 grammar
-// (with positions, comments and validation) compares.
+// each with a robot, a novice and an expert alternative (tests/support/stations.hpp). The reference
+// in the same run is nlohmann::json parsing the same job written as JSON: a widely used, well-tuned
+// parser of a simpler language, so the ratio says how our X3 grammar (with positions, comments and
+// validation) compares.
 #include "stations.hpp"
 
 #include <hrcplan/parse.hpp>
@@ -15,7 +15,9 @@
 
 namespace {
 
-std::string job_text(int tasks) { return hrcplan::testing::stations_job(tasks / 4); }
+std::string job_text(int tasks) {
+    return hrcplan::testing::stations_job(tasks / 4);
+}
 
 std::string job_json(int tasks) {
     nlohmann::json j;
@@ -27,13 +29,26 @@ std::string job_json(int tasks) {
     int stations = tasks / 4;
     for (int k = 1; k <= stations; ++k) {
         std::string p = "S" + std::to_string(k - 1), n = std::to_string(k);
-        ts.push_back({{"id", "R" + n}, {"description", "Station " + n + ", robot"}, {"by", "R"}, {"after", p},
-                      {"duration", 2}, {"uses", {"cell" + n}}});
-        ts.push_back({{"id", "N" + n}, {"description", "Station " + n + ", step by step"}, {"by", "H"},
-                      {"after", p}, {"duration", 4}});
-        ts.push_back({{"id", "E" + n}, {"description", "Station " + n + ", expert"}, {"by", "H"}, {"after", p},
-                      {"level", 2}, {"duration", 3}});
-        ts.push_back({{"id", "S" + n}, {"description", "Check station " + n}, {"by", "any human"},
+        ts.push_back({{"id", "R" + n},
+                      {"description", "Station " + n + ", robot"},
+                      {"by", "R"},
+                      {"after", p},
+                      {"duration", 2},
+                      {"uses", {"cell" + n}}});
+        ts.push_back({{"id", "N" + n},
+                      {"description", "Station " + n + ", step by step"},
+                      {"by", "H"},
+                      {"after", p},
+                      {"duration", 4}});
+        ts.push_back({{"id", "E" + n},
+                      {"description", "Station " + n + ", expert"},
+                      {"by", "H"},
+                      {"after", p},
+                      {"level", 2},
+                      {"duration", 3}});
+        ts.push_back({{"id", "S" + n},
+                      {"description", "Check station " + n},
+                      {"by", "any human"},
                       {"after", {"|", "R" + n, "N" + n, "E" + n}}});
     }
     return j.dump(1);
@@ -75,7 +90,8 @@ void BM_Check(benchmark::State& state) {
             state.SkipWithError("unexpected errors");
         benchmark::DoNotOptimize(d);
     }
-    state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * r.job->top_level_count()));
+    state.SetItemsProcessed(
+        static_cast<std::int64_t>(state.iterations() * r.job->top_level_count()));
 }
 
 void BM_ReferenceJsonParse(benchmark::State& state) {

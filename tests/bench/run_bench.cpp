@@ -43,9 +43,10 @@ std::string stations(int tasks) {
         std::string p = "S" + std::to_string(k - 1), i = std::to_string(k);
         s += "task N" + i + " \"novice " + i + "\" by H after " + p + " duration 4\n";
         s += "task E" + i + " \"expert " + i + "\" by H after " + p + " level 2 duration 3\n";
-        s += "task R" + i + " \"robot " + i + "\" by R after " + p + " duration 2 uses cell" + i + "\n";
-        s += "task S" + i + " \"check " + i + "\" by any human after R" + i + " | N" + i + " | E" + i +
-             (k == n ? " final" : "") + "\n";
+        s += "task R" + i + " \"robot " + i + "\" by R after " + p + " duration 2 uses cell" + i +
+             "\n";
+        s += "task S" + i + " \"check " + i + "\" by any human after R" + i + " | N" + i + " | E" +
+             i + (k == n ? " final" : "") + "\n";
     }
     return s;
 }
@@ -69,7 +70,9 @@ Workload make_workload(const std::string& name) {
         s << in.rdbuf();
         w.job = *parse_job(s.str()).job;
     } else {
-        w.path = (fs::temp_directory_path() / ("hrcplan-bench-stations-" + std::to_string(getpid()) + ".job")).string();
+        w.path = (fs::temp_directory_path() /
+                  ("hrcplan-bench-stations-" + std::to_string(getpid()) + ".job"))
+                     .string();
         std::string text = stations(10000);
         std::ofstream(w.path) << text;
         w.job = *parse_job(text).job;
@@ -92,7 +95,9 @@ Workload make_workload(const std::string& name) {
         now = t;
         std::string task(node_name(s, x));
         s = observe(s, Succeeded{task}).value();
-        w.events.push_back(nlohmann::json{{"event", "succeeded"}, {"task", task}, {"id", w.events.size() + 1}}.dump());
+        w.events.push_back(
+            nlohmann::json{{"event", "succeeded"}, {"task", task}, {"id", w.events.size() + 1}}
+                .dump());
     }
     // what the driver writes for each
     std::size_t count = 0;
@@ -130,7 +135,9 @@ double percentile(std::vector<double> v, double p) {
     return v[std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size())))];
 }
 
-double us(Clock::duration d) { return std::chrono::duration<double, std::micro>(d).count(); }
+double us(Clock::duration d) {
+    return std::chrono::duration<double, std::micro>(d).count();
+}
 
 // --------------------------------------------------------- references
 
@@ -147,7 +154,8 @@ double core_events_per_second(const Workload& w, int rounds) {
             s = schedule(observe(s, e).value()).state;
         benchmark::DoNotOptimize(s);
     }
-    return static_cast<double>(events.size()) * rounds / std::chrono::duration<double>(Clock::now() - t0).count();
+    return static_cast<double>(events.size()) * rounds /
+           std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
 void BM_Core(benchmark::State& state) {
@@ -295,8 +303,8 @@ void BM_StdinThroughput(benchmark::State& state) {
     state.counters["events_per_second"] = eps;
     state.counters["core_over_stdin"] = core / eps;
     state.counters["startup_us"] = startup_us;
-    state.SetLabel(kinds[state.range(0)] + ": " + std::to_string(w.events.size()) + " events a run, " +
-                   std::to_string(rounds) + " runs");
+    state.SetLabel(kinds[state.range(0)] + ": " + std::to_string(w.events.size()) +
+                   " events a run, " + std::to_string(rounds) + " runs");
 }
 
 // one event at a time: from writing it to reading the last line it causes
@@ -330,12 +338,14 @@ struct Broker {
     pid_t pid = -1;
     Broker() {
         fs::create_directories(dir);
-        std::ofstream(dir / "m.conf") << "listener " << port << " 127.0.0.1\nallow_anonymous true\n"
-                                      << "set_tcp_nodelay true\nmax_inflight_messages 0\nmax_queued_messages 0\n";
+        std::ofstream(dir / "m.conf")
+            << "listener " << port << " 127.0.0.1\nallow_anonymous true\n"
+            << "set_tcp_nodelay true\nmax_inflight_messages 0\nmax_queued_messages 0\n";
         pid = fork();
         if (pid == 0) {
             freopen("/dev/null", "w", stderr);
-            execlp("mosquitto", "mosquitto", "-c", (dir / "m.conf").c_str(), static_cast<char*>(nullptr));
+            execlp("mosquitto", "mosquitto", "-c", (dir / "m.conf").c_str(),
+                   static_cast<char*>(nullptr));
             _exit(127);
         }
         for (int i = 0; i < 200 && !hrcplan::testing::port_open(port); ++i)
@@ -387,7 +397,8 @@ struct Client {
         return cv.wait_for(l, std::chrono::seconds(60), [&] { return received >= n; });
     }
     void publish(const std::string& topic, const std::string& payload) {
-        mosquitto_publish(m, nullptr, topic.c_str(), static_cast<int>(payload.size()), payload.data(), 1, false);
+        mosquitto_publish(m, nullptr, topic.c_str(), static_cast<int>(payload.size()),
+                          payload.data(), 1, false);
     }
     ~Client() {
         mosquitto_disconnect(m);
@@ -409,8 +420,8 @@ void mqtt_run(benchmark::State& state, int mode) {
             state.SkipWithError("no broker (is mosquitto installed? tools/setup.sh)");
             return;
         }
-        Process bridge({HRCPLAN_BINARY, "run", w.path, "--mqtt", "127.0.0.1:" + std::to_string(broker.port),
-                        "--topic-prefix", prefix},
+        Process bridge({HRCPLAN_BINARY, "run", w.path, "--mqtt",
+                        "127.0.0.1:" + std::to_string(broker.port), "--topic-prefix", prefix},
                        false);
         if (!c.wait_received(w.first_lines)) {
             state.SkipWithError("the bridge did not come up");
@@ -433,7 +444,8 @@ void mqtt_run(benchmark::State& state, int mode) {
             }
             c.wait_received(expected);
         }
-        eps = static_cast<double>(w.events.size()) / std::chrono::duration<double>(Clock::now() - t0).count();
+        eps = static_cast<double>(w.events.size()) /
+              std::chrono::duration<double>(Clock::now() - t0).count();
         // the reference: a bare round trip through the same broker
         Client e(broker.port, prefix + "/echo");
         for (int i = 0; i < 1000; ++i) {
@@ -455,8 +467,12 @@ void mqtt_run(benchmark::State& state, int mode) {
     state.SetLabel(kinds[state.range(0)]);
 }
 
-void BM_MqttLatency(benchmark::State& state) { mqtt_run(state, 0); }
-void BM_MqttThroughput(benchmark::State& state) { mqtt_run(state, 1); }
+void BM_MqttLatency(benchmark::State& state) {
+    mqtt_run(state, 0);
+}
+void BM_MqttThroughput(benchmark::State& state) {
+    mqtt_run(state, 1);
+}
 
 } // namespace
 

@@ -23,15 +23,16 @@ std::string stations(int tasks, bool robot_first) {
     int n = tasks / 4;
     for (int k = 1; k <= n; ++k) {
         std::string p = "S" + std::to_string(k - 1), i = std::to_string(k);
-        std::string robot = "task R" + i + " \"robot " + i + "\" by R after " + p + " duration 2 uses cell" + i + "\n";
+        std::string robot = "task R" + i + " \"robot " + i + "\" by R after " + p +
+                            " duration 2 uses cell" + i + "\n";
         if (robot_first)
             s += robot;
         s += "task N" + i + " \"novice " + i + "\" by H after " + p + " duration 4\n";
         s += "task E" + i + " \"expert " + i + "\" by H after " + p + " level 2 duration 3\n";
         if (!robot_first)
             s += robot;
-        s += "task S" + i + " \"check " + i + "\" by any human after R" + i + " | N" + i + " | E" + i +
-             (k == n ? " final" : "") + "\n";
+        s += "task S" + i + " \"check " + i + "\" by any human after R" + i + " | N" + i + " | E" +
+             i + (k == n ? " final" : "") + "\n";
     }
     return s;
 }
@@ -85,7 +86,7 @@ CoreRun run_core(const Job& job, bool keep_states) {
 // ------------------------------------------------- the paper's Algorithm 1
 
 class PaperScheduler {
-public:
+  public:
     explicit PaperScheduler(const Job& job) : job_(job), n_(job.top_level_count()) {
         discarded_.assign(n_, false);
         done_.assign(n_, false);
@@ -120,7 +121,7 @@ public:
 
     bool done(TaskId t) const { return done_[t]; }
 
-private:
+  private:
     std::optional<ActorId> check_requirements(TaskId t) const {
         if (!evaluate(job_.precedence(t), [&](TaskId u) { return bool(done_[u]); }))
             return std::nullopt;
@@ -196,11 +197,11 @@ std::size_t run_paper(const Job& job) {
 // Google Benchmark appends to an inverted rate reads as "us" here).
 void event_counters(benchmark::State& state, std::size_t events) {
     state.counters["events"] = static_cast<double>(events);
-    state.counters["events_per_second"] =
-        benchmark::Counter(static_cast<double>(events), benchmark::Counter::kIsIterationInvariantRate);
-    state.counters["us_per_event"] = benchmark::Counter(static_cast<double>(events) * 1e-6,
-                                                        benchmark::Counter::kIsIterationInvariantRate |
-                                                            benchmark::Counter::kInvert);
+    state.counters["events_per_second"] = benchmark::Counter(
+        static_cast<double>(events), benchmark::Counter::kIsIterationInvariantRate);
+    state.counters["us_per_event"] = benchmark::Counter(
+        static_cast<double>(events) * 1e-6,
+        benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 
 void BM_CoreRun(benchmark::State& state) {

@@ -100,21 +100,47 @@ void Stations(benchmark::State& state, int lines, int stations, Mode mode) {
         state.counters["omission_p"] = omission;
 }
 
-BENCHMARK_CAPTURE(Stations, 2x3_exact, 2, 3, Mode{false, false, false, 1})->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK_CAPTURE(Stations, 2x3_compact, 2, 3, Mode{false, true, false, 1})->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK_CAPTURE(Stations, 2x3_2threads, 2, 3, Mode{false, false, false, 2})->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK_CAPTURE(Stations, 2x3_identical_exact, 2, 3, Mode{false, false, true, 1})->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK_CAPTURE(Stations, 2x3_identical_symmetry, 2, 3, Mode{true, false, true, 1})->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK_CAPTURE(Stations, 3x2_exact, 3, 2, Mode{false, false, false, 1})->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK_CAPTURE(Stations, 2x3_exact, 2, 3, Mode{false, false, false, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(Stations, 2x3_compact, 2, 3, Mode{false, true, false, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(Stations, 2x3_2threads, 2, 3, Mode{false, false, false, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(Stations, 2x3_identical_exact, 2, 3, Mode{false, false, true, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(Stations, 2x3_identical_symmetry, 2, 3, Mode{true, false, true, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(Stations, 3x2_exact, 3, 2, Mode{false, false, false, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 // minutes each: run with --benchmark_filter=3x3 (or 4x4)
-BENCHMARK_CAPTURE(Stations, 3x3_exact, 3, 3, Mode{false, false, false, 1})->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK_CAPTURE(Stations, 3x3_compact_2threads, 3, 3, Mode{false, true, false, 2})->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK_CAPTURE(Stations, 4x4_compact_2threads, 4, 4, Mode{false, true, false, 2})->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK_CAPTURE(Stations, 3x3_exact, 3, 3, Mode{false, false, false, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(Stations, 3x3_compact_2threads, 3, 3, Mode{false, true, false, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(Stations, 4x4_compact_2threads, 4, 4, Mode{false, true, false, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 
 BENCHMARK_CAPTURE(Explore, casing, "models/casing-assembly.job")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(Spin, casing, "models/casing-assembly.job")->Unit(benchmark::kMillisecond)->UseManualTime()->Iterations(1);
-BENCHMARK_CAPTURE(Explore, gearbox, "models/gearbox-assembly.job")->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK_CAPTURE(Spin, gearbox, "models/gearbox-assembly.job")->Unit(benchmark::kMillisecond)->UseManualTime()->Iterations(1);
+BENCHMARK_CAPTURE(Spin, casing, "models/casing-assembly.job")
+    ->Unit(benchmark::kMillisecond)
+    ->UseManualTime()
+    ->Iterations(1);
+BENCHMARK_CAPTURE(Explore, gearbox, "models/gearbox-assembly.job")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(Spin, gearbox, "models/gearbox-assembly.job")
+    ->Unit(benchmark::kMillisecond)
+    ->UseManualTime()
+    ->Iterations(1);
 
 } // namespace
 

@@ -115,8 +115,10 @@ void ModelOptimal(benchmark::State& state, const char* file) {
     }
     state.counters["online_makespan"] = online.value().summary.makespan;
 }
-BENCHMARK_CAPTURE(ModelOptimal, casing, "models/casing-assembly.job")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(ModelOptimal, gearbox_42_tasks, "models/gearbox-assembly.job")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(ModelOptimal, casing, "models/casing-assembly.job")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(ModelOptimal, gearbox_42_tasks, "models/gearbox-assembly.job")
+    ->Unit(benchmark::kMillisecond);
 
 // state.range(0) tasks, range(1): 1 = optimal with the online makespan as upper
 // bound, 0 = feasible; seeds fixed so that every run measures the same jobs
@@ -144,7 +146,8 @@ BENCHMARK(Generated)
     ->Iterations(1);
 
 void GeneratedFixpoint(benchmark::State& state) { // the reference: the linear check
-    Job job = generated(static_cast<int>(state.range(0)), 7u + static_cast<unsigned>(state.range(0)));
+    Job job =
+        generated(static_cast<int>(state.range(0)), 7u + static_cast<unsigned>(state.range(0)));
     Scenario s = full_scenario(job);
     for (auto _ : state)
         benchmark::DoNotOptimize(verify::feasible(job, s));
@@ -169,7 +172,13 @@ void StationsCheck(benchmark::State& state) {
     }
     state.counters["tasks"] = static_cast<double>(job.top_level_count());
 }
-BENCHMARK(StationsCheck)->Arg(100)->Arg(500)->Arg(2000)->Arg(10000)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(StationsCheck)
+    ->Arg(100)
+    ->Arg(500)
+    ->Arg(2000)
+    ->Arg(10000)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
 
 // Z3 alone: every scenario, one encoding, each decided (counter undecided = 0)
 void StationsScenarioVerdicts(benchmark::State& state) {
@@ -185,7 +194,13 @@ void StationsScenarioVerdicts(benchmark::State& state) {
         state.counters["disagree"] = disagree;
     }
 }
-BENCHMARK(StationsScenarioVerdicts)->Arg(100)->Arg(500)->Arg(2000)->Arg(10000)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(StationsScenarioVerdicts)
+    ->Arg(100)
+    ->Arg(500)
+    ->Arg(2000)
+    ->Arg(10000)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
 
 void StationsFixpoint(benchmark::State& state) { // the reference: every scenario by the fixpoint
     Job job = stations(static_cast<int>(state.range(0)));
@@ -194,7 +209,12 @@ void StationsFixpoint(benchmark::State& state) { // the reference: every scenari
         for (const auto& s : space)
             benchmark::DoNotOptimize(verify::feasible(job, s));
 }
-BENCHMARK(StationsFixpoint)->Arg(100)->Arg(500)->Arg(2000)->Arg(10000)->Unit(benchmark::kMillisecond);
+BENCHMARK(StationsFixpoint)
+    ->Arg(100)
+    ->Arg(500)
+    ->Arg(2000)
+    ->Arg(10000)
+    ->Unit(benchmark::kMillisecond);
 
 // what `check` asked before issue 12: the timed encoding, every scenario (10 s each at most)
 void StationsTimed(benchmark::State& state) {

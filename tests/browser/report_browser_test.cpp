@@ -44,11 +44,15 @@ std::string sh(const std::string& cmd, int& rc) {
     return out;
 }
 
-std::string hrcplan(const std::string& args, int& rc) { return sh(std::string(HRCPLAN_BINARY) + " " + args, rc); }
+std::string hrcplan(const std::string& args, int& rc) {
+    return sh(std::string(HRCPLAN_BINARY) + " " + args, rc);
+}
 
 std::string chromium(const std::string& flags, const fs::path& page, int& rc) {
-    return sh("timeout 120 chromium --headless --no-sandbox --disable-gpu --hide-scrollbars --user-data-dir=" +
-                  (work_dir() / "profile").string() + " " + flags + " file://" + page.string() + " 2>/dev/null",
+    return sh("timeout 120 chromium --headless --no-sandbox --disable-gpu --hide-scrollbars "
+              "--user-data-dir=" +
+                  (work_dir() / "profile").string() + " " + flags + " file://" + page.string() +
+                  " 2>/dev/null",
               rc);
 }
 
@@ -60,7 +64,8 @@ struct Image {
         int r = (rgb >> 16) & 255, g = (rgb >> 8) & 255, b = rgb & 255;
         std::size_t n = 0;
         for (std::size_t i = 0; i + 3 < rgba.size(); i += 4)
-            n += std::abs(rgba[i] - r) <= tol && std::abs(rgba[i + 1] - g) <= tol && std::abs(rgba[i + 2] - b) <= tol;
+            n += std::abs(rgba[i] - r) <= tol && std::abs(rgba[i + 1] - g) <= tol &&
+                 std::abs(rgba[i + 2] - b) <= tol;
         return n;
     }
 };
@@ -110,17 +115,22 @@ TEST(Browser, TheVerificationReportOfAJobThatHoldsRenders) {
     ASSERT_EQ(rc, 0);
     std::string dom = chromium("--dump-dom", page, rc);
     ASSERT_EQ(rc, 0);
-    EXPECT_NE(dom.find("verdict: all properties hold in every scenario (explore and SPIN agree)"), std::string::npos);
+    EXPECT_NE(dom.find("verdict: all properties hold in every scenario (explore and SPIN agree)"),
+              std::string::npos);
     // the graph, as inline SVG that the browser parsed, with every task
     std::smatch graph;
-    ASSERT_TRUE(std::regex_search(dom, graph, std::regex(R"(<div class="graph" id="job-graph"><svg[\s\S]*?</svg>)")));
+    ASSERT_TRUE(std::regex_search(
+        dom, graph, std::regex(R"(<div class="graph" id="job-graph"><svg[\s\S]*?</svg>)")));
     for (const char* t : {"T1", "T4", "T15", "T4.restore.ask"})
-        EXPECT_NE(graph.str().find(std::string("<title>") + t + "</title>"), std::string::npos) << t;
+        EXPECT_NE(graph.str().find(std::string("<title>") + t + "</title>"), std::string::npos)
+            << t;
     // four scenarios, by engine and by property, each property holding
     std::smatch table;
-    ASSERT_TRUE(std::regex_search(dom, table, std::regex(R"(<table id="properties">[\s\S]*?</table>)")));
+    ASSERT_TRUE(
+        std::regex_search(dom, table, std::regex(R"(<table id="properties">[\s\S]*?</table>)")));
     EXPECT_EQ(occurrences(table.str(), "<td class=\"holds\">"), 4u * 7u);
-    ASSERT_TRUE(std::regex_search(dom, table, std::regex(R"(<table id="engines">[\s\S]*?</table>)")));
+    ASSERT_TRUE(
+        std::regex_search(dom, table, std::regex(R"(<table id="engines">[\s\S]*?</table>)")));
     EXPECT_EQ(occurrences(table.str(), "all hold"), 4u);
     EXPECT_NE(dom.find("<table id=\"spin\">"), std::string::npos);
     EXPECT_NE(dom.find("(the environment picks the scenario)"), std::string::npos);
@@ -140,19 +150,24 @@ TEST(Browser, TheReportNamesVersionHashAndMarksTheSinglePointsOfFailure) {
                           "task F \"f\" by H after T0 final\n";
     fs::path page = work_dir() / "spof.html";
     int rc = 0;
-    hrcplan("verify " + job.string() + " --engine explore --no-progress --html " + page.string(), rc);
+    hrcplan("verify " + job.string() + " --engine explore --no-progress --html " + page.string(),
+            rc);
     ASSERT_EQ(rc, 0);
     std::string version = hrcplan("--version", rc);
-    version = version.substr(std::string("hrcplan ").size(), version.find('\n') - std::string("hrcplan ").size());
+    version = version.substr(std::string("hrcplan ").size(),
+                             version.find('\n') - std::string("hrcplan ").size());
     std::string sha = sh("sha256sum " + job.string(), rc).substr(0, 64);
     std::string dom = chromium("--dump-dom", page, rc);
     ASSERT_EQ(rc, 0);
     EXPECT_NE(dom.find("<td id=\"version\">" + version + "</td>"), std::string::npos) << version;
-    EXPECT_NE(dom.find("<td id=\"sha256\"><code>" + sha + "</code></td>"), std::string::npos) << sha;
-    EXPECT_NE(dom.find("<td id=\"options\"><code>--engine explore --max-failures 2</code></td>"), std::string::npos);
+    EXPECT_NE(dom.find("<td id=\"sha256\"><code>" + sha + "</code></td>"), std::string::npos)
+        << sha;
+    EXPECT_NE(dom.find("<td id=\"options\"><code>--engine explore --max-failures 2</code></td>"),
+              std::string::npos);
     EXPECT_NE(dom.find("<span id=\"task-count\">2 tasks</span>"), std::string::npos);
     std::smatch graph;
-    ASSERT_TRUE(std::regex_search(dom, graph, std::regex(R"(<div class="graph" id="job-graph"><svg[\s\S]*?</svg>)")));
+    ASSERT_TRUE(std::regex_search(
+        dom, graph, std::regex(R"(<div class="graph" id="job-graph"><svg[\s\S]*?</svg>)")));
     EXPECT_NE(graph.str().find("class=\"node spof\""), std::string::npos);
     EXPECT_NE(graph.str().find("single point of failure"), std::string::npos);
     Image img = screenshot(page, "spof.png", 1400, 1000);
@@ -166,12 +181,14 @@ TEST(Browser, TheReportMarksFailureSetsAndZoomsItsGraphWithoutAScript) {
                           "task B \"b\" by H\ntask F \"f\" by H after A | B final\n";
     fs::path page = work_dir() / "two-ways.html";
     int rc = 0;
-    hrcplan("verify " + job.string() + " --engine explore --no-progress --html " + page.string(), rc);
+    hrcplan("verify " + job.string() + " --engine explore --no-progress --html " + page.string(),
+            rc);
     ASSERT_EQ(rc, 0);
     std::string dom = chromium("--dump-dom", page, rc);
     ASSERT_EQ(rc, 0);
     std::smatch graph;
-    ASSERT_TRUE(std::regex_search(dom, graph, std::regex(R"(<div class="graph" id="job-graph"><svg[\s\S]*?</svg>)")));
+    ASSERT_TRUE(std::regex_search(
+        dom, graph, std::regex(R"(<div class="graph" id="job-graph"><svg[\s\S]*?</svg>)")));
     EXPECT_EQ(occurrences(graph.str(), "class=\"node failure-set\""), 2u); // A and B
     EXPECT_EQ(occurrences(graph.str(), "class=\"node spof\""), 1u);        // F
     EXPECT_NE(graph.str().find("failure set 2"), std::string::npos);
@@ -183,7 +200,8 @@ TEST(Browser, TheReportMarksFailureSetsAndZoomsItsGraphWithoutAScript) {
     // #job-z2 selects the CSS zoom: the same boxes take about four times the pixels
     fs::path zoomed = work_dir() / "two-ways-z2.png";
     fs::remove(zoomed);
-    sh("timeout 120 chromium --headless --no-sandbox --disable-gpu --hide-scrollbars --user-data-dir=" +
+    sh("timeout 120 chromium --headless --no-sandbox --disable-gpu --hide-scrollbars "
+       "--user-data-dir=" +
            (work_dir() / "profile").string() + " --screenshot=" + zoomed.string() +
            " --window-size=1400,1000 'file://" + page.string() + "#job-z2' 2>/dev/null",
        rc);
@@ -197,18 +215,20 @@ TEST(Browser, TheReportMarksFailureSetsAndZoomsItsGraphWithoutAScript) {
 TEST(Browser, ACounterexampleIsATimelineAndAGraphColouredByIt) {
     fs::path page = work_dir() / "broken.html";
     int rc = 0;
-    hrcplan("verify " + source_path("models/broken-runtime/failure-then-loss.job") + " --engine explore --html " +
-                page.string(),
+    hrcplan("verify " + source_path("models/broken-runtime/failure-then-loss.job") +
+                " --engine explore --html " + page.string(),
             rc);
     ASSERT_EQ(rc, 1);
     std::string dom = chromium("--dump-dom", page, rc);
     ASSERT_EQ(rc, 0);
     EXPECT_NE(dom.find("verdict: a property fails"), std::string::npos);
     std::smatch cex;
-    ASSERT_TRUE(std::regex_search(dom, cex, std::regex(R"(<div class="cex" id="cex0">[\s\S]*?</ol>)")));
+    ASSERT_TRUE(
+        std::regex_search(dom, cex, std::regex(R"(<div class="cex" id="cex0">[\s\S]*?</ol>)")));
     const std::string& c = cex.str();
     EXPECT_NE(c.find("I7"), std::string::npos);
-    auto s1 = c.find("succeeded(T1)"), s2 = c.find("failed(T2, non_restorable)"), s3 = c.find("actor_lost(R)");
+    auto s1 = c.find("succeeded(T1)"), s2 = c.find("failed(T2, non_restorable)"),
+         s3 = c.find("actor_lost(R)");
     ASSERT_NE(s1, std::string::npos);
     ASSERT_NE(s2, std::string::npos);
     ASSERT_NE(s3, std::string::npos);
@@ -216,7 +236,8 @@ TEST(Browser, ACounterexampleIsATimelineAndAGraphColouredByIt) {
     EXPECT_LT(s2, s3);
     EXPECT_NE(c.find("blocked: final task T4 cannot be reached"), std::string::npos);
     std::smatch table;
-    ASSERT_TRUE(std::regex_search(dom, table, std::regex(R"(<table id="properties">[\s\S]*?</table>)")));
+    ASSERT_TRUE(
+        std::regex_search(dom, table, std::regex(R"(<table id="properties">[\s\S]*?</table>)")));
     EXPECT_EQ(occurrences(table.str(), "<td class=\"fails\">"), 1u);
     EXPECT_NE(dom.find("<table id=\"spof\">"), std::string::npos);
 
@@ -229,14 +250,16 @@ TEST(Browser, ACounterexampleIsATimelineAndAGraphColouredByIt) {
 
 TEST(Browser, TheSvgPicturesRender) {
     int rc = 0;
-    fs::path graph = work_dir() / "graph.svg", gantt = work_dir() / "gantt.svg", trace = work_dir() / "t.jsonl";
+    fs::path graph = work_dir() / "graph.svg", gantt = work_dir() / "gantt.svg",
+             trace = work_dir() / "t.jsonl";
     hrcplan("simulate " + source_path("models/casing-assembly.job") +
-                " --level 1 --fail T4=restorable,non_restorable --lose R@30 --join R@34 --json --gantt " +
+                " --level 1 --fail T4=restorable,non_restorable --lose R@30 --join R@34 --json "
+                "--gantt " +
                 gantt.string() + " > " + trace.string(),
             rc);
     ASSERT_EQ(rc, 0);
-    hrcplan("export " + source_path("models/casing-assembly.job") + " --format svg --trace " + trace.string() +
-                " -o " + graph.string(),
+    hrcplan("export " + source_path("models/casing-assembly.job") + " --format svg --trace " +
+                trace.string() + " -o " + graph.string(),
             rc);
     ASSERT_EQ(rc, 0);
     Image g = screenshot(graph, "graph.png", 1900, 500);

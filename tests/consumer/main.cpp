@@ -56,10 +56,11 @@ int main() {
     options.spin = false;
     options.max_failures = 1;
     auto report = hrcplan::verify::verify_job(*parsed.job, options);
-    std::cout << "verify: " << hrcplan::verify::to_string(report.verdict) << ", " << report.scenarios.size()
-              << " scenarios, " << report.explored << " states\n";
+    std::cout << "verify: " << hrcplan::verify::to_string(report.verdict) << ", "
+              << report.scenarios.size() << " scenarios, " << report.explored << " states\n";
     // the robot is optional: losing it during A leaves B, so the job holds
-    if (report.verdict != hrcplan::verify::Verdict::holds || report.scenarios.empty() || report.explored == 0)
+    if (report.verdict != hrcplan::verify::Verdict::holds || report.scenarios.empty() ||
+        report.explored == 0)
         return 1;
     // and with K = 1 and the robot's path as the only way, a lost robot blocks it
     auto fragile = hrcplan::JobBuilder("fragile")
@@ -72,5 +73,7 @@ int main() {
         return 1;
     auto broken = hrcplan::verify::verify_job(*fragile.job, options);
     std::cout << "fragile: " << hrcplan::verify::to_string(broken.verdict) << "\n";
-    return broken.verdict == hrcplan::verify::Verdict::violated && !broken.counterexamples().empty() ? 0 : 1;
+    return broken.verdict == hrcplan::verify::Verdict::violated && !broken.counterexamples().empty()
+               ? 0
+               : 1;
 }

@@ -46,13 +46,16 @@ bool some_run_blocks(const State& s, Atoms budget) {
         std::string n(node_name(s, x));
         if (then(Succeeded{n}, budget))
             return true;
-        for (auto [kind, fk] : {std::pair{FailureAtom::Kind::restorable, FailureKind::restorable},
-                                std::pair{FailureAtom::Kind::non_restorable, FailureKind::non_restorable}})
-            if (auto left = without(FailureAtom{origin(s, x), no_actor, kind}); left && then(Failed{n, fk}, *left))
+        for (auto [kind, fk] :
+             {std::pair{FailureAtom::Kind::restorable, FailureKind::restorable},
+              std::pair{FailureAtom::Kind::non_restorable, FailureKind::non_restorable}})
+            if (auto left = without(FailureAtom{origin(s, x), no_actor, kind});
+                left && then(Failed{n, fk}, *left))
                 return true;
         // without retries, a restorable failure is the same as a non-restorable one
         if (job.retries(origin(s, x)) == 0)
-            if (auto left = without(FailureAtom{origin(s, x), no_actor, FailureAtom::Kind::non_restorable});
+            if (auto left =
+                    without(FailureAtom{origin(s, x), no_actor, FailureAtom::Kind::non_restorable});
                 left && then(Failed{n, FailureKind::restorable}, *left))
                 return true;
     }
@@ -113,8 +116,9 @@ RC_GTEST_PROP(FailureSets, AreTheMinimalBlockingMultisetsThatBruteForceFinds, ()
     for (const auto& set : found.sets)
         got.insert(set.atoms);
     RC_TAG(minimal.empty() ? "no failure set" : "failure sets");
-    RC_CLASSIFY(std::any_of(minimal.begin(), minimal.end(), [](const Atoms& a) { return a.size() == 2; }),
-                "a set of two");
+    RC_CLASSIFY(
+        std::any_of(minimal.begin(), minimal.end(), [](const Atoms& a) { return a.size() == 2; }),
+        "a set of two");
     RC_ASSERT(got == minimal);
 }
 

@@ -24,7 +24,8 @@ using namespace hrcplan;
 using namespace hrcplan::testing;
 
 struct Checks {
-    bool i1 = false, i2 = false, i3 = false, i4 = false, i5 = false, reference = false, bad_events = false;
+    bool i1 = false, i2 = false, i3 = false, i4 = false, i5 = false, reference = false,
+         bad_events = false;
     bool failures = true, losses = true;
     /// Of the driver's 20 actions, how many are failures (restorable and
     /// non-restorable in turn); the rest are completions, losses, joins, levels.
@@ -40,18 +41,22 @@ struct Checks {
 
 /// What a run met: the states where each invariant bites (issue 16).
 struct Coverage {
-    bool real_choice_decided = false; ///< I1: a start decided a choice with two achievable alternatives
-    bool recovered_reachable = false; ///< I2: a failure that recovery applies to, the final task reachable
+    bool real_choice_decided =
+        false; ///< I1: a start decided a choice with two achievable alternatives
+    bool recovered_reachable =
+        false; ///< I2: a failure that recovery applies to, the final task reachable
     bool unreachable_or_reopened = false; ///< I3: the final task unreachable, or a choice re-opened
-    bool resource_wait = false;       ///< I4: a ready task waited for a held resource
-    bool level_bites = false;         ///< I5: the level rule held a ready task back from a free human
-    bool bound_or_blocked = false;    ///< I6: the failure bound stopped a recovery, or the run ended blocked
-    bool oracle_rules = false;        ///< oracle: a re-opening, a correction, a choice with no achievable way,
-                                      ///< or a start that left its choice open
-    bool busy_scan = false;           ///< scan: two ready tasks that one free actor could take
-    bool copies_scanned = false;      ///< scan: a schedule() started two or more tasks with recovery copies in the order
-    bool none_achievable = false;     ///< reference: an undecided choice with no achievable alternative
-    bool explained_rule = false;      ///< explain: named a decided choice or the level rule for a task
+    bool resource_wait = false;           ///< I4: a ready task waited for a held resource
+    bool level_bites = false; ///< I5: the level rule held a ready task back from a free human
+    bool bound_or_blocked =
+        false; ///< I6: the failure bound stopped a recovery, or the run ended blocked
+    bool oracle_rules = false; ///< oracle: a re-opening, a correction, a choice with no achievable
+                               ///< way, or a start that left its choice open
+    bool busy_scan = false; ///< scan: two ready tasks that one free actor could take
+    bool copies_scanned =
+        false; ///< scan: a schedule() started two or more tasks with recovery copies in the order
+    bool none_achievable = false; ///< reference: an undecided choice with no achievable alternative
+    bool explained_rule = false;  ///< explain: named a decided choice or the level rule for a task
 };
 
 /// One operation of a run: a schedule call or an event, for replay.
@@ -110,7 +115,10 @@ inline bool decides_a_real_choice(const State& pre, NodeId x) {
             continue;
         int achievable = 0;
         for (auto root : g.choices[c].alternatives)
-            achievable += evaluate(FormulaView(&g.formulas[root]), [&](TaskId u) { return bool(ach[u]); }) ? 1 : 0;
+            achievable +=
+                evaluate(FormulaView(&g.formulas[root]), [&](TaskId u) { return bool(ach[u]); })
+                    ? 1
+                    : 0;
         if (achievable >= 2)
             return true;
     }
@@ -122,28 +130,34 @@ inline void check_start(const State& pre, const Assignment& a, const Checks& c) 
     const Job& job = pre.job();
     NodeId x = a.task;
     TaskId o = g.nodes[x].origin;
-    if (c.i1) // a task starts only while needed (a task of another alternative of a decided choice is
-              // needed only when something else still uses it)
+    if (c.i1) // a task starts only while needed (a task of another alternative of a decided choice
+              // is needed only when something else still uses it)
         RC_ASSERT(reference::needed(pre)[x]);
     if (c.i4) {
-        RC_ASSERT(pre.status(x) == Status::pending); // failed tasks never start, done ones never run again
+        RC_ASSERT(pre.status(x) ==
+                  Status::pending); // failed tasks never start, done ones never run again
         RC_ASSERT(evaluate(g.formula(x), [&](TaskId u) { return pre.status(u) == Status::done; }));
         RC_ASSERT(pre.scenario().present[a.actor]);
-        RC_ASSERT(can_take(job, o, a.actor, pre.scenario())); // the right actor, the level admissible
+        RC_ASSERT(
+            can_take(job, o, a.actor, pre.scenario())); // the right actor, the level admissible
         RC_ASSERT(pre.busy_with(a.actor) == no_node);
         for (ResourceId r : job.resources(o))
             RC_ASSERT(pre.holder(r) == no_node);
     }
-    if (c.i5 && job.actor(a.actor).kind == ActorKind::human && !reference::level_rule(pre, x, pre.scenario().level[a.actor])) {
+    if (c.i5 && job.actor(a.actor).kind == ActorKind::human &&
+        !reference::level_rule(pre, x, pre.scenario().level[a.actor])) {
         // the one exception: the rule is waived when nothing runs and nothing else could start
         for (ActorId b = 0; b < job.actor_count(); ++b)
             RC_ASSERT(pre.busy_with(b) == no_node);
         for (NodeId y : ready_tasks(pre))
             for (ActorId b = 0; b < job.actor_count(); ++b)
-                if (can_take(job, g.nodes[y].origin, b, pre.scenario()) && job.actor(b).kind == ActorKind::human)
+                if (can_take(job, g.nodes[y].origin, b, pre.scenario()) &&
+                    job.actor(b).kind == ActorKind::human)
                     RC_ASSERT(!reference::level_rule(pre, y, pre.scenario().level[b]) || y == x ||
-                              hrcplan::detail::graph_of(pre).position[y] > hrcplan::detail::graph_of(pre).position[x] ||
-                              !evaluate(g.formula(y), [&](TaskId u) { return pre.status(u) == Status::done; }));
+                              hrcplan::detail::graph_of(pre).position[y] >
+                                  hrcplan::detail::graph_of(pre).position[x] ||
+                              !evaluate(g.formula(y),
+                                        [&](TaskId u) { return pre.status(u) == Status::done; }));
     }
 }
 
@@ -182,8 +196,10 @@ inline void check_state(const State& s, const Checks& c) {
             auto e = reference::exclusive(g, cp);
             RC_ASSERT(cp.exclusive.size() == e.sets.size());
             for (std::size_t i = 0; i < e.sets.size(); ++i) {
-                RC_ASSERT(std::set<NodeId>(cp.exclusive[i].begin(), cp.exclusive[i].end()) == e.sets[i]);
-                RC_ASSERT(std::set<NodeId>(cp.entries[i].begin(), cp.entries[i].end()) == e.entries[i]);
+                RC_ASSERT(std::set<NodeId>(cp.exclusive[i].begin(), cp.exclusive[i].end()) ==
+                          e.sets[i]);
+                RC_ASSERT(std::set<NodeId>(cp.entries[i].begin(), cp.entries[i].end()) ==
+                          e.entries[i]);
             }
         }
         for (NodeId x = 0; x < s.node_count(); ++x)
@@ -274,8 +290,8 @@ inline void check_explain(const State& s, const oracle::Oracle& o, Coverage& cov
                     continue;
                 std::string text = explain(s, x);
                 RC_ASSERT(text.rfind(name + " is discarded: the choice ", 0) == 0);
-                RC_ASSERT(text.find(" of " + std::string(node_name(s, cp.owner)) + " was decided for ") !=
-                          std::string::npos);
+                RC_ASSERT(text.find(" of " + std::string(node_name(s, cp.owner)) +
+                                    " was decided for ") != std::string::npos);
                 cov.explained_rule = true;
                 break;
             }
@@ -290,7 +306,8 @@ inline void check_explain(const State& s, const oracle::Oracle& o, Coverage& cov
                 if (!o.level_rule(x, s.scenario().level[a], need, ach)) {
                     std::string text = explain(s, x);
                     if (text.find(" suits operator " + job.actor(a).name + " at level " +
-                                  std::to_string(s.scenario().level[a]) + " better") == std::string::npos)
+                                  std::to_string(s.scenario().level[a]) + " better") ==
+                        std::string::npos)
                         RC_FAIL("explain says: " + text);
                     cov.explained_rule = true;
                 }
@@ -358,7 +375,8 @@ inline Outcome drive(const Job& job, const Scenario& sc, const Checks& c, int ma
         RC_ASSERT(whole.assignments == stepwise); // one pass equals repeated single starts
         RC_ASSERT(whole.state == s);
         if (c.scan) {
-            RC_ASSERT(whole.assignments == scanned); // and the definition-order scan of the semantics
+            RC_ASSERT(whole.assignments ==
+                      scanned); // and the definition-order scan of the semantics
             for (const Assignment& a : whole.assignments)
                 orc->start(a.task, a.actor);
             // the scan order decided: two ready tasks that one free actor could take
@@ -388,17 +406,21 @@ inline Outcome drive(const Job& job, const Scenario& sc, const Checks& c, int ma
             auto ach = achievable_tasks(s);
             for (std::size_t ch = 0; ch < choice_count(s); ++ch) {
                 const auto& cp = hrcplan::detail::graph_of(s).choices[ch];
-                if (cp.owner == no_node || s.status(cp.owner) != Status::pending || s.decision(ch).alternative >= 0)
+                if (cp.owner == no_node || s.status(cp.owner) != Status::pending ||
+                    s.decision(ch).alternative >= 0)
                     continue;
                 bool some = false;
                 for (auto root : cp.alternatives)
-                    some = some || evaluate(FormulaView(&hrcplan::detail::graph_of(s).formulas[root]), [&](TaskId u) { return bool(ach[u]); });
+                    some =
+                        some || evaluate(FormulaView(&hrcplan::detail::graph_of(s).formulas[root]),
+                                         [&](TaskId u) { return bool(ach[u]); });
                 if (!some)
                     cov.none_achievable = true;
             }
         }
         if (orc)
-            cov.oracle_rules = orc->reopened || orc->corrected || orc->none_achievable || orc->start_kept_open;
+            cov.oracle_rules =
+                orc->reopened || orc->corrected || orc->none_achievable || orc->start_kept_open;
         if (finished(s)) {
             out.ended = true;
             return out;
@@ -440,7 +462,8 @@ inline Outcome drive(const Job& job, const Scenario& sc, const Checks& c, int ma
         // one time in four
         std::vector<ActorId> recovering;
         for (ActorId a : optional_present)
-            if (NodeId x = s.busy_with(a); x != no_node && hrcplan::detail::graph_of(s).nodes[x].serves != no_node)
+            if (NodeId x = s.busy_with(a);
+                x != no_node && hrcplan::detail::graph_of(s).nodes[x].serves != no_node)
                 recovering.push_back(a);
         if (c.losses && !recovering.empty() && action >= 12 && action < 17)
             ev = ActorLost{job.actor(*rc::gen::elementOf(recovering)).name};
@@ -450,21 +473,24 @@ inline Outcome drive(const Job& job, const Scenario& sc, const Checks& c, int ma
             ev = ActorJoined{job.actor(*rc::gen::elementOf(absent)).name};
         else if (c.losses && action == 8 && !job.humans().empty()) {
             ActorId h = *rc::gen::elementOf(job.humans());
-            ev = LevelChanged{job.actor(h).name, *rc::gen::inRange(job.actor(h).min_level, job.actor(h).max_level + 1)};
+            ev = LevelChanged{job.actor(h).name, *rc::gen::inRange(job.actor(h).min_level,
+                                                                   job.actor(h).max_level + 1)};
         } else if (!running.empty()) {
             NodeId x = *rc::gen::elementOf(running);
             if (c.failures && action < c.failure_actions && c.failure_actions > 2) {
                 // failures aimed at the tasks that declare recovery
                 std::vector<NodeId> recoverable;
                 for (NodeId y : running)
-                    if (job.restore_block(origin(s, y)) != no_block || job.correct_block(origin(s, y)) != no_block)
+                    if (job.restore_block(origin(s, y)) != no_block ||
+                        job.correct_block(origin(s, y)) != no_block)
                         recoverable.push_back(y);
                 if (!recoverable.empty())
                     x = *rc::gen::elementOf(recoverable);
             }
             std::string name(node_name(s, x));
             if (c.failures && action < c.failure_actions) {
-                FailureKind kind = action % 2 == 0 ? FailureKind::restorable : FailureKind::non_restorable;
+                FailureKind kind =
+                    action % 2 == 0 ? FailureKind::restorable : FailureKind::non_restorable;
                 bool applies = recovery_applies(s, x, kind);
                 bool reachable = reference::achievable(s)[hrcplan::detail::graph_of(s).final];
                 auto r = observe_effects(s, Failed{name, kind});
@@ -513,6 +539,8 @@ inline Outcome drive(const Job& job, const Scenario& sc, const Checks& c, int ma
 // take), with many recovery sections, so that runs get far and recover often.
 // Up to 60 tasks; the reference comparison, quadratic per step, uses up to 25.
 // Issue 16: mixed with jobs that reach the rules (generators.hpp, gen_rules_job).
-inline GeneratedJob small_job(int max_tasks = 60) { return *gen_mixed_job(max_tasks); }
+inline GeneratedJob small_job(int max_tasks = 60) {
+    return *gen_mixed_job(max_tasks);
+}
 
 } // namespace hrcplan::testing::invariants

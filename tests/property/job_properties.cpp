@@ -98,7 +98,8 @@ RC_GTEST_PROP(JobProperties, OneBackEdgeGivesExactlyOneCycleErrorNamingIt, ()) {
     auto built = build_job(spec, d);
     RC_ASSERT(!built.has_value());
     RC_ASSERT(d.error_count() == 1u);
-    const Diagnostic& e = d.items().front().severity == Severity::error ? d.items().front() : d.items().back();
+    const Diagnostic& e =
+        d.items().front().severity == Severity::error ? d.items().front() : d.items().back();
     RC_ASSERT(e.code == std::string("cycle"));
     // "precedence cycle: A after B after ... after A": each step is a real dependency
     const std::string prefix = "precedence cycle: ";
@@ -130,7 +131,8 @@ RC_GTEST_PROP(JobProperties, OneBackEdgeGivesExactlyOneCycleErrorNamingIt, ()) {
     RC_ASSERT(on_cycle.count(vid) == 1u);
 }
 
-RC_GTEST_PROP(JobProperties, RemovingTheOnlyActorOfATaskMakesExactlyTheScenariosThatNeedItInfeasible, ()) {
+RC_GTEST_PROP(JobProperties,
+              RemovingTheOnlyActorOfATaskMakesExactlyTheScenariosThatNeedItInfeasible, ()) {
     GenOptions o;
     o.max_tasks = 10;
     o.recovery = false;

@@ -47,7 +47,8 @@ std::string gen_symmetric_job() {
                 t += " after T" + std::to_string(a);
             } else {
                 used[static_cast<std::size_t>(b)] = true;
-                t += " after T" + std::to_string(a) + (shape == 1 ? " & T" : " | T") + std::to_string(b);
+                t += " after T" + std::to_string(a) + (shape == 1 ? " & T" : " | T") +
+                     std::to_string(b);
             }
         }
         if (!robot && who != 4 && top > 1 && *rc::gen::inRange(0, 2) == 0)
@@ -94,7 +95,8 @@ RC_GTEST_PROP(Reductions, ChangeWhatIsStoredNeverWhatIsFound, ()) {
     RC_TAG(full.violation ? "fails" : "holds");
     RC_CLASSIFY(sym.states < full.states, "symmetry merged states");
     RC_ASSERT(sym.states <= full.states);
-    RC_ASSERT(compact.states == sym.states); // a fingerprint collision in so few states: below 1e-30
+    RC_ASSERT(compact.states ==
+              sym.states); // a fingerprint collision in so few states: below 1e-30
     RC_ASSERT(threads.states == sym.states);
     RC_ASSERT(threads.transitions == sym.transitions);
     RC_ASSERT((full.finished > 0) == (sym.finished > 0));

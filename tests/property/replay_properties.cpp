@@ -27,7 +27,8 @@ std::vector<TraceEntry> online_trace(const Job& job, const Scenario& s) {
     std::vector<TraceEntry> trace;
     for (const auto& e : sim.value().events) {
         if (e.kind == "start")
-            open[e.task] = {*job.find(e.task), *job.find_actor(e.actor), e.time, 0, trace.size() + 1};
+            open[e.task] = {*job.find(e.task), *job.find_actor(e.actor), e.time, 0,
+                            trace.size() + 1};
         if (e.kind == "succeeded") {
             TraceEntry t = open.at(e.task);
             t.end = e.time;
@@ -45,7 +46,8 @@ std::vector<std::pair<Rule, std::vector<TaskId>>> rules(const verify::TraceVerdi
 }
 
 bool has(const verify::TraceVerdict& v, Rule r) {
-    return std::any_of(v.violations.begin(), v.violations.end(), [&](const auto& x) { return x.rule == r; });
+    return std::any_of(v.violations.begin(), v.violations.end(),
+                       [&](const auto& x) { return x.rule == r; });
 }
 
 struct Case {
@@ -91,14 +93,24 @@ RC_GTEST_PROP(Replay, OnJobsWithSharedTasksOnlyTheAlternativesRuleCanFlagARun, (
             RC_FAIL(v.message);
 }
 
-enum class Mutation { overlap, shift_earlier, other_actor, drop_task, drop_final, stretch, poorer_scenario, add_task };
+enum class Mutation {
+    overlap,
+    shift_earlier,
+    other_actor,
+    drop_task,
+    drop_final,
+    stretch,
+    poorer_scenario,
+    add_task
+};
 
 RC_GTEST_PROP(Replay, BothCheckersJudgeEveryMutationAlike, ()) {
     Case c = feasible_case(*rc::gen::arbitrary<bool>());
     const Job& job = c.g.job;
     RC_PRE(!c.trace.empty());
-    auto m = *rc::gen::element(Mutation::overlap, Mutation::shift_earlier, Mutation::other_actor, Mutation::drop_task,
-                               Mutation::drop_final, Mutation::stretch, Mutation::poorer_scenario, Mutation::add_task);
+    auto m = *rc::gen::element(Mutation::overlap, Mutation::shift_earlier, Mutation::other_actor,
+                               Mutation::drop_task, Mutation::drop_final, Mutation::stretch,
+                               Mutation::poorer_scenario, Mutation::add_task);
     std::size_t k = *rc::gen::inRange<std::size_t>(0, c.trace.size());
     std::optional<Rule> must; // a rule the mutation cannot fail to break
     switch (m) {
@@ -117,7 +129,8 @@ RC_GTEST_PROP(Replay, BothCheckersJudgeEveryMutationAlike, ()) {
         break;
     }
     case Mutation::other_actor:
-        c.trace[k].actor = static_cast<ActorId>(*rc::gen::inRange<std::size_t>(0, job.actor_count()));
+        c.trace[k].actor =
+            static_cast<ActorId>(*rc::gen::inRange<std::size_t>(0, job.actor_count()));
         break;
     case Mutation::drop_task:
         c.trace.erase(c.trace.begin() + static_cast<std::ptrdiff_t>(k));
@@ -142,13 +155,15 @@ RC_GTEST_PROP(Replay, BothCheckersJudgeEveryMutationAlike, ()) {
         // a task the run did not do, somewhere in time, on some actor
         std::vector<TaskId> missing;
         for (TaskId t = 0; t < job.top_level_count(); ++t)
-            if (std::none_of(c.trace.begin(), c.trace.end(), [&](const TraceEntry& e) { return e.task == t; }))
+            if (std::none_of(c.trace.begin(), c.trace.end(),
+                             [&](const TraceEntry& e) { return e.task == t; }))
                 missing.push_back(t);
         RC_PRE(!missing.empty());
         TaskId t = *rc::gen::elementOf(missing);
         double at = *rc::gen::inRange(0, 30);
-        c.trace.push_back({t, static_cast<ActorId>(*rc::gen::inRange<std::size_t>(0, job.actor_count())), at,
-                           at + job.duration(t), 0});
+        c.trace.push_back(
+            {t, static_cast<ActorId>(*rc::gen::inRange<std::size_t>(0, job.actor_count())), at,
+             at + job.duration(t), 0});
         break;
     }
     }

@@ -7,26 +7,26 @@
 
 #include <hrcplan/scheduler.hpp>
 
-#include <gtest/gtest.h>
 #include <algorithm>
-#include <set>
+#include <gtest/gtest.h>
 #include <rapidcheck/gtest.h>
+#include <set>
 
 namespace {
 
 using namespace hrcplan::testing::invariants;
 
-
 // Each invariant below runs as a RapidCheck property inside a gtest TEST
 // (coverage.hpp): it fails when its interesting case occurred in fewer than 10%
 // of its runs.
 TEST(SchedulerInvariants, I1_NoTwoEquivalentPathsActive) {
-    check_covering("I1_NoTwoEquivalentPathsActive", "a start decided a choice between achievable ways", [] {
-        GeneratedJob g = small_job();
-        Checks c;
-        c.i1 = true;
-        return drive(g.job, gen_scenario(g.job), c).cover.real_choice_decided;
-    });
+    check_covering("I1_NoTwoEquivalentPathsActive",
+                   "a start decided a choice between achievable ways", [] {
+                       GeneratedJob g = small_job();
+                       Checks c;
+                       c.i1 = true;
+                       return drive(g.job, gen_scenario(g.job), c).cover.real_choice_decided;
+                   });
 }
 
 RC_GTEST_PROP(SchedulerInvariants, I1_WithoutSharingOrFailuresTheDoneSetIsAMinimalPlan, ()) {
@@ -57,7 +57,8 @@ RC_GTEST_PROP(SchedulerInvariants, I1_WithoutSharingOrFailuresTheDoneSetIsAMinim
         return true;
     };
     RC_ASSERT(is_plan(done_mask));
-    for (std::uint32_t sub = (done_mask - 1) & done_mask; sub != done_mask; sub = (sub - 1) & done_mask) {
+    for (std::uint32_t sub = (done_mask - 1) & done_mask; sub != done_mask;
+         sub = (sub - 1) & done_mask) {
         RC_ASSERT(!is_plan(sub));
         if (sub == 0)
             break;
@@ -65,13 +66,15 @@ RC_GTEST_PROP(SchedulerInvariants, I1_WithoutSharingOrFailuresTheDoneSetIsAMinim
 }
 
 TEST(SchedulerInvariants, I2_RecoveryKeepsTheFinalTaskReachable) {
-    check_covering("I2_RecoveryKeepsTheFinalTaskReachable", "a recovery applied with the final task reachable", [] {
-        GeneratedJob g = small_job();
-        Checks c;
-        c.i2 = true;
-        c.failure_actions = 6; // failures where recovery applies are what I2 is about
-        return drive(g.job, gen_scenario(g.job), c).cover.recovered_reachable;
-    });
+    check_covering("I2_RecoveryKeepsTheFinalTaskReachable",
+                   "a recovery applied with the final task reachable", [] {
+                       GeneratedJob g = small_job();
+                       Checks c;
+                       c.i2 = true;
+                       c.failure_actions =
+                           6; // failures where recovery applies are what I2 is about
+                       return drive(g.job, gen_scenario(g.job), c).cover.recovered_reachable;
+                   });
 }
 
 TEST(SchedulerInvariants, I3_ProgressNoDeadlock) {
@@ -92,7 +95,8 @@ TEST(SchedulerInvariants, I4_Safety) {
         // what the runs covered, printed by RapidCheck
         RC_CLASSIFY(finished(out.state), "finished");
         RC_CLASSIFY(!finished(out.state), "blocked or cut off");
-        RC_CLASSIFY(out.state.node_count() > g.job.top_level_count(), "a recovery path was inserted");
+        RC_CLASSIFY(out.state.node_count() > g.job.top_level_count(),
+                    "a recovery path was inserted");
         RC_CLASSIFY(out.ops.size() > 20, "more than 20 operations");
         RC_CLASSIFY(g.job.top_level_count() > 10, "more than 10 tasks");
         return out.cover.resource_wait;
@@ -114,57 +118,64 @@ TEST(SchedulerInvariants, I5_LevelRule) {
 }
 
 TEST(SchedulerInvariants, I6_TerminationWithTheFailureBound) {
-    check_covering("I6_TerminationWithTheFailureBound", "the run ended blocked or the bound stopped a recovery", [] {
-        GeneratedJob g = small_job();
-        Checks c;
-        c.losses = false; // loss and return may alternate forever; failures are bounded
-        Outcome out = drive(g.job, gen_scenario(g.job), c, 2000);
-        RC_ASSERT(out.ended);
-        RC_CLASSIFY(finished(out.state), "finished");
-        if (!finished(out.state)) {
-            auto why = blocked(out.state);
-            RC_ASSERT(why.has_value());
-            RC_ASSERT(!why->empty());
-            RC_ASSERT(why->find("deadlock") == std::string::npos);
-            RC_CLASSIFY(why->find(" failed") != std::string::npos, "blocked by a failed task");
-            RC_CLASSIFY(why->find(" needs ") != std::string::npos, "blocked by an inadmissible task");
-        }
-        return out.cover.bound_or_blocked;
-    });
+    check_covering(
+        "I6_TerminationWithTheFailureBound",
+        "the run ended blocked or the bound stopped a recovery", [] {
+            GeneratedJob g = small_job();
+            Checks c;
+            c.losses = false; // loss and return may alternate forever; failures are bounded
+            Outcome out = drive(g.job, gen_scenario(g.job), c, 2000);
+            RC_ASSERT(out.ended);
+            RC_CLASSIFY(finished(out.state), "finished");
+            if (!finished(out.state)) {
+                auto why = blocked(out.state);
+                RC_ASSERT(why.has_value());
+                RC_ASSERT(!why->empty());
+                RC_ASSERT(why->find("deadlock") == std::string::npos);
+                RC_CLASSIFY(why->find(" failed") != std::string::npos, "blocked by a failed task");
+                RC_CLASSIFY(why->find(" needs ") != std::string::npos,
+                            "blocked by an inadmissible task");
+            }
+            return out.cover.bound_or_blocked;
+        });
 }
 
 TEST(SchedulerReference, CoreAgreesWithTheReferenceAtEveryStep) {
-    check_covering("CoreAgreesWithTheReferenceAtEveryStep", "an undecided choice had no achievable way", [] {
-        GeneratedJob g = small_job(25);
-        Checks c;
-        c.reference = true;
-        return drive(g.job, gen_scenario(g.job), c).cover.none_achievable;
-    });
+    check_covering("CoreAgreesWithTheReferenceAtEveryStep",
+                   "an undecided choice had no achievable way", [] {
+                       GeneratedJob g = small_job(25);
+                       Checks c;
+                       c.reference = true;
+                       return drive(g.job, gen_scenario(g.job), c).cover.none_achievable;
+                   });
 }
 
 // Issue 16: the oracle decides on its own, from the job, the scenario and the
 // history (oracle.hpp); the core agrees with it after every start and event, and
 // every start is the one the oracle would make.
 TEST(SchedulerReference, CoreAgreesWithTheIndependentOracleAtEveryStep) {
-    check_covering("CoreAgreesWithTheIndependentOracleAtEveryStep",
-                   "a choice re-opened, a correction, no achievable way, or a start that left its choice open", [] {
-                       GeneratedJob g = small_job(30);
-                       Checks c;
-                       c.oracle = true;
-                       c.failure_actions = 4; // failures re-open choices and insert recovery
-                       Outcome out = drive(g.job, gen_scenario(g.job), c);
-                       return out.cover.oracle_rules;
-                   });
+    check_covering(
+        "CoreAgreesWithTheIndependentOracleAtEveryStep",
+        "a choice re-opened, a correction, no achievable way, or a start that left its choice open",
+        [] {
+            GeneratedJob g = small_job(30);
+            Checks c;
+            c.oracle = true;
+            c.failure_actions = 4; // failures re-open choices and insert recovery
+            Outcome out = drive(g.job, gen_scenario(g.job), c);
+            return out.cover.oracle_rules;
+        });
 }
 
 // Issue 16: explain and blocked say what the oracle decided.
 TEST(SchedulerQueries, ExplainAndBlockedAgreeWithTheOracle) {
-    check_covering("ExplainAndBlockedAgreeWithTheOracle", "explain named a decided choice or the level rule", [] {
-        GeneratedJob g = small_job(30);
-        Checks c;
-        c.explain = true;
-        return drive(g.job, gen_scenario(g.job), c).cover.explained_rule;
-    });
+    check_covering("ExplainAndBlockedAgreeWithTheOracle",
+                   "explain named a decided choice or the level rule", [] {
+                       GeneratedJob g = small_job(30);
+                       Checks c;
+                       c.explain = true;
+                       return drive(g.job, gen_scenario(g.job), c).cover.explained_rule;
+                   });
 }
 
 // Issue 16: determinism against the semantics. The tasks one schedule() starts
@@ -178,7 +189,8 @@ TEST(SchedulerTransitions, ScheduleStartsWhatTheDefinitionOrderScanStarts) {
                        c.scan = true;
                        c.failure_actions = 6; // recovery copies change the scan order
                        Outcome out = drive(g.job, gen_scenario(g.job), c);
-                       RC_CLASSIFY(out.cover.copies_scanned, "two or more starts with recovery copies in the order");
+                       RC_CLASSIFY(out.cover.copies_scanned,
+                                   "two or more starts with recovery copies in the order");
                        return out.cover.busy_scan;
                    });
 }

@@ -11,8 +11,8 @@
 #include <rapidcheck/gtest.h>
 
 #include <algorithm>
-#include <limits>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include <hrcplan/parse.hpp>
@@ -130,7 +130,8 @@ std::vector<TaskId> brute_force_irrelevant(const Job& job) {
         if (!(m >> job.final_task() & 1u))
             return false;
         for (TaskId t = 0; t < n; ++t)
-            if ((m >> t & 1u) && !evaluate(job.precedence(t), [&](TaskId u) { return bool(m >> u & 1u); }))
+            if ((m >> t & 1u) &&
+                !evaluate(job.precedence(t), [&](TaskId u) { return bool(m >> u & 1u); }))
                 return false;
         return true;
     };

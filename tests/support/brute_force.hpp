@@ -52,8 +52,10 @@ inline double brute_force_makespan(const Job& job, const Scenario& s) {
         // the earliest time t's precedence holds on what ended: max over &, min over |
         std::function<double(FormulaView)> ready = [&](FormulaView f) -> double {
             switch (f.kind()) {
-            case FormulaView::Kind::truth: return 0;
-            case FormulaView::Kind::ref: return end[f.task()];
+            case FormulaView::Kind::truth:
+                return 0;
+            case FormulaView::Kind::ref:
+                return end[f.task()];
             case FormulaView::Kind::all: {
                 double m = 0;
                 for (FormulaView op : f)

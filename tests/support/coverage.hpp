@@ -18,7 +18,8 @@ namespace hrcplan::testing {
 /// Runs `property` (a callable returning whether its run met the interesting
 /// case) as a RapidCheck property inside a gtest TEST.
 template <class F>
-void check_covering(const std::string& name, const std::string& what, F property, double min_fraction = 0.10) {
+void check_covering(const std::string& name, const std::string& what, F property,
+                    double min_fraction = 0.10) {
     int runs = 0, hits = 0;
     bool ok = rc::check(name, [&] {
         ++runs;
@@ -31,12 +32,13 @@ void check_covering(const std::string& name, const std::string& what, F property
     if (!ok)
         return;
     double fraction = runs > 0 ? static_cast<double>(hits) / runs : 0.0;
-    std::printf("coverage: %s: %s in %d of %d runs (%.0f%%)\n", name.c_str(), what.c_str(), hits, runs,
-                100.0 * fraction);
+    std::printf("coverage: %s: %s in %d of %d runs (%.0f%%)\n", name.c_str(), what.c_str(), hits,
+                runs, 100.0 * fraction);
     std::fflush(stdout);
     ::testing::Test::RecordProperty("coverage", std::to_string(hits) + "/" + std::to_string(runs));
-    EXPECT_GE(fraction, min_fraction) << name << ": " << what << " occurred in only " << hits << " of " << runs
-                                      << " runs; the generators no longer reach the case this property is about";
+    EXPECT_GE(fraction, min_fraction)
+        << name << ": " << what << " occurred in only " << hits << " of " << runs
+        << " runs; the generators no longer reach the case this property is about";
 }
 
 } // namespace hrcplan::testing

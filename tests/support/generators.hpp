@@ -87,8 +87,8 @@ inline void wire_block(std::vector<TaskSpec>& b, const std::string& prefix, int 
 }
 
 inline TaskSpec gen_task(const std::string& id, const std::vector<ActorInfo>& actors,
-                         std::vector<std::string> earlier, bool safe_only, std::vector<std::string>* pool = nullptr,
-                         bool choices = true) {
+                         std::vector<std::string> earlier, bool safe_only,
+                         std::vector<std::string>* pool = nullptr, bool choices = true) {
     TaskSpec t;
     t.id = id;
     t.description = "Task " + id;
@@ -108,7 +108,8 @@ inline TaskSpec gen_task(const std::string& id, const std::vector<ActorInfo>& ac
         t.who.any = true;
         t.who.kind = ActorKind::robot;
     } else {
-        const ActorInfo& a = actors[candidates[*rc::gen::inRange<std::size_t>(0, candidates.size())]];
+        const ActorInfo& a =
+            actors[candidates[*rc::gen::inRange<std::size_t>(0, candidates.size())]];
         t.who.actor = a.name;
         if (a.kind == ActorKind::human)
             max_level = a.max_level;
@@ -145,7 +146,8 @@ inline std::vector<detail::ActorInfo> gen_actors() {
     actors.push_back({"H0", ActorKind::human, 1, *rc::gen::inRange(1, 4), false});
     actors.push_back({"R0", ActorKind::robot, 1, 1, false});
     if (*rc::gen::inRange(0, 2))
-        actors.push_back({"H1", ActorKind::human, *rc::gen::inRange(1, 3), 3, *rc::gen::arbitrary<bool>()});
+        actors.push_back(
+            {"H1", ActorKind::human, *rc::gen::inRange(1, 3), 3, *rc::gen::arbitrary<bool>()});
     if (*rc::gen::inRange(0, 2))
         actors.push_back({"R1", ActorKind::robot, 1, 1, *rc::gen::arbitrary<bool>()});
     return actors;
@@ -171,22 +173,27 @@ inline JobSpec gen_job_spec(const GenOptions& o) {
     std::vector<std::string> earlier, unused;
     for (int i = 0; i < n; ++i) {
         std::string id = "T" + std::to_string(i + 1);
-        TaskSpec t = detail::gen_task(id, actors, earlier, all_safe, o.tree ? &unused : nullptr, o.choices);
+        TaskSpec t =
+            detail::gen_task(id, actors, earlier, all_safe, o.tree ? &unused : nullptr, o.choices);
         bool last = i == n - 1;
-        bool recover = o.recovery && !last && (*rc::gen::inRange(0, o.recovery_every) == 0 || (o.recover_first && i == 0));
+        bool recover = o.recovery && !last &&
+                       (*rc::gen::inRange(0, o.recovery_every) == 0 || (o.recover_first && i == 0));
         if (recover) {
             t.has_recovery = true;
             t.retries = *rc::gen::inRange(0, 3);
             auto block = [&](const char* prefix) {
                 std::vector<TaskSpec> b;
                 auto task = [&](int j) {
-                    TaskSpec r = detail::gen_task(std::string(prefix) + std::to_string(j), actors, {}, o.feasible);
+                    TaskSpec r = detail::gen_task(std::string(prefix) + std::to_string(j), actors,
+                                                  {}, o.feasible);
                     r.after.reset();
                     return r;
                 };
                 // 0 chain, 1 fork (two exits), 2 diamond, 3 independent tasks
                 int shape = o.block_shapes ? *rc::gen::inRange(0, 4) : 0;
-                int k = shape == 0 ? *rc::gen::inRange(1, o.block_shapes ? 4 : 3) : shape == 2 ? 4 : 3;
+                int k = shape == 0   ? *rc::gen::inRange(1, o.block_shapes ? 4 : 3)
+                        : shape == 2 ? 4
+                                     : 3;
                 for (int j = 0; j < k; ++j)
                     b.push_back(task(j));
                 detail::wire_block(b, prefix, shape);
@@ -231,13 +238,13 @@ inline JobSpec gen_job_spec(const GenOptions& o) {
 /// number of tasks is drawn from the options' range) and shrink as usual.
 inline rc::Gen<GeneratedJob> gen_job(GenOptions o = {}) {
     return rc::gen::resize(rc::kNominalSize, rc::gen::exec([o] {
-        JobSpec spec = gen_job_spec(o);
-        Diagnostics d;
-        auto job = build_job(spec, d);
-        RC_ASSERT(!d.has_errors());
-        RC_ASSERT(job.has_value());
-        return GeneratedJob{std::move(spec), std::move(*job)};
-    }));
+                               JobSpec spec = gen_job_spec(o);
+                               Diagnostics d;
+                               auto job = build_job(spec, d);
+                               RC_ASSERT(!d.has_errors());
+                               RC_ASSERT(job.has_value());
+                               return GeneratedJob{std::move(spec), std::move(*job)};
+                           }));
 }
 
 // ------------------------------------------------ jobs that reach the rules
@@ -349,7 +356,8 @@ inline JobSpec gen_rules_job_spec() {
     for (int s = 0; s < stages; ++s) {
         std::optional<FormulaSpec> prefix;
         if (*rc::gen::inRange(0, 2) == 0) { // a common prefix: shared by every alternative
-            TaskSpec p = task(fresh("P"), *rc::gen::inRange(0, 2) ? who_any(ActorKind::human) : who_named("R0"),
+            TaskSpec p = task(fresh("P"),
+                              *rc::gen::inRange(0, 2) ? who_any(ActorKind::human) : who_named("R0"),
                               std::nullopt);
             maybe_recovery(p, 3);
             prefix = FormulaSpec::ref(p.id);
@@ -358,7 +366,8 @@ inline JobSpec gen_rules_job_spec() {
         int k = *rc::gen::inRange(2, 4);
         std::vector<int> levels{1, 2, 3};
         for (int i = 2; i > 0; --i)
-            std::swap(levels[static_cast<std::size_t>(i)], levels[static_cast<std::size_t>(*rc::gen::inRange(0, i + 1))]);
+            std::swap(levels[static_cast<std::size_t>(i)],
+                      levels[static_cast<std::size_t>(*rc::gen::inRange(0, i + 1))]);
         std::vector<FormulaSpec> alternatives;
         std::vector<std::string> firsts;
         // a robot task beside the stage that holds the press, which some ways need:
@@ -374,18 +383,21 @@ inline JobSpec gen_rules_job_spec() {
         // choice, and needed through each way (or all of them, when none is achievable)
         std::optional<std::string> common;
         if (*rc::gen::inRange(0, 4) == 0) {
-            TaskSpec m = task(fresh("S"), *rc::gen::inRange(0, 2) ? who_any(ActorKind::human) : who_named("R0"),
-                              prefix);
+            TaskSpec m =
+                task(fresh("S"),
+                     *rc::gen::inRange(0, 2) ? who_any(ActorKind::human) : who_named("R0"), prefix);
             common = m.id;
             spec.tasks.push_back(std::move(m));
         }
         for (int j = 0; j < k; ++j) {
             bool robot_way = *rc::gen::inRange(0, 5) == 0;
             std::optional<FormulaSpec> after = prefix;
-            if (j > 0 && *rc::gen::inRange(0, 4) == 0) // builds on the first alternative's first task: shared
+            if (j > 0 && *rc::gen::inRange(0, 4) ==
+                             0) // builds on the first alternative's first task: shared
                 after = FormulaSpec::ref(firsts[0]);
-            TaskSpec a = task(fresh("A"), robot_way ? who_named(*rc::gen::inRange(0, 2) ? "R1" : "R0")
-                                                    : who_any(ActorKind::human),
+            TaskSpec a = task(fresh("A"),
+                              robot_way ? who_named(*rc::gen::inRange(0, 2) ? "R1" : "R0")
+                                        : who_any(ActorKind::human),
                               after);
             if (!robot_way)
                 a.level = levels[static_cast<std::size_t>(j)];
@@ -396,8 +408,10 @@ inline JobSpec gen_rules_job_spec() {
             std::string last = a.id;
             spec.tasks.push_back(std::move(a));
             if (*rc::gen::inRange(0, 3) == 0) { // a second task on this way
-                TaskSpec b = task(fresh("B"), *rc::gen::inRange(0, 2) ? who_any(ActorKind::human) : who_named("R0"),
-                                  FormulaSpec::ref(last));
+                TaskSpec b =
+                    task(fresh("B"),
+                         *rc::gen::inRange(0, 2) ? who_any(ActorKind::human) : who_named("R0"),
+                         FormulaSpec::ref(last));
                 maybe_recovery(b, 4);
                 last = b.id;
                 spec.tasks.push_back(std::move(b));
@@ -412,8 +426,9 @@ inline JobSpec gen_rules_job_spec() {
             }
             alternatives.push_back(std::move(alt));
         }
-        TaskSpec c = task(fresh("C"), *rc::gen::inRange(0, 2) ? who_any(ActorKind::human) : who_named("R0"),
-                          FormulaSpec::any(std::move(alternatives)));
+        TaskSpec c =
+            task(fresh("C"), *rc::gen::inRange(0, 2) ? who_any(ActorKind::human) : who_named("R0"),
+                 FormulaSpec::any(std::move(alternatives)));
         maybe_recovery(c, 4);
         final_needs.push_back(FormulaSpec::ref(c.id));
         spec.tasks.push_back(std::move(c));
@@ -432,10 +447,12 @@ inline JobSpec gen_rules_job_spec() {
         x2.level = 2;
         TaskSpec x3 = task(fresh("X"), who_any(ActorKind::human), FormulaSpec::ref(x1.id));
         x3.level = 3;
-        TaskSpec o1 = task(fresh("O"), who_named("R0"), FormulaSpec::any({FormulaSpec::ref(x1.id), FormulaSpec::ref(x2.id)}));
-        TaskSpec o2 = task(fresh("O"), who_named("R0"),
-                           FormulaSpec::any({FormulaSpec::all({FormulaSpec::ref(x2.id), FormulaSpec::ref(x1.id)}),
-                                             FormulaSpec::ref(x3.id)}));
+        TaskSpec o1 = task(fresh("O"), who_named("R0"),
+                           FormulaSpec::any({FormulaSpec::ref(x1.id), FormulaSpec::ref(x2.id)}));
+        TaskSpec o2 = task(
+            fresh("O"), who_named("R0"),
+            FormulaSpec::any({FormulaSpec::all({FormulaSpec::ref(x2.id), FormulaSpec::ref(x1.id)}),
+                              FormulaSpec::ref(x3.id)}));
         final_needs.push_back(FormulaSpec::ref(o1.id));
         final_needs.push_back(FormulaSpec::ref(o2.id));
         for (TaskSpec* t : {&x1, &x2, &x3, &o1, &o2})
@@ -449,15 +466,17 @@ inline JobSpec gen_rules_job_spec() {
     if (*rc::gen::inRange(0, 3) == 0) {
         TaskSpec v = task(fresh("V"), who_named("R1"), std::nullopt);
         TaskSpec u = task(fresh("U"), who_any(ActorKind::human), std::nullopt);
-        TaskSpec k = task(fresh("K"), who_named("R0"), FormulaSpec::any({FormulaSpec::ref(u.id), FormulaSpec::ref(v.id)}));
+        TaskSpec k = task(fresh("K"), who_named("R0"),
+                          FormulaSpec::any({FormulaSpec::ref(u.id), FormulaSpec::ref(v.id)}));
         TaskSpec y = task(fresh("Y"), who_any(ActorKind::human), FormulaSpec::ref(u.id));
         final_needs.push_back(FormulaSpec::ref(k.id));
         final_needs.push_back(FormulaSpec::ref(y.id));
         for (TaskSpec* t : {&v, &u, &k, &y})
             spec.tasks.push_back(std::move(*t));
     }
-    TaskSpec f = task("F", who_named("H0"),
-                      final_needs.size() == 1 ? final_needs[0] : FormulaSpec::all(std::move(final_needs)));
+    TaskSpec f =
+        task("F", who_named("H0"),
+             final_needs.size() == 1 ? final_needs[0] : FormulaSpec::all(std::move(final_needs)));
     f.final = true;
     spec.tasks.push_back(std::move(f));
     return spec;
@@ -465,13 +484,13 @@ inline JobSpec gen_rules_job_spec() {
 
 inline rc::Gen<GeneratedJob> gen_rules_job() {
     return rc::gen::resize(rc::kNominalSize, rc::gen::exec([] {
-        JobSpec spec = gen_rules_job_spec();
-        Diagnostics d;
-        auto job = build_job(spec, d);
-        RC_ASSERT(!d.has_errors());
-        RC_ASSERT(job.has_value());
-        return GeneratedJob{std::move(spec), std::move(*job)};
-    }));
+                               JobSpec spec = gen_rules_job_spec();
+                               Diagnostics d;
+                               auto job = build_job(spec, d);
+                               RC_ASSERT(!d.has_errors());
+                               RC_ASSERT(job.has_value());
+                               return GeneratedJob{std::move(spec), std::move(*job)};
+                           }));
 }
 
 /// The property tests' mix: general feasible jobs (with recovery blocks of every
@@ -495,5 +514,7 @@ template <> struct Arbitrary<hrcplan::testing::GeneratedJob> {
 
 namespace hrcplan::testing {
 /// Counterexamples print as job text.
-inline void showValue(const GeneratedJob& g, std::ostream& os) { os << "\n" << print(g.job); }
+inline void showValue(const GeneratedJob& g, std::ostream& os) {
+    os << "\n" << print(g.job);
+}
 } // namespace hrcplan::testing

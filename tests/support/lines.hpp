@@ -10,9 +10,11 @@
 namespace hrcplan::testing {
 
 inline std::string lines_job(int lines, int stations, bool identical = false) {
-    std::string t = "job \"stations-" + std::to_string(lines) + "x" + std::to_string(stations) + "\"\n";
+    std::string t =
+        "job \"stations-" + std::to_string(lines) + "x" + std::to_string(stations) + "\"\n";
     t += "actor H1 human levels 1..2\nactor H2 human optional levels 1..2\n";
-    t += identical ? "actor R1 robot\nactor R2 robot\n" : "actor R1 robot\nactor R2 robot optional\n";
+    t += identical ? "actor R1 robot\nactor R2 robot\n"
+                   : "actor R1 robot\nactor R2 robot optional\n";
     t += "task Start \"Start\" by any human\n";
     std::string final_after;
     for (int l = 1; l <= lines; ++l) {
@@ -20,10 +22,13 @@ inline std::string lines_job(int lines, int stations, bool identical = false) {
         for (int s = 1; s <= stations; ++s) {
             const std::string n = std::to_string(l) + "_" + std::to_string(s);
             t += "task R" + n + " \"Robot way\" by any robot after " + prev +
-                 " duration 2 retries 1 {\n  restore {\n    task back \"Back off\" by any robot duration 1\n  }\n}\n";
+                 " duration 2 retries 1 {\n  restore {\n    task back \"Back off\" by any robot "
+                 "duration 1\n  }\n}\n";
             t += "task N" + n + " \"Novice way\" by any human after " + prev + " duration 3\n";
-            t += "task E" + n + " \"Expert way\" by any human after " + prev + " level 2 duration 2\n";
-            t += "task C" + n + " \"Check\" by any human after R" + n + " | N" + n + " | E" + n + " duration 1\n";
+            t += "task E" + n + " \"Expert way\" by any human after " + prev +
+                 " level 2 duration 2\n";
+            t += "task C" + n + " \"Check\" by any human after R" + n + " | N" + n + " | E" + n +
+                 " duration 1\n";
             prev = "C" + n;
         }
         final_after += (l > 1 ? " & " : "") + prev;

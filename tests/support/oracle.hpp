@@ -35,7 +35,7 @@ namespace hrcplan::oracle {
 using detail::Graph;
 
 class Oracle {
-public:
+  public:
     Oracle(const Job& job, const Scenario& sc, int max_failures, const State& initial)
         : job_(job), scenario_(sc), max_failures_(max_failures) {
         // the initial graph is the job's own: its structure is the job's formulas
@@ -73,7 +73,8 @@ public:
                 if (ach[t])
                     continue;
                 bool v = status_[t] == Status::done ||
-                         (status_[t] != Status::failed && admissible(job_, g.nodes[t].origin, scenario_) &&
+                         (status_[t] != Status::failed &&
+                          admissible(job_, g.nodes[t].origin, scenario_) &&
                           evaluate(g.formula(t), [&](TaskId u) { return bool(ach[u]); }));
                 if (v) {
                     ach[t] = true;
@@ -85,7 +86,8 @@ public:
     }
 
     [[nodiscard]] bool alt_achievable(std::uint32_t root, const std::vector<bool>& ach) const {
-        return evaluate(FormulaView(&graph_->formulas[root]), [&](TaskId u) { return bool(ach[u]); });
+        return evaluate(FormulaView(&graph_->formulas[root]),
+                        [&](TaskId u) { return bool(ach[u]); });
     }
 
     /// The tasks that f makes needed (section 6): under `&`, in the chosen
@@ -109,7 +111,8 @@ public:
             for (FormulaView op : ops)
                 some = some || alt_achievable(graph_->offset(op), ach);
             for (std::size_t i = 0; i < ops.size(); ++i)
-                if (d == static_cast<int>(i) || (d < 0 && (!some || alt_achievable(graph_->offset(ops[i]), ach))))
+                if (d == static_cast<int>(i) ||
+                    (d < 0 && (!some || alt_achievable(graph_->offset(ops[i]), ach))))
                     named(ops[i], ach, out);
             return;
         }
@@ -167,13 +170,16 @@ public:
     [[nodiscard]] const std::set<NodeId>& equivalents(NodeId x) const { return equivalents_[x]; }
 
     [[nodiscard]] int level_of(NodeId x) const { return job_.level(graph_->nodes[x].origin); }
-    [[nodiscard]] bool human_task(NodeId x) const { return job_.is_human_task(graph_->nodes[x].origin); }
+    [[nodiscard]] bool human_task(NodeId x) const {
+        return job_.is_human_task(graph_->nodes[x].origin);
+    }
 
     /// Clause 1 of the level rule (section 7).
     [[nodiscard]] bool level_rule(NodeId x, int level, const std::vector<bool>& need,
                                   const std::vector<bool>& ach) const {
         for (NodeId e : equivalents(x))
-            if (human_task(e) && need[e] && ach[e] && level_of(x) < level_of(e) && level_of(e) <= level)
+            if (human_task(e) && need[e] && ach[e] && level_of(x) < level_of(e) &&
+                level_of(e) <= level)
                 return false;
         return true;
     }
@@ -189,8 +195,8 @@ public:
     [[nodiscard]] bool held_by_team(NodeId x, ActorId a, const std::vector<bool>& need,
                                     const std::vector<bool>& ach) const {
         for (NodeId e : equivalents(x)) {
-            if (!human_task(e) || level_of(e) <= level_of(x) || status_[e] != Status::pending || !need[e] ||
-                !ach[e] || !holds_on_done(graph_->formula(e)) || !resources_free(e))
+            if (!human_task(e) || level_of(e) <= level_of(x) || status_[e] != Status::pending ||
+                !need[e] || !ach[e] || !holds_on_done(graph_->formula(e)) || !resources_free(e))
                 continue;
             for (ActorId b = 0; b < job_.actor_count(); ++b)
                 if (b != a && job_.actor(b).kind == ActorKind::human && busy_[b] == no_node &&
@@ -224,10 +230,12 @@ public:
                 if (!resources_free(x))
                     continue;
                 for (ActorId a = 0; a < job_.actor_count(); ++a) {
-                    if (busy_[a] != no_node || !can_take(job_, graph_->nodes[x].origin, a, scenario_))
+                    if (busy_[a] != no_node ||
+                        !can_take(job_, graph_->nodes[x].origin, a, scenario_))
                         continue;
                     if (waive == 0 && job_.actor(a).kind == ActorKind::human &&
-                        (!level_rule(x, scenario_.level[a], need, ach) || held_by_team(x, a, need, ach)))
+                        (!level_rule(x, scenario_.level[a], need, ach) ||
+                         held_by_team(x, a, need, ach)))
                         continue;
                     return Assignment{x, a};
                 }
@@ -382,7 +390,8 @@ public:
         RC_ASSERT(achievable_tasks(s) == achievable());
         RC_ASSERT(ready_tasks(s) == ready());
         RC_ASSERT(hrcplan::scan_order(s) == scan_order());
-        RC_ASSERT(std::vector<NodeId>(hrcplan::goals(s).begin(), hrcplan::goals(s).end()) == goals_);
+        RC_ASSERT(std::vector<NodeId>(hrcplan::goals(s).begin(), hrcplan::goals(s).end()) ==
+                  goals_);
         RC_ASSERT(s.failures() == failures_);
         RC_ASSERT(hrcplan::finished(s) == finished());
         for (ActorId a = 0; a < job_.actor_count(); ++a) {
@@ -394,20 +403,23 @@ public:
     }
 
     /// Interesting things the run met, for coverage.
-    bool reopened = false;           ///< a decided choice became undecided again
-    bool corrected = false;          ///< a correct path was inserted
-    bool none_achievable = false;    ///< an undecided choice of a pending owner had no achievable alternative
-    bool decided_by_start = false;   ///< a start decided a choice
-    bool start_kept_open = false;    ///< a start in E(o,i) left o open: psi_i unachievable, another achievable
+    bool reopened = false;  ///< a decided choice became undecided again
+    bool corrected = false; ///< a correct path was inserted
+    bool none_achievable =
+        false; ///< an undecided choice of a pending owner had no achievable alternative
+    bool decided_by_start = false; ///< a start decided a choice
+    bool start_kept_open =
+        false; ///< a start in E(o,i) left o open: psi_i unachievable, another achievable
     bool satisfied_on_completion = false;
 
-private:
+  private:
     /// Exclusive sets and equivalents, recomputed from the graph's formulas.
     void grow() {
         const Graph& g = *graph_;
         exclusive_.clear();
         for (const auto& cp : g.choices)
-            exclusive_.push_back(cp.owner == no_node ? reference::Exclusive{} : reference::exclusive(g, cp));
+            exclusive_.push_back(cp.owner == no_node ? reference::Exclusive{}
+                                                     : reference::exclusive(g, cp));
         equivalents_.assign(g.nodes.size(), {});
         for (std::uint32_t c = 0; c < g.choices.size(); ++c) {
             const auto& e = exclusive_[c];
@@ -499,7 +511,8 @@ private:
         for (TaskId t = blk.first; t < blk.first + blk.count; ++t) {
             bool named_in_block = false;
             for (TaskId u = blk.first; u < blk.first + blk.count; ++u)
-                for_each_ref(job_.precedence(u), [&](TaskId w) { named_in_block = named_in_block || w == t; });
+                for_each_ref(job_.precedence(u),
+                             [&](TaskId w) { named_in_block = named_in_block || w == t; });
             if (!named_in_block)
                 out.push_back(t);
         }
@@ -514,7 +527,8 @@ private:
         const Block& blk = job_.block(b);
         std::size_t first = graph_->nodes.size();
         RC_ASSERT(ng.nodes.size() == first + blk.count);
-        std::string prefix = graph_->nodes[x].name + "." + std::string(to_string(blk.kind)) + std::to_string(k) + ".";
+        std::string prefix = graph_->nodes[x].name + "." + std::string(to_string(blk.kind)) +
+                             std::to_string(k) + ".";
         for (std::uint32_t i = 0; i < blk.count; ++i) {
             RC_ASSERT(ng.nodes[first + i].origin == blk.first + i);
             RC_ASSERT(ng.nodes[first + i].name == prefix + std::string(job_.id(blk.first + i)));
@@ -553,7 +567,8 @@ private:
                 for (NodeId e : exits)
                     RC_ASSERT(xs.count(e) == 1u);
                 RC_ASSERT(!holds_on_done(graph_->formula(x)));
-                for (NodeId c = static_cast<NodeId>(status_.size() - job_.block(b).count); c < status_.size(); ++c)
+                for (NodeId c = static_cast<NodeId>(status_.size() - job_.block(b).count);
+                     c < status_.size(); ++c)
                     if (job_.precedence(graph_->nodes[c].origin).kind() == FormulaView::Kind::truth)
                         RC_ASSERT(graph_->formula(c).kind() == FormulaView::Kind::truth);
             }
@@ -599,14 +614,16 @@ private:
                         RC_ASSERT(inside);
                     return;
                 }
-                bool corr = v.kind() == FormulaView::Kind::any && g.choices[g.choice_at[g.offset(v)]].corrects == x;
+                bool corr = v.kind() == FormulaView::Kind::any &&
+                            g.choices[g.choice_at[g.offset(v)]].corrects == x;
                 for (FormulaView op : v)
                     walk(op, corr);
             };
             walk(f, false);
         }
         // the copy's entries start from x's formula: they wait for what x waited for
-        for (NodeId c = static_cast<NodeId>(status_.size() - job_.block(b).count); c < status_.size(); ++c)
+        for (NodeId c = static_cast<NodeId>(status_.size() - job_.block(b).count);
+             c < status_.size(); ++c)
             if (job_.precedence(graph_->nodes[c].origin).kind() == FormulaView::Kind::truth)
                 RC_ASSERT(graph_->formula(c).kind() == graph_->formula(x).kind());
         if (auto it = std::find(goals_.begin(), goals_.end(), x); it != goals_.end()) {

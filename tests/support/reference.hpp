@@ -20,7 +20,8 @@ inline std::vector<bool> achievable(const State& s);
 // Tasks "named under" a formula for Needed: under `&`, under the chosen
 // alternative of a decided `|`, under every achievable alternative of an undecided
 // one (every alternative when none is achievable: the project's decision, README).
-inline void named_for_needed(const State& s, FormulaView f, const std::vector<bool>& ach, std::set<NodeId>& out) {
+inline void named_for_needed(const State& s, FormulaView f, const std::vector<bool>& ach,
+                             std::set<NodeId>& out) {
     const Graph& g = hrcplan::detail::graph_of(s);
     switch (f.kind()) {
     case FormulaView::Kind::truth:
@@ -161,8 +162,8 @@ inline bool level_rule(const State& s, NodeId x, int level) {
     auto ach = achievable(s);
     for (NodeId e : equivalents(g, x)) {
         TaskId eo = g.nodes[e].origin;
-        if (job.is_human_task(eo) && need[e] && ach[e] && job.level(g.nodes[x].origin) < job.level(eo) &&
-            job.level(eo) <= level)
+        if (job.is_human_task(eo) && need[e] && ach[e] &&
+            job.level(g.nodes[x].origin) < job.level(eo) && job.level(eo) <= level)
             return false;
     }
     return true;

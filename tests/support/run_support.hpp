@@ -87,7 +87,9 @@ struct Child {
     }
 };
 
-inline std::string binary() { return HRCPLAN_BINARY; }
+inline std::string binary() {
+    return HRCPLAN_BINARY;
+}
 
 // A complete run of the casing job driven through the core: the first running
 // task (by node) reports each time; T4's first attempt fails restorably.

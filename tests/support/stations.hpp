@@ -16,12 +16,14 @@ inline std::string stations_job(int stations, int hard_station = 0) {
     s += "task S0 \"Start the job\" by H\n";
     for (int k = 1; k <= stations; ++k) {
         std::string p = "S" + std::to_string(k - 1), n = std::to_string(k);
-        s += "task R" + n + " \"Station " + n + ", robot\" by R after " + p + " duration 2 uses cell" + n + "\n";
+        s += "task R" + n + " \"Station " + n + ", robot\" by R after " + p +
+             " duration 2 uses cell" + n + "\n";
         s += "task N" + n + " \"Station " + n + ", step by step\" by H after " + p +
              (k == hard_station ? " level 2" : "") + " duration 4\n";
-        s += "task E" + n + " \"Station " + n + ", expert\" by H after " + p + " level 2 duration 3\n";
-        s += "task S" + n + " \"Check station " + n + "\" by any human after R" + n + " | N" + n + " | E" + n +
-             (k == stations ? " final" : "") + "\n";
+        s += "task E" + n + " \"Station " + n + ", expert\" by H after " + p +
+             " level 2 duration 3\n";
+        s += "task S" + n + " \"Check station " + n + "\" by any human after R" + n + " | N" + n +
+             " | E" + n + (k == stations ? " final" : "") + "\n";
     }
     return s;
 }

@@ -10,7 +10,8 @@ using namespace hrcplan::testing;
 
 namespace {
 
-Scenario scenario(const Job& job, std::vector<std::string> absent, std::vector<std::pair<std::string, int>> levels) {
+Scenario scenario(const Job& job, std::vector<std::string> absent,
+                  std::vector<std::pair<std::string, int>> levels) {
     Scenario s = full_scenario(job);
     for (const auto& a : absent)
         s.present[*job.find_actor(a)] = false;
@@ -67,10 +68,12 @@ TEST(Feasibility, InfeasibleScenariosAreNamedWithReasons) {
     auto classes = verify::infeasible_scenarios(job);
     ASSERT_EQ(classes.size(), 2u);
     EXPECT_EQ(describe(job, classes[0].scenario), "without Bob, R, Ann at level 2");
-    EXPECT_EQ(classes[0].why, (std::vector<std::string>{"T2 needs R (absent)", "T4 needs Bob (absent)"}));
+    EXPECT_EQ(classes[0].why,
+              (std::vector<std::string>{"T2 needs R (absent)", "T4 needs Bob (absent)"}));
     EXPECT_TRUE(classes[0].has_lower);
     EXPECT_EQ(describe(job, classes[1].scenario), "without Bob, Ann at level 1");
-    EXPECT_EQ(classes[1].why, (std::vector<std::string>{"T3 needs level 2", "T4 needs Bob (absent)"}));
+    EXPECT_EQ(classes[1].why,
+              (std::vector<std::string>{"T3 needs level 2", "T4 needs Bob (absent)"}));
     // every scenario below a class is infeasible, every other one feasible
     for (const auto& s : scenario_space(job)) {
         bool in_class = false;
@@ -81,12 +84,15 @@ TEST(Feasibility, InfeasibleScenariosAreNamedWithReasons) {
 }
 
 TEST(Feasibility, TheIssuesExampleWording) {
-    Job job = parse_ok("job \"x\"\nactor H human levels 1..3\nactor R robot optional\n"
-                       "task B \"b\" by R\ntask C \"c\" by H level 3\ntask F \"f\" by H after B | C final\n");
+    Job job = parse_ok(
+        "job \"x\"\nactor H human levels 1..3\nactor R robot optional\n"
+        "task B \"b\" by R\ntask C \"c\" by H level 3\ntask F \"f\" by H after B | C final\n");
     auto d = verify::check_job(job);
     ASSERT_EQ(d.error_count(), 1u);
-    EXPECT_EQ(d.items()[0].message, "scenario without R, H at level 2 (and any with fewer actors or lower levels): "
-                                    "final task F cannot be reached: B needs R (absent); C needs level 3; by the rules F comes after B | C, "
+    EXPECT_EQ(d.items()[0].message,
+              "scenario without R, H at level 2 (and any with fewer actors or lower levels): "
+              "final task F cannot be reached: B needs R (absent); C needs level 3; by the rules F "
+              "comes after B | C, "
               "the final task F must be done (Z3's unsat core)");
 }
 
@@ -115,7 +121,8 @@ TEST(Checks, RecoveryPathMustBeAdmissibleWhereItsTaskRuns) {
 }
 
 TEST(Checks, EveryBundledModelIsClean) {
-    for (const char* name : {"figure-1", "casing-assembly", "casing-assembly-parallel", "gearbox-assembly"}) {
+    for (const char* name :
+         {"figure-1", "casing-assembly", "casing-assembly-parallel", "gearbox-assembly"}) {
         Job job = parse_ok(slurp(source_path(std::string("models/") + name + ".job")));
         EXPECT_TRUE(verify::check_job(job).empty()) << name;
     }
@@ -154,10 +161,11 @@ TEST(CheckLint, TheCoreOfAnInfeasibleStationsJobNamesTheStationsWays) {
     }
     auto d = verify::check_job(job);
     EXPECT_EQ(codes(d), (std::vector<std::string>{"infeasible-scenario"}));
-    EXPECT_EQ(d.items()[0].message,
-              "scenario without R, H at level 1: final task S125 cannot be reached: E125 needs level 2; N125 needs "
-              "level 2; R125 needs R (absent); by the rules S125 comes after R125 | N125 | E125, the final task S125 "
-              "must be done (Z3's unsat core)");
+    EXPECT_EQ(d.items()[0].message, "scenario without R, H at level 1: final task S125 cannot be "
+                                    "reached: E125 needs level 2; N125 needs "
+                                    "level 2; R125 needs R (absent); by the rules S125 comes after "
+                                    "R125 | N125 | E125, the final task S125 "
+                                    "must be done (Z3's unsat core)");
 }
 
 TEST(CheckLint, ALongCoreNamesAFewRulesAndCountsTheRest) {
@@ -165,7 +173,9 @@ TEST(CheckLint, ALongCoreNamesAFewRulesAndCountsTheRest) {
     auto d = verify::check_job(job);
     EXPECT_EQ(codes(d), (std::vector<std::string>{"infeasible-scenario"}));
     const std::string& m = d.items()[0].message;
-    EXPECT_NE(m.find("final task F cannot be reached: T0 needs R (absent); by the rules "), std::string::npos) << m;
+    EXPECT_NE(m.find("final task F cannot be reached: T0 needs R (absent); by the rules "),
+              std::string::npos)
+        << m;
     EXPECT_NE(m.find(" and 9989 more (Z3's unsat core)"), std::string::npos) << m.substr(0, 400);
 }
 
@@ -207,7 +217,8 @@ namespace {
 // wide `|` whose operands each add a needless task (each irrelevant), and a task
 // named twice under one node.
 TEST(CheckLint, EveryNeedlessTaskOfAWideChoiceIsIrrelevant) {
-    std::string text = "job \"wide\"\nactor H human\ntask A \"a\" by H\ntask B \"b\" by H\n", after = "A";
+    std::string text = "job \"wide\"\nactor H human\ntask A \"a\" by H\ntask B \"b\" by H\n",
+                after = "A";
     for (int i = 1; i <= 300; ++i) {
         text += "task T" + std::to_string(i) + " \"t\" by H\n";
         after += " | (A & T" + std::to_string(i) + ")";

@@ -23,22 +23,27 @@ Run hrcplan_cli(std::vector<std::string> args) {
 }
 
 std::string temp_file(const std::string& name, const std::string& text) {
-    auto p = std::filesystem::temp_directory_path() / ("hrcplan-cli-" + std::to_string(::getpid()) + "-" + name);
+    auto p = std::filesystem::temp_directory_path() /
+             ("hrcplan-cli-" + std::to_string(::getpid()) + "-" + name);
     std::ofstream(p, std::ios::binary) << text;
     return p.string();
 }
 
 TEST(Cli, CheckCleanModelsExitsZeroWithASummary) {
-    auto r = hrcplan_cli({"check", source_path("models/casing-assembly.job"), source_path("models/gearbox-assembly.job")});
+    auto r = hrcplan_cli({"check", source_path("models/casing-assembly.job"),
+                          source_path("models/gearbox-assembly.job")});
     EXPECT_EQ(r.code, 0) << r.err;
-    EXPECT_NE(r.out.find("casing-assembly.job: ok: 15 tasks, 2 actors, 4 scenarios, every scenario feasible"),
-              std::string::npos)
+    EXPECT_NE(
+        r.out.find(
+            "casing-assembly.job: ok: 15 tasks, 2 actors, 4 scenarios, every scenario feasible"),
+        std::string::npos)
         << r.out;
     EXPECT_NE(r.out.find("gearbox-assembly.job: ok: 42 tasks"), std::string::npos);
 }
 
 TEST(Cli, CheckErrorsExitOne) {
-    auto r = hrcplan_cli({"check", source_path("models/casing-assembly.job"), source_path("models/broken/cycle.job")});
+    auto r = hrcplan_cli({"check", source_path("models/casing-assembly.job"),
+                          source_path("models/broken/cycle.job")});
     EXPECT_EQ(r.code, 1);
     EXPECT_NE(r.err.find("error: precedence cycle"), std::string::npos);
 }
@@ -72,7 +77,8 @@ TEST(Cli, JsonDiagnostics) {
 }
 
 TEST(Cli, WerrorTurnsWarningsIntoErrors) {
-    std::string f = temp_file("warn.job", "job \"x\"\nactor R robot\ntask A \"a\" by R level 2 final\n");
+    std::string f =
+        temp_file("warn.job", "job \"x\"\nactor R robot\ntask A \"a\" by R level 2 final\n");
     EXPECT_EQ(hrcplan_cli({"check", f}).code, 0);
     auto r = hrcplan_cli({"check", "--werror", f});
     EXPECT_EQ(r.code, 1);
@@ -96,24 +102,34 @@ TEST(Cli, SimulateExitCodesAndOptionErrors) {
     auto r = hrcplan_cli({"simulate", job, "--fail", "T99=restorable"});
     EXPECT_EQ(r.code, 2);
     EXPECT_NE(r.err.find("the job has no task 'T99'"), std::string::npos) << r.err;
-    EXPECT_EQ(hrcplan_cli({"simulate", job, "--fail", "T4.restore1.ask=restorable", "--fail", "T4=restorable"}).code, 0);
+    EXPECT_EQ(hrcplan_cli({"simulate", job, "--fail", "T4.restore1.ask=restorable", "--fail",
+                           "T4=restorable"})
+                  .code,
+              0);
     EXPECT_EQ(hrcplan_cli({"simulate", job, "--without", "H"}).code, 2);
     EXPECT_EQ(hrcplan_cli({"simulate", job, "--level", "H=5"}).code, 2);
     EXPECT_EQ(hrcplan_cli({"simulate", job, "--lose", "R@soon"}).code, 2);
     EXPECT_EQ(hrcplan_cli({"simulate", source_path("models/broken/cycle.job")}).code, 1);
     // blocked: the robot's only task fails for good and nothing corrects it
-    std::string f = temp_file("block.job", "job \"x\"\nactor H human\nactor R robot\ntask A \"a\" by R\n"
-                                           "task F \"f\" by H after A final\n");
+    std::string f =
+        temp_file("block.job", "job \"x\"\nactor H human\nactor R robot\ntask A \"a\" by R\n"
+                               "task F \"f\" by H after A final\n");
     auto b = hrcplan_cli({"simulate", f, "--fail", "A=non_restorable"});
     EXPECT_EQ(b.code, 1);
-    EXPECT_NE(b.out.find("blocked at 1: final task F cannot be reached: A failed"), std::string::npos) << b.out;
+    EXPECT_NE(b.out.find("blocked at 1: final task F cannot be reached: A failed"),
+              std::string::npos)
+        << b.out;
 }
 
 TEST(Cli, ScheduleOptimalPrintsTheMinimumBesideTheOnlineMakespan) {
-    auto r = hrcplan_cli({"schedule", source_path("models/casing-assembly.job"), "--level", "2", "--optimal"});
+    auto r = hrcplan_cli(
+        {"schedule", source_path("models/casing-assembly.job"), "--level", "2", "--optimal"});
     EXPECT_EQ(r.code, 0) << r.err;
-    EXPECT_NE(r.out.find("makespan 21 (minimum, proven by Z3); the online scheduler: 21"), std::string::npos) << r.out;
-    auto j = hrcplan_cli({"schedule", source_path("models/casing-assembly-parallel.job"), "--optimal", "--json"});
+    EXPECT_NE(r.out.find("makespan 21 (minimum, proven by Z3); the online scheduler: 21"),
+              std::string::npos)
+        << r.out;
+    auto j = hrcplan_cli(
+        {"schedule", source_path("models/casing-assembly-parallel.job"), "--optimal", "--json"});
     auto v = nlohmann::json::parse(j.out);
     EXPECT_EQ(v["feasible"], true);
     EXPECT_EQ(v["optimal"], true);
@@ -121,17 +137,19 @@ TEST(Cli, ScheduleOptimalPrintsTheMinimumBesideTheOnlineMakespan) {
 }
 
 TEST(Cli, ScheduleOfAnInfeasibleScenarioNamesTheReasonsFromTheUnsatCore) {
-    auto r = hrcplan_cli({"schedule", source_path("models/broken/infeasible-scenario.job"), "--without", "R",
-                          "--level", "1"});
+    auto r = hrcplan_cli({"schedule", source_path("models/broken/infeasible-scenario.job"),
+                          "--without", "R", "--level", "1"});
     EXPECT_EQ(r.code, 1);
-    EXPECT_NE(r.out.find("no schedule: T2 needs R (absent); T3 needs level 2"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("no schedule: T2 needs R (absent); T3 needs level 2"), std::string::npos)
+        << r.out;
 }
 
 TEST(Cli, ScheduleWritesSmtLibThatZ3AnswersTheSameWay) {
     for (auto [args, expect] : std::vector<std::pair<std::vector<std::string>, std::string>>{
              {{"--level", "2"}, "sat"}, {{"--without", "R", "--level", "1"}, "unsat"}}) {
         std::string path = temp_file("query.smt2", "");
-        std::vector<std::string> call{"schedule", source_path("models/broken/infeasible-scenario.job"), "--smt2", path};
+        std::vector<std::string> call{
+            "schedule", source_path("models/broken/infeasible-scenario.job"), "--smt2", path};
         call.insert(call.end(), args.begin(), args.end());
         hrcplan_cli(call);
         std::string answer;
@@ -156,26 +174,33 @@ TEST(Cli, FmtOfABrokenFileExitsOneWithDiagnostics) {
 namespace {
 
 TEST(Cli, CheckScenariosListsZ3sVerdictAndWitnessBesideTheFixpoint) {
-    auto r = hrcplan_cli({"check", source_path("models/broken/infeasible-scenario.job"), "--scenarios"});
+    auto r =
+        hrcplan_cli({"check", source_path("models/broken/infeasible-scenario.job"), "--scenarios"});
     EXPECT_EQ(r.code, 1);
-    EXPECT_NE(r.out.find("scenario without R, H at level 1: infeasible (Z3 and the fixpoint agree)"),
+    EXPECT_NE(
+        r.out.find("scenario without R, H at level 1: infeasible (Z3 and the fixpoint agree)"),
+        std::string::npos)
+        << r.out;
+    EXPECT_NE(r.out.find("scenario H at level 2: feasible (Z3 and the fixpoint agree); witness, "
+                         "makespan 3: T1 H@0"),
               std::string::npos)
         << r.out;
-    EXPECT_NE(r.out.find("scenario H at level 2: feasible (Z3 and the fixpoint agree); witness, makespan 3: T1 H@0"),
-              std::string::npos)
-        << r.out;
-    // the reason comes from Z3's unsat core: the inadmissible tasks and the rules that tie them to T4
-    // (a diagnostic: on standard error)
-    EXPECT_NE(r.err.find("T2 needs R (absent); T3 needs level 2; by the rules T4 comes after T2 | T3, the final "
-                         "task T4 must be done (Z3's unsat core)"),
-              std::string::npos)
+    // the reason comes from Z3's unsat core: the inadmissible tasks and the rules that tie them to
+    // T4 (a diagnostic: on standard error)
+    EXPECT_NE(
+        r.err.find(
+            "T2 needs R (absent); T3 needs level 2; by the rules T4 comes after T2 | T3, the final "
+            "task T4 must be done (Z3's unsat core)"),
+        std::string::npos)
         << r.err;
 }
 
 TEST(Cli, CheckSmt2WritesOneQueryPerScenarioThatZ3Answers) {
-    auto dir = std::filesystem::temp_directory_path() / ("hrcplan-smt2-" + std::to_string(::getpid()));
+    auto dir =
+        std::filesystem::temp_directory_path() / ("hrcplan-smt2-" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir);
-    auto r = hrcplan_cli({"check", source_path("models/broken/infeasible-scenario.job"), "--smt2", dir.string()});
+    auto r = hrcplan_cli(
+        {"check", source_path("models/broken/infeasible-scenario.job"), "--smt2", dir.string()});
     EXPECT_EQ(r.code, 1);
     std::vector<std::string> files;
     for (const auto& e : std::filesystem::directory_iterator(dir))

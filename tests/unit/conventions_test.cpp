@@ -36,7 +36,8 @@ Out cli(std::vector<std::string> args, const std::string& input = "") {
 }
 
 std::string temp(const std::string& name, const std::string& text = "") {
-    auto p = std::filesystem::temp_directory_path() / ("hrcplan-conv-" + std::to_string(::getpid()) + "-" + name);
+    auto p = std::filesystem::temp_directory_path() /
+             ("hrcplan-conv-" + std::to_string(::getpid()) + "-" + name);
     std::ofstream(p, std::ios::binary) << text;
     return p.string();
 }
@@ -56,21 +57,25 @@ TEST(Conventions, EveryCommandExitsTwoOnAnUnreadableInput) {
     for (const char* cmd : {"check", "fmt", "simulate", "schedule", "verify", "export", "run"}) {
         auto r = cli({cmd, "/nonexistent/missing.job"});
         EXPECT_EQ(r.code, 2) << cmd << ": " << r.err;
-        EXPECT_NE(r.err.find("cannot read /nonexistent/missing.job"), std::string::npos) << cmd << ": " << r.err;
+        EXPECT_NE(r.err.find("cannot read /nonexistent/missing.job"), std::string::npos)
+            << cmd << ": " << r.err;
     }
 }
 
 TEST(Conventions, HelpDocumentsTheExitCodesAndTheDefaults) {
     auto r = cli({"--help"});
     EXPECT_EQ(r.code, 0);
-    EXPECT_NE(r.out.find("Exit codes (every command): 0 ok; 1 findings"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("Exit codes (every command): 0 ok; 1 findings"), std::string::npos)
+        << r.out;
     EXPECT_NE(r.out.find("3 an internal error"), std::string::npos);
     auto s = cli({"simulate", "--help"});
     EXPECT_NE(s.out.find("(default 16)"), std::string::npos) << s.out;
-    EXPECT_NE(s.out.find("default: every human at the top of its levels"), std::string::npos) << s.out;
+    EXPECT_NE(s.out.find("default: every human at the top of its levels"), std::string::npos)
+        << s.out;
     EXPECT_NE(cli({"schedule", "--help"}).out.find("default 60000"), std::string::npos);
     EXPECT_NE(cli({"export", "--help"}).out.find("(default 2)"), std::string::npos);
-    EXPECT_NE(cli({"replay", "--help"}).out.find("default: the trace's own scenario line"), std::string::npos);
+    EXPECT_NE(cli({"replay", "--help"}).out.find("default: the trace's own scenario line"),
+              std::string::npos);
     EXPECT_NE(cli({"verify", "--help"}).out.find("(default 2)"), std::string::npos);
 }
 
@@ -88,7 +93,10 @@ TEST(Conventions, DashReadsStandardInputInEveryCommandThatTakesAFile) {
     auto e = cli({"export", "-", "--format", "dot"}, job);
     EXPECT_EQ(e.code, 0) << e.err;
     EXPECT_NE(e.out.find("digraph"), std::string::npos);
-    EXPECT_EQ(cli({"verify", "-", "--engine", "explore", "--max-failures", "1", "--no-progress"}, job).code, 0);
+    EXPECT_EQ(
+        cli({"verify", "-", "--engine", "explore", "--max-failures", "1", "--no-progress"}, job)
+            .code,
+        0);
     // replay: the trace from standard input
     auto trace = cli({"simulate", casing, "--json"});
     auto rp = cli({"replay", casing, "-"}, trace.out);
@@ -123,9 +131,12 @@ TEST(Conventions, DiagnosticsOfStandardInputSayStdinLineColumn) {
 TEST(Conventions, AnUnknownCommandIsNamedWithTheClosestOne) {
     auto r = cli({"chek", casing});
     EXPECT_EQ(r.code, 2);
-    EXPECT_NE(r.err.find("hrcplan: unknown command 'chek'; did you mean 'check'?"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("hrcplan: unknown command 'chek'; did you mean 'check'?"),
+              std::string::npos)
+        << r.err;
     auto v = cli({"verfy"});
-    EXPECT_NE(v.err.find("unknown command 'verfy'; did you mean 'verify'?"), std::string::npos) << v.err;
+    EXPECT_NE(v.err.find("unknown command 'verfy'; did you mean 'verify'?"), std::string::npos)
+        << v.err;
     // far from every command: named, nothing suggested
     auto b = cli({"frobnicate"});
     EXPECT_EQ(b.code, 2);
@@ -136,17 +147,23 @@ TEST(Conventions, AnUnknownCommandIsNamedWithTheClosestOne) {
 TEST(Conventions, AnUnknownOptionIsNamedWithTheClosestOneOfItsCommand) {
     auto r = cli({"check", "--jsn", casing});
     EXPECT_EQ(r.code, 2);
-    EXPECT_NE(r.err.find("unknown option '--jsn' of 'hrcplan check'; did you mean '--json'?"), std::string::npos)
+    EXPECT_NE(r.err.find("unknown option '--jsn' of 'hrcplan check'; did you mean '--json'?"),
+              std::string::npos)
         << r.err;
     auto s = cli({"simulate", casing, "--max-failure", "3"});
     EXPECT_EQ(s.code, 2);
-    EXPECT_NE(s.err.find("unknown option '--max-failure' of 'hrcplan simulate'; did you mean '--max-failures'?"),
-              std::string::npos)
+    EXPECT_NE(
+        s.err.find(
+            "unknown option '--max-failure' of 'hrcplan simulate'; did you mean '--max-failures'?"),
+        std::string::npos)
         << s.err;
-    // an option's value is not taken for a word: a negative number, a value that looks like an option
+    // an option's value is not taken for a word: a negative number, a value that looks like an
+    // option
     auto v = cli({"verify", casing, "--engine", "explore", "--max-failures", "1", "--no-progres"});
-    EXPECT_NE(v.err.find("unknown option '--no-progres' of 'hrcplan verify'; did you mean '--no-progress'?"),
-              std::string::npos)
+    EXPECT_NE(
+        v.err.find(
+            "unknown option '--no-progres' of 'hrcplan verify'; did you mean '--no-progress'?"),
+        std::string::npos)
         << v.err;
     EXPECT_EQ(cli::closest("chek", {"check", "fmt"}), std::optional<std::string>("check"));
     EXPECT_EQ(cli::closest("xyz", {"check", "fmt"}), std::nullopt);
@@ -165,7 +182,8 @@ TEST(Conventions, CheckDiagnosticsGoToStandardErrorInGnuFormat) {
     EXPECT_NE(r.err.find("cycle.job:"), std::string::npos);
     EXPECT_NE(r.err.find(": error: precedence cycle"), std::string::npos) << r.err;
     EXPECT_EQ(r.out.find("error: precedence cycle"), std::string::npos) << r.out;
-    EXPECT_NE(r.out.find("cycle.job: 1 error"), std::string::npos) << r.out; // the summary stays on stdout
+    EXPECT_NE(r.out.find("cycle.job: 1 error"), std::string::npos)
+        << r.out; // the summary stays on stdout
 }
 
 TEST(Conventions, VerifyPointsASinglePointOfFailureAtItsTask) {
@@ -196,14 +214,16 @@ TEST(Conventions, VerifyPointsACounterexampleAtTheTaskItIsAbout) {
     auto r = cli({"verify", file, "--engine", "explore", "--no-progress"});
     EXPECT_EQ(r.code, 1);
     std::smatch m;
-    std::regex located(R"(failure-then-loss\.job:([0-9]+):([0-9]+): error: (I[1-7]) \([^)]*\) fails in scenario)");
+    std::regex located(
+        R"(failure-then-loss\.job:([0-9]+):([0-9]+): error: (I[1-7]) \([^)]*\) fails in scenario)");
     ASSERT_TRUE(std::regex_search(r.err, m, located)) << r.err;
     // the line is a task's definition
     auto parsed = parse_job(slurp(file));
     ASSERT_TRUE(parsed.job);
     bool at_task = false;
     for (TaskId t = 0; t < parsed.job->top_level_count(); ++t)
-        at_task = at_task || parsed.job->pos(t).line == static_cast<std::uint32_t>(std::stoul(m[1]));
+        at_task =
+            at_task || parsed.job->pos(t).line == static_cast<std::uint32_t>(std::stoul(m[1]));
     EXPECT_TRUE(at_task) << m[0];
 }
 
@@ -214,10 +234,12 @@ TEST(Conventions, PictureOutputsRefuseAnExtensionTheyDoNotWrite) {
     EXPECT_EQ(g.code, 2);
     EXPECT_NE(g.err.find("--gantt"), std::string::npos);
     EXPECT_NE(g.err.find("*.svg"), std::string::npos) << g.err;
-    EXPECT_FALSE(std::filesystem::exists(temp("g.png")) && std::filesystem::file_size(temp("g.png")) > 0);
+    EXPECT_FALSE(std::filesystem::exists(temp("g.png")) &&
+                 std::filesystem::file_size(temp("g.png")) > 0);
     EXPECT_EQ(cli({"simulate", casing, "--gantt", temp("g.SVG")}).code, 0);
     EXPECT_EQ(cli({"export", casing, "--format", "svg", "-o", temp("x.png")}).code, 2);
-    auto h = cli({"verify", casing, "--engine", "explore", "--no-progress", "--html", temp("r.pdf")});
+    auto h =
+        cli({"verify", casing, "--engine", "explore", "--no-progress", "--html", temp("r.pdf")});
     EXPECT_EQ(h.code, 2);
     EXPECT_NE(h.err.find("*.html"), std::string::npos) << h.err;
 }
@@ -225,16 +247,20 @@ TEST(Conventions, PictureOutputsRefuseAnExtensionTheyDoNotWrite) {
 TEST(Conventions, GraphNodesShowDescriptionActorDurationAndResourcesAndTheLegendNamesEveryShape) {
     auto r = cli({"export", casing, "--format", "dot"});
     ASSERT_EQ(r.code, 0) << r.err;
-    EXPECT_NE(r.out.find("label=\"T4\\nPick and place connector 1\\nR, duration 3, retries 1\\nuses fixture\""),
-              std::string::npos)
+    EXPECT_NE(
+        r.out.find(
+            "label=\"T4\\nPick and place connector 1\\nR, duration 3, retries 1\\nuses fixture\""),
+        std::string::npos)
         << r.out.substr(0, 3000);
-    for (const char* key : {"\"choice point (|)\"", "\"all of (&)\"", "\"final task\"", "\"recovery block\""})
+    for (const char* key :
+         {"\"choice point (|)\"", "\"all of (&)\"", "\"final task\"", "\"recovery block\""})
         EXPECT_NE(r.out.find(std::string("label=") + key), std::string::npos) << key;
 }
 
 TEST(Conventions, GanttRecoveryBarsNameTheTaskTheyRecoverAndTheAxisHasAUnit) {
     std::string path = temp("recovery.svg");
-    auto r = cli({"simulate", casing, "--level", "1", "--fail", "T4=restorable,non_restorable", "--gantt", path});
+    auto r = cli({"simulate", casing, "--level", "1", "--fail", "T4=restorable,non_restorable",
+                  "--gantt", path});
     ASSERT_EQ(r.code, 0) << r.err;
     std::string svg = slurp(path);
     EXPECT_NE(svg.find("data-recovers=\"T4\""), std::string::npos) << svg.substr(0, 3000);
@@ -314,8 +340,9 @@ static std::string dot_line(const std::string& dot, const std::string& id) {
 TEST(Conventions, TheJournalOfARunColoursTasksByFate) {
     std::string file = temp("journal-chain.job", chain_job(2, false));
     std::string journal = temp("chain.journal");
-    ASSERT_TRUE(write_journal(file, journal,
-                              {R"({"event":"succeeded","task":"T0"})", R"({"event":"succeeded","task":"T1"})"}));
+    ASSERT_TRUE(write_journal(
+        file, journal,
+        {R"({"event":"succeeded","task":"T0"})", R"({"event":"succeeded","task":"T1"})"}));
     auto parsed = parse_job(chain_job(2, false));
     ASSERT_TRUE(parsed.job);
     std::ostringstream e;
@@ -341,11 +368,11 @@ TEST(Conventions, AJournalReplayedThroughTheCoreShowsDiscardedAndAbandonedTasks)
     ASSERT_NE(slurp(journal).find("\"task\":\"C\""), std::string::npos);
     auto r = cli({"export", job, "--format", "dot", "--trace", journal});
     ASSERT_EQ(r.code, 0) << r.err;
-    EXPECT_NE(dot_line(r.out, "C").find("#b7e4c7"), std::string::npos) << r.out;     // done
-    EXPECT_NE(dot_line(r.out, "A").find("#f5b041"), std::string::npos) << r.out;     // abandoned
-    EXPECT_NE(dot_line(r.out, "Y").find("#e0e0e0"), std::string::npos) << r.out;     // discarded
-    EXPECT_NE(dot_line(r.out, "X").find("#fff3b0"), std::string::npos) << r.out;     // running
-    EXPECT_NE(dot_line(r.out, "F").find("#ffffff"), std::string::npos) << r.out;     // not reached
+    EXPECT_NE(dot_line(r.out, "C").find("#b7e4c7"), std::string::npos) << r.out; // done
+    EXPECT_NE(dot_line(r.out, "A").find("#f5b041"), std::string::npos) << r.out; // abandoned
+    EXPECT_NE(dot_line(r.out, "Y").find("#e0e0e0"), std::string::npos) << r.out; // discarded
+    EXPECT_NE(dot_line(r.out, "X").find("#fff3b0"), std::string::npos) << r.out; // running
+    EXPECT_NE(dot_line(r.out, "F").find("#ffffff"), std::string::npos) << r.out; // not reached
     // a journal of another job's text is refused with its position, not drawn
     std::string other = temp("abandon-changed.job", slurp(job) + "\n# changed\n");
     auto bad = cli({"export", other, "--format", "dot", "--trace", journal});
@@ -365,7 +392,8 @@ TEST(Conventions, TheReportMarksTheTasksOfTheMinimalFailureSetsInTheGraph) {
     ASSERT_EQ(r.code, 0) << r.out << r.err;
     std::string html = slurp(page);
     auto graph = html.substr(html.find("id=\"job-graph\""));
-    graph = std::regex_replace(graph.substr(0, graph.find("</svg>")), std::regex("&#45;"), "-"); // Graphviz's escape
+    graph = std::regex_replace(graph.substr(0, graph.find("</svg>")), std::regex("&#45;"),
+                               "-"); // Graphviz's escape
     // Graphviz's node groups: <g id="nodeN" class="node CLASS"><title>ID</title>
     auto node_class = [&](const std::string& id) {
         std::smatch m;
@@ -379,21 +407,29 @@ TEST(Conventions, TheReportMarksTheTasksOfTheMinimalFailureSetsInTheGraph) {
     EXPECT_NE(graph.find("failure set 2"), std::string::npos);
     // the table numbers the set that the graph names
     std::smatch row;
-    ASSERT_TRUE(std::regex_search(html, row, std::regex(R"re(<tr id="failure-set-2"><td class="num">2</td><td>([^<]*)</td>)re")));
+    ASSERT_TRUE(std::regex_search(
+        html, row,
+        std::regex(R"re(<tr id="failure-set-2"><td class="num">2</td><td>([^<]*)</td>)re")));
     EXPECT_NE(row[1].str().find("A"), std::string::npos) << row[1];
     EXPECT_NE(row[1].str().find("B"), std::string::npos) << row[1];
 }
 
 TEST(Conventions, TheReportCarriesVersionHashDateOptionsAndTheJobsOwnTaskCount) {
     std::string page = temp("report.html");
-    auto r = cli({"verify", casing, "--engine", "explore", "--no-progress", "--max-failures", "1", "--html", page});
+    auto r = cli({"verify", casing, "--engine", "explore", "--no-progress", "--max-failures", "1",
+                  "--html", page});
     ASSERT_EQ(r.code, 0) << r.err;
     std::string html = slurp(page);
-    EXPECT_NE(html.find(std::string("<td id=\"version\">") + HRCPLAN_VERSION + "</td>"), std::string::npos);
-    EXPECT_NE(html.find("<td id=\"sha256\"><code>" + cli::sha256_hex(slurp(casing)) + "</code>"), std::string::npos);
-    EXPECT_TRUE(std::regex_search(html, std::regex(R"(<td id="date">[0-9]{4}-[0-9]{2}-[0-9]{2} )")));
-    EXPECT_NE(html.find("<td id=\"options\"><code>--engine explore --max-failures 1</code>"), std::string::npos);
-    EXPECT_NE(html.find("<span id=\"task-count\">15 tasks</span>"), std::string::npos); // as check says
+    EXPECT_NE(html.find(std::string("<td id=\"version\">") + HRCPLAN_VERSION + "</td>"),
+              std::string::npos);
+    EXPECT_NE(html.find("<td id=\"sha256\"><code>" + cli::sha256_hex(slurp(casing)) + "</code>"),
+              std::string::npos);
+    EXPECT_TRUE(
+        std::regex_search(html, std::regex(R"(<td id="date">[0-9]{4}-[0-9]{2}-[0-9]{2} )")));
+    EXPECT_NE(html.find("<td id=\"options\"><code>--engine explore --max-failures 1</code>"),
+              std::string::npos);
+    EXPECT_NE(html.find("<span id=\"task-count\">15 tasks</span>"),
+              std::string::npos); // as check says
 }
 
 TEST(Conventions, TheReportMarksSinglePointsOfFailureInTheGraph) {
@@ -423,7 +459,8 @@ TEST(Conventions, CharacterReferencesInDescriptionsAreShownAsWritten) {
                                             "task B \"Salt & pepper <x>\" by H after A final\n");
     auto r = cli({"export", file, "--format", "svg"});
     ASSERT_EQ(r.code, 0) << r.err;
-    EXPECT_NE(r.out.find(">Tom &amp;amp; Jerry &amp;lt;b&amp;gt;</text>"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find(">Tom &amp;amp; Jerry &amp;lt;b&amp;gt;</text>"), std::string::npos)
+        << r.out;
     EXPECT_NE(r.out.find(">Salt &amp; pepper &lt;x&gt;</text>"), std::string::npos);
 }
 
@@ -431,7 +468,8 @@ TEST(Conventions, ExportWritesNoFormatUnderAnotherFormatsNameAndRefusesOptionsIt
     EXPECT_EQ(cli({"export", casing, "--format", "dot", "-o", temp("graph.svg")}).code, 2);
     EXPECT_EQ(cli({"export", casing, "--format", "promela", "-o", temp("model.svg")}).code, 2);
     EXPECT_EQ(cli({"export", casing, "--format", "dot", "-o", temp("graph.gv")}).code, 0);
-    EXPECT_EQ(cli({"export", casing, "--format", "promela", "-o", temp("model.txt")}).code, 0); // any other name
+    EXPECT_EQ(cli({"export", casing, "--format", "promela", "-o", temp("model.txt")}).code,
+              0); // any other name
     auto t = cli({"export", casing, "--format", "promela", "--trace", temp("no-such.json")});
     EXPECT_EQ(t.code, 2);
     EXPECT_NE(t.err.find("--trace is for --format dot or svg"), std::string::npos) << t.err;
@@ -447,8 +485,10 @@ TEST(Conventions, ATraceOfAnotherJobIsRefusedAndItsErrorsAreCapped) {
     std::string trace = temp("other.trace", "0 1 R A\n1 2 H B\n");
     auto r = cli({"export", job, "--format", "dot", "--trace", trace});
     EXPECT_EQ(r.code, 1);
-    EXPECT_NE(r.err.find("other.trace:1:5: error: the job has no actor 'R'"), std::string::npos) << r.err;
-    std::string json = temp("other.jsonl", "{\"event\":\"start\",\"task\":\"A\",\"actor\":\"Robot\",\"time\":0}\n");
+    EXPECT_NE(r.err.find("other.trace:1:5: error: the job has no actor 'R'"), std::string::npos)
+        << r.err;
+    std::string json = temp(
+        "other.jsonl", "{\"event\":\"start\",\"task\":\"A\",\"actor\":\"Robot\",\"time\":0}\n");
     auto j = cli({"export", job, "--format", "dot", "--trace", json});
     EXPECT_EQ(j.code, 1);
     EXPECT_NE(j.err.find("the job has no actor 'Robot'"), std::string::npos) << j.err;
@@ -459,7 +499,8 @@ TEST(Conventions, ATraceOfAnotherJobIsRefusedAndItsErrorsAreCapped) {
     auto m = cli({"export", job, "--format", "dot", "--trace", temp("many.trace", many)});
     EXPECT_EQ(m.code, 1);
     std::size_t lines = 0;
-    for (auto at = m.err.find(": error: "); at != std::string::npos; at = m.err.find(": error: ", at + 1))
+    for (auto at = m.err.find(": error: "); at != std::string::npos;
+         at = m.err.find(": error: ", at + 1))
         ++lines;
     EXPECT_EQ(lines, 20u) << m.err;
     EXPECT_NE(m.err.find("10 more errors not shown"), std::string::npos) << m.err;
@@ -477,13 +518,18 @@ TEST(Conventions, TheGanttChartHasRoomForLongActorNamesAndNamesEveryRecoveryBar)
     std::string svg = slurp(path);
     // right-aligned at the margin: the margin holds the name at about 7 px a character
     std::smatch m;
-    ASSERT_TRUE(std::regex_search(svg, m, std::regex(R"re(<text class="actor" x="([0-9.]+)"[^>]*>KUKA_LBR_iiwa_14_left_arm \(robot\)</text>)re")));
-    EXPECT_GE(std::stod(m[1]), 6.5 * std::string("KUKA_LBR_iiwa_14_left_arm (robot)").size()) << m[0];
+    ASSERT_TRUE(std::regex_search(
+        svg, m,
+        std::regex(
+            R"re(<text class="actor" x="([0-9.]+)"[^>]*>KUKA_LBR_iiwa_14_left_arm \(robot\)</text>)re")));
+    EXPECT_GE(std::stod(m[1]), 6.5 * std::string("KUKA_LBR_iiwa_14_left_arm (robot)").size())
+        << m[0];
     // the one-unit recovery bar in a 43-unit run has no room for "W1: cool": it says W1
     auto bar = svg.find("data-task=\"W1.restore1.cool\"");
     ASSERT_NE(bar, std::string::npos);
     auto end = svg.find("</g>", bar);
-    EXPECT_NE(svg.substr(bar, end - bar).find(">W1</text>"), std::string::npos) << svg.substr(bar, end - bar);
+    EXPECT_NE(svg.substr(bar, end - bar).find(">W1</text>"), std::string::npos)
+        << svg.substr(bar, end - bar);
 }
 
 TEST(Conventions, TheReportLabelsASinglePointOfFailureWithItsFailureSetsAndHasLegendEntries) {
@@ -492,11 +538,13 @@ TEST(Conventions, TheReportLabelsASinglePointOfFailureWithItsFailureSetsAndHasLe
                                              "task A \"a\" by R\ntask B \"b\" by H\n"
                                              "task F \"f\" by H after A | B final\n");
     std::string page = temp("fs-legend.html");
-    ASSERT_EQ(cli({"verify", file, "--engine", "explore", "--no-progress", "--html", page}).code, 0);
+    ASSERT_EQ(cli({"verify", file, "--engine", "explore", "--no-progress", "--html", page}).code,
+              0);
     std::string html = std::regex_replace(slurp(page), std::regex("&#45;"), "-");
     EXPECT_NE(html.find("single point of failure; failure set 1"), std::string::npos);
     EXPECT_NE(html.find(">in a failure set (its numbers)</text>"), std::string::npos);
-    EXPECT_NE(html.find(">single point of failure</text>"), std::string::npos); // the legend's sample
+    EXPECT_NE(html.find(">single point of failure</text>"),
+              std::string::npos); // the legend's sample
 }
 
 } // namespace

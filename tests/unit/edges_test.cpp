@@ -252,9 +252,11 @@ TEST(Journal, ABitFlippedAnywhereInAnAcceptedLineIsRefusedNamingTheLine) {
         bad[i] = static_cast<char>(bad[i] ^ (1 << (i % 8)));
         std::ofstream(path, std::ios::binary | std::ios::trunc) << bad;
         InProcess p(casing_options(path, true));
-        auto line = 1 + std::count(good.begin(), good.begin() + static_cast<std::ptrdiff_t>(i), '\n');
+        auto line =
+            1 + std::count(good.begin(), good.begin() + static_cast<std::ptrdiff_t>(i), '\n');
         EXPECT_EQ(p.rc, 1) << "byte " << i << " (line " << line << "): " << p.err.str();
-        EXPECT_NE(p.err.str().find(path + ":"), std::string::npos) << "byte " << i << ": " << p.err.str();
+        EXPECT_NE(p.err.str().find(path + ":"), std::string::npos)
+            << "byte " << i << ": " << p.err.str();
         if (HasFailure())
             break;
     }
@@ -293,7 +295,8 @@ TEST(Journal, AHeaderWithoutFormatOrChecksumIsRefused) {
         << "\n";
     InProcess p(casing_options(journal, true));
     EXPECT_EQ(p.rc, 1);
-    EXPECT_NE(p.err.str().find(journal + ":1: no format version"), std::string::npos) << p.err.str();
+    EXPECT_NE(p.err.str().find(journal + ":1: no format version"), std::string::npos)
+        << p.err.str();
     fs::remove(journal);
 }
 
@@ -355,7 +358,8 @@ TEST(Journal, AJournalThatCannotBeCutIsAClearErrorWithExitTwo) {
     // a device reads forever: it is refused before it is read
     InProcess z(casing_options("/dev/zero", true));
     EXPECT_EQ(z.rc, 2);
-    EXPECT_NE(z.err.str().find("/dev/zero is not a regular file"), std::string::npos) << z.err.str();
+    EXPECT_NE(z.err.str().find("/dev/zero is not a regular file"), std::string::npos)
+        << z.err.str();
 }
 
 // ----------------------------------------------------------- the command line
@@ -456,7 +460,8 @@ TEST(CliEdges, ReplayJsonOnAMalformedTraceStillPrintsJson) {
     EXPECT_EQ(j["valid"], false);
     ASSERT_EQ(j["errors"].size(), 1u);
     EXPECT_EQ(j["errors"][0]["line"], 1);
-    EXPECT_EQ(j["errors"][0]["message"].get<std::string>().rfind("expected START END ACTOR TASK", 0), 0u);
+    EXPECT_EQ(
+        j["errors"][0]["message"].get<std::string>().rfind("expected START END ACTOR TASK", 0), 0u);
     fs::remove(trace);
 }
 
@@ -467,7 +472,8 @@ TEST(CliEdges, StandardOutputThatCannotBeWrittenIsAnErrorWithExitTwo) {
         dup2(full, 1);
         int null = ::open("/dev/null", O_WRONLY);
         dup2(null, 2);
-        execl(binary().c_str(), binary().c_str(), "fmt", casing.c_str(), static_cast<char*>(nullptr));
+        execl(binary().c_str(), binary().c_str(), "fmt", casing.c_str(),
+              static_cast<char*>(nullptr));
         _exit(127);
     }
     int status = 0;

@@ -74,7 +74,8 @@ TEST(GoldenRuns, JsonIsOneObjectPerEventThenASummary) {
             EXPECT_TRUE(objects[i].contains("time"));
             std::string kind = objects[i]["event"];
             if (kind == "start" || kind == "succeeded" || kind == "failed")
-                EXPECT_TRUE(objects[i].contains("task") && objects[i].contains("actor")) << objects[i].dump();
+                EXPECT_TRUE(objects[i].contains("task") && objects[i].contains("actor"))
+                    << objects[i].dump();
         }
         EXPECT_EQ(objects[objects.size() - 2]["event"], "finished");
         EXPECT_EQ(objects.back()["event"], "summary");

@@ -67,10 +67,11 @@ TEST(Golden, EveryErrorClassHasABrokenModel) {
             if (d.severity == Severity::error)
                 seen.insert(d.code);
     }
-    for (const char* code : {"syntax", "duplicate-attribute", "unknown-task", "duplicate-id", "duplicate-actor",
-                             "no-final", "several-finals", "cycle", "undeclared-actor", "level-range", "bad-levels",
-                             "recovery-ref", "final-in-block", "empty-recovery", "infeasible-scenario",
-                             "recovery-inadmissible", "bad-duration"})
+    for (const char* code :
+         {"syntax", "duplicate-attribute", "unknown-task", "duplicate-id", "duplicate-actor",
+          "no-final", "several-finals", "cycle", "undeclared-actor", "level-range", "bad-levels",
+          "recovery-ref", "final-in-block", "empty-recovery", "infeasible-scenario",
+          "recovery-inadmissible", "bad-duration"})
         EXPECT_EQ(seen.count(code), 1u) << "no broken model shows " << code;
 }
 

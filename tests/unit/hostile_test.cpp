@@ -25,7 +25,8 @@ void expect_one_error(const std::string& text, const std::string& needle) {
     // the rendered caret display stays bounded whatever the line length
     EXPECT_LT(render(d, "t", text).size(), 600u);
 
-    auto path = std::filesystem::temp_directory_path() / ("hrcplan-hostile-" + std::to_string(::getpid()) + ".job");
+    auto path = std::filesystem::temp_directory_path() /
+                ("hrcplan-hostile-" + std::to_string(::getpid()) + ".job");
     {
         std::ofstream o(path, std::ios::binary);
         o << text;
@@ -36,13 +37,14 @@ void expect_one_error(const std::string& text, const std::string& needle) {
 }
 
 TEST(Hostile, HundredThousandNestedBrackets) {
-    std::string text = prelude + "task T1 \"a\" by H\ntask T2 \"b\" by H after " + std::string(100000, '(') + "T1" +
-                       std::string(100000, ')') + " final\n";
+    std::string text = prelude + "task T1 \"a\" by H\ntask T2 \"b\" by H after " +
+                       std::string(100000, '(') + "T1" + std::string(100000, ')') + " final\n";
     expect_one_error(text, "nested deeper than 64");
 }
 
 TEST(Hostile, HundredThousandUnclosedBrackets) {
-    expect_one_error(prelude + "task T2 \"b\" by H after " + std::string(100000, '(') + "\n", "nested deeper than 64");
+    expect_one_error(prelude + "task T2 \"b\" by H after " + std::string(100000, '(') + "\n",
+                     "nested deeper than 64");
 }
 
 TEST(Hostile, FiftyMegabytesOfRandomBytes) {
@@ -73,20 +75,29 @@ TEST(Hostile, OverlongUtf8IsInvalid) {
     expect_one_error(prelude + "task T1 \"\xC0\xAF\" by H final\n", "invalid UTF-8");
 }
 
-TEST(Hostile, EmptyFile) { expect_one_error("", "empty file"); }
+TEST(Hostile, EmptyFile) {
+    expect_one_error("", "empty file");
+}
 
-TEST(Hostile, OnlyCommentsAndBlanks) { expect_one_error("# nothing\n\n   \n", "empty file"); }
+TEST(Hostile, OnlyCommentsAndBlanks) {
+    expect_one_error("# nothing\n\n   \n", "empty file");
+}
 
-TEST(Hostile, NulByte) { expect_one_error(prelude + std::string("task T1 \"a\0b\" by H final\n", 25), "NUL byte"); }
+TEST(Hostile, NulByte) {
+    expect_one_error(prelude + std::string("task T1 \"a\0b\" by H final\n", 25), "NUL byte");
+}
 
 TEST(Hostile, UnterminatedString) {
     expect_one_error(prelude + "task T1 \"Start by H final\n", "unterminated string");
 }
 
-TEST(Hostile, UnterminatedStringAtEndOfFile) { expect_one_error("job \"x", "unterminated string"); }
+TEST(Hostile, UnterminatedStringAtEndOfFile) {
+    expect_one_error("job \"x", "unterminated string");
+}
 
 TEST(Hostile, UnterminatedBlock) {
-    expect_one_error(prelude + "task T1 \"a\" by H {\n  restore {\n    task r \"r\" by H\n", "expected '}'");
+    expect_one_error(prelude + "task T1 \"a\" by H {\n  restore {\n    task r \"r\" by H\n",
+                     "expected '}'");
 }
 
 TEST(Hostile, DeeplyNestedRecoveryBlocks) {
@@ -97,12 +108,14 @@ TEST(Hostile, DeeplyNestedRecoveryBlocks) {
 }
 
 TEST(Hostile, HugeNumbers) {
-    expect_one_error("job \"x\"\nactor H human levels 1..99999999999999999999\ntask A \"a\" by H final\n",
-                     "number too large");
+    expect_one_error(
+        "job \"x\"\nactor H human levels 1..99999999999999999999\ntask A \"a\" by H final\n",
+        "number too large");
 }
 
 TEST(Hostile, TenMegabyteLine) {
-    expect_one_error(prelude + "task " + std::string(10u << 20, 'x') + " by H final\n", "expected description string");
+    expect_one_error(prelude + "task " + std::string(10u << 20, 'x') + " by H final\n",
+                     "expected description string");
 }
 
 TEST(Hostile, ControlCharacterInString) {

@@ -40,8 +40,9 @@ TEST(Job, TopologicalOrderPutsDependenciesFirst) {
 }
 
 TEST(Job, DependentsListEachDependentOnce) {
-    Job job = parse_ok("job \"x\"\nactor H human\ntask A \"a\" by H\ntask B \"b\" by H after A & (A | A)\n"
-                       "task C \"c\" by H after A final\n");
+    Job job = parse_ok(
+        "job \"x\"\nactor H human\ntask A \"a\" by H\ntask B \"b\" by H after A & (A | A)\n"
+        "task C \"c\" by H after A final\n");
     auto deps = job.dependents(0);
     ASSERT_EQ(deps.size(), 2u);
     EXPECT_EQ(deps[0], 1u);
@@ -54,11 +55,14 @@ TEST(Job, AtMost200BytesPerTask) {
                        "task S0 \"Start the job\" by H\n";
     for (int k = 1; k <= 2500; ++k) {
         std::string p = "S" + std::to_string(k - 1), n = std::to_string(k);
-        text += "task R" + n + " \"Station " + n + ", robot\" by R after " + p + " duration 2 uses cell" + n + "\n";
-        text += "task N" + n + " \"Station " + n + ", step by step\" by H after " + p + " duration 4\n";
-        text += "task E" + n + " \"Station " + n + ", expert\" by H after " + p + " level 2 duration 3\n";
-        text += "task S" + n + " \"Check station " + n + "\" by any human after R" + n + " | N" + n + " | E" + n +
-                (k == 2500 ? " final" : "") + "\n";
+        text += "task R" + n + " \"Station " + n + ", robot\" by R after " + p +
+                " duration 2 uses cell" + n + "\n";
+        text +=
+            "task N" + n + " \"Station " + n + ", step by step\" by H after " + p + " duration 4\n";
+        text += "task E" + n + " \"Station " + n + ", expert\" by H after " + p +
+                " level 2 duration 3\n";
+        text += "task S" + n + " \"Check station " + n + "\" by any human after R" + n + " | N" +
+                n + " | E" + n + (k == 2500 ? " final" : "") + "\n";
     }
     Job job = parse_ok(text);
     ASSERT_EQ(job.top_level_count(), 10001u);
@@ -81,11 +85,13 @@ TEST(Job, BuilderAppliesTheParsersValidation) {
                      .task(TaskDef("B", "b", "X").after("A & Q").final())
                      .build();
     EXPECT_FALSE(built.job);
-    EXPECT_EQ(codes(built.diagnostics), (std::vector<std::string>{"level-range", "undeclared-actor", "unknown-task"}));
+    EXPECT_EQ(codes(built.diagnostics),
+              (std::vector<std::string>{"level-range", "undeclared-actor", "unknown-task"}));
 }
 
 TEST(Job, BuilderReportsBadFormulaText) {
-    auto built = JobBuilder("b").human("H").task(TaskDef("A", "a", "H").after("(B &").final()).build();
+    auto built =
+        JobBuilder("b").human("H").task(TaskDef("A", "a", "H").after("(B &").final()).build();
     EXPECT_FALSE(built.job);
     ASSERT_TRUE(built.diagnostics.has_errors());
     EXPECT_NE(built.diagnostics.items()[0].message.find("precedence of A"), std::string::npos);
@@ -101,7 +107,8 @@ TEST(Job, BuilderAndParserMakeEqualJobs) {
                      .task(TaskDef("T4", "Hold part A", "H").after("T1"))
                      .task(TaskDef("T5", "Place part B", "H").after("T2"))
                      .task(TaskDef("T6", "Final", "H")
-                               .after((FormulaSpec::ref("T3") & FormulaSpec::ref("T4")) | FormulaSpec::ref("T5"))
+                               .after((FormulaSpec::ref("T3") & FormulaSpec::ref("T4")) |
+                                      FormulaSpec::ref("T5"))
                                .final())
                      .build();
     ASSERT_TRUE(built.job) << render(built.diagnostics, "b");
@@ -113,8 +120,10 @@ TEST(Job, BuilderRecoveryBlocks) {
     auto built = JobBuilder("r")
                      .human("H")
                      .robot("R", true)
-                     .task(TaskDef("T4", "Place", "R").retries(1).restore({TaskDef("ask", "Ask", "H"),
-                                                                          TaskDef("home", "Home", "R").after("ask")}))
+                     .task(TaskDef("T4", "Place", "R")
+                               .retries(1)
+                               .restore({TaskDef("ask", "Ask", "H"),
+                                         TaskDef("home", "Home", "R").after("ask")}))
                      .task(TaskDef("F", "Final", "any human").after("T4").final())
                      .build();
     ASSERT_TRUE(built.job) << render(built.diagnostics, "b");

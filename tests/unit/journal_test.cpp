@@ -143,10 +143,11 @@ TEST(JournalFormat, ALostRepeatedOrMovedLineBreaksTheChain) {
 
 TEST(JournalFormat, EveryBitOfEveryByteFlippedIsDetected) {
     Job job = casing();
-    std::string all = joined(lines_of(job, {R"({"event":"succeeded","task":"T1","id":"e1"})",
-                                            R"({"event":"succeeded","task":"T2","id":2})",
-                                            R"({"event":"succeeded","task":"T3","id":18446744073709551615})",
-                                            R"({"event":"failed","task":"T4","kind":"non_restorable","id":-1})"}));
+    std::string all = joined(
+        lines_of(job, {R"({"event":"succeeded","task":"T1","id":"e1"})",
+                       R"({"event":"succeeded","task":"T2","id":2})",
+                       R"({"event":"succeeded","task":"T3","id":18446744073709551615})",
+                       R"({"event":"failed","task":"T4","kind":"non_restorable","id":-1})"}));
     ASSERT_TRUE(read_journal(job, "abc", all).error.empty());
     std::size_t detected = 0, tried = 0;
     for (std::size_t i = 0; i < all.size(); ++i)

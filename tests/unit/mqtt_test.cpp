@@ -31,23 +31,26 @@ struct Broker {
     pid_t pid = -1;
 
     Broker() : port(free_port()) {
-        dir = fs::temp_directory_path() / ("hrcplan-mqtt-" + std::to_string(getpid()) + "-" + std::to_string(port));
+        dir = fs::temp_directory_path() /
+              ("hrcplan-mqtt-" + std::to_string(getpid()) + "-" + std::to_string(port));
         fs::create_directories(dir);
         // run as root, mosquitto drops to its own user: the directory must be writable for it
         fs::permissions(dir, fs::perms::all);
-        std::ofstream(dir / "mosquitto.conf") << "listener " << port << " 127.0.0.1\n"
-                                              << "allow_anonymous true\n"
-                                              << "persistence true\n"
-                                              << "persistence_location " << dir.string() << "/\n"
-                                              << "set_tcp_nodelay true\n"
-                                              << "log_dest file " << (dir / "broker.log").string() << "\n";
+        std::ofstream(dir / "mosquitto.conf")
+            << "listener " << port << " 127.0.0.1\n"
+            << "allow_anonymous true\n"
+            << "persistence true\n"
+            << "persistence_location " << dir.string() << "/\n"
+            << "set_tcp_nodelay true\n"
+            << "log_dest file " << (dir / "broker.log").string() << "\n";
         fs::permissions(dir / "mosquitto.conf", fs::perms::all);
         start();
     }
     void start() {
         pid = fork();
         if (pid == 0) {
-            execlp("mosquitto", "mosquitto", "-c", (dir / "mosquitto.conf").c_str(), static_cast<char*>(nullptr));
+            execlp("mosquitto", "mosquitto", "-c", (dir / "mosquitto.conf").c_str(),
+                   static_cast<char*>(nullptr));
             _exit(127);
         }
         for (int i = 0; i < 200 && !port_open(port); ++i)
@@ -84,7 +87,8 @@ struct Client {
     int published = 0;
     std::vector<std::string> subscriptions;
 
-    Client(int port, const std::string& id, std::vector<std::string> subs) : subscriptions(std::move(subs)) {
+    Client(int port, const std::string& id, std::vector<std::string> subs)
+        : subscriptions(std::move(subs)) {
         mosquitto_lib_init();
         m = mosquitto_new(id.c_str(), false, this);
         mosquitto_reconnect_delay_set(m, 1, 1, false);
@@ -101,8 +105,8 @@ struct Client {
         mosquitto_message_callback_set(m, [](mosquitto*, void* self, const mosquitto_message* msg) {
             auto* c = static_cast<Client*>(self);
             std::lock_guard l(c->mu);
-            c->got.emplace_back(msg->topic,
-                                std::string(static_cast<const char*>(msg->payload), static_cast<std::size_t>(msg->payloadlen)));
+            c->got.emplace_back(msg->topic, std::string(static_cast<const char*>(msg->payload),
+                                                        static_cast<std::size_t>(msg->payloadlen)));
             c->cv.notify_all();
         });
         mosquitto_publish_callback_set(m, [](mosquitto*, void* self, int) {
@@ -117,7 +121,8 @@ struct Client {
     }
     void wait_connects(int n) {
         std::unique_lock l(mu);
-        EXPECT_TRUE(cv.wait_for(l, 20s, [&] { return connects >= n; })) << "the test client did not connect";
+        EXPECT_TRUE(cv.wait_for(l, 20s, [&] { return connects >= n; }))
+            << "the test client did not connect";
     }
     // publishes and waits until the broker has it (PUBACK)
     void publish(const std::string& topic, const std::string& payload) {
@@ -125,11 +130,12 @@ struct Client {
             std::lock_guard l(mu);
             ++published;
         }
-        EXPECT_EQ(mosquitto_publish(m, nullptr, topic.c_str(), static_cast<int>(payload.size()), payload.data(), 1,
-                                    false),
+        EXPECT_EQ(mosquitto_publish(m, nullptr, topic.c_str(), static_cast<int>(payload.size()),
+                                    payload.data(), 1, false),
                   MOSQ_ERR_SUCCESS);
         std::unique_lock l(mu);
-        EXPECT_TRUE(cv.wait_for(l, 20s, [&] { return acked >= published; })) << "no PUBACK for " << payload;
+        EXPECT_TRUE(cv.wait_for(l, 20s, [&] { return acked >= published; }))
+            << "no PUBACK for " << payload;
     }
     // waits until some message on `topic` satisfies pred
     bool wait_for(const std::string& topic, const std::function<bool(const nlohmann::json&)>& pred,
@@ -191,12 +197,15 @@ std::string with_id(const std::string& event, int id) {
 TEST(Mqtt, TheCasingJobRunsThroughARealBrokerThatRestartsInTheMiddle) {
     Broker broker;
     const std::string p = "cell/test" + std::to_string(broker.port);
-    Client monitor(broker.port, "monitor-" + std::to_string(broker.port), {p + "/schedule", p + "/actor/+", p + "/status"});
+    Client monitor(broker.port, "monitor-" + std::to_string(broker.port),
+                   {p + "/schedule", p + "/actor/+", p + "/status"});
     Child bridge({binary(), "run", source_path("models/casing-assembly.job"), "--mqtt",
                   "127.0.0.1:" + std::to_string(broker.port), "--topic-prefix", p});
-    ASSERT_TRUE(monitor.wait_for(p + "/status", [](const auto& j) { return j.value("status", "") == "online"; }))
-        << "the bridge did not come online";
-    ASSERT_TRUE(monitor.wait_for(p + "/schedule", [](const auto& j) { return j.value("event", "") == "start"; }));
+    ASSERT_TRUE(monitor.wait_for(p + "/status", [](const auto& j) {
+        return j.value("status", "") == "online";
+    })) << "the bridge did not come online";
+    ASSERT_TRUE(monitor.wait_for(p + "/schedule",
+                                 [](const auto& j) { return j.value("event", "") == "start"; }));
 
     auto events = casing_events();
     ASSERT_GT(events.size(), 6u);
@@ -212,11 +221,13 @@ TEST(Mqtt, TheCasingJobRunsThroughARealBrokerThatRestartsInTheMiddle) {
         monitor.publish(p + "/events", sent.back());
         ASSERT_TRUE(monitor.wait_for(p + "/schedule",
                                      [&](const auto& j) {
-                                         return j.value("event", "") == "accepted" && j.value("id", 0) == id;
+                                         return j.value("event", "") == "accepted" &&
+                                                j.value("id", 0) == id;
                                      }))
             << "no acknowledgement of event " << id << ": " << sent.back();
     }
-    ASSERT_TRUE(monitor.wait_for(p + "/status", [](const auto& j) { return j.value("status", "") == "finished"; }));
+    ASSERT_TRUE(monitor.wait_for(
+        p + "/status", [](const auto& j) { return j.value("status", "") == "finished"; }));
     EXPECT_EQ(bridge.wait_exit(), 0) << "the bridge ends when the job does";
 
     // every line, in order, as over standard input (the bridge logs them on stdout too)
@@ -241,36 +252,49 @@ TEST(Mqtt, TheCasingJobRunsThroughARealBrokerThatRestartsInTheMiddle) {
 TEST(Mqtt, ARepeatedEventIsAcknowledgedOnceAndBadInputLeavesTheStateAlone) {
     Broker broker;
     const std::string p = "cell/dup" + std::to_string(broker.port);
-    Client monitor(broker.port, "monitor-" + std::to_string(broker.port), {p + "/schedule", p + "/status"});
+    Client monitor(broker.port, "monitor-" + std::to_string(broker.port),
+                   {p + "/schedule", p + "/status"});
     Child bridge({binary(), "run", source_path("models/casing-assembly.job"), "--mqtt",
                   "127.0.0.1:" + std::to_string(broker.port), "--topic-prefix", p});
-    ASSERT_TRUE(monitor.wait_for(p + "/schedule", [](const auto& j) { return j.value("task", "") == "T1"; }));
+    ASSERT_TRUE(monitor.wait_for(p + "/schedule",
+                                 [](const auto& j) { return j.value("task", "") == "T1"; }));
     monitor.publish(p + "/events", R"({"event":"succeeded","task":"T1","id":"a"})");
-    monitor.publish(p + "/events", R"({"event":"succeeded","task":"T1","id":"a"})"); // QoS 1 may deliver twice
+    monitor.publish(p + "/events",
+                    R"({"event":"succeeded","task":"T1","id":"a"})"); // QoS 1 may deliver twice
     monitor.publish(p + "/events", "not json");
     monitor.publish(p + "/events", R"({"event":"succeeded","task":"T9","id":"b"})");
-    ASSERT_TRUE(monitor.wait_for(p + "/schedule", [](const auto& j) { return j.value("id", "") == "b"; }));
+    ASSERT_TRUE(
+        monitor.wait_for(p + "/schedule", [](const auto& j) { return j.value("id", "") == "b"; }));
     // SIGTERM ends it cleanly: exit 0, and it says it is offline before it goes
     kill(bridge.pid, SIGTERM);
     EXPECT_EQ(bridge.wait_exit(), 0);
-    EXPECT_TRUE(monitor.wait_for(p + "/status", [](const auto& j) { return j.value("status", "") == "offline"; }));
+    EXPECT_TRUE(monitor.wait_for(p + "/status",
+                                 [](const auto& j) { return j.value("status", "") == "offline"; }));
     std::vector<std::string> kinds;
     for (const auto& l : monitor.on(p + "/schedule"))
         kinds.push_back(nlohmann::json::parse(l).value("event", ""));
     // T1 done once, T2 started once; the repeat, the garbage and T9 change nothing
-    EXPECT_EQ(kinds, (std::vector<std::string>{"scenario", "start", "accepted", "start", "duplicate", "error", "error"}));
+    EXPECT_EQ(kinds, (std::vector<std::string>{"scenario", "start", "accepted", "start",
+                                               "duplicate", "error", "error"}));
 }
 
 TEST(Mqtt, AFreshRunIgnoresEventsLeftForAnEarlierRunAndResumeTakesThem) {
     Broker broker;
     const std::string p = "cell/stale" + std::to_string(broker.port);
     const std::string journal =
-        (fs::temp_directory_path() / ("hrcplan-mqtt-journal-" + std::to_string(broker.port))).string();
+        (fs::temp_directory_path() / ("hrcplan-mqtt-journal-" + std::to_string(broker.port)))
+            .string();
     fs::remove(journal);
     Client monitor(broker.port, "monitor-" + std::to_string(broker.port), {p + "/schedule"});
     auto bridge_args = [&](bool resume) {
-        std::vector<std::string> a{binary(), "run", source_path("models/casing-assembly.job"), "--mqtt",
-                                   "127.0.0.1:" + std::to_string(broker.port), "--topic-prefix", p, "--journal",
+        std::vector<std::string> a{binary(),
+                                   "run",
+                                   source_path("models/casing-assembly.job"),
+                                   "--mqtt",
+                                   "127.0.0.1:" + std::to_string(broker.port),
+                                   "--topic-prefix",
+                                   p,
+                                   "--journal",
                                    journal};
         if (resume)
             a.push_back("--resume");
@@ -278,7 +302,8 @@ TEST(Mqtt, AFreshRunIgnoresEventsLeftForAnEarlierRunAndResumeTakesThem) {
     };
     {
         Child first(bridge_args(false));
-        ASSERT_TRUE(monitor.wait_for(p + "/schedule", [](const auto& j) { return j.value("task", "") == "T1"; }));
+        ASSERT_TRUE(monitor.wait_for(p + "/schedule",
+                                     [](const auto& j) { return j.value("task", "") == "T1"; }));
         first.kill9(); // a crash: its session stays on the broker
         first.wait_exit();
     }
@@ -286,8 +311,9 @@ TEST(Mqtt, AFreshRunIgnoresEventsLeftForAnEarlierRunAndResumeTakesThem) {
     monitor.publish(p + "/events", R"({"event":"succeeded","task":"T1","id":1})");
     {
         Child resumed(bridge_args(true));
-        ASSERT_TRUE(monitor.wait_for(p + "/schedule", [](const auto& j) { return j.value("id", 0) == 1; }))
-            << "the resumed run did not get the event published while it was down";
+        ASSERT_TRUE(monitor.wait_for(p + "/schedule", [](const auto& j) {
+            return j.value("id", 0) == 1;
+        })) << "the resumed run did not get the event published while it was down";
         resumed.kill9();
         resumed.wait_exit();
     }
@@ -314,7 +340,8 @@ TEST(Mqtt, AFreshRunIgnoresEventsLeftForAnEarlierRunAndResumeTakesThem) {
         auto lines = fresh.lines();
         ASSERT_FALSE(lines.empty());
         for (const auto& l : lines)
-            EXPECT_EQ(l.find("\"id\":2"), std::string::npos) << "a fresh run took a stale event: " << l;
+            EXPECT_EQ(l.find("\"id\":2"), std::string::npos)
+                << "a fresh run took a stale event: " << l;
     }
     fs::remove(journal);
 }

@@ -27,6 +27,8 @@ TEST(Package, TheVersionIsWrittenOnce) {
     EXPECT_EQ(m[1], HRCPLAN_VERSION);
 }
 
-TEST(Package, HasALicence) { EXPECT_NE(slurp(source_path("LICENSE")).find("MIT License"), std::string::npos); }
+TEST(Package, HasALicence) {
+    EXPECT_NE(slurp(source_path("LICENSE")).find("MIT License"), std::string::npos);
+}
 
 } // namespace

@@ -47,7 +47,8 @@ TEST(Parse, PositionsAreLineAndColumnOfTheToken) {
 }
 
 TEST(Parse, ColumnsCountCodePointsNotBytes) {
-    auto r = parse_job("job \"x\"\nactor H human\ntask T0 \"a\" by H\ntask T1 \"é\" by H after T0 ∨ T2 final\n");
+    auto r = parse_job(
+        "job \"x\"\nactor H human\ntask T0 \"a\" by H\ntask T1 \"é\" by H after T0 ∨ T2 final\n");
     ASSERT_FALSE(r.job);
     // T2 is unknown; `é` is two bytes and `∨` three, columns count them once.
     ASSERT_EQ(r.diagnostics.size(), 1u) << render(r.diagnostics, "t", "");
@@ -58,10 +59,12 @@ TEST(Parse, ColumnsCountCodePointsNotBytes) {
 }
 
 TEST(Parse, PaperConnectivesAndNestedSameOperatorsFlatten) {
-    Job a = parse_ok("job \"x\"\nactor H human\ntask A \"a\" by H\ntask B \"b\" by H\ntask C \"c\" by H\n"
-                     "task D \"d\" by H after (A ∧ (B ∧ C)) ∨ (A | B) final\n");
-    Job b = parse_ok("job \"x\"\nactor H human\ntask A \"a\" by H\ntask B \"b\" by H\ntask C \"c\" by H\n"
-                     "task D \"d\" by H after A & B & C | A | B final\n");
+    Job a = parse_ok(
+        "job \"x\"\nactor H human\ntask A \"a\" by H\ntask B \"b\" by H\ntask C \"c\" by H\n"
+        "task D \"d\" by H after (A ∧ (B ∧ C)) ∨ (A | B) final\n");
+    Job b = parse_ok(
+        "job \"x\"\nactor H human\ntask A \"a\" by H\ntask B \"b\" by H\ntask C \"c\" by H\n"
+        "task D \"d\" by H after A & B & C | A | B final\n");
     EXPECT_EQ(a, b);
     EXPECT_EQ(print_formula(a, a.precedence(3)), "(A & B & C) | A | B");
 }
@@ -69,7 +72,8 @@ TEST(Parse, PaperConnectivesAndNestedSameOperatorsFlatten) {
 TEST(Parse, AttributesInAnyOrderAndDefaults) {
     Job job = parse_ok("job \"x\"\nactor H human levels 1..3 optional\nactor R robot\n"
                        "task A \"a\" by R\n"
-                       "task B \"b\" by any human final uses fixture, press retries 2 level 2 duration 2.5 after A\n");
+                       "task B \"b\" by any human final uses fixture, press retries 2 level 2 "
+                       "duration 2.5 after A\n");
     TaskId b = *job.find("B");
     EXPECT_EQ(job.level(b), 2);
     EXPECT_DOUBLE_EQ(job.duration(b), 2.5);
@@ -144,8 +148,8 @@ TEST(Parse, KeywordsAreReserved) {
 TEST(Parse, EverySyntaxErrorIsReportedRecoveringAtTheNextDeclaration) {
     const char* text = "job \"x\"\n"
                        "actor H human\n"
-                       "task A \"a\" H\n"          // missing by
-                       "actor R robo\n"            // bad kind
+                       "task A \"a\" H\n"             // missing by
+                       "actor R robo\n"               // bad kind
                        "task B \"b\" by H after (A\n" // unclosed bracket
                        "task C \"c\" by H final\n";
     auto r = parse_job(text);
@@ -160,9 +164,10 @@ TEST(Parse, EverySyntaxErrorIsReportedRecoveringAtTheNextDeclaration) {
 }
 
 TEST(Parse, ErrorInsideABlockResumesAfterTheDeclaration) {
-    const char* text = "job \"x\"\nactor H human\n"
-                       "task A \"a\" by H {\n  restore {\n    task r1 \"r\" H\n    task r2 \"r\" by H\n  }\n}\n"
-                       "task B \"b\" by H after A final level\n";
+    const char* text =
+        "job \"x\"\nactor H human\n"
+        "task A \"a\" by H {\n  restore {\n    task r1 \"r\" H\n    task r2 \"r\" by H\n  }\n}\n"
+        "task B \"b\" by H after A final level\n";
     auto r = parse_job(text);
     ASSERT_EQ(r.diagnostics.size(), 2u) << render(r.diagnostics, "t", text);
     EXPECT_EQ(r.diagnostics.items()[0].pos.line, 5u);
@@ -177,8 +182,8 @@ TEST(Parse, SemanticErrorsAllReportedWithPositions) {
                        "task A \"c\" by H\n";
     auto r = parse_job(text);
     ASSERT_FALSE(r.job);
-    EXPECT_EQ(codes(r.diagnostics),
-              (std::vector<std::string>{"duplicate-id", "undeclared-actor", "level-range", "unknown-task"}));
+    EXPECT_EQ(codes(r.diagnostics), (std::vector<std::string>{"duplicate-id", "undeclared-actor",
+                                                              "level-range", "unknown-task"}));
     for (const auto& d : r.diagnostics.items())
         EXPECT_TRUE(d.pos.known()) << d.message;
 }

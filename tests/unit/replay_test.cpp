@@ -18,7 +18,8 @@ using namespace hrcplan::testing;
 namespace {
 
 std::string temp_file(const std::string& name, const std::string& text) {
-    auto p = std::filesystem::temp_directory_path() / ("hrcplan-replay-" + std::to_string(::getpid()) + "-" + name);
+    auto p = std::filesystem::temp_directory_path() /
+             ("hrcplan-replay-" + std::to_string(::getpid()) + "-" + name);
     std::ofstream(p, std::ios::binary) << text;
     return p.string();
 }
@@ -30,7 +31,8 @@ std::vector<std::string> scenario_args(const Job& job, const Scenario& s) {
         if (!s.present[a])
             args.insert(args.end(), {"--without", job.actor(a).name});
         else if (job.actor(a).kind == ActorKind::human)
-            args.insert(args.end(), {"--level", job.actor(a).name + "=" + std::to_string(s.level[a])});
+            args.insert(args.end(),
+                        {"--level", job.actor(a).name + "=" + std::to_string(s.level[a])});
     }
     return args;
 }
@@ -90,11 +92,14 @@ TEST(Replay, MalformedTracesGetPositionsAndExitOne) {
     std::string job = source_path("models/casing-assembly.job");
     auto r = cli_run({"replay", job, temp_file("bad1", "0 1 H T1\n1 4 H NOPE\n")});
     EXPECT_EQ(r.code, 1);
-    EXPECT_NE(r.err.find(":2:7: error: the job has no top-level task 'NOPE'"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(":2:7: error: the job has no top-level task 'NOPE'"), std::string::npos)
+        << r.err;
     r = cli_run({"replay", job, temp_file("bad2", "0 1 H T1\n0 1 H T1\n")});
     EXPECT_EQ(r.code, 1);
     EXPECT_NE(r.err.find("T1 is in the trace twice (first at line 1)"), std::string::npos) << r.err;
-    r = cli_run({"replay", job, temp_file("bad3", "{\"event\":\"start\",\"task\":\"T1\",\"actor\":\"H\",\"time\":0}\n")});
+    r = cli_run(
+        {"replay", job,
+         temp_file("bad3", "{\"event\":\"start\",\"task\":\"T1\",\"actor\":\"H\",\"time\":0}\n")});
     EXPECT_EQ(r.code, 1);
     EXPECT_NE(r.err.find(":1:1: error: T1 starts but never ends"), std::string::npos) << r.err;
     r = cli_run({"replay", job, temp_file("bad4", "{not json\n")});
@@ -113,7 +118,8 @@ TEST(Replay, MalformedTracesGetPositionsAndExitOne) {
 
 TEST(Replay, TheOptionsOverrideTheTracesScenarioAndJsonListsEveryRule) {
     std::string job = source_path("models/casing-assembly.job");
-    auto r = cli_run({"replay", job, source_path("tests/replay/valid.trace"), "--level", "1", "--json"});
+    auto r =
+        cli_run({"replay", job, source_path("tests/replay/valid.trace"), "--level", "1", "--json"});
     EXPECT_EQ(r.code, 1);
     auto j = nlohmann::json::parse(r.out);
     EXPECT_FALSE(j["valid"].get<bool>());

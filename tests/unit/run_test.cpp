@@ -38,7 +38,9 @@ std::vector<std::string> journal_events(const std::string& path) {
 }
 
 std::string temp_path(const std::string& name) {
-    return (std::filesystem::temp_directory_path() / ("hrcplan-run-" + std::to_string(getpid()) + "-" + name)).string();
+    return (std::filesystem::temp_directory_path() /
+            ("hrcplan-run-" + std::to_string(getpid()) + "-" + name))
+        .string();
 }
 
 TEST(Run, TheLineProtocolAssignsReportsAndRejectsBadInputWithoutChangingState) {
@@ -75,7 +77,8 @@ TEST(Run, AKilledRunResumesFromItsJournalWithNothingAcceptedLost) {
     std::filesystem::remove(ref_journal);
     std::vector<std::string> reference;
     {
-        Child c({binary(), "run", source_path("models/casing-assembly.job"), "--journal", ref_journal});
+        Child c(
+            {binary(), "run", source_path("models/casing-assembly.job"), "--journal", ref_journal});
         for (const auto& e : events)
             c.send(e);
         c.close_input();
@@ -91,35 +94,42 @@ TEST(Run, AKilledRunResumesFromItsJournalWithNothingAcceptedLost) {
         std::filesystem::remove(journal);
         std::size_t sent = std::uniform_int_distribution<std::size_t>(0, events.size())(rng);
         {
-            Child c({binary(), "run", source_path("models/casing-assembly.job"), "--journal", journal});
+            Child c(
+                {binary(), "run", source_path("models/casing-assembly.job"), "--journal", journal});
             for (std::size_t i = 0; i < sent; ++i)
                 c.send(events[i]);
             // kill at a random moment: before, during or after it handles what was sent
-            std::this_thread::sleep_for(std::chrono::microseconds(std::uniform_int_distribution<int>(0, 3000)(rng)));
+            std::this_thread::sleep_for(
+                std::chrono::microseconds(std::uniform_int_distribution<int>(0, 3000)(rng)));
             c.kill9();
             c.wait_exit();
         }
         auto accepted = journal_events(journal);
         ASSERT_LE(accepted.size(), sent);
         // what is in the journal is a prefix of what was sent: nothing reordered, nothing made up
-        EXPECT_TRUE(std::equal(accepted.begin(), accepted.end(), events.begin())) << "round " << round;
+        EXPECT_TRUE(std::equal(accepted.begin(), accepted.end(), events.begin()))
+            << "round " << round;
         // a flipped bit anywhere in what was accepted is refused, naming the
         // line, never resumed from: a copy of the journal with one bit changed
         if (std::string bytes = slurp(journal); bytes.rfind('\n') != std::string::npos) {
             auto complete = bytes.rfind('\n');
             std::size_t at = std::uniform_int_distribution<std::size_t>(0, complete)(rng);
-            bytes[at] = static_cast<char>(bytes[at] ^ (1 << std::uniform_int_distribution<int>(0, 7)(rng)));
+            bytes[at] =
+                static_cast<char>(bytes[at] ^ (1 << std::uniform_int_distribution<int>(0, 7)(rng)));
             std::string flipped = journal + ".flipped";
             std::ofstream(flipped, std::ios::binary | std::ios::trunc) << bytes;
-            Child f({binary(), "run", source_path("models/casing-assembly.job"), "--journal", flipped, "--resume"});
+            Child f({binary(), "run", source_path("models/casing-assembly.job"), "--journal",
+                     flipped, "--resume"});
             f.close_input();
             auto out = f.lines();
             EXPECT_EQ(f.wait_exit(), 1) << "round " << round << ", byte " << at;
-            EXPECT_TRUE(out.empty()) << "round " << round << ": " << (out.empty() ? "" : out.front());
+            EXPECT_TRUE(out.empty())
+                << "round " << round << ": " << (out.empty() ? "" : out.front());
             std::filesystem::remove(flipped);
         }
         // resume and send the rest
-        Child c({binary(), "run", source_path("models/casing-assembly.job"), "--journal", journal, "--resume"});
+        Child c({binary(), "run", source_path("models/casing-assembly.job"), "--journal", journal,
+                 "--resume"});
         for (std::size_t i = accepted.size(); i < events.size(); ++i)
             c.send(events[i]);
         c.close_input();
@@ -129,7 +139,8 @@ TEST(Run, AKilledRunResumesFromItsJournalWithNothingAcceptedLost) {
         auto first = nlohmann::json::parse(lines.front());
         EXPECT_EQ(first["event"], "resumed");
         EXPECT_EQ(first["events"], accepted.size());
-        EXPECT_EQ(lines.back(), reference.back()) << "round " << round; // finished, as uninterrupted
+        EXPECT_EQ(lines.back(), reference.back())
+            << "round " << round; // finished, as uninterrupted
         EXPECT_EQ(journal_events(journal), events) << "round " << round;
         // no line reports an error: every resent event fitted the rebuilt state
         for (const auto& l : lines)
@@ -140,7 +151,8 @@ TEST(Run, AKilledRunResumesFromItsJournalWithNothingAcceptedLost) {
 TEST(Run, ResumeNeedsAJournalOfThisJobAndAFreshRunAFreshJournal) {
     std::string journal = temp_path("other.journal");
     std::ofstream(journal) << "{\"job\":\"other\",\"scenario\":{\"present\":[],\"levels\":{}}}\n";
-    Child c({binary(), "run", source_path("models/casing-assembly.job"), "--journal", journal, "--resume"});
+    Child c({binary(), "run", source_path("models/casing-assembly.job"), "--journal", journal,
+             "--resume"});
     c.close_input();
     c.lines();
     EXPECT_EQ(c.wait_exit(), 1);
@@ -174,12 +186,15 @@ TEST(Run, AnEventWithAnIdIsAcknowledgedAndAppliedOnceEvenAcrossAResume) {
         auto lines = c.lines();
         EXPECT_EQ(c.wait_exit(), 0);
         EXPECT_EQ(kinds_of(lines),
-                  (std::vector<std::string>{"scenario", "start", "accepted", "start", "duplicate", "error", "error"}));
+                  (std::vector<std::string>{"scenario", "start", "accepted", "start", "duplicate",
+                                            "error", "error"}));
         EXPECT_EQ(nlohmann::json::parse(lines[5])["id"], 7); // an error names the event's id
-        EXPECT_EQ(nlohmann::json::parse(lines[6]).value("message", ""), "\"id\" is a string or an integer");
+        EXPECT_EQ(nlohmann::json::parse(lines[6]).value("message", ""),
+                  "\"id\" is a string or an integer");
     }
     // the journal keeps the id: after a resume the same event is still a repeat
-    Child c({binary(), "run", source_path("models/casing-assembly.job"), "--journal", journal, "--resume"});
+    Child c({binary(), "run", source_path("models/casing-assembly.job"), "--journal", journal,
+             "--resume"});
     c.send(R"({"event":"succeeded","task":"T1","id":"e1"})");
     c.send(R"({"event":"succeeded","task":"T2","id":"e2"})");
     c.close_input();

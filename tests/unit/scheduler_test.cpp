@@ -8,7 +8,9 @@ using namespace hrcplan::testing;
 
 namespace {
 
-Job casing() { return parse_ok(slurp(source_path("models/casing-assembly.job"))); }
+Job casing() {
+    return parse_ok(slurp(source_path("models/casing-assembly.job")));
+}
 
 Scenario level(const Job& job, int l, bool robot = true) {
     Scenario s = full_scenario(job);
@@ -22,7 +24,9 @@ State must(Result<State> r) {
     return std::move(r).value();
 }
 
-NodeId node(const State& s, const char* name) { return *find_node(s, name); }
+NodeId node(const State& s, const char* name) {
+    return *find_node(s, name);
+}
 
 std::vector<std::string> started(const Simulation& sim) {
     std::vector<std::string> out;
@@ -37,21 +41,22 @@ TEST(Scheduler, NoviceWiresStepByStep) {
     auto sim = simulate(job, level(job, 1), {});
     ASSERT_TRUE(sim.ok());
     EXPECT_TRUE(sim.value().summary.finished);
-    EXPECT_EQ(started(sim.value()), (std::vector<std::string>{"T1", "T2", "T3", "T4", "T5", "T6", "T10", "T11", "T12",
-                                                              "T13", "T15"}));
+    EXPECT_EQ(started(sim.value()), (std::vector<std::string>{"T1", "T2", "T3", "T4", "T5", "T6",
+                                                              "T10", "T11", "T12", "T13", "T15"}));
 }
 
 TEST(Scheduler, ExpertWiresAtOnce) {
     Job job = casing();
     auto sim = simulate(job, level(job, 2), {});
-    EXPECT_EQ(started(sim.value()), (std::vector<std::string>{"T1", "T2", "T3", "T4", "T5", "T6", "T14", "T15"}));
+    EXPECT_EQ(started(sim.value()),
+              (std::vector<std::string>{"T1", "T2", "T3", "T4", "T5", "T6", "T14", "T15"}));
 }
 
 TEST(Scheduler, WithoutTheRobotTheOperatorPlacesTheConnectors) {
     Job job = casing();
     auto sim = simulate(job, level(job, 1, false), {});
-    EXPECT_EQ(started(sim.value()), (std::vector<std::string>{"T1", "T2", "T7", "T8", "T9", "T10", "T11", "T12", "T13",
-                                                              "T15"}));
+    EXPECT_EQ(started(sim.value()), (std::vector<std::string>{"T1", "T2", "T7", "T8", "T9", "T10",
+                                                              "T11", "T12", "T13", "T15"}));
 }
 
 TEST(Scheduler, RestoreRetryThenCorrect) {
@@ -60,13 +65,15 @@ TEST(Scheduler, RestoreRetryThenCorrect) {
     script.failures["T4"] = {FailureKind::restorable, FailureKind::restorable};
     auto sim = simulate(job, level(job, 2), script);
     ASSERT_TRUE(sim.value().summary.finished);
-    EXPECT_EQ(started(sim.value()),
-              (std::vector<std::string>{"T1", "T2", "T3", "T4", "T4.restore1.ask", "T4.restore1.home", "T4",
-                                        "T4.correct1.ask", "T4.correct1.home", "T4.correct1.fix", "T5", "T6", "T14",
-                                        "T15"}));
+    EXPECT_EQ(
+        started(sim.value()),
+        (std::vector<std::string>{"T1", "T2", "T3", "T4", "T4.restore1.ask", "T4.restore1.home",
+                                  "T4", "T4.correct1.ask", "T4.correct1.home", "T4.correct1.fix",
+                                  "T5", "T6", "T14", "T15"}));
     const State& end = sim.value().final_state;
     EXPECT_EQ(end.status(node(end, "T4")), Status::failed);
-    EXPECT_EQ(explain(end, node(end, "T4")), "T4 failed; the correct path ending in T4.correct1.fix goes around it");
+    EXPECT_EQ(explain(end, node(end, "T4")),
+              "T4 failed; the correct path ending in T4.correct1.fix goes around it");
 }
 
 TEST(Scheduler, FluencyMetricsAsDefined) {
@@ -93,7 +100,8 @@ TEST(Scheduler, ParallelProductsShareTheStationsNeverAtOnce) {
     Job job = parse_ok(slurp(source_path("models/casing-assembly-parallel.job")));
     auto sim = simulate(job, full_scenario(job), {});
     ASSERT_TRUE(sim.value().summary.finished);
-    EXPECT_NEAR(sim.value().summary.fluency.concurrent_activity, 10.0 / 28.0, 1e-9); // 1-3, 4-7, 13-18 of 28
+    EXPECT_NEAR(sim.value().summary.fluency.concurrent_activity, 10.0 / 28.0,
+                1e-9); // 1-3, 4-7, 13-18 of 28
     // replay the trace: at no time do two running tasks use the same station
     std::map<std::string, std::string> holder;
     for (const auto& e : sim.value().events) {
@@ -103,7 +111,8 @@ TEST(Scheduler, ParallelProductsShareTheStationsNeverAtOnce) {
         for (ResourceId r : job.resources(t)) {
             std::string res(job.resource_name(r));
             if (e.kind == "start") {
-                EXPECT_EQ(holder.count(res), 0u) << e.task << " and " << holder[res] << " in " << res;
+                EXPECT_EQ(holder.count(res), 0u)
+                    << e.task << " and " << holder[res] << " in " << res;
                 holder[res] = e.task;
             } else {
                 holder.erase(res);
@@ -126,9 +135,9 @@ TEST(Scheduler, RobotLostMidPhaseOneTheOperatorTakesOver) {
 TEST(Scheduler, ExplainsDiscardsAndTheLevelRule) {
     Job job = casing();
     State s = must(start(job, level(job, 2)));
-    s = schedule(s).state;                                       // T1
-    s = schedule(must(observe(s, Succeeded{"T1"}))).state;       // T2
-    s = schedule(must(observe(s, Succeeded{"T2"}))).state;       // T3 starts, choice decided
+    s = schedule(s).state;                                 // T1
+    s = schedule(must(observe(s, Succeeded{"T1"}))).state; // T2
+    s = schedule(must(observe(s, Succeeded{"T2"}))).state; // T3 starts, choice decided
     EXPECT_EQ(explain(s, node(s, "T7")),
               "T7 is discarded: the choice T6 | T9 of T10 was decided for T6 when T3 started");
     EXPECT_TRUE(discarded(s, node(s, "T7")));
@@ -143,7 +152,8 @@ TEST(Scheduler, ExplainsDiscardsAndTheLevelRule) {
         before = schedule(before).state;
         before = must(observe(before, Succeeded{t}));
     }
-    EXPECT_EQ(explain(before, node(before, "T10")), "T10 waits: T14 (level 2) suits operator H at level 2 better");
+    EXPECT_EQ(explain(before, node(before, "T10")),
+              "T10 waits: T14 (level 2) suits operator H at level 2 better");
     EXPECT_EQ(explain(before, node(before, "T14")), "T14 is startable on H");
 }
 
@@ -191,8 +201,8 @@ TEST(Scheduler, StartRejectsScenariosOutsideTheJob) {
 std::vector<std::string> observable(const State& s) {
     std::vector<std::string> out;
     for (NodeId x = 0; x < s.node_count(); ++x)
-        out.push_back(std::string(node_name(s, x)) + ":" + std::string(to_string(s.status(x))) + ":" +
-                      std::to_string(s.run(x).actor));
+        out.push_back(std::string(node_name(s, x)) + ":" + std::string(to_string(s.status(x))) +
+                      ":" + std::to_string(s.run(x).actor));
     for (std::size_t c = 0; c < choice_count(s); ++c)
         out.push_back(describe_choice(s, c));
     return out;
@@ -224,8 +234,9 @@ TEST(Scheduler, AStateKeptFromStepThreeIsUnchangedAfterStepThreeHundred) {
             continue;
         }
         // every third completion fails restorably, so recovery rewrites the graph too
-        Event e = step % 3 == 0 ? Event{Failed{std::string(node_name(s, running)), FailureKind::restorable}}
-                                : Event{Succeeded{std::string(node_name(s, running))}};
+        Event e = step % 3 == 0
+                      ? Event{Failed{std::string(node_name(s, running)), FailureKind::restorable}}
+                      : Event{Succeeded{std::string(node_name(s, running))}};
         s = must(observe(s, e));
         ++step;
     }
@@ -250,7 +261,8 @@ TEST(Scheduler, SameEventsSameDecisions) {
 }
 
 TEST(Scheduler, NoRecoveryLeftBlocksWithAReason) {
-    Job job = parse_ok("job \"x\"\nactor H human\nactor R robot\ntask A \"a\" by R\ntask F \"f\" by H after A final\n");
+    Job job = parse_ok("job \"x\"\nactor H human\nactor R robot\ntask A \"a\" by R\ntask F \"f\" "
+                       "by H after A final\n");
     SimulationScript script;
     script.failures["A"] = {FailureKind::non_restorable};
     auto sim = simulate(job, full_scenario(job), script);
@@ -259,18 +271,21 @@ TEST(Scheduler, NoRecoveryLeftBlocksWithAReason) {
 }
 
 TEST(Scheduler, PlainRetryWithoutRestorePath) {
-    Job job = parse_ok("job \"x\"\nactor H human\ntask A \"a\" by H retries 2\ntask F \"f\" by H after A final\n");
+    Job job = parse_ok(
+        "job \"x\"\nactor H human\ntask A \"a\" by H retries 2\ntask F \"f\" by H after A final\n");
     SimulationScript script;
     script.failures["A"] = {FailureKind::restorable, FailureKind::restorable};
     auto sim = simulate(job, full_scenario(job), script);
     EXPECT_TRUE(sim.value().summary.finished);
     EXPECT_EQ(started(sim.value()), (std::vector<std::string>{"A", "A", "A", "F"}));
-    script.failures["A"] = {FailureKind::restorable, FailureKind::restorable, FailureKind::restorable};
+    script.failures["A"] = {FailureKind::restorable, FailureKind::restorable,
+                            FailureKind::restorable};
     EXPECT_FALSE(simulate(job, full_scenario(job), script).value().summary.finished);
 }
 
 TEST(Scheduler, TheFailureBoundEndsEveryRun) {
-    Job job = parse_ok("job \"x\"\nactor H human\ntask A \"a\" by H retries 100\ntask F \"f\" by H after A final\n");
+    Job job = parse_ok("job \"x\"\nactor H human\ntask A \"a\" by H retries 100\ntask F \"f\" by H "
+                       "after A final\n");
     SimulationScript script;
     script.failures["A"] = std::vector<FailureKind>(200, FailureKind::restorable);
     auto sim = simulate(job, full_scenario(job), script, StartOptions{5});

@@ -79,16 +79,18 @@ TEST(Search, InterchangeableRobotsAreMergedBySymmetry) {
 TEST(Search, NamedActorsAreNotInterchangeable) {
     Job job = parse_ok(slurp(source_path("models/casing-assembly.job")));
     EXPECT_EQ(verify::explore(job, full_scenario(job), with(true)).symmetry_classes, 0u);
-    Job two = parse_ok("job \"j\"\nactor H human\nactor R1 robot\nactor R2 robot\n"
-                       "task A \"a\" by any robot\ntask B \"b\" by R1 after A\ntask C \"c\" by H after B final\n");
+    Job two = parse_ok(
+        "job \"j\"\nactor H human\nactor R1 robot\nactor R2 robot\n"
+        "task A \"a\" by any robot\ntask B \"b\" by R1 after A\ntask C \"c\" by H after B final\n");
     EXPECT_EQ(verify::explore(two, full_scenario(two), with(true)).symmetry_classes, 0u);
 }
 
 TEST(Search, SymmetryKeepsACounterexampleAndItReplays) {
     // two interchangeable robots; a loss of either blocks the job: I7 fails either way
-    Job job = parse_ok("job \"j\"\nactor H human\nactor R1 robot optional\nactor R2 robot optional\n"
-                       "task A \"a\" by any robot duration 2\ntask B \"b\" by any robot duration 2\n"
-                       "task C \"c\" by H after A & B final\n");
+    Job job =
+        parse_ok("job \"j\"\nactor H human\nactor R1 robot optional\nactor R2 robot optional\n"
+                 "task A \"a\" by any robot duration 2\ntask B \"b\" by any robot duration 2\n"
+                 "task C \"c\" by H after A & B final\n");
     const Scenario s = full_scenario(job);
     auto reduced = verify::explore(job, s, with(true));
     auto full = verify::explore(job, s, with(false));
@@ -156,10 +158,12 @@ TEST(Search, VerifyReportsTheFiguresAndTheReductions) {
         EXPECT_EQ(e["threads"].get<unsigned>(), 1u); // 12 scenarios: in parallel, one worker each
         EXPECT_EQ(e["reductions"], nlohmann::json::array({"symmetry"}));
     }
-    auto plain = cli_run({"verify", file, "--engine", "explore", "--json", "--no-reduction", "--compact"});
+    auto plain =
+        cli_run({"verify", file, "--engine", "explore", "--json", "--no-reduction", "--compact"});
     ASSERT_EQ(plain.code, 0) << plain.out << plain.err;
     auto jp = nlohmann::json::parse(plain.out);
-    EXPECT_EQ(jp["scenarios"][0]["engines"]["explore"]["reductions"], nlohmann::json::array({"hash-compaction"}));
+    EXPECT_EQ(jp["scenarios"][0]["engines"]["explore"]["reductions"],
+              nlohmann::json::array({"hash-compaction"}));
     EXPECT_GT(jp["scenarios"][0]["engines"]["explore"]["omission_probability"].get<double>(), 0.0);
 }
 
@@ -178,9 +182,10 @@ TEST(Search, VerifyUnderATinyMemoryBoundIsIncompleteNotKilled) {
 TEST(Search, SpinCountsAreComparedOnlyWithoutReductions) {
     if (verify::spin_missing())
         GTEST_SKIP() << "SPIN is not installed";
-    const std::string file = write_temp("spin.job", "job \"j\"\nactor H human\nactor R1 robot\nactor R2 robot\n"
-                                                    "task A \"a\" by any robot\ntask B \"b\" by any robot\n"
-                                                    "task C \"c\" by H after A & B final\n");
+    const std::string file =
+        write_temp("spin.job", "job \"j\"\nactor H human\nactor R1 robot\nactor R2 robot\n"
+                               "task A \"a\" by any robot\ntask B \"b\" by any robot\n"
+                               "task C \"c\" by H after A & B final\n");
     auto reduced = cli_run({"verify", file});
     EXPECT_EQ(reduced.code, 0) << reduced.out << reduced.err;
     EXPECT_NE(reduced.out.find("not compared"), std::string::npos) << reduced.out;
@@ -270,16 +275,18 @@ struct ThreadGroup {
 };
 
 class Member final : public verify::Exchange {
-public:
+  public:
     Member(ThreadGroup& g, int rank) : g_(g), rank_(rank) {}
     int rank() const override { return rank_; }
     int size() const override { return g_.members; }
-    std::vector<std::uint32_t> all_to_all(const std::vector<std::vector<std::uint32_t>>& out) override {
+    std::vector<std::uint32_t>
+    all_to_all(const std::vector<std::vector<std::uint32_t>>& out) override {
         g_.boxes[static_cast<std::size_t>(rank_)] = out;
         g_.sync.arrive_and_wait();
         std::vector<std::uint32_t> in;
         for (const auto& from : g_.boxes)
-            in.insert(in.end(), from[static_cast<std::size_t>(rank_)].begin(), from[static_cast<std::size_t>(rank_)].end());
+            in.insert(in.end(), from[static_cast<std::size_t>(rank_)].begin(),
+                      from[static_cast<std::size_t>(rank_)].end());
         g_.sync.arrive_and_wait();
         return in;
     }
@@ -301,7 +308,7 @@ public:
         return words;
     }
 
-private:
+  private:
     template <class Op> std::uint64_t reduce(std::uint64_t v, Op op) {
         g_.values[static_cast<std::size_t>(rank_)] = v;
         g_.sync.arrive_and_wait();
@@ -335,12 +342,14 @@ std::vector<verify::ExploreResult> distributed(const std::string& text, const Sc
 TEST(Distributed, ThreeMembersFindTheStatesOfOneProcessAndAgree) {
     // recovery copies (their names differ in the order members meet them), symmetric
     // robots, optional actors: every state has one owner and one key everywhere
-    for (const std::string& text : {lines_job(2, 2), slurp(source_path("models/casing-assembly.job"))}) {
+    for (const std::string& text :
+         {lines_job(2, 2), slurp(source_path("models/casing-assembly.job"))}) {
         Job job = parse_ok(text);
         for (bool symmetry : {false, true})
             for (const auto& s : scenario_space(job)) {
                 auto one = verify::explore(job, s, with(symmetry));
-                auto single = verify::explore_distributed(job, s, with(symmetry), *verify::single_exchange());
+                auto single =
+                    verify::explore_distributed(job, s, with(symmetry), *verify::single_exchange());
                 EXPECT_EQ(single.states, one.states);
                 auto three = distributed(text, s, with(symmetry), 3);
                 for (const auto& r : three) {
@@ -368,7 +377,8 @@ TEST(Distributed, ASeededBugIsFoundWithAShortestCounterexampleThatReplays) {
                 continue;
             EXPECT_EQ(r.violation->property, one.violation->property);
             EXPECT_EQ(r.violation->events.size(), one.violation->events.size()); // both shortest
-            EXPECT_EQ(r.violation->events.size(), three[0].violation->events.size()); // one answer for all
+            EXPECT_EQ(r.violation->events.size(),
+                      three[0].violation->events.size()); // one answer for all
             auto rep = verify::replay_events(job, s, r.violation->events, 2);
             EXPECT_TRUE(rep.fits);
             EXPECT_FALSE(rep.finished);
@@ -407,7 +417,8 @@ TEST(Distributed, VerifyMpiNeedsTheExplorerAndSaysWhenItWasBuiltWithoutOpenMpi) 
     auto plain = cli_run({"verify", casing, "--engine", "explore", "--mpi"});
     EXPECT_EQ(plain.code, 2);
     EXPECT_NE(plain.err.find("built without Open MPI"), std::string::npos) << plain.err;
-    EXPECT_NE(cli_run({"verify", "--help"}).out.find("not available: this hrcplan was built without Open MPI"),
+    EXPECT_NE(cli_run({"verify", "--help"})
+                  .out.find("not available: this hrcplan was built without Open MPI"),
               std::string::npos);
 #endif
 }

@@ -31,7 +31,9 @@ std::vector<std::string> jobs_in(const std::string& dir) {
     return out;
 }
 
-TEST(Spin, IsInstalled) { EXPECT_FALSE(verify::spin_missing().has_value()) << *verify::spin_missing(); }
+TEST(Spin, IsInstalled) {
+    EXPECT_FALSE(verify::spin_missing().has_value()) << *verify::spin_missing();
+}
 
 // gearbox-assembly is verified by the ctest model.verify_gearbox (it takes minutes)
 TEST(Spin, GoodModelsVerifyCleanAndBothEnginesAgree) {
@@ -52,7 +54,8 @@ TEST(Spin, GoodModelsVerifyCleanAndBothEnginesAgree) {
             so.optimize = false; // small models: building pan.c costs more than searching
             auto spin = verify::spin_verify(job, {}, so);
             EXPECT_TRUE(spin.complete) << file << ": " << spin.note;
-            EXPECT_TRUE(spin.holds) << file << (spin.counterexample ? ": " + spin.counterexample->message : "");
+            EXPECT_TRUE(spin.holds)
+                << file << (spin.counterexample ? ": " + spin.counterexample->message : "");
             EXPECT_EQ(spin.states, states + 2) << file; // the same abstraction (README)
         }
 }
@@ -69,7 +72,8 @@ TEST(Spin, EverySeededBugIsFoundAndItsTrailBreaksTheSamePropertyInTheCore) {
         // the final task after a covered failure (I2), as SPIN said
         auto rep = verify::replay_events(job, c.scenario, c.events, 2);
         EXPECT_TRUE(rep.fits) << file;
-        if (c.property == verify::Property::resilience || c.property == verify::Property::progress) {
+        if (c.property == verify::Property::resilience ||
+            c.property == verify::Property::progress) {
             EXPECT_FALSE(rep.finished) << file;
             EXPECT_TRUE(rep.blocked.has_value()) << file;
         } else {
@@ -84,12 +88,14 @@ TEST(Spin, VerifyBothEnginesOnTheReadmeModel) {
     std::ostringstream out, err;
     int code = cli::run({"verify", source_path("models/casing-assembly.job")}, out, err);
     EXPECT_EQ(code, 0) << out.str() << err.str();
-    EXPECT_NE(out.str().find("spin, every scenario in one model: 658 states (the explorer's 656 + 2)"),
-              std::string::npos)
+    EXPECT_NE(
+        out.str().find("spin, every scenario in one model: 658 states (the explorer's 656 + 2)"),
+        std::string::npos)
         << out.str();
     EXPECT_NE(out.str().find("(explore and SPIN agree)"), std::string::npos);
     std::ostringstream out2, err2;
-    EXPECT_EQ(cli::run({"verify", source_path("models/broken-runtime/failure-then-loss.job"), "--engine", "spin"},
+    EXPECT_EQ(cli::run({"verify", source_path("models/broken-runtime/failure-then-loss.job"),
+                        "--engine", "spin"},
                        out2, err2),
               1);
     EXPECT_NE(out2.str().find("spin counterexample"), std::string::npos) << out2.str();
@@ -98,7 +104,9 @@ TEST(Spin, VerifyBothEnginesOnTheReadmeModel) {
 
 TEST(Spin, ExportsArePlainText) {
     std::ostringstream out, err;
-    ASSERT_EQ(cli::run({"export", source_path("models/casing-assembly.job"), "--format", "dot"}, out, err), 0);
+    ASSERT_EQ(cli::run({"export", source_path("models/casing-assembly.job"), "--format", "dot"},
+                       out, err),
+              0);
     EXPECT_EQ(out.str().rfind("digraph \"casing-assembly\" {", 0), 0u);
     EXPECT_NE(out.str().find("shape=diamond"), std::string::npos); // choice points
     std::ostringstream p, perr;
@@ -106,7 +114,9 @@ TEST(Spin, ExportsArePlainText) {
     EXPECT_NE(p.str().find("ltl resilience"), std::string::npos);
     EXPECT_NE(p.str().find("assert(need[pick])"), std::string::npos); // I1
     std::ostringstream q, qerr;
-    ASSERT_EQ(cli::run({"export", source_path("models/casing-assembly.job"), "--format", "smt2"}, q, qerr), 0);
+    ASSERT_EQ(cli::run({"export", source_path("models/casing-assembly.job"), "--format", "smt2"}, q,
+                       qerr),
+              0);
     EXPECT_NE(q.str().find("declare-fun"), std::string::npos);
 }
 
@@ -120,10 +130,11 @@ TEST(Spin, AJobWithoutAChoiceHasNoChoicePointInTheModel) {
 
 // issue 11, 9: SPIN runs from argument vectors, so a work directory may hold any character
 TEST(Spin, AWorkDirectoryWithAQuoteInItsName) {
-    auto dir = std::filesystem::temp_directory_path() / ("hrcplan it's \"quoted\" " + std::to_string(::getpid()));
+    auto dir = std::filesystem::temp_directory_path() /
+               ("hrcplan it's \"quoted\" " + std::to_string(::getpid()));
     std::ostringstream out, err;
-    int code = cli::run({"verify", source_path("models/regressions/forward-and.job"), "--engine", "spin", "--work-dir",
-                         dir.string()},
+    int code = cli::run({"verify", source_path("models/regressions/forward-and.job"), "--engine",
+                         "spin", "--work-dir", dir.string()},
                         out, err);
     EXPECT_EQ(code, 0) << out.str() << err.str();
     EXPECT_NE(out.str().find("7 states"), std::string::npos) << out.str();

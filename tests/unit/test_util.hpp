@@ -10,7 +10,9 @@
 
 namespace hrcplan::testing {
 
-inline std::string source_path(const std::string& rel) { return std::string(HRCPLAN_SOURCE_DIR) + "/" + rel; }
+inline std::string source_path(const std::string& rel) {
+    return std::string(HRCPLAN_SOURCE_DIR) + "/" + rel;
+}
 
 inline std::string slurp(const std::string& path) {
     std::ifstream in(path, std::ios::binary);

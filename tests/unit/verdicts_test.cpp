@@ -1,6 +1,6 @@
 // Verdicts a user can trust (issue 11): recovery paths that run whole, a
 // correction of the final task that finishes the job, only handled failures in
-// I7's environment, abandoned work, the level rule across a team, the warnings
+// I7's environment, the level rule across a team (abandoned work: abandon_test.cpp), the warnings
 // and words around failures, minimal failure sets, and the smaller defects.
 // The regression jobs live in models/regressions/ (every one verifies clean with
 // both engines: tests/unit/spin_test.cpp and verify_test.cpp).
@@ -8,31 +8,33 @@
 #include "test_util.hpp"
 
 #include "cli/commands.hpp"
-#include "cli_run.hpp"
 #include "cli/pictures.hpp"
+#include "cli_run.hpp"
 
 #include <hrcplan/scheduler.hpp>
 #include <hrcplan/simulate.hpp>
 #include <hrcplan/verify/checks.hpp>
 #include <hrcplan/verify/explore.hpp>
 #include <hrcplan/verify/failure_sets.hpp>
-#include <hrcplan/verify/replay.hpp>
 #include <hrcplan/verify/pictures.hpp>
+#include <hrcplan/verify/replay.hpp>
 #include <hrcplan/verify/spin.hpp>
 
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <filesystem>
-#include <regex>
 #include <map>
+#include <regex>
 
 using namespace hrcplan;
 using namespace hrcplan::testing;
 
 namespace {
 
-Job regression(const std::string& name) { return parse_ok(slurp(source_path("models/regressions/" + name + ".job"))); }
+Job regression(const std::string& name) {
+    return parse_ok(slurp(source_path("models/regressions/" + name + ".job")));
+}
 
 // the time each task's attempts succeeded, by task
 std::multimap<std::string, double> succeeded(const Simulation& sim) {
@@ -56,7 +58,8 @@ bool has_event(const Simulation& sim, const std::string& kind, const std::string
                        [&](const TraceEvent& e) { return e.kind == kind && e.task == task; });
 }
 
-Simulation simulate_ok(const Job& job, const Scenario& s, const SimulationScript& script = {}, StartOptions o = {}) {
+Simulation simulate_ok(const Job& job, const Scenario& s, const SimulationScript& script = {},
+                       StartOptions o = {}) {
     auto r = simulate(job, s, script, o);
     EXPECT_TRUE(r.ok()) << (r.ok() ? "" : r.error().message);
     return std::move(r).value();
@@ -182,7 +185,8 @@ TEST(Environment, ANonRestorableFailureIsHandledOnlyWithACorrectPathOrWhenTheJob
     auto fs = verify::minimal_failure_sets(job, full_scenario(job));
     bool b = false;
     for (const auto& set : fs.sets)
-        b = b || (set.atoms.size() == 1 && set.atoms[0].kind == verify::FailureAtom::Kind::non_restorable &&
+        b = b || (set.atoms.size() == 1 &&
+                  set.atoms[0].kind == verify::FailureAtom::Kind::non_restorable &&
                   job.id(set.atoms[0].task) == "B");
     EXPECT_TRUE(b);
     // a task with a correct path is always handled
@@ -199,7 +203,8 @@ TEST(Environment, TheLossOfABusyActorIsOneEventOfTheBudget) {
     // together; the loss used to count twice (its task's failure and the loss)
     Job job = parse_ok("job \"x\"\nactor H human\nactor R robot optional\n"
                        "task A \"a\" by R\ntask B \"b\" by H\ntask C \"c\" by H\n"
-                       "task F \"f\" by H after (A | C) & B final {\n  correct {\n    task k \"k\" by H\n  }\n}\n");
+                       "task F \"f\" by H after (A | C) & B final {\n  correct {\n    task k \"k\" "
+                       "by H\n  }\n}\n");
     State s = start(job, full_scenario(job), StartOptions{2}).value();
     s = schedule(s).state;
     ASSERT_EQ(s.status(*find_node(s, "A")), Status::running);
@@ -218,150 +223,6 @@ TEST(Environment, TheLossOfABusyActorIsOneEventOfTheBudget) {
 
 // ------------------------------------------------------------- 5. abandoned work
 
-TEST(Abandon, ARunningTaskOfNoMoreUseIsAbandonedAndItsActorFreed) {
-    Job job = regression("abandon");
-    Simulation sim = simulate_ok(job, full_scenario(job));
-    ASSERT_TRUE(sim.summary.finished);
-    auto it = std::find_if(sim.events.begin(), sim.events.end(), [](const TraceEvent& e) { return e.kind == "abandoned"; });
-    ASSERT_NE(it, sim.events.end());
-    EXPECT_EQ(it->task, "A");
-    EXPECT_EQ(it->actor, "R");
-    EXPECT_EQ(it->time, 1);
-    EXPECT_NE(it->description.find("abandoned while it ran"), std::string::npos) << it->description;
-    EXPECT_EQ(sim.summary.makespan, 3);
-    EXPECT_EQ(sim.summary.wasted, 1); // the robot's first second on A
-    EXPECT_EQ(sim.summary.actors[*job.find_actor("R")].wasted, 1);
-    // the state: A pending again (discarded), R free
-    EXPECT_EQ(sim.final_state.status(*find_node(sim.final_state, "A")), Status::pending);
-}
-
-TEST(Abandon, TheCoreNamesTheAbandonmentInTheTransitionThatCausedIt) {
-    Job job = regression("abandon");
-    State s = start(job, full_scenario(job)).value();
-    s = schedule(s).state; // C on H, A on R
-    Observed done = observe_effects(s, Succeeded{"C"}).value();
-    EXPECT_TRUE(done.effects.abandoned.empty());
-    s = done.state;
-    auto sch = schedule(s); // X starts, deciding F's choice for X: A is of no more use
-    ASSERT_EQ(sch.effects.abandoned.size(), 1u);
-    EXPECT_EQ(node_name(sch.state, sch.effects.abandoned[0].task), "A");
-    EXPECT_EQ(sch.effects.abandoned[0].actor, *job.find_actor("R"));
-    EXPECT_EQ(sch.effects.abandoned[0].after_starts, 1u); // after X's start
-    EXPECT_EQ(sch.state.busy_with(*job.find_actor("R")), no_node);
-    // a late report of the abandoned task is an error, and the state stays
-    auto late = observe(sch.state, Succeeded{"A"});
-    ASSERT_FALSE(late.ok());
-    EXPECT_NE(late.error().message.find("not running"), std::string::npos);
-}
-
-TEST(Abandon, ReplayAcceptsSimulatesOwnTraceWithTheAbandonment) {
-    std::string trace = (std::filesystem::temp_directory_path() / ("hrcplan-abandon-" + std::to_string(::getpid()) + ".trace")).string();
-    auto sim = cli_run({"simulate", source_path("models/regressions/abandon.job"), "--json"});
-    ASSERT_EQ(sim.code, 0) << sim.err;
-    EXPECT_NE(sim.out.find("\"event\":\"abandoned\""), std::string::npos);
-    std::ofstream(trace) << sim.out;
-    auto r = cli_run({"replay", source_path("models/regressions/abandon.job"), trace});
-    EXPECT_EQ(r.code, 0) << r.out << r.err;
-    EXPECT_NE(r.out.find("valid"), std::string::npos) << r.out;
-    // an abandoned attempt still holds its actor: a second task on R meanwhile breaks actor-busy
-    std::ofstream(trace) << "0 1 R A abandoned\n0 1 H C\n0.5 1.5 R Y\n1 2 H X\n2 3 H F\n";
-    auto bad = cli_run({"replay", source_path("models/regressions/abandon.job"), trace, "--all"});
-    EXPECT_EQ(bad.code, 1);
-    EXPECT_NE(bad.err.find("actor-busy"), std::string::npos) << bad.err; // a diagnostic: stderr
-    std::filesystem::remove(trace);
-}
-
-TEST(Abandon, BothCheckersTreatAnAbandonedAttemptAlike) {
-    Job job = regression("abandon");
-    using verify::TraceEntry;
-    ActorId H = *job.find_actor("H"), R = *job.find_actor("R");
-    std::vector<TraceEntry> good{{*job.find("A"), R, 0, 1, 1, true},
-                                 {*job.find("C"), H, 0, 1, 2, false},
-                                 {*job.find("X"), H, 1, 2, 3, false},
-                                 {*job.find("F"), H, 2, 3, 4, false}};
-    EXPECT_TRUE(verify::check_trace(job, full_scenario(job), good).valid());
-    EXPECT_TRUE(verify::z3_check_trace(job, full_scenario(job), good).valid());
-    // abandoned past its duration: a duration error in both
-    auto longer = good;
-    longer[0].end = 11;
-    auto direct = verify::check_trace(job, full_scenario(job), longer);
-    auto z3 = verify::z3_check_trace(job, full_scenario(job), longer);
-    ASSERT_FALSE(direct.valid());
-    EXPECT_EQ(direct.first()->rule, verify::Rule::duration);
-    ASSERT_EQ(z3.violations.size(), direct.violations.size());
-    EXPECT_EQ(z3.first()->rule, verify::Rule::duration);
-    // an abandoned task is not done: what needs it alone has not met its precedence
-    std::vector<TraceEntry> only{{*job.find("A"), R, 0, 1, 1, true},
-                                 {*job.find("X"), H, 1, 2, 2, false},
-                                 {*job.find("F"), H, 2, 3, 3, false}};
-    EXPECT_EQ(verify::check_trace(job, full_scenario(job), only).first()->rule, verify::Rule::precedence);
-    EXPECT_EQ(verify::z3_check_trace(job, full_scenario(job), only).first()->rule, verify::Rule::precedence);
-}
-
-TEST(Abandon, RunTellsTheCellToStopTheAbandonedTask) {
-    Child c({binary(), "run", source_path("models/regressions/abandon.job")});
-    c.send("{\"event\":\"succeeded\",\"task\":\"C\"}");
-    c.close_input();
-    auto lines = c.lines();
-    EXPECT_EQ(c.wait_exit(), 0);
-    std::vector<std::string> seen;
-    for (const auto& l : lines) {
-        auto j = nlohmann::json::parse(l);
-        seen.push_back(j["event"].get<std::string>() + (j.contains("task") ? " " + j["task"].get<std::string>() : ""));
-        if (j["event"] == "abandoned") {
-            EXPECT_EQ(j["actor"], "R");
-            EXPECT_NE(j["why"].get<std::string>().find("abandoned while it ran"), std::string::npos);
-        }
-    }
-    // X starts (deciding F's choice), then A is abandoned: R is free again
-    auto x = std::find(seen.begin(), seen.end(), "start X");
-    auto a = std::find(seen.begin(), seen.end(), "abandoned A");
-    ASSERT_NE(x, seen.end()) << ::testing::PrintToString(seen);
-    ASSERT_NE(a, seen.end()) << ::testing::PrintToString(seen);
-    EXPECT_LT(x, a);
-}
-
-TEST(Abandon, AnActorLossThatReopensAChoiceAbandonsWhatOnlyTheLostWayNeeded) {
-    Job job = regression("loss-abandons");
-    SimulationScript script;
-    script.losses.push_back({"R", 1.0});
-    Simulation sim = simulate_ok(job, full_scenario(job), script);
-    ASSERT_TRUE(sim.summary.finished) << sim.summary.blocked;
-    auto it = std::find_if(sim.events.begin(), sim.events.end(), [](const TraceEvent& e) { return e.kind == "abandoned"; });
-    ASSERT_NE(it, sim.events.end());
-    EXPECT_EQ(it->task, "P");
-    EXPECT_EQ(it->actor, "H");
-    EXPECT_EQ(it->time, 1);
-    EXPECT_EQ(sim.summary.makespan, 4); // B at 1-3, F at 3-4: P's 5 units are not waited for
-    EXPECT_EQ(sim.summary.actors[*job.find_actor("H")].wasted, 1);
-}
-
-TEST(Abandon, TheGanttChartAndTheTracePictureShowTheAbandonment) {
-    Job job = regression("abandon");
-    Simulation sim = simulate_ok(job, full_scenario(job));
-    std::string svg = cli::gantt_svg(job, sim.events, sim.summary.makespan, "abandon");
-    auto bar = svg.find("class=\"bar interrupted\" data-task=\"A\"");
-    EXPECT_NE(bar, std::string::npos) << svg.substr(0, 2000);
-    EXPECT_NE(svg.find("A abandoned"), std::string::npos);
-    // simulate's output as a trace: A ends abandoned (its work lost), not running nor
-    // merely discarded, and the picture gives it a colour and a legend entry of its own
-    auto out = cli_run({"simulate", source_path("models/regressions/abandon.job"), "--json"});
-    std::ostringstream err;
-    auto marks = cli::marks_from_trace(job, "sim.json", out.out, err);
-    ASSERT_TRUE(marks) << err.str();
-    EXPECT_EQ(marks->at("A").outcome, verify::TaskMark::Outcome::abandoned);
-    EXPECT_EQ(marks->at("X").outcome, verify::TaskMark::Outcome::done);
-    verify::DotOptions d;
-    d.marks = *marks;
-    std::string dot = verify::export_dot(job, d);
-    auto a = dot.find("  \"A\" [");
-    ASSERT_NE(a, std::string::npos) << dot;
-    EXPECT_NE(dot.substr(a, dot.find('\n', a) - a).find("fillcolor=\"#f5b041\""), std::string::npos) << dot;
-    EXPECT_NE(dot.find("abandoned while running"), std::string::npos);
-}
-
-// ----------------------------------------------------------- 6. the team rule
-
 TEST(TeamLevelRule, TheExpertTakesTheExpertWayAndTheNoviceWayIsDiscarded) {
     Job job = regression("team");
     Scenario s = full_scenario(job); // Hexp at 2, Hnov at 1
@@ -378,12 +239,14 @@ TEST(TeamLevelRule, TheExpertTakesTheExpertWayAndTheNoviceWayIsDiscarded) {
 TEST(TeamLevelRule, TheNoviceIsToldWhyItWaits) {
     // the novice declared first, so that explain looks at the novice first
     Job job = parse_ok("job \"t\"\nactor Hnov human\nactor Hexp human levels 1..2\n"
-                       "task N \"n\" by any human level 1 duration 9\ntask E \"e\" by any human level 2 duration 3\n"
+                       "task N \"n\" by any human level 1 duration 9\ntask E \"e\" by any human "
+                       "level 2 duration 3\n"
                        "task F \"f\" by any human after N | E final\n");
     State s = start(job, full_scenario(job)).value();
     EXPECT_FALSE(startable(s, *find_node(s, "N")));
     std::string why = explain(s, *find_node(s, "N"));
-    EXPECT_EQ(why, "N waits: its equivalent E (level 2) goes first to operator Hexp at level 2, who suits it better "
+    EXPECT_EQ(why, "N waits: its equivalent E (level 2) goes first to operator Hexp at level 2, "
+                   "who suits it better "
                    "than Hnov");
     auto sch = schedule(s);
     ASSERT_EQ(sch.assignments.size(), 1u);
@@ -417,7 +280,9 @@ TEST(TeamLevelRule, ATeamOfThreeMatchesTheWayToTheOperatorsLevel) {
         ASSERT_TRUE(sim.summary.finished);
         EXPECT_EQ(sim.events[0].task, c.way) << c.a1 << c.a2 << c.a3;
         EXPECT_EQ(sim.events[0].actor, c.who) << c.a1 << c.a2 << c.a3;
-        EXPECT_EQ(starts_of(sim, "W1").size() + starts_of(sim, "W2").size() + starts_of(sim, "W3").size(), 1u);
+        EXPECT_EQ(starts_of(sim, "W1").size() + starts_of(sim, "W2").size() +
+                      starts_of(sim, "W3").size(),
+                  1u);
     }
 }
 
@@ -448,7 +313,8 @@ TEST(Simulate, ARunEndsBlockedAsSoonAsTheGoalsCannotBeReached) {
     Simulation sim = simulate_ok(job, full_scenario(job), script);
     ASSERT_FALSE(sim.summary.finished);
     EXPECT_EQ(sim.summary.makespan, 1); // not 3, when A would have ended
-    EXPECT_NE(sim.summary.blocked.find("B needs R2 (absent)"), std::string::npos) << sim.summary.blocked;
+    EXPECT_NE(sim.summary.blocked.find("B needs R2 (absent)"), std::string::npos)
+        << sim.summary.blocked;
     // with a join ahead, the run goes on
     script.joins.push_back({"R2", 5.0});
     Simulation back = simulate_ok(job, full_scenario(job), script);
@@ -456,11 +322,15 @@ TEST(Simulate, ARunEndsBlockedAsSoonAsTheGoalsCannotBeReached) {
 }
 
 TEST(FailureSets, TheTextGroupsScenariosOnlyWhereTheReasonIsTheSame) {
-    std::string path = (std::filesystem::temp_directory_path() / ("hrcplan-group-" + std::to_string(::getpid()) + ".job")).string();
-    std::ofstream(path) << "job \"optional\"\nactor H human\nactor H2 human optional\nactor R robot optional\n"
-                           "task A \"robot\" by R duration 4\ntask B \"hand\" by H duration 6\n"
-                           "task C \"h2\" by H2 duration 2\ntask D \"join\" by H after (A | B) & (C | B) duration 1\n"
-                           "task F \"f\" by H after D final\n";
+    std::string path = (std::filesystem::temp_directory_path() /
+                        ("hrcplan-group-" + std::to_string(::getpid()) + ".job"))
+                           .string();
+    std::ofstream(path)
+        << "job \"optional\"\nactor H human\nactor H2 human optional\nactor R robot optional\n"
+           "task A \"robot\" by R duration 4\ntask B \"hand\" by H duration 6\n"
+           "task C \"h2\" by H2 duration 2\ntask D \"join\" by H after (A | B) & (C | B) duration "
+           "1\n"
+           "task F \"f\" by H after D final\n";
     auto r = cli_run({"verify", path, "--engine", "explore"});
     std::filesystem::remove(path);
     std::vector<std::string> b;
@@ -471,25 +341,29 @@ TEST(FailureSets, TheTextGroupsScenariosOnlyWhereTheReasonIsTheSame) {
     ASSERT_GE(b.size(), 2u) << r.out; // one reason names R absent, another H2 absent
     for (const auto& l : b)
         if (l.find("A needs R (absent)") != std::string::npos)
-            EXPECT_EQ(l.find("without H2, H at level 1:"), std::string::npos) << l; // R is present there
+            EXPECT_EQ(l.find("without H2, H at level 1:"), std::string::npos)
+                << l; // R is present there
 }
 
 // ------------------------------------------------- 7. failures said up front
 
 TEST(Warnings, ARestorePathOnATaskWithoutRetriesIsWarnedAbout) {
-    Job job = parse_ok("job \"x\"\nactor H human\nactor R robot\nactor R2 robot optional\n"
-                       "task A \"a\" by R {\n  restore {\n    task h \"home\" by R\n  }\n}\n"
-                       "task B \"b\" by any robot {\n  restore {\n    task h \"home\" by R\n  }\n}\n"
-                       "task C \"c\" by R retries 1 {\n  restore {\n    task h \"home\" by R\n  }\n}\n"
-                       "task F \"f\" by H after A & B & C final\n");
+    Job job =
+        parse_ok("job \"x\"\nactor H human\nactor R robot\nactor R2 robot optional\n"
+                 "task A \"a\" by R {\n  restore {\n    task h \"home\" by R\n  }\n}\n"
+                 "task B \"b\" by any robot {\n  restore {\n    task h \"home\" by R\n  }\n}\n"
+                 "task C \"c\" by R retries 1 {\n  restore {\n    task h \"home\" by R\n  }\n}\n"
+                 "task F \"f\" by H after A & B & C final\n");
     auto d = verify::check_job(job);
     std::vector<std::string> messages;
     for (const auto& x : d.items())
         if (x.code == "restore-without-retries")
             messages.push_back(x.message);
     ASSERT_EQ(messages.size(), 2u); // A and B, not C
-    EXPECT_NE(messages[0].find("the restore path of A can never run"), std::string::npos) << messages[0];
-    EXPECT_NE(messages[1].find("runs only when its optional actor is lost"), std::string::npos) << messages[1];
+    EXPECT_NE(messages[0].find("the restore path of A can never run"), std::string::npos)
+        << messages[0];
+    EXPECT_NE(messages[1].find("runs only when its optional actor is lost"), std::string::npos)
+        << messages[1];
 }
 
 TEST(Warnings, RunSaysWhenTheFailureBoundStopsARecovery) {
@@ -506,14 +380,16 @@ TEST(Warnings, RunSaysWhenTheFailureBoundStopsARecovery) {
         auto j = nlohmann::json::parse(l);
         if (j["event"] == "failure_bound") {
             bound = true;
-            EXPECT_NE(j["why"].get<std::string>().find("failure bound 0 is reached"), std::string::npos);
+            EXPECT_NE(j["why"].get<std::string>().find("failure bound 0 is reached"),
+                      std::string::npos);
         }
     }
     EXPECT_TRUE(bound);
 }
 
 TEST(Warnings, AFailurePastTheBoundSaysSo) {
-    Job job = parse_ok("job \"x\"\nactor H human\ntask A \"a\" by H retries 5\ntask F \"f\" by H after A final\n");
+    Job job = parse_ok(
+        "job \"x\"\nactor H human\ntask A \"a\" by H retries 5\ntask F \"f\" by H after A final\n");
     SimulationScript script;
     script.failures["A"] = {FailureKind::restorable, FailureKind::restorable};
     Simulation sim = simulate_ok(job, full_scenario(job), script, StartOptions{1});
@@ -525,15 +401,17 @@ TEST(Warnings, AFailurePastTheBoundSaysSo) {
     EXPECT_EQ(failed[0], "restorable failure");
     EXPECT_NE(failed[1].find("failure bound 1 reached"), std::string::npos) << failed[1];
     // a failure that nothing would have recovered says nothing of the bound
-    Job plain = parse_ok("job \"y\"\nactor H human\ntask A \"a\" by H retries 1\ntask B \"b\" by H after A\n"
-                         "task F \"f\" by H after B final\n");
+    Job plain = parse_ok(
+        "job \"y\"\nactor H human\ntask A \"a\" by H retries 1\ntask B \"b\" by H after A\n"
+        "task F \"f\" by H after B final\n");
     SimulationScript two;
     two.failures["A"] = {FailureKind::restorable};
     two.failures["B"] = {FailureKind::non_restorable};
     Simulation s2 = simulate_ok(plain, full_scenario(plain), two, StartOptions{1});
     for (const auto& e : s2.events)
         if (e.kind == "failed")
-            EXPECT_EQ(e.description.find("failure bound"), std::string::npos) << e.task << ": " << e.description;
+            EXPECT_EQ(e.description.find("failure bound"), std::string::npos)
+                << e.task << ": " << e.description;
 }
 
 // ------------------------------------------------------- 8. minimal failure sets
@@ -555,8 +433,8 @@ TEST(FailureSets, TwoRestorableFailuresOfATaskWithOneRetryBlock) {
                        "task F \"f\" by H after A final\n");
     auto r = verify::minimal_failure_sets(job, full_scenario(job));
     ASSERT_TRUE(r.complete);
-    EXPECT_EQ(set_texts(job, r),
-              (std::vector<std::string>{"A non_restorable", "A restorable, A restorable", "F fails"}));
+    EXPECT_EQ(set_texts(job, r), (std::vector<std::string>{
+                                     "A non_restorable", "A restorable, A restorable", "F fails"}));
     // each set's run, replayed in the core, ends blocked
     for (const auto& set : r.sets) {
         auto rep = verify::replay_events(job, r.scenario, set.events, 2);
@@ -572,13 +450,15 @@ TEST(FailureSets, TheLossOfAnOptionalActorAndAFailureTogether) {
     auto texts = set_texts(job, r);
     bool pair = false;
     for (const auto& t : texts)
-        pair = pair || (t.find("T2 fails") != std::string::npos && t.find("R lost") != std::string::npos);
+        pair = pair ||
+               (t.find("T2 fails") != std::string::npos && t.find("R lost") != std::string::npos);
     EXPECT_TRUE(pair) << ::testing::PrintToString(texts);
     // minimal: no set holds another
     for (const auto& a : r.sets)
         for (const auto& b : r.sets)
             if (&a != &b)
-                EXPECT_FALSE(std::includes(a.atoms.begin(), a.atoms.end(), b.atoms.begin(), b.atoms.end()));
+                EXPECT_FALSE(
+                    std::includes(a.atoms.begin(), a.atoms.end(), b.atoms.begin(), b.atoms.end()));
 }
 
 TEST(FailureSets, VerifyListsThemAsFindingsAndStrictMakesThemErrors) {
@@ -597,15 +477,19 @@ TEST(FailureSets, VerifyListsThemAsFindingsAndStrictMakesThemErrors) {
         b = b || set["failures"] == nlohmann::json::array({"B fails"});
     EXPECT_TRUE(b) << j["failure_sets"].dump();
     EXPECT_TRUE(j["failure_sets_complete"].get<bool>());
-    std::string page =
-        (std::filesystem::temp_directory_path() / ("hrcplan-sets-" + std::to_string(::getpid()) + ".html")).string();
+    std::string page = (std::filesystem::temp_directory_path() /
+                        ("hrcplan-sets-" + std::to_string(::getpid()) + ".html"))
+                           .string();
     ASSERT_EQ(cli_run({"verify", file, "--engine", "explore", "--html", page}).code, 0);
     std::string html = slurp(page);
     std::filesystem::remove(page);
     auto table = html.find("<table id=\"failure-sets\">");
     ASSERT_NE(table, std::string::npos);
     // numbered, so that the graph's labels can name the set
-    EXPECT_TRUE(std::regex_search(html.substr(table), std::regex(R"re(<tr id="failure-set-[0-9]+"><td class="num">[0-9]+</td><td>B fails</td>)re")));
+    EXPECT_TRUE(std::regex_search(
+        html.substr(table),
+        std::regex(
+            R"re(<tr id="failure-set-[0-9]+"><td class="num">[0-9]+</td><td>B fails</td>)re")));
 }
 
 // --------------------------------------------------------- 9. smaller defects
@@ -614,10 +498,13 @@ TEST(Defects, VerifyDoesNotSayTheEnginesAgreeWhenSpinDidNotRun) {
     if (verify::spin_missing())
         GTEST_SKIP() << *verify::spin_missing();
     // a recovery block inside a recovery block: beyond the Promela model
-    std::string path = (std::filesystem::temp_directory_path() / ("hrcplan-nested-" + std::to_string(::getpid()) + ".job")).string();
+    std::string path = (std::filesystem::temp_directory_path() /
+                        ("hrcplan-nested-" + std::to_string(::getpid()) + ".job"))
+                           .string();
     std::ofstream(path) << "job \"nested\"\nactor H human\nactor R robot\n"
                            "task A \"a\" by R retries 1 {\n  restore {\n"
-                           "    task h \"home\" by R retries 1 {\n      restore {\n        task k \"key\" by H\n      }\n    }\n"
+                           "    task h \"home\" by R retries 1 {\n      restore {\n        task k "
+                           "\"key\" by H\n      }\n    }\n"
                            "  }\n}\ntask F \"f\" by H after A final\n";
     auto r = cli_run({"verify", path});
     std::filesystem::remove(path);
@@ -626,8 +513,9 @@ TEST(Defects, VerifyDoesNotSayTheEnginesAgreeWhenSpinDidNotRun) {
 }
 
 TEST(Defects, ResumeRefusesAnotherScenarioThanTheJournals) {
-    std::string journal =
-        (std::filesystem::temp_directory_path() / ("hrcplan-resume-level-" + std::to_string(::getpid()) + ".journal")).string();
+    std::string journal = (std::filesystem::temp_directory_path() /
+                           ("hrcplan-resume-level-" + std::to_string(::getpid()) + ".journal"))
+                              .string();
     std::filesystem::remove(journal);
     std::string job = source_path("models/casing-assembly.job");
     {
@@ -645,7 +533,8 @@ TEST(Defects, ResumeRefusesAnotherScenarioThanTheJournals) {
         EXPECT_TRUE(lines.empty()); // refused before anything ran
     }
     {
-        Child c({binary(), "run", job, "--journal", journal, "--resume", "--level", "1"}); // the same: fine
+        Child c({binary(), "run", job, "--journal", journal, "--resume", "--level",
+                 "1"}); // the same: fine
         c.close_input();
         auto lines = c.lines();
         EXPECT_EQ(c.wait_exit(), 0);
@@ -669,9 +558,11 @@ TEST(Defects, BlockingReasonsOnAVeryLongChainDoNotExhaustTheStack) {
 }
 
 TEST(Defects, TheReportsCounterexampleGraphShowsTheLostRobotsTaskAsFailed) {
-    std::string page = (std::filesystem::temp_directory_path() / ("hrcplan-lost-" + std::to_string(::getpid()) + ".html")).string();
-    auto r = cli_run({"verify", source_path("models/broken-runtime/failure-then-loss.job"), "--engine", "explore",
-                      "--html", page});
+    std::string page = (std::filesystem::temp_directory_path() /
+                        ("hrcplan-lost-" + std::to_string(::getpid()) + ".html"))
+                           .string();
+    auto r = cli_run({"verify", source_path("models/broken-runtime/failure-then-loss.job"),
+                      "--engine", "explore", "--html", page});
     ASSERT_EQ(r.code, 1);
     std::string html = slurp(page);
     std::filesystem::remove(page);
@@ -684,7 +575,8 @@ TEST(Defects, TheReportsCounterexampleGraphShowsTheLostRobotsTaskAsFailed) {
     ASSERT_NE(t3, std::string::npos);
     auto fill = html.find("fill=\"", t3);
     ASSERT_NE(fill, std::string::npos);
-    EXPECT_EQ(html.substr(fill + 6, 7), "#f4a3a3") << html.substr(t3, 400); // failed, not running (#fff3b0)
+    EXPECT_EQ(html.substr(fill + 6, 7), "#f4a3a3")
+        << html.substr(t3, 400); // failed, not running (#fff3b0)
 }
 
 } // namespace

@@ -32,7 +32,9 @@ TEST(Verify, EveryGoodModelVerifiesClean) {
         for (const auto& file : jobs_in(dir)) {
             auto r = cli_run({"verify", file, "--engine", "explore"});
             EXPECT_EQ(r.code, 0) << file << "\n" << r.out << r.err;
-            EXPECT_NE(r.out.find("verdict: all properties hold in every scenario"), std::string::npos) << file;
+            EXPECT_NE(r.out.find("verdict: all properties hold in every scenario"),
+                      std::string::npos)
+                << file;
         }
 }
 
@@ -56,7 +58,8 @@ TEST(Verify, EverySeededBugFailsWithACounterexampleTheCoreReplays) {
             EXPECT_TRUE(rep.fits) << file;
             EXPECT_FALSE(rep.finished) << file;
             EXPECT_TRUE(rep.blocked.has_value()) << file;
-            EXPECT_EQ(x.violation->property, verify::Property::resilience) << file << ": " << x.violation->message;
+            EXPECT_EQ(x.violation->property, verify::Property::resilience)
+                << file << ": " << x.violation->message;
         }
         EXPECT_TRUE(found) << file;
     }
@@ -92,8 +95,14 @@ TEST(Verify, BoundsAndOptionsChangeWhatIsExplored) {
     EXPECT_GT(nominal.finished, 0u);
     EXPECT_LT(nominal.states, r.states);
     // the CLI takes the same bounds
-    EXPECT_EQ(cli_run({"verify", source_path("models/broken-runtime/failure-then-loss.job"), "--max-failures", "1", "--engine", "explore"}).code, 0);
-    EXPECT_EQ(cli_run({"verify", source_path("models/broken-runtime/failure-then-loss.job"), "--no-actor-loss", "--engine", "explore"}).code, 0);
+    EXPECT_EQ(cli_run({"verify", source_path("models/broken-runtime/failure-then-loss.job"),
+                       "--max-failures", "1", "--engine", "explore"})
+                  .code,
+              0);
+    EXPECT_EQ(cli_run({"verify", source_path("models/broken-runtime/failure-then-loss.job"),
+                       "--no-actor-loss", "--engine", "explore"})
+                  .code,
+              0);
 }
 
 TEST(Verify, StateCountsAreDeterministicAndDistinctStatesAreKeyedApart) {
@@ -126,7 +135,9 @@ TEST(Verify, JsonStrictAndSinglePointsOfFailure) {
     EXPECT_TRUE(t1);
     EXPECT_EQ(cli_run({"verify", file, "--strict", "--engine", "explore"}).code, 1);
     // one scenario only
-    auto one = nlohmann::json::parse(cli_run({"verify", file, "--level", "1", "--without", "R", "--json", "--engine", "explore"}).out);
+    auto one = nlohmann::json::parse(
+        cli_run({"verify", file, "--level", "1", "--without", "R", "--json", "--engine", "explore"})
+            .out);
     EXPECT_EQ(one["scenarios"].size(), 1u);
     EXPECT_EQ(one["scenarios"][0]["scenario"], "without R, H at level 1");
 }

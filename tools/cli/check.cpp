@@ -29,7 +29,8 @@ CheckedFile check_text(const std::string& file, std::string text) {
     auto items = result.diagnostics.items();
     std::stable_sort(items.begin(), items.end(), [](const Diagnostic& a, const Diagnostic& b) {
         auto key = [](const Diagnostic& d) {
-            return std::pair{d.pos.known() ? d.pos.line : UINT32_MAX, d.pos.known() ? d.pos.column : UINT32_MAX};
+            return std::pair{d.pos.known() ? d.pos.line : UINT32_MAX,
+                             d.pos.known() ? d.pos.column : UINT32_MAX};
         };
         return key(a) < key(b);
     });
@@ -70,8 +71,8 @@ std::string summary(const CheckedFile& f) {
         return f.file + ": " + plural(errors, "error") + ", " + plural(warnings, "warning");
     const Job& job = *f.job;
     std::string s = f.file + ": ok: " + plural(job.top_level_count(), "task") + ", " +
-                    plural(job.actor_count(), "actor") + ", " + plural(scenario_space_size(job), "scenario") +
-                    ", every scenario feasible";
+                    plural(job.actor_count(), "actor") + ", " +
+                    plural(scenario_space_size(job), "scenario") + ", every scenario feasible";
     if (warnings)
         s += "; " + plural(warnings, "warning");
     return s;
@@ -95,28 +96,33 @@ struct Check : Command {
             out << "  (more than " << verify::z3_scenario_limit << " scenarios: not listed)\n";
             return true;
         }
-        std::string stem = f.file == "<stdin>" ? "stdin" : std::filesystem::path(f.file).stem().string();
+        std::string stem =
+            f.file == "<stdin>" ? "stdin" : std::filesystem::path(f.file).stem().string();
         bool written = true;
         for (std::size_t i = 0; i < verdicts.size(); ++i) {
             const auto& v = verdicts[i];
             out << "  scenario " << describe(job, v.scenario) << ": ";
             if (v.timed_out)
-                out << "Z3 ran out of time; the fixpoint says " << (v.fixpoint ? "feasible" : "infeasible");
+                out << "Z3 ran out of time; the fixpoint says "
+                    << (v.fixpoint ? "feasible" : "infeasible");
             else if (v.z3 != v.fixpoint)
                 out << "Z3 and the fixpoint DISAGREE";
             else if (!v.z3)
                 out << "infeasible (Z3 and the fixpoint agree)";
             else {
-                out << "feasible (Z3 and the fixpoint agree); witness, makespan " << format_number(v.makespan) << ":";
+                out << "feasible (Z3 and the fixpoint agree); witness, makespan "
+                    << format_number(v.makespan) << ":";
                 for (std::size_t k = 0; k < v.witness.size(); ++k)
                     out << (k ? "," : "") << " " << job.id(v.witness[k].first) << " "
                         << job.actor(v.witness[k].second).name << "@" << format_number(v.start[k]);
             }
             out << "\n";
             if (!smt2_dir.empty()) {
-                auto path = std::filesystem::path(smt2_dir) / (stem + ".scenario" + std::to_string(i + 1) + ".smt2");
+                auto path = std::filesystem::path(smt2_dir) /
+                            (stem + ".scenario" + std::to_string(i + 1) + ".smt2");
                 std::ofstream file(path);
-                file << "; " << f.file << ", scenario " << describe(job, v.scenario) << "\n" << v.smt2;
+                file << "; " << f.file << ", scenario " << describe(job, v.scenario) << "\n"
+                     << v.smt2;
                 if (!file.flush()) {
                     err << "hrcplan: cannot write " << path.string() << "\n";
                     written = false;
@@ -154,7 +160,8 @@ struct Check : Command {
                 // the diagnostics on standard error (GNU format), the summary on standard output
                 err << render(checked.diagnostics, display_name(file), checked.text);
                 out << summary(checked) << "\n";
-                if ((scenarios || !smt2_dir.empty()) && checked.job && !write_scenarios(checked, out, err))
+                if ((scenarios || !smt2_dir.empty()) && checked.job &&
+                    !write_scenarios(checked, out, err))
                     code = usage;
             }
         }
@@ -169,14 +176,18 @@ struct Check : Command {
 
 std::unique_ptr<Command> add_check(CLI::App& app) {
     auto cmd = std::make_unique<Check>();
-    cmd->app = app.add_subcommand("check", "Check job files: syntax, rules and every scenario's feasibility");
+    cmd->app = app.add_subcommand(
+        "check", "Check job files: syntax, rules and every scenario's feasibility");
     cmd->app->add_option("files", cmd->files, "job files (- reads standard input)")->required();
     cmd->app->add_flag("--json", cmd->json, "write the diagnostics as a JSON array");
     cmd->app->add_flag("--werror", cmd->werror, "treat warnings as errors");
     cmd->app->add_flag("--scenarios", cmd->scenarios,
-                       "list every scenario with its verdict by Z3 and by the fixpoint, and Z3's witness schedule");
-    cmd->app->add_option("--smt2", cmd->smt2_dir,
-                         "write each scenario's Z3 query to DIR/<job>.scenarioN.smt2 (in --scenarios order)")
+                       "list every scenario with its verdict by Z3 and by the fixpoint, and Z3's "
+                       "witness schedule");
+    cmd->app
+        ->add_option(
+            "--smt2", cmd->smt2_dir,
+            "write each scenario's Z3 query to DIR/<job>.scenarioN.smt2 (in --scenarios order)")
         ->check(CLI::ExistingDirectory);
     return cmd;
 }

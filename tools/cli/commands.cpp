@@ -2,13 +2,13 @@
 
 #include <hrcplan/version.hpp>
 
+#include <algorithm>
 #include <cctype>
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <algorithm>
-#include <cstdlib>
 #include <iostream>
 #include <string_view>
 
@@ -40,7 +40,9 @@ std::optional<std::string> wrong_extension(const std::string& option, const std:
            " only); name the file " + names;
 }
 
-std::string display_name(const std::string& path) { return path == "-" ? "<stdin>" : path; }
+std::string display_name(const std::string& path) {
+    return path == "-" ? "<stdin>" : path;
+}
 
 std::optional<std::string> read_file(const std::string& path, std::string& error) {
     if (path == "-") {
@@ -92,14 +94,16 @@ std::size_t edit_distance(std::string_view a, std::string_view b) {
         row[0] = i;
         for (std::size_t j = 1; j <= b.size(); ++j) {
             std::size_t up = row[j];
-            row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+            row[j] =
+                std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
             diagonal = up;
         }
     }
     return row[b.size()];
 }
 
-std::optional<std::string> closest(std::string_view word, const std::vector<std::string>& candidates) {
+std::optional<std::string> closest(std::string_view word,
+                                   const std::vector<std::string>& candidates) {
     std::optional<std::string> best;
     std::size_t best_distance = 0;
     for (const auto& c : candidates) {
@@ -118,9 +122,12 @@ std::optional<std::string> closest(std::string_view word, const std::vector<std:
 namespace {
 
 const char* const exit_codes_footer =
-    "Exit codes (every command): 0 ok; 1 findings (a property fails, a rule is broken, the job is blocked)\n"
-    "or errors in the job, its trace or its journal; 2 usage, an unreadable input or an unwritable output;\n"
-    "3 an internal error (a bug, or out of memory). FILE - reads standard input. Diagnostics go to\n"
+    "Exit codes (every command): 0 ok; 1 findings (a property fails, a rule is broken, the job is "
+    "blocked)\n"
+    "or errors in the job, its trace or its journal; 2 usage, an unreadable input or an unwritable "
+    "output;\n"
+    "3 an internal error (a bug, or out of memory). FILE - reads standard input. Diagnostics go "
+    "to\n"
     "standard error as FILE:LINE:COLUMN: error|warning: MESSAGE (--json for machines).";
 
 bool looks_like_number(const std::string& s) {
@@ -155,14 +162,17 @@ std::optional<std::string> unknown_word(CLI::App& app, const std::vector<std::st
             std::string name = a.substr(0, a.find('='));
             if (name.size() > 2 && name[1] != '-')
                 name = name.substr(0, 2); // -j4: the option -j
-            if (const CLI::Option* o = scope->get_option_no_throw(name) ? scope->get_option_no_throw(name)
-                                                                          : app.get_option_no_throw(name)) {
-                if (o->get_type_size_max() > 0 && a.find('=') == std::string::npos && name.size() == a.size())
+            if (const CLI::Option* o = scope->get_option_no_throw(name)
+                                           ? scope->get_option_no_throw(name)
+                                           : app.get_option_no_throw(name)) {
+                if (o->get_type_size_max() > 0 && a.find('=') == std::string::npos &&
+                    name.size() == a.size())
                     ++i; // its value is not a word to check
                 continue;
             }
-            std::string where = command_seen ? "option '" + name + "' of 'hrcplan " + scope->get_name() + "'"
-                                             : "option '" + name + "'";
+            std::string where = command_seen
+                                    ? "option '" + name + "' of 'hrcplan " + scope->get_name() + "'"
+                                    : "option '" + name + "'";
             auto near = closest(name, option_names(*scope));
             return "unknown " + where + (near ? "; did you mean '" + *near + "'?" : "");
         }
@@ -176,7 +186,8 @@ std::optional<std::string> unknown_word(CLI::App& app, const std::vector<std::st
                     sub = s;
             if (!sub) {
                 auto near = closest(a, names);
-                return "unknown command '" + a + "'" + (near ? "; did you mean '" + *near + "'?" : "");
+                return "unknown command '" + a + "'" +
+                       (near ? "; did you mean '" + *near + "'?" : "");
             }
             scope = sub;
             command_seen = true;
@@ -187,7 +198,8 @@ std::optional<std::string> unknown_word(CLI::App& app, const std::vector<std::st
 
 } // namespace
 
-int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& err, std::istream& in) {
+int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& err,
+        std::istream& in) {
     std::istream* saved = standard_input;
     bool saved_read = standard_input_read;
     standard_input = &in;
@@ -199,7 +211,8 @@ int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
 }
 
 int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
-    CLI::App app{"hrcplan: formally checked task scheduling for human-robot collaboration", "hrcplan"};
+    CLI::App app{"hrcplan: formally checked task scheduling for human-robot collaboration",
+                 "hrcplan"};
     app.require_subcommand(1, 1);
     app.set_version_flag("--version", "hrcplan " HRCPLAN_VERSION);
     app.footer(exit_codes_footer);
@@ -235,7 +248,8 @@ int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
         else
             err << "hrcplan: " << e.what() << "\n";
         if (!app.get_subcommands().empty())
-            err << "run 'hrcplan " << app.get_subcommands().front()->get_name() << " --help' for its options\n";
+            err << "run 'hrcplan " << app.get_subcommands().front()->get_name()
+                << " --help' for its options\n";
         else
             err << "run 'hrcplan --help' for the commands\n";
         return usage;

@@ -21,7 +21,8 @@ enum Exit : int { ok = 0, failed = 1, usage = 2, internal = 3 };
 /// Runs `hrcplan ARGS...`; writes to out/err, returns the exit code. Never throws.
 /// A FILE `-` reads standard input (std::cin, or `in`).
 int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
-int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& err, std::istream& in);
+int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& err,
+        std::istream& in);
 
 /// For a picture or report written to `path`: nullopt when its extension is one
 /// of `allowed` (or it has none, as /dev/stdout), else the message to refuse it
@@ -35,7 +36,8 @@ std::string display_name(const std::string& path);
 /// Levenshtein distance; the candidate nearest to `word` when it is near enough
 /// to suggest (a typo, not another word).
 std::size_t edit_distance(std::string_view a, std::string_view b);
-std::optional<std::string> closest(std::string_view word, const std::vector<std::string>& candidates);
+std::optional<std::string> closest(std::string_view word,
+                                   const std::vector<std::string>& candidates);
 
 /// Reads a whole file (`-`: standard input, once); nullopt (and `error` set)
 /// when it cannot be read (a directory cannot).

@@ -46,14 +46,15 @@ struct Export : Command {
     int run(std::ostream& out, std::ostream& err) override {
         // the file says what it holds: a name with another format's extension is refused
         if (!output.empty()) {
-            const std::vector<std::string> extensions = format == "svg"   ? std::vector<std::string>{"svg"}
-                                                        : format == "dot" ? std::vector<std::string>{"dot", "gv"}
-                                                        : format == "smt2"
-                                                            ? std::vector<std::string>{"smt2", "smt"}
-                                                            : std::vector<std::string>{"pml", "prom", "promela"};
+            const std::vector<std::string> extensions =
+                format == "svg"    ? std::vector<std::string>{"svg"}
+                : format == "dot"  ? std::vector<std::string>{"dot", "gv"}
+                : format == "smt2" ? std::vector<std::string>{"smt2", "smt"}
+                                   : std::vector<std::string>{"pml", "prom", "promela"};
             // svg: its own extension only; a text format: any name but another format's
-            static const std::set<std::string> formats{"svg", "dot", "gv", "smt2", "smt", "pml", "prom", "promela",
-                                                       "png", "pdf", "jpg", "jpeg", "html", "htm", "json"};
+            static const std::set<std::string> formats{"svg", "dot",  "gv",      "smt2", "smt",
+                                                       "pml", "prom", "promela", "png",  "pdf",
+                                                       "jpg", "jpeg", "html",    "htm",  "json"};
             std::string ext = std::filesystem::path(output).extension().string();
             for (auto& c : ext)
                 c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -65,8 +66,8 @@ struct Export : Command {
         }
         const bool graph = format == "dot" || format == "svg";
         if (!graph && (!trace.empty() || !direction.empty())) {
-            err << "hrcplan: " << (trace.empty() ? "--direction" : "--trace") << " is for --format dot or svg, not "
-                << format << "\n";
+            err << "hrcplan: " << (trace.empty() ? "--direction" : "--trace")
+                << " is for --format dot or svg, not " << format << "\n";
             return usage;
         }
         if (trace == "-" && file == "-") {
@@ -113,10 +114,13 @@ struct Export : Command {
                 }
                 if (is_journal(*t)) {
                     // a journal holds what was observed: replayed through the core from its
-                    // scenario, it gives every task's fate (started, discarded, abandoned, recovery)
-                    runtime::JournalRead jr = runtime::read_journal(job, runtime::sha256_hex(loaded.text), *t);
+                    // scenario, it gives every task's fate (started, discarded, abandoned,
+                    // recovery)
+                    runtime::JournalRead jr =
+                        runtime::read_journal(job, runtime::sha256_hex(loaded.text), *t);
                     if (!jr.error.empty()) {
-                        err << display_name(trace) << ":" << jr.error_line << ":1: error: " << jr.error << "\n";
+                        err << display_name(trace) << ":" << jr.error_line
+                            << ":1: error: " << jr.error << "\n";
                         return failed;
                     }
                     std::vector<Event> events;
@@ -168,21 +172,32 @@ struct Export : Command {
 
 std::unique_ptr<Command> add_export(CLI::App& app) {
     auto cmd = std::make_unique<Export>();
-    cmd->app = app.add_subcommand("export", "The job as a Promela model (SPIN), a Graphviz graph, an SVG picture or an SMT-LIB query");
+    cmd->app = app.add_subcommand(
+        "export",
+        "The job as a Promela model (SPIN), a Graphviz graph, an SVG picture or an SMT-LIB query");
     cmd->app->add_option("file", cmd->file, "job file (- reads standard input)")->required();
-    cmd->app->add_option("--format", cmd->format, "promela (default), dot, svg (through Graphviz) or smt2")
+    cmd->app
+        ->add_option("--format", cmd->format,
+                     "promela (default), dot, svg (through Graphviz) or smt2")
         ->check(CLI::IsMember({"promela", "dot", "svg", "smt2"}));
-    cmd->app->add_option("--trace", cmd->trace,
-                         "dot, svg: colour each task by what happened to it in TRACE (simulate --json, a run's "
-                         "output or journal, or replay's START END ACTOR TASK lines)");
-    cmd->app->add_option("--direction", cmd->direction,
-                         "dot, svg: lr (left to right), tb (top to bottom) or auto (default: left to right while the "
-                         "longest precedence chain is at most 8 tasks or no longer than the widest rank)")
+    cmd->app->add_option(
+        "--trace", cmd->trace,
+        "dot, svg: colour each task by what happened to it in TRACE (simulate --json, a run's "
+        "output or journal, or replay's START END ACTOR TASK lines)");
+    cmd->app
+        ->add_option(
+            "--direction", cmd->direction,
+            "dot, svg: lr (left to right), tb (top to bottom) or auto (default: left to right "
+            "while the "
+            "longest precedence chain is at most 8 tasks or no longer than the widest rank)")
         ->check(CLI::IsMember({"auto", "lr", "tb"}));
     cmd->app->add_option("-o,--output", cmd->output, "write to PATH instead of standard output");
-    cmd->app->add_option("--max-failures", cmd->max_failures, "promela: K, failures and losses of one run (default 2)")
+    cmd->app
+        ->add_option("--max-failures", cmd->max_failures,
+                     "promela: K, failures and losses of one run (default 2)")
         ->check(CLI::Range(0, 8));
-    cmd->app->add_flag("--no-actor-loss", cmd->no_loss, "promela: optional actors stay (default: they may be lost)");
+    cmd->app->add_flag("--no-actor-loss", cmd->no_loss,
+                       "promela: optional actors stay (default: they may be lost)");
     cmd->scenario.add_to(*cmd->app);
     return cmd;
 }

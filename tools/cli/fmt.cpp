@@ -29,7 +29,8 @@ struct Fmt : Command {
         if (check) {
             if (canonical == loaded.text)
                 return ok;
-            err << display_name(file) << ": not in canonical form (run 'hrcplan fmt " << file << "' to see it)\n";
+            err << display_name(file) << ": not in canonical form (run 'hrcplan fmt " << file
+                << "' to see it)\n";
             return failed;
         }
         if (in_place) {
@@ -54,8 +55,10 @@ std::unique_ptr<Command> add_fmt(CLI::App& app) {
     auto cmd = std::make_unique<Fmt>();
     cmd->app = app.add_subcommand("fmt", "Print a job file in canonical form");
     cmd->app->add_option("file", cmd->file, "job file (- reads standard input)")->required();
-    auto* c = cmd->app->add_flag("--check", cmd->check, "exit 1 when the file is not in canonical form");
-    cmd->app->add_flag("-i,--in-place", cmd->in_place, "rewrite the file in canonical form")->excludes(c);
+    auto* c =
+        cmd->app->add_flag("--check", cmd->check, "exit 1 when the file is not in canonical form");
+    cmd->app->add_flag("-i,--in-place", cmd->in_place, "rewrite the file in canonical form")
+        ->excludes(c);
     return cmd;
 }
 

@@ -36,7 +36,9 @@ namespace hrcplan::cli {
 namespace {
 
 std::atomic<bool> stop_requested{false};
-extern "C" void on_stop_signal(int) { stop_requested = true; }
+extern "C" void on_stop_signal(int) {
+    stop_requested = true;
+}
 
 struct Bridge {
     std::mutex m;
@@ -54,13 +56,14 @@ struct Bridge {
             std::lock_guard lock(m);
             ++unacked;
         }
-        int rc = mosquitto_publish(mosq, &mid, topic.c_str(), static_cast<int>(payload.size()), payload.data(), 1,
-                                   retain);
+        int rc = mosquitto_publish(mosq, &mid, topic.c_str(), static_cast<int>(payload.size()),
+                                   payload.data(), 1, retain);
         // MOSQ_ERR_NO_CONN: queued by libmosquitto, sent on reconnect
         if (rc != MOSQ_ERR_SUCCESS && rc != MOSQ_ERR_NO_CONN) {
             std::lock_guard lock(m);
             --unacked;
-            *err << "hrcplan: cannot publish on " << topic << ": " << mosquitto_strerror(rc) << "\n";
+            *err << "hrcplan: cannot publish on " << topic << ": " << mosquitto_strerror(rc)
+                 << "\n";
         }
     }
 };
@@ -83,7 +86,8 @@ extern "C" void on_disconnect(mosquitto*, void* self, int) {
 
 extern "C" void on_message(mosquitto*, void* self, const mosquitto_message* msg) {
     auto* b = static_cast<Bridge*>(self);
-    std::string payload(static_cast<const char*>(msg->payload), static_cast<std::size_t>(msg->payloadlen));
+    std::string payload(static_cast<const char*>(msg->payload),
+                        static_cast<std::size_t>(msg->payloadlen));
     std::lock_guard lock(b->m);
     b->inbox.push_back(std::move(payload));
     b->cv.notify_all();
@@ -97,12 +101,15 @@ extern "C" void on_publish(mosquitto*, void* self, int) {
     b->cv.notify_all();
 }
 
-extern "C" void on_wipe_connack(mosquitto*, void* acked, int) { *static_cast<bool*>(acked) = true; }
+extern "C" void on_wipe_connack(mosquitto*, void* acked, int) {
+    *static_cast<bool*>(acked) = true;
+}
 
 // A fresh run must not inherit events a broker still holds for an earlier run's
 // session: connecting once with a clean session wipes it. (--resume keeps it: the
 // events published while the bridge was down are the ones to go on with.)
-bool wipe_session(const std::string& host, int port, const std::string& id, double timeout, std::ostream& err) {
+bool wipe_session(const std::string& host, int port, const std::string& id, double timeout,
+                  std::ostream& err) {
     using namespace std::chrono;
     auto deadline = steady_clock::now() + duration<double>(timeout);
     bool acked = false;
@@ -124,7 +131,8 @@ bool wipe_session(const std::string& host, int port, const std::string& id, doub
         mosquitto_disconnect(m);
         mosquitto_loop(m, 20, 1);
     } else {
-        err << "hrcplan: no MQTT broker at " << host << ":" << port << " within " << timeout << " s\n";
+        err << "hrcplan: no MQTT broker at " << host << ":" << port << " within " << timeout
+            << " s\n";
     }
     mosquitto_destroy(m);
     return rc == MOSQ_ERR_SUCCESS;
@@ -137,7 +145,8 @@ struct LibInit {
 
 } // namespace
 
-int run_mqtt(const DriverOptions& options, const MqttOptions& mo, std::ostream& out, std::ostream& err) {
+int run_mqtt(const DriverOptions& options, const MqttOptions& mo, std::ostream& out,
+             std::ostream& err) {
     Bridge b;
     b.err = &err;
     // The driver's first lines come before the connection: held until it is up.
@@ -150,8 +159,10 @@ int run_mqtt(const DriverOptions& options, const MqttOptions& mo, std::ostream& 
     std::uint64_t seq = 0;
     const std::string run_id = [] {
         char buf[40];
-        auto ns = std::chrono::system_clock::now().time_since_epoch() / std::chrono::microseconds(1);
-        std::snprintf(buf, sizeof buf, "%llx-%x", static_cast<unsigned long long>(ns), static_cast<unsigned>(getpid()));
+        auto ns =
+            std::chrono::system_clock::now().time_since_epoch() / std::chrono::microseconds(1);
+        std::snprintf(buf, sizeof buf, "%llx-%x", static_cast<unsigned long long>(ns),
+                      static_cast<unsigned>(getpid()));
         return std::string(buf);
     }();
     auto send = [&](nlohmann::json j) {
@@ -177,7 +188,8 @@ int run_mqtt(const DriverOptions& options, const MqttOptions& mo, std::ostream& 
     while (!prefix.empty() && prefix.back() == '/')
         prefix.pop_back();
     if (prefix.empty() || prefix.find_first_of("+#") != std::string::npos) {
-        err << "hrcplan: --topic-prefix must be a topic without wildcards, not " << mo.prefix << "\n";
+        err << "hrcplan: --topic-prefix must be a topic without wildcards, not " << mo.prefix
+            << "\n";
         return usage;
     }
     b.events_topic = prefix + "/events";
@@ -203,15 +215,17 @@ int run_mqtt(const DriverOptions& options, const MqttOptions& mo, std::ostream& 
     mosquitto_max_inflight_messages_set(b.mosq, 64);
     mosquitto_reconnect_delay_set(b.mosq, 1, 4, true);
     const std::string offline = nlohmann::json{{"status", "offline"}, {"job", job_name}}.dump();
-    mosquitto_will_set(b.mosq, status_topic.c_str(), static_cast<int>(offline.size()), offline.data(), 1, true);
+    mosquitto_will_set(b.mosq, status_topic.c_str(), static_cast<int>(offline.size()),
+                       offline.data(), 1, true);
     mosquitto_connect_callback_set(b.mosq, on_connect);
     mosquitto_disconnect_callback_set(b.mosq, on_disconnect);
     mosquitto_message_callback_set(b.mosq, on_message);
     mosquitto_publish_callback_set(b.mosq, on_publish);
 
-    if (int rc = mosquitto_connect_async(b.mosq, mo.host.c_str(), mo.port, 10); rc != MOSQ_ERR_SUCCESS &&
-                                                                                 rc != MOSQ_ERR_ERRNO) {
-        err << "hrcplan: cannot connect to " << mo.host << ":" << mo.port << ": " << mosquitto_strerror(rc) << "\n";
+    if (int rc = mosquitto_connect_async(b.mosq, mo.host.c_str(), mo.port, 10);
+        rc != MOSQ_ERR_SUCCESS && rc != MOSQ_ERR_ERRNO) {
+        err << "hrcplan: cannot connect to " << mo.host << ":" << mo.port << ": "
+            << mosquitto_strerror(rc) << "\n";
         return failed;
     }
     if (int rc = mosquitto_loop_start(b.mosq); rc != MOSQ_ERR_SUCCESS) {
@@ -240,15 +254,20 @@ int run_mqtt(const DriverOptions& options, const MqttOptions& mo, std::ostream& 
         auto deadline = steady_clock::now() + duration<double>(mo.connect_timeout);
         while (!b.connected && !stop_requested)
             if (b.cv.wait_until(lock, deadline) == std::cv_status::timeout && !b.connected) {
-                err << "hrcplan: no MQTT broker at " << mo.host << ":" << mo.port << " within " << mo.connect_timeout
-                    << " s\n";
+                err << "hrcplan: no MQTT broker at " << mo.host << ":" << mo.port << " within "
+                    << mo.connect_timeout << " s\n";
                 return failed;
             }
     }
-    err << "hrcplan: serving job " << job_name << " on " << mo.host << ":" << mo.port << ", events on "
-        << b.events_topic << ", schedule on " << schedule_topic << "\n";
+    err << "hrcplan: serving job " << job_name << " on " << mo.host << ":" << mo.port
+        << ", events on " << b.events_topic << ", schedule on " << schedule_topic << "\n";
     b.publish(status_topic,
-              nlohmann::json{{"status", "online"}, {"job", job_name}, {"run", run_id}, {"accepted", driver.accepted()}}.dump(), true);
+              nlohmann::json{{"status", "online"},
+                             {"job", job_name},
+                             {"run", run_id},
+                             {"accepted", driver.accepted()}}
+                  .dump(),
+              true);
     live = true;
     for (const auto& j : held)
         send(j);
@@ -275,7 +294,8 @@ int run_mqtt(const DriverOptions& options, const MqttOptions& mo, std::ostream& 
             break;
         }
         if (driver.finished() && !announced_end && !mo.stay) {
-            b.publish(status_topic, nlohmann::json{{"status", "finished"}, {"job", job_name}}.dump(), true);
+            b.publish(status_topic,
+                      nlohmann::json{{"status", "finished"}, {"job", job_name}}.dump(), true);
             announced_end = true;
         }
     }

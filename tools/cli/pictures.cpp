@@ -17,8 +17,8 @@
 #include <ostream>
 #include <regex>
 #include <set>
-#include <sstream>
 #include <spawn.h>
+#include <sstream>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -31,12 +31,23 @@ std::string xml_escape(std::string_view s) {
     out.reserve(s.size());
     for (char c : s)
         switch (c) {
-        case '&': out += "&amp;"; break;
-        case '<': out += "&lt;"; break;
-        case '>': out += "&gt;"; break;
-        case '"': out += "&quot;"; break;
-        case '\'': out += "&#39;"; break;
-        default: out += c;
+        case '&':
+            out += "&amp;";
+            break;
+        case '<':
+            out += "&lt;";
+            break;
+        case '>':
+            out += "&gt;";
+            break;
+        case '"':
+            out += "&quot;";
+            break;
+        case '\'':
+            out += "&#39;";
+            break;
+        default:
+            out += c;
         }
     return out;
 }
@@ -63,7 +74,8 @@ std::optional<std::string> graphviz_svg(const std::string& dot, std::string& why
     posix_spawn_file_actions_destroy(&actions);
     std::optional<std::string> svg;
     if (rc != 0) {
-        why = std::string("cannot run Graphviz's dot: ") + std::strerror(rc) + " (tools/setup.sh installs graphviz)";
+        why = std::string("cannot run Graphviz's dot: ") + std::strerror(rc) +
+              " (tools/setup.sh installs graphviz)";
     } else {
         int status = 0;
         waitpid(pid, &status, 0);
@@ -143,8 +155,10 @@ void TraceMarks::retried(const std::string& node) {
         m->second.failed_once = true;
 }
 
-std::optional<std::map<std::string, verify::TaskMark>> marks_from_trace(const Job& job, const std::string& file,
-                                                                        const std::string& text, std::ostream& err) {
+std::optional<std::map<std::string, verify::TaskMark>> marks_from_trace(const Job& job,
+                                                                        const std::string& file,
+                                                                        const std::string& text,
+                                                                        std::ostream& err) {
     TraceMarks marks(job);
     std::istringstream in(text);
     std::string line;
@@ -152,7 +166,8 @@ std::optional<std::map<std::string, verify::TaskMark>> marks_from_trace(const Jo
     bool bad = false;
     std::map<std::string, std::string> on_actor; // actor -> the task it was last seen to start
     std::size_t errors = 0;
-    constexpr std::size_t max_errors = 20; // as check: a trace of another job is not 1,000 lines of errors
+    constexpr std::size_t max_errors =
+        20; // as check: a trace of another job is not 1,000 lines of errors
     auto fail = [&](std::size_t col, const std::string& why) {
         if (++errors <= max_errors)
             err << file << ":" << n << ":" << col << ": error: " << why << "\n";
@@ -176,7 +191,8 @@ std::optional<std::map<std::string, verify::TaskMark>> marks_from_trace(const Jo
                 continue;
             }
             std::string kind = j.value("event", "");
-            if (j.contains("actor") && j["actor"].is_string() && !known_actor(j["actor"].get<std::string>())) {
+            if (j.contains("actor") && j["actor"].is_string() &&
+                !known_actor(j["actor"].get<std::string>())) {
                 fail(first + 1, "the job has no actor '" + j["actor"].get<std::string>() + "'");
                 continue;
             }
@@ -184,15 +200,17 @@ std::optional<std::map<std::string, verify::TaskMark>> marks_from_trace(const Jo
                 j["scenario"].contains("present") && j["scenario"]["present"].is_array()) {
                 for (const auto& a : j["scenario"]["present"])
                     if (a.is_string() && !known_actor(a.get<std::string>()))
-                        fail(first + 1, "the trace's scenario names actor '" + a.get<std::string>() +
-                                            "', which the job does not have: a trace of another job?");
+                        fail(first + 1,
+                             "the trace's scenario names actor '" + a.get<std::string>() +
+                                 "', which the job does not have: a trace of another job?");
                 continue;
             }
-            static const std::set<std::string> with_task{"start",     "running",  "succeeded", "failed",
-                                                         "discarded", "recovery", "abandoned"};
+            static const std::set<std::string> with_task{
+                "start", "running", "succeeded", "failed", "discarded", "recovery", "abandoned"};
             const bool has_task = j.contains("task") && j["task"].is_string();
             const std::string task = has_task ? j["task"].get<std::string>() : "";
-            const std::string actor = j.contains("actor") && j["actor"].is_string() ? j["actor"].get<std::string>() : "";
+            const std::string actor =
+                j.contains("actor") && j["actor"].is_string() ? j["actor"].get<std::string>() : "";
             // t's attempt is over, however it ended; by value: t may be a value of on_actor itself
             auto release = [&](const std::string t) {
                 for (auto it = on_actor.begin(); it != on_actor.end();)
@@ -208,7 +226,8 @@ std::optional<std::map<std::string, verify::TaskMark>> marks_from_trace(const Jo
                 for (const auto& [a, t] : on_actor)
                     again = again || t == task;
                 if (again || (on_actor.count(actor) && kind == "start"))
-                    marks.retried(task); // started again while its attempt seemed to run: that one failed
+                    marks.retried(
+                        task); // started again while its attempt seemed to run: that one failed
                 release(task);
                 on_actor[actor] = task;
             } else if (has_task && kind != "recovery")
@@ -305,7 +324,7 @@ std::string gantt_svg(const Job& job, const std::vector<TraceEvent>& events, dou
     std::vector<Gap> gaps;
     std::map<std::string, std::pair<std::size_t, double>> open; // task -> lane, start
     std::map<std::string, std::string> descr;
-    std::map<std::size_t, double> away;                        // lane -> lost at
+    std::map<std::size_t, double> away; // lane -> lost at
     double end = makespan;
     for (const auto& e : events) {
         end = std::max(end, e.time);
@@ -318,10 +337,12 @@ std::string gantt_svg(const Job& job, const std::vector<TraceEvent>& events, dou
             bars.push_back({l, t0, e.time, e.task, descr[e.task], e.kind});
             open.erase(e.task);
             if (e.kind == "failed")
-                marks.push_back({e.time, "failure", e.task + " " + (e.description.find("non") == 0 ||
-                                                                         e.description.find("non_") != std::string::npos
-                                                                     ? "non-restorable"
-                                                                     : "restorable")});
+                marks.push_back({e.time, "failure",
+                                 e.task + " " +
+                                     (e.description.find("non") == 0 ||
+                                              e.description.find("non_") != std::string::npos
+                                          ? "non-restorable"
+                                          : "restorable")});
         } else if (e.kind == "abandoned" && open.count(e.task)) {
             // of no more use: the actor stopped, the time so far is wasted (drawn as interrupted)
             auto [l, t0] = open[e.task];
@@ -340,8 +361,8 @@ std::string gantt_svg(const Job& job, const std::vector<TraceEvent>& events, dou
             away[lane->second] = e.time;
             for (auto it = open.begin(); it != open.end();)
                 if (it->second.first == lane->second) {
-                    bars.push_back({it->second.first, it->second.second, e.time, it->first, descr[it->first],
-                                    "interrupted"});
+                    bars.push_back({it->second.first, it->second.second, e.time, it->first,
+                                    descr[it->first], "interrupted"});
                     it = open.erase(it);
                 } else {
                     ++it;
@@ -408,7 +429,8 @@ std::string gantt_svg(const Job& job, const std::vector<TraceEvent>& events, dou
     std::size_t longest = 0;
     for (const auto& l : lanes)
         longest = std::max(longest, l.size() + 8);
-    const double left = std::max(90.0, 7.4 * static_cast<double>(longest) + 16), right = 30, lane_h = 40, bar_h = 24;
+    const double left = std::max(90.0, 7.4 * static_cast<double>(longest) + 16), right = 30,
+                 lane_h = 40, bar_h = 24;
     const double plot = std::clamp(28.0 * end / std::max(shortest, 1e-9), 840.0, 6000.0);
     const double width = left + plot + right;
     auto x0 = [&](double t) { return left + plot * t / end; };
@@ -428,13 +450,14 @@ std::string gantt_svg(const Job& job, const std::vector<TraceEvent>& events, dou
     }
     const double top = 44 + 12 * static_cast<double>(row_end.size());
     const double axis_y = top + lane_h * static_cast<double>(lanes.size());
-    const std::vector<std::pair<std::string, std::string>> legend{{"#81c784", "succeeded"},
-                                                                  {"#e57373", "failed"},
-                                                                  {"#7fa7e0", "recovery task"},
-                                                                  {"#f5b041", "interrupted (actor lost, or abandoned)"},
-                                                                  {"#fff3b0", "running at the end"},
-                                                                  {"url(#away)", "actor absent"},
-                                                                  {"#ffffff", "critical path (thick outline)"}};
+    const std::vector<std::pair<std::string, std::string>> legend{
+        {"#81c784", "succeeded"},
+        {"#e57373", "failed"},
+        {"#7fa7e0", "recovery task"},
+        {"#f5b041", "interrupted (actor lost, or abandoned)"},
+        {"#fff3b0", "running at the end"},
+        {"url(#away)", "actor absent"},
+        {"#ffffff", "critical path (thick outline)"}};
     const double legend_y = axis_y + 56;
     double legend_rows = 1;
     for (double lx = left; const auto& [fill, text] : legend) {
@@ -447,42 +470,48 @@ std::string gantt_svg(const Job& job, const std::vector<TraceEvent>& events, dou
     auto x = [&](double t) { return left + plot * t / end; };
     std::ostringstream o;
     o << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
-      << "\" viewBox=\"0 0 " << width << " " << height << "\" font-family=\"Helvetica, Arial, sans-serif\">\n"
+      << "\" viewBox=\"0 0 " << width << " " << height
+      << "\" font-family=\"Helvetica, Arial, sans-serif\">\n"
       << "<title>" << xml_escape(title) << "</title>\n"
       << "<defs><pattern id=\"away\" width=\"8\" height=\"8\" patternUnits=\"userSpaceOnUse\" "
          "patternTransform=\"rotate(45)\"><rect width=\"8\" height=\"8\" fill=\"#f2f2f2\"/>"
-         "<line x1=\"0\" y1=\"0\" x2=\"0\" y2=\"8\" stroke=\"#c8c8c8\" stroke-width=\"3\"/></pattern></defs>\n"
+         "<line x1=\"0\" y1=\"0\" x2=\"0\" y2=\"8\" stroke=\"#c8c8c8\" "
+         "stroke-width=\"3\"/></pattern></defs>\n"
       << "<rect width=\"100%\" height=\"100%\" fill=\"#ffffff\"/>\n"
-      << "<text x=\"" << left << "\" y=\"24\" font-size=\"15\" font-weight=\"bold\">" << xml_escape(title)
-      << "</text>\n";
+      << "<text x=\"" << left << "\" y=\"24\" font-size=\"15\" font-weight=\"bold\">"
+      << xml_escape(title) << "</text>\n";
     // lanes
     for (std::size_t i = 0; i < lanes.size(); ++i) {
         double y = top + lane_h * static_cast<double>(i);
-        o << "<rect class=\"lane\" x=\"" << left << "\" y=\"" << y << "\" width=\"" << plot << "\" height=\""
-          << lane_h << "\" fill=\"" << (i % 2 ? "#fafafa" : "#f3f6fa") << "\"/>\n"
+        o << "<rect class=\"lane\" x=\"" << left << "\" y=\"" << y << "\" width=\"" << plot
+          << "\" height=\"" << lane_h << "\" fill=\"" << (i % 2 ? "#fafafa" : "#f3f6fa") << "\"/>\n"
           << "<text class=\"actor\" x=\"" << left - 10 << "\" y=\"" << y + lane_h / 2 + 4
           << "\" font-size=\"13\" text-anchor=\"end\">" << xml_escape(lanes[i]) << " ("
-          << (job.actor(static_cast<ActorId>(i)).kind == ActorKind::human ? "human" : "robot") << ")</text>\n";
+          << (job.actor(static_cast<ActorId>(i)).kind == ActorKind::human ? "human" : "robot")
+          << ")</text>\n";
     }
     for (const auto& g : gaps)
-        o << "<rect class=\"absent\" x=\"" << x(g.from) << "\" y=\"" << top + lane_h * static_cast<double>(g.lane)
-          << "\" width=\"" << std::max(0.0, x(g.to) - x(g.from)) << "\" height=\"" << lane_h
-          << "\" fill=\"url(#away)\"><title>" << xml_escape(lanes[g.lane]) << " absent " << num(g.from) << "-"
-          << num(g.to) << "</title></rect>\n";
+        o << "<rect class=\"absent\" x=\"" << x(g.from) << "\" y=\""
+          << top + lane_h * static_cast<double>(g.lane) << "\" width=\""
+          << std::max(0.0, x(g.to) - x(g.from)) << "\" height=\"" << lane_h
+          << "\" fill=\"url(#away)\"><title>" << xml_escape(lanes[g.lane]) << " absent "
+          << num(g.from) << "-" << num(g.to) << "</title></rect>\n";
     // axis
     double step = nice_step(end, 10);
-    o << "<line x1=\"" << left << "\" y1=\"" << axis_y << "\" x2=\"" << left + plot << "\" y2=\"" << axis_y
-      << "\" stroke=\"#333\"/>\n";
+    o << "<line x1=\"" << left << "\" y1=\"" << axis_y << "\" x2=\"" << left + plot << "\" y2=\""
+      << axis_y << "\" stroke=\"#333\"/>\n";
     for (double t = 0; t <= end + 1e-9; t += step)
-        o << "<line x1=\"" << x(t) << "\" y1=\"" << top << "\" x2=\"" << x(t) << "\" y2=\"" << axis_y + 4
-          << "\" stroke=\"#e2e2e2\"/>\n<text x=\"" << x(t) << "\" y=\"" << axis_y + 18
+        o << "<line x1=\"" << x(t) << "\" y1=\"" << top << "\" x2=\"" << x(t) << "\" y2=\""
+          << axis_y + 4 << "\" stroke=\"#e2e2e2\"/>\n<text x=\"" << x(t) << "\" y=\"" << axis_y + 18
           << "\" font-size=\"11\" text-anchor=\"middle\">" << num(t) << "</text>\n";
-    o << "<text x=\"" << left + plot << "\" y=\"" << axis_y + 34 << "\" font-size=\"11\" text-anchor=\"end\">time (the job's duration units)</text>\n";
+    o << "<text x=\"" << left + plot << "\" y=\"" << axis_y + 34
+      << "\" font-size=\"11\" text-anchor=\"end\">time (the job's duration units)</text>\n";
     // bars
     for (std::size_t bi = 0; bi < bars.size(); ++bi) {
         const Bar& b = bars[bi];
         const bool on_path = critical[bi];
-        bool recovery = b.task.find(".restore") != std::string::npos || b.task.find(".correct") != std::string::npos;
+        bool recovery = b.task.find(".restore") != std::string::npos ||
+                        b.task.find(".correct") != std::string::npos;
         std::string fill = b.outcome == "failed"        ? "#e57373"
                            : b.outcome == "interrupted" ? "#f5b041"
                            : b.outcome == "running"     ? "#fff3b0"
@@ -492,14 +521,15 @@ std::string gantt_svg(const Job& job, const std::vector<TraceEvent>& events, dou
         double w = std::max(1.0, x(b.to) - x(b.from));
         // a recovery bar says which task it recovers: T4 for T4.restore1.home
         const std::string recovers = recovery ? b.task.substr(0, b.task.find('.')) : "";
-        o << "<g class=\"bar " << b.outcome << (recovery ? " recovery" : "") << "\" data-task=\"" << xml_escape(b.task)
-          << (recovery ? "\" data-recovers=\"" + xml_escape(recovers) : "") << (on_path ? "\" data-path=\"critical" : "")
-          << "\"><title>" << xml_escape(b.task) << " (" << xml_escape(b.description) << "): " << num(b.from) << "-"
-          << num(b.to) << ", " << b.outcome << (on_path ? ", on the critical path" : "")
+        o << "<g class=\"bar " << b.outcome << (recovery ? " recovery" : "") << "\" data-task=\""
+          << xml_escape(b.task) << (recovery ? "\" data-recovers=\"" + xml_escape(recovers) : "")
+          << (on_path ? "\" data-path=\"critical" : "") << "\"><title>" << xml_escape(b.task)
+          << " (" << xml_escape(b.description) << "): " << num(b.from) << "-" << num(b.to) << ", "
+          << b.outcome << (on_path ? ", on the critical path" : "")
           << (recovery ? ", recovering " + xml_escape(recovers) : "") << "</title>\n"
-          << "<rect x=\"" << x(b.from) << "\" y=\"" << y << "\" width=\"" << w << "\" height=\"" << bar_h
-          << "\" rx=\"3\" fill=\"" << fill << "\" stroke=\"" << (on_path ? "#000" : "#333") << "\" stroke-width=\""
-          << (on_path ? "2.6" : "0.8") << "\"/>\n";
+          << "<rect x=\"" << x(b.from) << "\" y=\"" << y << "\" width=\"" << w << "\" height=\""
+          << bar_h << "\" rx=\"3\" fill=\"" << fill << "\" stroke=\"" << (on_path ? "#000" : "#333")
+          << "\" stroke-width=\"" << (on_path ? "2.6" : "0.8") << "\"/>\n";
         // the task's name if it fits, else its last part (`home` of T4.restore1.home)
         std::string label = b.task;
         if (w < 6.5 * static_cast<double>(label.size()) && recovery)
@@ -512,21 +542,29 @@ std::string gantt_svg(const Job& job, const std::vector<TraceEvent>& events, dou
             o << "<text x=\"" << x(b.from) + w / 2 << "\" y=\"" << y + bar_h / 2 + 4
               << "\" font-size=\"11\" text-anchor=\"middle\">" << xml_escape(label) << "</text>\n";
         if (b.outcome == "failed")
-            o << "<path d=\"M" << x(b.to) - 6 << " " << y + 4 << " l12 " << bar_h - 8 << " M" << x(b.to) + 6 << " "
-              << y + 4 << " l-12 " << bar_h - 8 << "\" stroke=\"#b71c1c\" stroke-width=\"2.5\"/>\n";
+            o << "<path d=\"M" << x(b.to) - 6 << " " << y + 4 << " l12 " << bar_h - 8 << " M"
+              << x(b.to) + 6 << " " << y + 4 << " l-12 " << bar_h - 8
+              << "\" stroke=\"#b71c1c\" stroke-width=\"2.5\"/>\n";
         o << "</g>\n";
     }
     // failures, recoveries, losses on the axis
     for (std::size_t i = 0; i < marks.size(); ++i) {
         const Mark& m = marks[i];
-        std::string colour = m.kind == "failure" ? "#c62828" : m.kind == "recovery" ? "#1f5fbf" : "#666666";
+        std::string colour = m.kind == "failure"    ? "#c62828"
+                             : m.kind == "recovery" ? "#1f5fbf"
+                                                    : "#666666";
         double k = static_cast<double>(row_end.size() - 1 - row_of[i]);
-        o << "<g class=\"mark " << m.kind << "\"><title>" << num(m.at) << ": " << xml_escape(m.text) << "</title>"
-          << "<line x1=\"" << x(m.at) << "\" y1=\"" << top - 6 << "\" x2=\"" << x(m.at) << "\" y2=\"" << axis_y
-          << "\" stroke=\"" << colour << "\" stroke-dasharray=\"4 3\" stroke-width=\"1.2\"/>"
-          << "<text x=\"" << x(m.at) + 3 << "\" y=\"" << top - 8 - 12 * k << "\" font-size=\"10\" fill=\"" << colour
-          << "\">" << (m.kind == "failure" ? "✗ " : m.kind == "recovery" ? "↻ " : "") << xml_escape(m.text)
-          << "</text></g>\n";
+        o << "<g class=\"mark " << m.kind << "\"><title>" << num(m.at) << ": " << xml_escape(m.text)
+          << "</title>"
+          << "<line x1=\"" << x(m.at) << "\" y1=\"" << top - 6 << "\" x2=\"" << x(m.at)
+          << "\" y2=\"" << axis_y << "\" stroke=\"" << colour
+          << "\" stroke-dasharray=\"4 3\" stroke-width=\"1.2\"/>"
+          << "<text x=\"" << x(m.at) + 3 << "\" y=\"" << top - 8 - 12 * k
+          << "\" font-size=\"10\" fill=\"" << colour << "\">"
+          << (m.kind == "failure"    ? "✗ "
+              : m.kind == "recovery" ? "↻ "
+                                     : "")
+          << xml_escape(m.text) << "</text></g>\n";
     }
     // legend, in rows that fit the width (laid out with the height, above)
     double ly = legend_y, lx = left;
@@ -535,13 +573,15 @@ std::string gantt_svg(const Job& job, const std::vector<TraceEvent>& events, dou
         if (lx > left && lx + item > left + plot)
             lx = left, ly += 18;
         const bool path_key = text.rfind("critical", 0) == 0;
-        o << "<rect" << (path_key ? " class=\"legend-critical\"" : "") << " x=\"" << lx << "\" y=\"" << ly
-          << "\" width=\"16\" height=\"12\" fill=\"" << fill << "\" stroke=\"" << (path_key ? "#000" : "#333")
-          << "\" stroke-width=\"" << (path_key ? "2.6" : "0.6") << "\"/><text x=\"" << lx + 22 << "\" y=\"" << ly + 10
-          << "\" font-size=\"11\">" << text << "</text>\n";
+        o << "<rect" << (path_key ? " class=\"legend-critical\"" : "") << " x=\"" << lx << "\" y=\""
+          << ly << "\" width=\"16\" height=\"12\" fill=\"" << fill << "\" stroke=\""
+          << (path_key ? "#000" : "#333") << "\" stroke-width=\"" << (path_key ? "2.6" : "0.6")
+          << "\"/><text x=\"" << lx + 22 << "\" y=\"" << ly + 10 << "\" font-size=\"11\">" << text
+          << "</text>\n";
         lx += item;
     }
-    o << "<text x=\"" << left << "\" y=\"" << ly + 32 << "\" font-size=\"11\" fill=\"#555\">makespan " << num(makespan)
+    o << "<text x=\"" << left << "\" y=\"" << ly + 32
+      << "\" font-size=\"11\" fill=\"#555\">makespan " << num(makespan)
       << "; dashed lines: failures (red), recoveries (blue), losses and joins (grey)</text>\n";
     o << "</svg>\n";
     return o.str();

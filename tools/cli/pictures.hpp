@@ -21,7 +21,7 @@ std::optional<std::string> graphviz_svg(const std::string& dot, std::string& why
 /// (`T4.restore1.ask` counts for `T4.restore.ask`). apply() is false for a name
 /// that is not the job's.
 class TraceMarks {
-public:
+  public:
     explicit TraceMarks(const Job& job);
     bool apply(const std::string& kind, const std::string& node);
     /// An attempt of `node` ended without a word on how (a run's output says
@@ -31,7 +31,7 @@ public:
     void retried(const std::string& node);
     [[nodiscard]] const std::map<std::string, verify::TaskMark>& marks() const { return marks_; }
 
-private:
+  private:
     const Job& job_;
     std::map<std::string, TaskId> known_;
     std::map<std::string, verify::TaskMark> marks_;
@@ -44,8 +44,10 @@ private:
 /// diagnostics on `err`, when a line is neither. A run's output names only the
 /// starts: an attempt ended when its actor starts another task or the job
 /// finishes (done), and failed when its task starts again or a recovery serves it.
-std::optional<std::map<std::string, verify::TaskMark>> marks_from_trace(const Job& job, const std::string& file,
-                                                                        const std::string& text, std::ostream& err);
+std::optional<std::map<std::string, verify::TaskMark>> marks_from_trace(const Job& job,
+                                                                        const std::string& file,
+                                                                        const std::string& text,
+                                                                        std::ostream& err);
 
 /// A run as a Gantt chart: a lane per actor, each attempt a bar (failed ones
 /// red and crossed, recovery tasks blue, interrupted ones orange), absences

@@ -55,16 +55,18 @@ std::optional<double> number(const std::string& w) {
 ReadTrace read_trace(const Job& job, const std::string& text) {
     ReadTrace r;
     LineIndex index(text);
-    std::map<TaskId, std::size_t> seen_at;  // task -> line of its entry
+    std::map<TaskId, std::size_t> seen_at;     // task -> line of its entry
     std::map<TaskId, verify::TraceEntry> open; // JSON: started, not yet ended
     std::map<TaskId, std::size_t> start_offset;
     auto at = [&](std::size_t offset) { return index.position(offset); };
     auto add = [&](verify::TraceEntry e, std::size_t offset) {
         if (auto it = seen_at.find(e.task); it != seen_at.end()) {
             r.diagnostics.error("trace-repeat",
-                                std::string(job.id(e.task)) + " is in the trace twice (first at line " +
-                                    std::to_string(it->second) + "); replay checks nominal schedules, where each task "
-                                                                 "runs once",
+                                std::string(job.id(e.task)) +
+                                    " is in the trace twice (first at line " +
+                                    std::to_string(it->second) +
+                                    "); replay checks nominal schedules, where each task "
+                                    "runs once",
                                 at(offset));
             return;
         }
@@ -86,45 +88,52 @@ ReadTrace read_trace(const Job& job, const std::string& text) {
             if (line[first] == '{') {
                 nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
                 auto str = [&](const char* key) {
-                    return j.contains(key) && j[key].is_string() ? j[key].get<std::string>() : std::string();
+                    return j.contains(key) && j[key].is_string() ? j[key].get<std::string>()
+                                                                 : std::string();
                 };
                 std::string event = j.is_object() ? str("event") : std::string();
                 if (j.is_discarded() || !j.is_object()) {
                     r.diagnostics.error("trace-syntax", "not a JSON object", at(begin + first));
                 } else if (event == "scenario") {
-                    auto s = runtime::scenario_from_json(job, j.value("present", nlohmann::json()),
-                                                j.value("levels", nlohmann::json::object()), false);
+                    auto s = runtime::scenario_from_json(
+                        job, j.value("present", nlohmann::json()),
+                        j.value("levels", nlohmann::json::object()), false);
                     if (s.ok())
                         r.scenario = s.value();
                     else
-                        r.diagnostics.error("trace-scenario", "the scenario line: " + s.error().message,
+                        r.diagnostics.error("trace-scenario",
+                                            "the scenario line: " + s.error().message,
                                             at(begin + first));
                 } else if (event == "start" || event == "succeeded" || event == "abandoned") {
                     auto t = job.find(str("task"));
-                    bool timed = j.contains("time") && j["time"].is_number() && j["time"].get<double>() >= 0;
+                    bool timed =
+                        j.contains("time") && j["time"].is_number() && j["time"].get<double>() >= 0;
                     if (!t || !timed) {
-                        r.diagnostics.error("trace-task",
-                                            !timed ? "the event has no time"
-                                                   : "the job has no top-level task '" + str("task") + "'" +
-                                                         (str("task").find('.') != std::string::npos
-                                                              ? " (recovery tasks run only after failures; replay "
-                                                                "checks nominal schedules)"
-                                                              : ""),
-                                            at(begin + first));
+                        r.diagnostics.error(
+                            "trace-task",
+                            !timed ? "the event has no time"
+                                   : "the job has no top-level task '" + str("task") + "'" +
+                                         (str("task").find('.') != std::string::npos
+                                              ? " (recovery tasks run only after failures; replay "
+                                                "checks nominal schedules)"
+                                              : ""),
+                            at(begin + first));
                     } else if (event == "start") {
                         auto a = job.find_actor(str("actor"));
                         if (!a)
-                            r.diagnostics.error("trace-actor", "the job has no actor '" + str("actor") + "'",
+                            r.diagnostics.error("trace-actor",
+                                                "the job has no actor '" + str("actor") + "'",
                                                 at(begin + first));
                         else {
                             open[*t] = {*t, *a, j["time"].get<double>(), 0, line_no};
                             start_offset[*t] = begin + first;
                         }
                     } else if (auto it = open.find(*t); it == open.end()) {
-                        r.diagnostics.error("trace-order",
-                                            str("task") + (event == "abandoned" ? " is abandoned" : " succeeds") +
-                                                " without having started",
-                                            at(begin + first));
+                        r.diagnostics.error(
+                            "trace-order",
+                            str("task") + (event == "abandoned" ? " is abandoned" : " succeeds") +
+                                " without having started",
+                            at(begin + first));
                     } else {
                         verify::TraceEntry e = it->second;
                         e.end = j["time"].get<double>();
@@ -132,13 +141,16 @@ ReadTrace read_trace(const Job& job, const std::string& text) {
                         open.erase(it);
                         add(e, begin + first);
                     }
-                } else if (event == "failed" || event == "recovery" || event == "actor_lost" || event == "actor_joined") {
+                } else if (event == "failed" || event == "recovery" || event == "actor_lost" ||
+                           event == "actor_joined") {
                     r.diagnostics.error("trace-unsupported",
-                                        "a '" + event + "' event: replay checks nominal schedules (every task "
-                                        "runs once and succeeds, every actor stays)",
+                                        "a '" + event +
+                                            "' event: replay checks nominal schedules (every task "
+                                            "runs once and succeeds, every actor stays)",
                                         at(begin + first));
                 }
-                // choice, discarded, finished, summary and unknown events say nothing about the schedule
+                // choice, discarded, finished, summary and unknown events say nothing about the
+                // schedule
             } else {
                 auto w = words(line);
                 const bool abandoned = w.size() == 5 && w[4].first == "abandoned";
@@ -150,15 +162,18 @@ ReadTrace read_trace(const Job& job, const std::string& text) {
                     auto a = job.find_actor(w[2].first);
                     auto t = job.find(w[3].first);
                     if (!s)
-                        r.diagnostics.error("trace-syntax", "the start must be a number >= 0", at(begin + w[0].second));
+                        r.diagnostics.error("trace-syntax", "the start must be a number >= 0",
+                                            at(begin + w[0].second));
                     else if (!e || *e < *s)
                         r.diagnostics.error("trace-syntax", "the end must be a number >= the start",
                                             at(begin + w[1].second));
                     else if (!a)
-                        r.diagnostics.error("trace-actor", "the job has no actor '" + w[2].first + "'",
+                        r.diagnostics.error("trace-actor",
+                                            "the job has no actor '" + w[2].first + "'",
                                             at(begin + w[2].second));
                     else if (!t)
-                        r.diagnostics.error("trace-task", "the job has no top-level task '" + w[3].first + "'",
+                        r.diagnostics.error("trace-task",
+                                            "the job has no top-level task '" + w[3].first + "'",
                                             at(begin + w[3].second));
                     else
                         add({*t, *a, *s, *e, line_no, abandoned}, begin + first);
@@ -168,13 +183,16 @@ ReadTrace read_trace(const Job& job, const std::string& text) {
         begin = end + 1;
     }
     for (const auto& [t, e] : open)
-        r.diagnostics.error("trace-order", std::string(job.id(t)) + " starts but never ends", at(start_offset[t]));
+        r.diagnostics.error("trace-order", std::string(job.id(t)) + " starts but never ends",
+                            at(start_offset[t]));
     return r;
 }
 
 namespace {
 
-std::string json_rule(const verify::Violation& v) { return verify::to_string(v.rule); }
+std::string json_rule(const verify::Violation& v) {
+    return verify::to_string(v.rule);
+}
 
 struct Replay : Command {
     std::string file, trace_file, smt2_path;
@@ -208,7 +226,9 @@ struct Replay : Command {
                                       {"severity", std::string(to_string(d.severity))},
                                       {"code", d.code},
                                       {"message", d.message}});
-                out << nlohmann::json{{"valid", false}, {"malformed", true}, {"errors", errors}}.dump(2) << "\n";
+                out << nlohmann::json{{"valid", false}, {"malformed", true}, {"errors", errors}}
+                           .dump(2)
+                    << "\n";
             }
             return failed;
         }
@@ -223,7 +243,8 @@ struct Replay : Command {
             sc = s.value();
         }
         verify::TraceVerdict direct = verify::check_trace(job, sc, trace.entries);
-        verify::TraceVerdict z3 = verify::z3_check_trace(job, sc, trace.entries, !smt2_path.empty());
+        verify::TraceVerdict z3 =
+            verify::z3_check_trace(job, sc, trace.entries, !smt2_path.empty());
         if (!smt2_path.empty()) {
             std::ofstream f(smt2_path);
             f << z3.smt2 << "(check-sat)\n";
@@ -241,7 +262,8 @@ struct Replay : Command {
         if (rules(direct) != rules(z3)) {
             err << "hrcplan: internal error: the core and Z3 judge this trace differently (core: "
                 << (direct.valid() ? "valid" : direct.first()->message)
-                << "; Z3: " << (z3.valid() ? "valid" : z3.first()->message) << "); please report it\n";
+                << "; Z3: " << (z3.valid() ? "valid" : z3.first()->message)
+                << "); please report it\n";
             return internal;
         }
         std::map<TaskId, std::size_t> line_of;
@@ -263,17 +285,20 @@ struct Replay : Command {
                     j["line"] = line_of[v.tasks.front()];
                 vs.push_back(j);
             }
-            out << nlohmann::json{{"valid", direct.valid()},         {"scenario", describe(job, sc)},
-                                  {"tasks", trace.entries.size()},    {"makespan", makespan},
-                                  {"violations", vs},                 {"engines", {"core", "z3"}}}
+            out << nlohmann::json{{"valid", direct.valid()},
+                                  {"scenario", describe(job, sc)},
+                                  {"tasks", trace.entries.size()},
+                                  {"makespan", makespan},
+                                  {"violations", vs},
+                                  {"engines", {"core", "z3"}}}
                        .dump(2)
                 << "\n";
             return direct.valid() ? ok : failed;
         }
         if (direct.valid()) {
-            out << display_name(trace_file) << ": valid for " << display_name(file) << ": " << trace.entries.size() << " tasks, makespan "
-                << format_number(makespan) << ", scenario " << describe(job, sc)
-                << " (the core and Z3 agree)\n";
+            out << display_name(trace_file) << ": valid for " << display_name(file) << ": "
+                << trace.entries.size() << " tasks, makespan " << format_number(makespan)
+                << ", scenario " << describe(job, sc) << " (the core and Z3 agree)\n";
             return ok;
         }
         // the broken rules are diagnostics: stderr, as every command's findings
@@ -286,9 +311,10 @@ struct Replay : Command {
             err << ": error: [" << json_rule(v) << "] " << v.message << "\n";
         }
         if (direct.violations.size() > shown)
-            err << "(" << direct.violations.size() - shown << " more broken rules; --all lists them)\n";
-        err << display_name(trace_file) << ": invalid for " << display_name(file) << " in scenario " << describe(job, sc)
-            << " (the core and Z3 agree)\n";
+            err << "(" << direct.violations.size() - shown
+                << " more broken rules; --all lists them)\n";
+        err << display_name(trace_file) << ": invalid for " << display_name(file) << " in scenario "
+            << describe(job, sc) << " (the core and Z3 agree)\n";
         return failed;
     }
 };
@@ -297,19 +323,24 @@ struct Replay : Command {
 
 std::unique_ptr<Command> add_replay(CLI::App& app) {
     auto cmd = std::make_unique<Replay>();
-    cmd->app = app.add_subcommand("replay", "Check an alternative schedule (a trace) against the job");
+    cmd->app =
+        app.add_subcommand("replay", "Check an alternative schedule (a trace) against the job");
     cmd->app->add_option("file", cmd->file, "job file (- reads standard input)")->required();
-    cmd->app->add_option("trace", cmd->trace_file,
-                         "the schedule: JSON lines from `simulate --json`, or lines START END ACTOR TASK (- reads standard input)")
+    cmd->app
+        ->add_option("trace", cmd->trace_file,
+                     "the schedule: JSON lines from `simulate --json`, or lines START END ACTOR "
+                     "TASK (- reads standard input)")
         ->required();
     cmd->scenario.add_to(*cmd->app);
     // replay's scenario defaults to the trace's own
     cmd->app->get_option("--level")->description(
-        "operator level: N for every human, or HUMAN=N (repeatable; default: the trace's own scenario line, else "
+        "operator level: N for every human, or HUMAN=N (repeatable; default: the trace's own "
+        "scenario line, else "
         "every human at the top of its levels)");
-    cmd->app->get_option("--without")->description(
-        "an optional actor absent from the start (repeatable; default: the trace's own scenario line, else every "
-        "actor present)");
+    cmd->app->get_option("--without")
+        ->description("an optional actor absent from the start (repeatable; default: the trace's "
+                      "own scenario line, else every "
+                      "actor present)");
     cmd->app->add_flag("--json", cmd->json, "write the verdict as JSON");
     cmd->app->add_flag("--all", cmd->all, "list every broken rule, not only the first");
     cmd->app->add_option("--smt2", cmd->smt2_path, "write the SMT-LIB text of Z3's query to PATH");

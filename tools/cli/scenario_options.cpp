@@ -11,8 +11,12 @@
 namespace hrcplan::cli {
 
 void ScenarioOptions::add_to(CLI::App& app) {
-    app.add_option("--level", levels, "operator level: N for every human, or HUMAN=N (repeatable; default: every human at the top of its levels)");
-    app.add_option("--without", without, "an optional actor absent from the start (repeatable; default: every actor present)");
+    app.add_option("--level", levels,
+                   "operator level: N for every human, or HUMAN=N (repeatable; default: every "
+                   "human at the top of its levels)");
+    app.add_option(
+        "--without", without,
+        "an optional actor absent from the start (repeatable; default: every actor present)");
 }
 
 namespace {
@@ -36,7 +40,8 @@ Result<Scenario> ScenarioOptions::scenario(const Job& job) const {
         } else {
             auto a = job.find_actor(l.substr(0, eq));
             if (!a || job.actor(*a).kind != ActorKind::human)
-                return InputError{"--level " + l + ": '" + l.substr(0, eq) + "' is not a human of the job"};
+                return InputError{"--level " + l + ": '" + l.substr(0, eq) +
+                                  "' is not a human of the job"};
             who.push_back(*a);
             value = l.substr(eq + 1);
         }
@@ -47,7 +52,8 @@ Result<Scenario> ScenarioOptions::scenario(const Job& job) const {
             const Actor& actor = job.actor(a);
             if (*level < actor.min_level || *level > actor.max_level)
                 return InputError{"--level " + l + ": " + actor.name + "'s levels are " +
-                                  std::to_string(actor.min_level) + ".." + std::to_string(actor.max_level)};
+                                  std::to_string(actor.min_level) + ".." +
+                                  std::to_string(actor.max_level)};
             s.level[a] = *level;
         }
     }
@@ -56,13 +62,15 @@ Result<Scenario> ScenarioOptions::scenario(const Job& job) const {
         if (!a)
             return InputError{"--without " + w + ": no such actor"};
         if (!job.actor(*a).optional)
-            return InputError{"--without " + w + ": " + w + " is not optional, so every scenario has it"};
+            return InputError{"--without " + w + ": " + w +
+                              " is not optional, so every scenario has it"};
         s.present[*a] = false;
     }
     return s;
 }
 
-JobAndScenario load_job_and_scenario(const std::string& file, const ScenarioOptions& options, std::ostream& err) {
+JobAndScenario load_job_and_scenario(const std::string& file, const ScenarioOptions& options,
+                                     std::ostream& err) {
     JobAndScenario out;
     LoadedJob loaded = load_job(file, err);
     if (!loaded.job) {
@@ -126,8 +134,10 @@ CLI::Validator finite_in(double lo, double hi) {
         [lo, hi](std::string& text) -> std::string {
             double v = 0;
             auto [p, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
-            if (ec != std::errc{} || p != text.data() + text.size() || !std::isfinite(v) || v < lo || v > hi)
-                return "'" + text + "' is not a number from " + format_number(lo) + " to " + format_number(hi);
+            if (ec != std::errc{} || p != text.data() + text.size() || !std::isfinite(v) ||
+                v < lo || v > hi)
+                return "'" + text + "' is not a number from " + format_number(lo) + " to " +
+                       format_number(hi);
             return {};
         },
         "NUMBER in [" + format_number(lo) + ", " + format_number(hi) + "]");

@@ -55,9 +55,12 @@ struct ScheduleCommand : Command {
                                 {"end", t.end},
                                 {"actor", job.actor(t.actor).name},
                                 {"task", std::string(job.id(t.task))}});
-            nlohmann::json j{{"scenario", describe(job, sc)}, {"feasible", r.feasible},
-                             {"optimal", r.proven_optimal},   {"timed_out", r.timed_out},
-                             {"makespan", r.makespan},        {"schedule", rows},
+            nlohmann::json j{{"scenario", describe(job, sc)},
+                             {"feasible", r.feasible},
+                             {"optimal", r.proven_optimal},
+                             {"timed_out", r.timed_out},
+                             {"makespan", r.makespan},
+                             {"schedule", rows},
                              {"why", r.why}};
             if (online_makespan)
                 j["online_makespan"] = *online_makespan;
@@ -76,12 +79,15 @@ struct ScheduleCommand : Command {
                 for (const auto& t : r.schedule) {
                     std::string s = format_number(t.start), e = format_number(t.end);
                     out << std::string(8 - std::min<std::size_t>(8, s.size()), ' ') << s
-                        << std::string(9 - std::min<std::size_t>(9, e.size()), ' ') << e << "  " << job.actor(t.actor).name
-                        << std::string(7 - std::min<std::size_t>(6, job.actor(t.actor).name.size()), ' ') << job.id(t.task)
-                        << "  " << job.description(t.task) << "\n";
+                        << std::string(9 - std::min<std::size_t>(9, e.size()), ' ') << e << "  "
+                        << job.actor(t.actor).name
+                        << std::string(7 - std::min<std::size_t>(6, job.actor(t.actor).name.size()),
+                                       ' ')
+                        << job.id(t.task) << "  " << job.description(t.task) << "\n";
                 }
                 out << "\nmakespan " << format_number(r.makespan)
-                    << (optimal ? " (minimum, proven by Z3)" : " (a feasible schedule; --optimal for the minimum)");
+                    << (optimal ? " (minimum, proven by Z3)"
+                                : " (a feasible schedule; --optimal for the minimum)");
                 if (online_makespan)
                     out << "; the online scheduler: " << format_number(*online_makespan);
                 out << "\n";
@@ -97,13 +103,15 @@ struct ScheduleCommand : Command {
 
 std::unique_ptr<Command> add_schedule(CLI::App& app) {
     auto cmd = std::make_unique<ScheduleCommand>();
-    cmd->app = app.add_subcommand("schedule", "A nominal schedule from Z3 (with --optimal, the minimum makespan)");
+    cmd->app = app.add_subcommand(
+        "schedule", "A nominal schedule from Z3 (with --optimal, the minimum makespan)");
     cmd->app->add_option("file", cmd->file, "job file (- reads standard input)")->required();
     cmd->scenario.add_to(*cmd->app);
     cmd->app->add_flag("--optimal", cmd->optimal, "minimise the makespan");
     cmd->app->add_flag("--json", cmd->json, "write the result as JSON");
     cmd->app->add_option("--smt2", cmd->smt2_path, "write the SMT-LIB text of the query to PATH");
-    cmd->app->add_option("--timeout", cmd->timeout_ms, "Z3's time limit in milliseconds (default 60000; 0: none)");
+    cmd->app->add_option("--timeout", cmd->timeout_ms,
+                         "Z3's time limit in milliseconds (default 60000; 0: none)");
     return cmd;
 }
 

@@ -49,13 +49,15 @@ struct Simulate : Command {
             std::string rest = f.substr(eq + 1);
             for (std::size_t at = 0; at <= rest.size();) {
                 std::size_t comma = rest.find(',', at);
-                std::string kind = rest.substr(at, comma == std::string::npos ? std::string::npos : comma - at);
+                std::string kind =
+                    rest.substr(at, comma == std::string::npos ? std::string::npos : comma - at);
                 if (kind == "restorable")
                     kinds.push_back(FailureKind::restorable);
                 else if (kind == "non_restorable" || kind == "non-restorable")
                     kinds.push_back(FailureKind::non_restorable);
                 else
-                    return "--fail " + f + ": '" + kind + "' is neither restorable nor non_restorable";
+                    return "--fail " + f + ": '" + kind +
+                           "' is neither restorable nor non_restorable";
                 if (comma == std::string::npos)
                     break;
                 at = comma + 1;
@@ -64,13 +66,16 @@ struct Simulate : Command {
             // a job task, or a recovery copy of one (`T4.restore1.ask`), which
             // exists only once that recovery happens
             if (!job.find(task.substr(0, task.find('.'))))
-                return "--fail " + f + ": the job has no task '" + task.substr(0, task.find('.')) + "'";
+                return "--fail " + f + ": the job has no task '" + task.substr(0, task.find('.')) +
+                       "'";
             if (!names_task_or_copy(job, task))
-                return "--fail " + f + ": '" + task + "' is neither a task of the job nor a recovery copy of one";
+                return "--fail " + f + ": '" + task +
+                       "' is neither a task of the job nor a recovery copy of one";
             out.failures[task] = kinds;
         }
-        auto at_time = [&](const std::string& opt, const std::string& v,
-                           std::vector<std::pair<std::string, double>>& into) -> std::optional<std::string> {
+        auto at_time =
+            [&](const std::string& opt, const std::string& v,
+                std::vector<std::pair<std::string, double>>& into) -> std::optional<std::string> {
             auto at = v.find('@');
             if (at == std::string::npos)
                 return opt + " " + v + ": expected ACTOR@TIME";
@@ -136,7 +141,8 @@ struct Simulate : Command {
         return s.summary.finished ? ok : failed;
     }
 
-    static void write_json(const Job& job, const Scenario& sc, const Simulation& s, std::ostream& out) {
+    static void write_json(const Job& job, const Scenario& sc, const Simulation& s,
+                           std::ostream& out) {
         // first the scenario, so that `hrcplan replay` checks the run in it
         nlohmann::json present = nlohmann::json::array(), levels = nlohmann::json::object();
         for (ActorId a = 0; a < job.actor_count(); ++a) {
@@ -146,7 +152,10 @@ struct Simulate : Command {
             if (job.actor(a).kind == ActorKind::human)
                 levels[job.actor(a).name] = sc.level[a];
         }
-        out << nlohmann::json{{"event", "scenario"}, {"time", 0.0}, {"present", present}, {"levels", levels},
+        out << nlohmann::json{{"event", "scenario"},
+                              {"time", 0.0},
+                              {"present", present},
+                              {"levels", levels},
                               {"description", describe(job, sc)}}
                    .dump()
             << "\n";
@@ -186,19 +195,21 @@ struct Simulate : Command {
         out << summary.dump() << "\n";
     }
 
-    static void write_text(const Job& job, const Scenario& sc, const Simulation& s, std::ostream& out) {
+    static void write_text(const Job& job, const Scenario& sc, const Simulation& s,
+                           std::ostream& out) {
         out << job.name() << ", scenario " << describe(job, sc) << "\n\n";
         std::size_t actor_width = 6, task_width = 6;
         for (const auto& e : s.events) {
             actor_width = std::max(actor_width, e.actor.size() + 2);
             task_width = std::max(task_width, e.task.size() + 2);
         }
-        out << "  time  " << pad("actor", actor_width) << pad("event", 13) << pad("task", task_width)
-            << "description\n";
+        out << "  time  " << pad("actor", actor_width) << pad("event", 13)
+            << pad("task", task_width) << "description\n";
         for (const auto& e : s.events) {
             std::string t = format_number(e.time);
             std::string line = std::string(t.size() < 6 ? 6 - t.size() : 0, ' ') + t + "  " +
-                               pad(e.actor, actor_width) + pad(e.kind, 13) + pad(e.task, task_width) + e.description;
+                               pad(e.actor, actor_width) + pad(e.kind, 13) +
+                               pad(e.task, task_width) + e.description;
             while (!line.empty() && line.back() == ' ')
                 line.pop_back();
             out << line << "\n";
@@ -213,12 +224,14 @@ struct Simulate : Command {
             if (a.present == 0)
                 out << "  " << pad(a.name + ":", 6) << "absent\n";
             else
-                out << "  " << pad(a.name + ":", 6) << a.tasks << " tasks, busy " << format_number(a.busy) << ", idle "
-                << format_number(a.idle) << ", wasted " << format_number(a.wasted) << "\n";
+                out << "  " << pad(a.name + ":", 6) << a.tasks << " tasks, busy "
+                    << format_number(a.busy) << ", idle " << format_number(a.idle) << ", wasted "
+                    << format_number(a.wasted) << "\n";
         out << "wasted work: " << format_number(m.wasted) << "\n";
         out << "fluency: human idle " << percent(m.fluency.human_idle) << ", robot idle "
-            << percent(m.fluency.robot_idle) << ", concurrent activity " << percent(m.fluency.concurrent_activity)
-            << ", functional delay " << percent(m.fluency.functional_delay) << "\n";
+            << percent(m.fluency.robot_idle) << ", concurrent activity "
+            << percent(m.fluency.concurrent_activity) << ", functional delay "
+            << percent(m.fluency.functional_delay) << "\n";
     }
 };
 
@@ -226,17 +239,25 @@ struct Simulate : Command {
 
 std::unique_ptr<Command> add_simulate(CLI::App& app) {
     auto cmd = std::make_unique<Simulate>();
-    cmd->app = app.add_subcommand("simulate", "Run a job with its durations and a scripted monitor");
+    cmd->app =
+        app.add_subcommand("simulate", "Run a job with its durations and a scripted monitor");
     cmd->app->add_option("file", cmd->file, "job file (- reads standard input)")->required();
     cmd->scenario.add_to(*cmd->app);
-    cmd->app->add_option("--fail", cmd->fail, "TASK=KIND[,KIND...]: the n-th attempt gets the n-th outcome "
-                                              "(restorable, non_restorable); other attempts succeed");
-    cmd->app->add_option("--lose", cmd->lose, "ACTOR@TIME: the actor is lost at that time (repeatable)");
-    cmd->app->add_option("--join", cmd->join, "ACTOR@TIME: the actor joins at that time (repeatable)");
-    cmd->app->add_option("--max-failures", cmd->max_failures, "the failure bound of the run (default 16)")
+    cmd->app->add_option("--fail", cmd->fail,
+                         "TASK=KIND[,KIND...]: the n-th attempt gets the n-th outcome "
+                         "(restorable, non_restorable); other attempts succeed");
+    cmd->app->add_option("--lose", cmd->lose,
+                         "ACTOR@TIME: the actor is lost at that time (repeatable)");
+    cmd->app->add_option("--join", cmd->join,
+                         "ACTOR@TIME: the actor joins at that time (repeatable)");
+    cmd->app
+        ->add_option("--max-failures", cmd->max_failures,
+                     "the failure bound of the run (default 16)")
         ->check(CLI::Range(0, INT_MAX));
     cmd->app->add_flag("--json", cmd->json, "one JSON object per event, then a summary line");
-    cmd->app->add_option("--gantt", cmd->gantt, "also draw the run as a Gantt chart to PATH.svg (SVG only), a lane per actor");
+    cmd->app->add_option(
+        "--gantt", cmd->gantt,
+        "also draw the run as a Gantt chart to PATH.svg (SVG only), a lane per actor");
     return cmd;
 }
 

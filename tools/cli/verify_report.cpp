@@ -8,7 +8,6 @@
 #include <hrcplan/scheduler.hpp>
 #include <hrcplan/version.hpp>
 
-
 #include <chrono>
 #include <ctime>
 #include <iomanip>
@@ -20,7 +19,9 @@ namespace hrcplan::cli {
 
 namespace {
 
-std::string h(std::string_view s) { return xml_escape(s); }
+std::string h(std::string_view s) {
+    return xml_escape(s);
+}
 
 std::string fixed(double v, int digits) {
     std::ostringstream o;
@@ -28,7 +29,9 @@ std::string fixed(double v, int digits) {
     return o.str();
 }
 
-std::string megabytes(std::size_t bytes) { return fixed(static_cast<double>(bytes) / 1e6, 1) + " MB"; }
+std::string megabytes(std::size_t bytes) {
+    return fixed(static_cast<double>(bytes) / 1e6, 1) + " MB";
+}
 
 // Graphviz's SVG without its XML prologue, to sit inside the page
 std::string inline_svg(const std::string& dot) {
@@ -46,33 +49,38 @@ std::string inline_svg(const std::string& dot) {
 std::string zoomable(const std::string& id, const std::string& svg, const std::string& graph_id) {
     std::ostringstream o;
     o << "<div class=\"zoom z0\" id=\"" << id << "-z0\"><div class=\"zoom z1\" id=\"" << id
-      << "-z1\"><div class=\"zoom z2\" id=\"" << id << "-z2\">\n<p class=\"zoombar\">zoom: <a href=\"#" << id
-      << "-z0\">fit</a> <a href=\"#" << id << "-z1\">100&nbsp;%</a> <a href=\"#" << id
-      << "-z2\">200&nbsp;%</a> &middot; scroll to pan; drag the corner to enlarge</p>\n<div class=\"graph\""
-      << (graph_id.empty() ? "" : " id=\"" + graph_id + "\"") << ">" << svg << "</div>\n</div></div></div>\n";
+      << "-z1\"><div class=\"zoom z2\" id=\"" << id
+      << "-z2\">\n<p class=\"zoombar\">zoom: <a href=\"#" << id << "-z0\">fit</a> <a href=\"#" << id
+      << "-z1\">100&nbsp;%</a> <a href=\"#" << id
+      << "-z2\">200&nbsp;%</a> &middot; scroll to pan; drag the corner to enlarge</p>\n<div "
+         "class=\"graph\""
+      << (graph_id.empty() ? "" : " id=\"" + graph_id + "\"") << ">" << svg
+      << "</div>\n</div></div></div>\n";
     return o.str();
 }
 
 struct Step {
-    std::string event;                  ///< "(start)" for step 0
+    std::string event; ///< "(start)" for step 0
     std::vector<std::string> started, discarded, recovery;
     bool fits = true;
     std::string why; ///< when it does not fit
 };
 
 // the counterexample through the core, step by step, and as trace lines for the graph
-std::vector<Step> replay(const Job& job, const verify::Counterexample& c, int max_failures, TraceMarks& marks,
-                         std::optional<std::string>& end) {
+std::vector<Step> replay(const Job& job, const verify::Counterexample& c, int max_failures,
+                         TraceMarks& marks, std::optional<std::string>& end) {
     std::vector<Step> steps;
     auto started = start(job, c.scenario, StartOptions{max_failures});
     if (!started.ok()) {
         end = started.error().message;
         return steps;
     }
-    auto record = [&](const State& before, const Observed* observed, const Scheduled& after, bool first, Step step) {
+    auto record = [&](const State& before, const Observed* observed, const Scheduled& after,
+                      bool first, Step step) {
         const State& s = after.state;
         static const std::vector<NodeId> none;
-        Changes ch = changes(before, observed ? observed->effects.discard_candidates : none, after, first);
+        Changes ch =
+            changes(before, observed ? observed->effects.discard_candidates : none, after, first);
         const std::vector<Abandonment>& starts_abandoned = after.effects.abandoned;
         for (NodeId x : ch.recovery) {
             step.recovery.emplace_back(node_name(s, x));
@@ -84,7 +92,8 @@ std::vector<Step> replay(const Job& job, const verify::Counterexample& c, int ma
         }
         std::size_t next_abandoned = 0;
         auto abandon = [&](const Abandonment& a) {
-            step.started.push_back(std::string(node_name(s, a.task)) + " abandoned by " + s.job().actor(a.actor).name);
+            step.started.push_back(std::string(node_name(s, a.task)) + " abandoned by " +
+                                   s.job().actor(a.actor).name);
             marks.apply("abandoned", std::string(node_name(s, a.task)));
         };
         if (observed)
@@ -92,9 +101,11 @@ std::vector<Step> replay(const Job& job, const verify::Counterexample& c, int ma
                 abandon(a);
         for (std::size_t k = 0; k < after.assignments.size(); ++k) {
             const auto& a = after.assignments[k];
-            step.started.push_back(std::string(node_name(s, a.task)) + " on " + s.job().actor(a.actor).name);
+            step.started.push_back(std::string(node_name(s, a.task)) + " on " +
+                                   s.job().actor(a.actor).name);
             marks.apply("start", std::string(node_name(s, a.task)));
-            while (next_abandoned < starts_abandoned.size() && starts_abandoned[next_abandoned].after_starts <= k + 1)
+            while (next_abandoned < starts_abandoned.size() &&
+                   starts_abandoned[next_abandoned].after_starts <= k + 1)
                 abandon(starts_abandoned[next_abandoned++]);
         }
         while (next_abandoned < starts_abandoned.size())
@@ -154,7 +165,8 @@ ol.timeline .step { color: #777; font-size: 11px; } ol.timeline .event { font-we
 } // namespace
 
 std::map<std::string, verify::TaskMark> marks_from_events(const Job& job, const Scenario& scenario,
-                                                          int max_failures, const std::vector<Event>& events,
+                                                          int max_failures,
+                                                          const std::vector<Event>& events,
                                                           std::optional<std::string>& end) {
     TraceMarks marks(job);
     verify::Counterexample c;
@@ -173,20 +185,24 @@ std::string verify_html(const Job& job, const verify::VerifyReport& r, const Ver
     char when[64];
     std::strftime(when, sizeof when, "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
     const std::string verdict_class = r.ok ? "ok" : !r.complete ? "unknown" : "failed";
-    o << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>hrcplan verify: "
+    o << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>hrcplan "
+         "verify: "
       << h(job.name()) << "</title>\n<style>" << css << "</style>\n</head>\n<body>\n";
     // the job's own tasks, as check counts them (recovery templates are not)
-    o << "<h1>Verification of " << h(job.name()) << "</h1>\n<div class=\"meta\">" << h(page.file) << " &middot; "
-      << "<span id=\"task-count\">" << job.top_level_count() << " tasks</span>, " << job.actor_count()
-      << " actors &middot; up to " << r.max_failures << " failures"
+    o << "<h1>Verification of " << h(job.name()) << "</h1>\n<div class=\"meta\">" << h(page.file)
+      << " &middot; "
+      << "<span id=\"task-count\">" << job.top_level_count() << " tasks</span>, "
+      << job.actor_count() << " actors &middot; up to " << r.max_failures << " failures"
       << (r.actor_loss ? " or losses of optional actors" : "") << " a run &middot; hrcplan verify, "
       << when << "</div>\n";
     // what an audit needs to tie the page to the file and the tool
-    o << "<table id=\"provenance\" class=\"meta\">\n<tr><th>hrcplan</th><td id=\"version\">" << h(HRCPLAN_VERSION)
-      << "</td></tr>\n<tr><th>job file SHA-256</th><td id=\"sha256\"><code>" << h(page.sha256)
-      << "</code></td></tr>\n<tr><th>date</th><td id=\"date\">" << when
-      << "</td></tr>\n<tr><th>options</th><td id=\"options\"><code>" << h(page.options) << "</code></td></tr>\n</table>\n";
-    o << "<div id=\"verdict\" class=\"verdict " << verdict_class << "\">verdict: " << h(page.verdict) << "</div>\n";
+    o << "<table id=\"provenance\" class=\"meta\">\n<tr><th>hrcplan</th><td id=\"version\">"
+      << h(HRCPLAN_VERSION) << "</td></tr>\n<tr><th>job file SHA-256</th><td id=\"sha256\"><code>"
+      << h(page.sha256) << "</code></td></tr>\n<tr><th>date</th><td id=\"date\">" << when
+      << "</td></tr>\n<tr><th>options</th><td id=\"options\"><code>" << h(page.options)
+      << "</code></td></tr>\n</table>\n";
+    o << "<div id=\"verdict\" class=\"verdict " << verdict_class
+      << "\">verdict: " << h(page.verdict) << "</div>\n";
     if (r.static_errors)
         o << "<p class=\"warn\">hrcplan check reports " << r.static_errors
           << " error(s) in this job; the runs below show what they do.</p>\n";
@@ -200,7 +216,8 @@ std::string verify_html(const Job& job, const verify::VerifyReport& r, const Ver
             for (const auto& set : fs.sets) {
                 ++number;
                 for (const auto& a : set.atoms)
-                    if (a.task != no_task && (in_sets[a.task].empty() || in_sets[a.task].back() != number))
+                    if (a.task != no_task &&
+                        (in_sets[a.task].empty() || in_sets[a.task].back() != number))
                         in_sets[a.task].push_back(number);
             }
     }
@@ -220,8 +237,8 @@ std::string verify_html(const Job& job, const verify::VerifyReport& r, const Ver
             {"single point of failure", "fillcolor=\"#ffffff\", color=\"#8e24aa\", penwidth=4"});
     if (!in_sets.empty())
         marked_options.extra_legend.push_back(
-            {"in a failure set (its numbers)",
-             "fillcolor=\"#ffffff\", color=\"#ef6c00\", penwidth=3, style=\"rounded,filled,dashed\""});
+            {"in a failure set (its numbers)", "fillcolor=\"#ffffff\", color=\"#ef6c00\", "
+                                               "penwidth=3, style=\"rounded,filled,dashed\""});
     std::string dot = verify::export_dot(job, marked_options);
     if (dot.rfind('}') != std::string::npos) {
         std::set<TaskId> spof;
@@ -230,53 +247,70 @@ std::string verify_html(const Job& job, const verify::VerifyReport& r, const Ver
             if (spof.insert(p.task).second) {
                 const std::string sets = set_list(p.task);
                 marks += "  \"" + job.qualified_id(p.task) +
-                         "\" [color=\"#8e24aa\", penwidth=4, class=\"spof\", xlabel=\"single point of failure" +
+                         "\" [color=\"#8e24aa\", penwidth=4, class=\"spof\", xlabel=\"single point "
+                         "of failure" +
                          (sets.empty() ? "" : "; " + sets) + "\", fontcolor=\"#8e24aa\"];\n";
             }
         for (const auto& [t, sets] : in_sets)
             if (!spof.count(t))
                 marks += "  \"" + job.qualified_id(t) +
-                         "\" [color=\"#ef6c00\", penwidth=3, style=\"rounded,filled,dashed\", class=\"failure-set\", "
-                         "xlabel=\"" + set_list(t) + "\", fontcolor=\"#bf360c\"];\n";
+                         "\" [color=\"#ef6c00\", penwidth=3, style=\"rounded,filled,dashed\", "
+                         "class=\"failure-set\", "
+                         "xlabel=\"" +
+                         set_list(t) + "\", fontcolor=\"#bf360c\"];\n";
         dot.insert(dot.rfind('}'), marks);
     }
     o << "<h2>The job</h2>\n" << zoomable("job", inline_svg(dot), "job-graph");
 
     // scenarios by engine
     o << "<h2>Scenarios by engine</h2>\n<table id=\"engines\">\n<tr><th>scenario</th>";
-    const auto& engines = r.scenarios.empty() ? std::vector<verify::EngineResult>{} : r.scenarios.front().engines;
+    const auto& engines =
+        r.scenarios.empty() ? std::vector<verify::EngineResult>{} : r.scenarios.front().engines;
     for (const auto& e : engines)
-        o << "<th>" << h(verify::to_string(e.engine)) << ": verdict</th><th>states</th><th>time</th><th>memory</th>";
+        o << "<th>" << h(verify::to_string(e.engine))
+          << ": verdict</th><th>states</th><th>time</th><th>memory</th>";
     o << "</tr>\n";
     for (const auto& row : r.scenarios) {
         o << "<tr><td>" << h(describe(job, row.scenario)) << "</td>";
         for (const auto& e : row.engines) {
-            std::string v = !e.complete ? "<span class=\"unknown\">incomplete</span>"
-                            : e.holds   ? "<span class=\"holds\">all hold</span>"
-                                        : "<span class=\"fails\">fails " +
-                                            std::string(e.counterexample ? verify::to_string(e.counterexample->property) : "?") + "</span>";
+            std::string v =
+                !e.complete ? "<span class=\"unknown\">incomplete</span>"
+                : e.holds   ? "<span class=\"holds\">all hold</span>"
+                            : "<span class=\"fails\">fails " +
+                                std::string(e.counterexample
+                                                ? verify::to_string(e.counterexample->property)
+                                                : "?") +
+                                "</span>";
             o << "<td>" << v << "</td><td class=\"num\">" << e.states << "</td><td class=\"num\">"
-              << fixed(e.seconds, 3) << " s</td><td class=\"num\">" << megabytes(e.memory_bytes) << "</td>";
+              << fixed(e.seconds, 3) << " s</td><td class=\"num\">" << megabytes(e.memory_bytes)
+              << "</td>";
         }
         o << "</tr>\n";
     }
     o << "</table>\n";
     if (r.spin) {
         const auto& s = *r.spin;
-        o << "<p>SPIN checks every scenario in one model (the environment picks the scenario).</p>\n"
-          << "<table id=\"spin\"><tr><th>SPIN verdict</th><th>states stored</th><th>matched</th><th>transitions</th>"
-             "<th>depth</th><th>search</th><th>compile</th><th>memory</th><th>states = explorer + 2</th></tr>\n<tr><td>"
+        o << "<p>SPIN checks every scenario in one model (the environment picks the "
+             "scenario).</p>\n"
+          << "<table id=\"spin\"><tr><th>SPIN verdict</th><th>states "
+             "stored</th><th>matched</th><th>transitions</th>"
+             "<th>depth</th><th>search</th><th>compile</th><th>memory</th><th>states = explorer + "
+             "2</th></tr>\n<tr><td>"
           << (!s.complete ? "<span class=\"unknown\">incomplete</span>"
-              : s.holds   ? "<span class=\"holds\">all hold</span>"
-                          : "<span class=\"fails\">fails " +
-                              std::string(s.counterexample ? verify::to_string(s.counterexample->property) : "?") +
-                              "</span>")
+              : s.holds
+                  ? "<span class=\"holds\">all hold</span>"
+                  : "<span class=\"fails\">fails " +
+                        std::string(s.counterexample ? verify::to_string(s.counterexample->property)
+                                                     : "?") +
+                        "</span>")
           << "</td><td class=\"num\">" << s.states << "</td><td class=\"num\">" << s.matched
           << "</td><td class=\"num\">" << s.transitions << "</td><td class=\"num\">" << s.depth
           << "</td><td class=\"num\">" << fixed(s.seconds, 2) << " s</td><td class=\"num\">"
-          << fixed(s.compile_seconds, 2) << " s</td><td class=\"num\">" << megabytes(s.memory_bytes) << "</td><td>"
-          << (s.holds && r.explored ? (r.states_agree ? "yes (" : "NO (") + std::to_string(r.explored) + " + 2)"
-                                    : std::string("n/a"))
+          << fixed(s.compile_seconds, 2) << " s</td><td class=\"num\">" << megabytes(s.memory_bytes)
+          << "</td><td>"
+          << (s.holds && r.explored
+                  ? (r.states_agree ? "yes (" : "NO (") + std::to_string(r.explored) + " + 2)"
+                  : std::string("n/a"))
           << "</td></tr></table>\n";
         if (!s.note.empty())
             o << "<p class=\"warn\">" << h(s.note) << "</p>\n";
@@ -285,12 +319,14 @@ std::string verify_html(const Job& job, const verify::VerifyReport& r, const Ver
         o << "<p class=\"warn\"><b>The engines disagree: one of them is wrong.</b></p>\n";
 
     // scenarios by property
-    const verify::Property props[] = {verify::Property::needed,    verify::Property::recovery,
-                                      verify::Property::progress,  verify::Property::safety,
+    const verify::Property props[] = {verify::Property::needed,     verify::Property::recovery,
+                                      verify::Property::progress,   verify::Property::safety,
                                       verify::Property::level_rule, verify::Property::termination,
                                       verify::Property::resilience};
-    o << "<h2>Scenarios by property</h2>\n<p class=\"meta\">&#10003; holds in every run; &#10007; fails (the "
-         "counterexample below); &ndash; not established: the search stopped at the first violation.</p>\n"
+    o << "<h2>Scenarios by property</h2>\n<p class=\"meta\">&#10003; holds in every run; &#10007; "
+         "fails (the "
+         "counterexample below); &ndash; not established: the search stopped at the first "
+         "violation.</p>\n"
       << "<table id=\"properties\"><tr><th>scenario</th>";
     for (auto p : props)
         o << "<th title=\"" << h(verify::describe(p)) << "\">" << verify::to_string(p) << "</th>";
@@ -327,7 +363,8 @@ std::string verify_html(const Job& job, const verify::VerifyReport& r, const Ver
     }
     o << "</table>\n<table><tr><th>property</th><th>meaning</th></tr>\n";
     for (auto p : props)
-        o << "<tr><td>" << verify::to_string(p) << "</td><td>" << h(verify::describe(p)) << "</td></tr>\n";
+        o << "<tr><td>" << verify::to_string(p) << "</td><td>" << h(verify::describe(p))
+          << "</td></tr>\n";
     o << "</table>\n";
 
     // counterexamples
@@ -344,23 +381,25 @@ std::string verify_html(const Job& job, const verify::VerifyReport& r, const Ver
         cexes.push_back({"spin (" + r.spin->failed_search + " search)", &*r.spin->counterexample});
     o << "<h2>Counterexamples</h2>\n";
     if (cexes.empty())
-        o << "<p id=\"no-counterexample\">None: every property holds in every run the engines explored.</p>\n";
+        o << "<p id=\"no-counterexample\">None: every property holds in every run the engines "
+             "explored.</p>\n";
     int n = 0;
     for (const auto& [engine, c] : cexes) {
         TraceMarks marks(job);
         std::optional<std::string> end;
         auto steps = replay(job, *c, r.max_failures, marks, end);
         o << "<div class=\"cex\" id=\"cex" << n++ << "\"><p><b>" << h(engine) << "</b>, scenario "
-          << h(describe(job, c->scenario)) << ": <span class=\"fails\">" << verify::to_string(c->property)
-          << "</span> (" << h(verify::describe(c->property)) << ") fails: " << h(c->message) << "</p>\n"
+          << h(describe(job, c->scenario)) << ": <span class=\"fails\">"
+          << verify::to_string(c->property) << "</span> (" << h(verify::describe(c->property))
+          << ") fails: " << h(c->message) << "</p>\n"
           << "<ol class=\"timeline\">\n";
         for (std::size_t i = 0; i < steps.size(); ++i) {
             const Step& s = steps[i];
             std::string cls = s.event.rfind("failed", 0) == 0       ? "failed"
                               : s.event.rfind("actor_lost", 0) == 0 ? "lost"
                                                                     : "";
-            o << "<li class=\"" << cls << "\"><div class=\"step\">step " << i << "</div><div class=\"event\">"
-              << h(s.event) << "</div>";
+            o << "<li class=\"" << cls << "\"><div class=\"step\">step " << i
+              << "</div><div class=\"event\">" << h(s.event) << "</div>";
             if (!s.fits)
                 o << "<div class=\"warn\">does not fit the core: " << h(s.why) << "</div>";
             if (!s.recovery.empty()) {
@@ -396,11 +435,12 @@ std::string verify_html(const Job& job, const verify::VerifyReport& r, const Ver
         o << "<p id=\"spof\">None: no task's non-restorable failure alone blocks the job.</p>\n";
     else {
         o << "<p>A non-restorable failure of one of these alone blocks the job"
-          << (page.strict ? " (errors: --strict)" : " (findings; errors with --strict)") << ".</p>\n"
+          << (page.strict ? " (errors: --strict)" : " (findings; errors with --strict)")
+          << ".</p>\n"
           << "<table id=\"spof\"><tr><th>task</th><th>scenario</th><th>why</th></tr>\n";
         for (const auto& p : r.single_points)
-            o << "<tr><td>" << h(job.id(p.task)) << "</td><td>" << h(describe(job, p.scenario)) << "</td><td>"
-              << h(p.why) << "</td></tr>\n";
+            o << "<tr><td>" << h(job.id(p.task)) << "</td><td>" << h(describe(job, p.scenario))
+              << "</td><td>" << h(p.why) << "</td></tr>\n";
         o << "</table>\n";
     }
     o << "<h2>Minimal failure sets</h2>\n";
@@ -412,15 +452,19 @@ std::string verify_html(const Job& job, const verify::VerifyReport& r, const Ver
     }
     if (sets == 0)
         o << "<p id=\"failure-sets\">None: no " << r.max_failures
-          << " failures of any kind block the job" << (sets_complete ? "" : " (the search was incomplete)")
-          << ".</p>\n";
+          << " failures of any kind block the job"
+          << (sets_complete ? "" : " (the search was incomplete)") << ".</p>\n";
     else {
-        o << "<p>Each set of failures together blocks the job, and no smaller part of it does: the job's minimal "
+        o << "<p>Each set of failures together blocks the job, and no smaller part of it does: the "
+             "job's minimal "
              "cut sets, failures of any kind included"
           << (page.strict ? " (errors: --strict)" : " (findings; errors with --strict)")
           << (sets_complete ? "" : "; a search was incomplete, so there may be more") << "."
-          << " In the job's graph, their tasks have a dashed orange border and the numbers of their sets.</p>\n"
-          << "<table id=\"failure-sets\"><tr><th>set</th><th>failures</th><th>scenario</th><th>why</th></tr>\n";
+          << " In the job's graph, their tasks have a dashed orange border and the numbers of "
+             "their sets.</p>\n"
+          << "<table "
+             "id=\"failure-sets\"><tr><th>set</th><th>failures</th><th>scenario</th><th>why</th></"
+             "tr>\n";
         std::size_t number = 0;
         for (const auto& fs : r.failure_sets)
             for (const auto& set : fs.sets) {
@@ -428,8 +472,9 @@ std::string verify_html(const Job& job, const verify::VerifyReport& r, const Ver
                 for (const auto& a : set.atoms)
                     atoms += (atoms.empty() ? "" : ", ") + verify::describe(job, a);
                 ++number;
-                o << "<tr id=\"failure-set-" << number << "\"><td class=\"num\">" << number << "</td><td>" << h(atoms) << "</td><td>" << h(describe(job, fs.scenario)) << "</td><td>"
-                  << h(set.blocked) << "</td></tr>\n";
+                o << "<tr id=\"failure-set-" << number << "\"><td class=\"num\">" << number
+                  << "</td><td>" << h(atoms) << "</td><td>" << h(describe(job, fs.scenario))
+                  << "</td><td>" << h(set.blocked) << "</td></tr>\n";
             }
         o << "</table>\n";
     }

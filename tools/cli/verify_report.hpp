@@ -37,7 +37,8 @@ std::string verify_html(const Job& job, const verify::VerifyReport& report, cons
 /// and recovery copies are the core's, not guessed from a log). `end`: how the run
 /// ended ("the final task is done", "blocked: ...") or why an event did not fit.
 std::map<std::string, verify::TaskMark> marks_from_events(const Job& job, const Scenario& scenario,
-                                                          int max_failures, const std::vector<Event>& events,
+                                                          int max_failures,
+                                                          const std::vector<Event>& events,
                                                           std::optional<std::string>& end);
 
 } // namespace hrcplan::cli

@@ -16,20 +16,20 @@
 namespace hrcplan::detail {
 
 struct GraphNode {
-    TaskId origin = 0;           ///< the job task (top-level or template) it copies
-    std::string name;            ///< `T4`, `T4.restore1.ask`
-    std::uint32_t formula = 0;   ///< root in Graph::formulas; refs are NodeIds
-    NodeId serves = no_node;     ///< for a recovery copy: the task it recovers
+    TaskId origin = 0;         ///< the job task (top-level or template) it copies
+    std::string name;          ///< `T4`, `T4.restore1.ask`
+    std::uint32_t formula = 0; ///< root in Graph::formulas; refs are NodeIds
+    NodeId serves = no_node;   ///< for a recovery copy: the task it recovers
     BlockKind kind = BlockKind::restore;
 };
 
 struct ChoicePoint {
     NodeId owner = no_node;
-    std::uint32_t at = 0;                        ///< the `|` node in Graph::formulas
-    std::vector<std::uint32_t> alternatives;     ///< their roots in Graph::formulas
-    std::vector<std::vector<NodeId>> exclusive;  ///< E(o,i)
-    std::vector<std::vector<NodeId>> entries;    ///< entry tasks of E(o,i)
-    NodeId corrects = no_node;                   ///< made by the correct path of this task
+    std::uint32_t at = 0;                       ///< the `|` node in Graph::formulas
+    std::vector<std::uint32_t> alternatives;    ///< their roots in Graph::formulas
+    std::vector<std::vector<NodeId>> exclusive; ///< E(o,i)
+    std::vector<std::vector<NodeId>> entries;   ///< entry tasks of E(o,i)
+    NodeId corrects = no_node;                  ///< made by the correct path of this task
 };
 
 struct Graph {
@@ -56,18 +56,24 @@ struct Graph {
     /// that path replace it.
     std::vector<NodeId> goals;
 
-    [[nodiscard]] FormulaView formula(NodeId n) const { return FormulaView(&formulas[nodes[n].formula]); }
+    [[nodiscard]] FormulaView formula(NodeId n) const {
+        return FormulaView(&formulas[nodes[n].formula]);
+    }
     [[nodiscard]] std::uint32_t offset(FormulaView f) const {
         return static_cast<std::uint32_t>(f.data() - formulas.data());
     }
-    [[nodiscard]] std::span<const std::pair<std::uint32_t, std::uint32_t>> exclusive_in(NodeId n) const {
-        return std::span(exclusive_of_nodes).subspan(exclusive_off[n], exclusive_off[n + 1] - exclusive_off[n]);
+    [[nodiscard]] std::span<const std::pair<std::uint32_t, std::uint32_t>>
+    exclusive_in(NodeId n) const {
+        return std::span(exclusive_of_nodes)
+            .subspan(exclusive_off[n], exclusive_off[n + 1] - exclusive_off[n]);
     }
     [[nodiscard]] std::span<const NodeId> equivalents(NodeId n) const {
-        return std::span(equivalents_of_nodes).subspan(equivalents_off[n], equivalents_off[n + 1] - equivalents_off[n]);
+        return std::span(equivalents_of_nodes)
+            .subspan(equivalents_off[n], equivalents_off[n + 1] - equivalents_off[n]);
     }
     [[nodiscard]] std::span<const NodeId> dependents_of(NodeId n) const {
-        return std::span<const NodeId>(dependents).subspan(dependents_off[n], dependents_off[n + 1] - dependents_off[n]);
+        return std::span<const NodeId>(dependents)
+            .subspan(dependents_off[n], dependents_off[n + 1] - dependents_off[n]);
     }
 };
 
@@ -77,7 +83,8 @@ struct Graph {
 /// The team clause of the level rule (SEMANTICS.md 4): a needed, achievable,
 /// ready equivalent of x with a higher level that another free human b could start
 /// now; (e, b), or nothing.
-[[nodiscard]] std::optional<std::pair<NodeId, ActorId>> better_suited_human(const State& s, NodeId x, ActorId a);
+[[nodiscard]] std::optional<std::pair<NodeId, ActorId>> better_suited_human(const State& s,
+                                                                            NodeId x, ActorId a);
 
 /// Recomputes order, topological order, dependents, choice points (keeping the
 /// ids of existing ones) and exclusive sets after the graph changed.
@@ -91,7 +98,8 @@ std::vector<NodeId> insert_block(const Job& job, Graph& g, BlockId b, NodeId ser
                                  std::uint32_t first_formula);
 
 /// The copies (`ids`, as insert_block returns them) of block b's exits.
-[[nodiscard]] std::vector<NodeId> block_exit_copies(const Job& job, BlockId b, const std::vector<NodeId>& ids);
+[[nodiscard]] std::vector<NodeId> block_exit_copies(const Job& job, BlockId b,
+                                                    const std::vector<NodeId>& ids);
 
 /// Appends a copy of the subtree at `root` to g.formulas, its `|` nodes new
 /// choice points. Returns the new root.

@@ -41,8 +41,8 @@ struct JobData {
     std::vector<ResourceId> resource_refs;
     std::vector<std::string> resources;
     std::vector<Block> blocks;
-    std::vector<TaskId> by_id; ///< top-level tasks sorted by id
-    std::vector<TaskId> topo;  ///< top-level tasks, dependencies first
+    std::vector<TaskId> by_id;                 ///< top-level tasks sorted by id
+    std::vector<TaskId> topo;                  ///< top-level tasks, dependencies first
     std::vector<std::uint32_t> dependents_off; ///< CSR over top-level tasks
     std::vector<TaskId> dependents;
     Comments header_comments;

@@ -57,14 +57,14 @@ inline constexpr std::size_t z3_scenario_limit = 256;
 /// (the witness), or, from a minimised unsat core, the reasons in the job's words.
 struct ScenarioVerdict {
     Scenario scenario;
-    bool fixpoint = false;           ///< feasible by the fixpoint
-    bool z3 = false;                 ///< feasible by Z3 (ignore when timed_out)
+    bool fixpoint = false; ///< feasible by the fixpoint
+    bool z3 = false;       ///< feasible by Z3 (ignore when timed_out)
     bool timed_out = false;
-    std::vector<std::string> why;    ///< Z3's core, when infeasible
-    double makespan = 0;             ///< of the witness
+    std::vector<std::string> why;                    ///< Z3's core, when infeasible
+    double makespan = 0;                             ///< of the witness
     std::vector<std::pair<TaskId, ActorId>> witness; ///< by start time
-    std::vector<double> start;       ///< per witness entry
-    std::string smt2;                ///< with smt2
+    std::vector<double> start;                       ///< per witness entry
+    std::string smt2;                                ///< with smt2
 };
 
 /// Every scenario of the declared space (richest first), when there are at most
@@ -76,8 +76,8 @@ struct ScenarioVerdict {
 /// All of the above as diagnostics: unreachable tasks (warning), tasks in no
 /// minimal plan (warning, by Z3, up to relevance_limit tasks), infeasible
 /// scenarios (error; the reason from Z3's unsat core when the space is small
-/// enough, and an error if Z3 and the fixpoint ever disagree), recovery paths not admissible where their task can run
-/// (error), and a warning when the scenario space is too large to enumerate.
+/// enough, and an error if Z3 and the fixpoint ever disagree), recovery paths not admissible where
+/// their task can run (error), and a warning when the scenario space is too large to enumerate.
 [[nodiscard]] Diagnostics check_job(const Job& job);
 
 } // namespace hrcplan::verify

@@ -23,13 +23,14 @@ namespace hrcplan::verify {
 /// A group of processes that run one search together. Every member calls each
 /// collective operation in the same order (as MPI requires).
 class Exchange {
-public:
+  public:
     virtual ~Exchange() = default;
     [[nodiscard]] virtual int rank() const = 0;
     [[nodiscard]] virtual int size() const = 0;
     /// Sends `out[r]` to member r (out has size() entries) and returns what every
     /// member sent to this one, in rank order.
-    virtual std::vector<std::uint32_t> all_to_all(const std::vector<std::vector<std::uint32_t>>& out) = 0;
+    virtual std::vector<std::uint32_t>
+    all_to_all(const std::vector<std::vector<std::uint32_t>>& out) = 0;
     virtual std::uint64_t sum(std::uint64_t v) = 0;
     virtual std::uint64_t max(std::uint64_t v) = 0;
     virtual std::uint64_t min(std::uint64_t v) = 0;
@@ -47,7 +48,7 @@ public:
 /// counterexample is a shortest one (breadth first), from the lowest-ranked
 /// member that met a violation at the shallowest level. memory_bytes is the
 /// largest member's; threads is 1 (each member is one worker).
-[[nodiscard]] ExploreResult explore_distributed(const Job& job, const Scenario& s, const ExploreOptions& options,
-                                                Exchange& group);
+[[nodiscard]] ExploreResult explore_distributed(const Job& job, const Scenario& s,
+                                                const ExploreOptions& options, Exchange& group);
 
 } // namespace hrcplan::verify

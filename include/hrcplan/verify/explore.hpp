@@ -26,9 +26,9 @@ struct ExploreProgress {
 };
 
 struct ExploreOptions {
-    int max_failures = 2;            ///< K: failures and actor losses of one run together
-    bool actor_loss = true;          ///< optional actors may be lost while something runs
-    std::size_t max_states = 0;      ///< stop (verdict unknown) beyond this many states; 0: no bound
+    int max_failures = 2;       ///< K: failures and actor losses of one run together
+    bool actor_loss = true;     ///< optional actors may be lost while something runs
+    std::size_t max_states = 0; ///< stop (verdict unknown) beyond this many states; 0: no bound
     /// Stop (verdict unknown) when the process's resident memory passes this many
     /// bytes; 0: default_memory_bound(). The address-space limit (ulimit -v) is
     /// respected as well. The search ends with what it found, never killed.
@@ -66,19 +66,19 @@ enum class Property {
 /// One environment move: a monitor event (scheduler.hpp's Event).
 struct Counterexample {
     Property property = Property::resilience;
-    std::string message;       ///< what broke, in the job's words
+    std::string message; ///< what broke, in the job's words
     Scenario scenario;
     std::vector<Event> events; ///< from the start; the core replays them
 };
 
 struct ExploreResult {
     Scenario scenario;
-    std::size_t states = 0;      ///< distinct abstract states (after each schedule()), up to symmetry
+    std::size_t states = 0; ///< distinct abstract states (after each schedule()), up to symmetry
     std::size_t transitions = 0;
-    std::size_t finished = 0;    ///< end states with the final task done
-    std::size_t max_depth = 0;   ///< events on the longest run
-    bool complete = true;        ///< false: a bound stopped the search (see stopped), verdict unknown
-    std::string stopped;         ///< when not complete: which bound, in words
+    std::size_t finished = 0;  ///< end states with the final task done
+    std::size_t max_depth = 0; ///< events on the longest run
+    bool complete = true;      ///< false: a bound stopped the search (see stopped), verdict unknown
+    std::string stopped;       ///< when not complete: which bound, in words
     double seconds = 0;
     /// The process's peak resident memory during the search, less what it was at
     /// its start: the visited set, the trace and the two BFS levels' states.
@@ -89,7 +89,8 @@ struct ExploreResult {
     std::size_t stored_bytes = 0;
     bool compact = false;            ///< hash compaction was on
     double omission_probability = 0; ///< compact: bound on the chance that a state was missed
-    std::size_t symmetry_classes = 0; ///< interchangeable actor classes the reduction used (0: none)
+    std::size_t symmetry_classes =
+        0; ///< interchangeable actor classes the reduction used (0: none)
     unsigned threads = 1;
     std::optional<Counterexample> violation; ///< the first found, on a shortest run (BFS)
 };
@@ -101,7 +102,8 @@ struct ExploreResult {
 /// an optional present actor is lost while something runs. Failures and losses
 /// together stay within K. Time O(states x moves a state x (observe + schedule));
 /// memory: the visited set and the trace (stored_bytes) and one BFS level's states.
-[[nodiscard]] ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& options = {});
+[[nodiscard]] ExploreResult explore(const Job& job, const Scenario& s,
+                                    const ExploreOptions& options = {});
 
 /// SEMANTICS.md 9: the job handles a non-restorable failure of running task x
 /// when x declares a correct path, or when the job can still finish without x
@@ -124,8 +126,8 @@ struct SinglePoint {
 /// Every task, in definition order, with the first scenario (richest first) in
 /// which it is one; among `scenarios` when given (verify --level/--without),
 /// else the whole declared space.
-[[nodiscard]] std::vector<SinglePoint> single_points_of_failure(const Job& job,
-                                                                const std::vector<Scenario>& scenarios = {});
+[[nodiscard]] std::vector<SinglePoint>
+single_points_of_failure(const Job& job, const std::vector<Scenario>& scenarios = {});
 
 /// A counterexample's events replayed through the core, as a timeline: one line
 /// per event with the tasks the scheduler started after it. Returns the state
@@ -136,7 +138,7 @@ struct Replayed {
     std::optional<std::string> blocked; ///< at the end
     bool finished = false;
 };
-[[nodiscard]] Replayed replay_events(const Job& job, const Scenario& s, const std::vector<Event>& events,
-                                     int max_failures);
+[[nodiscard]] Replayed replay_events(const Job& job, const Scenario& s,
+                                     const std::vector<Event>& events, int max_failures);
 
 } // namespace hrcplan::verify

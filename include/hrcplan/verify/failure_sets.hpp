@@ -36,15 +36,15 @@ struct FailureAtom {
 
 struct FailureSet {
     std::vector<FailureAtom> atoms; ///< sorted; an atom may repeat (two restorable failures of T4)
-    std::vector<Event> events;      ///< a shortest run with exactly these failures that ends blocked
-    std::string blocked;            ///< why it ends blocked
+    std::vector<Event> events; ///< a shortest run with exactly these failures that ends blocked
+    std::string blocked;       ///< why it ends blocked
 };
 
 struct FailureSetsResult {
     Scenario scenario;
     std::vector<FailureSet> sets; ///< minimal ones, smallest first, then by atoms
     bool nominal_blocks = false;  ///< the run without failures already blocks (no sets are listed)
-    bool complete = true;         ///< false: the state bound stopped the search; more sets may exist
+    bool complete = true; ///< false: the state bound stopped the search; more sets may exist
     std::size_t states = 0;
     double seconds = 0;
 };

@@ -16,7 +16,14 @@ namespace hrcplan::verify {
 struct TaskMark {
     /// discarded: dropped before it ran (an alternative not taken); abandoned:
     /// dropped while it ran (its choice was decided for another way), the work lost
-    enum class Outcome { untouched, running, done, failed, discarded, abandoned } outcome = Outcome::untouched;
+    enum class Outcome {
+        untouched,
+        running,
+        done,
+        failed,
+        discarded,
+        abandoned
+    } outcome = Outcome::untouched;
     bool failed_once = false; ///< some attempt failed (then perhaps done)
     bool recovery = false;    ///< a recovery block's task that a failure brought in
 };

@@ -29,23 +29,23 @@ struct TraceEntry {
 /// The rules a schedule can break, in the order they are reported when two
 /// break at the same time.
 enum class Rule {
-    duration,     ///< end - start differs from the task's duration
-    absent_actor, ///< the actor is not present in the scenario
-    wrong_actor,  ///< the task is not the actor's to do (kind or name)
-    level,        ///< the human's level is below the task's level
-    precedence,   ///< the task starts before its precedence holds on what ended
-    actor_busy,   ///< one actor runs two tasks at once
-    resource_busy,///< one resource is held by two tasks at once
-    alternatives, ///< work on an alternative the schedule did not need, beside another
-    final_missing ///< the final task is never done
+    duration,      ///< end - start differs from the task's duration
+    absent_actor,  ///< the actor is not present in the scenario
+    wrong_actor,   ///< the task is not the actor's to do (kind or name)
+    level,         ///< the human's level is below the task's level
+    precedence,    ///< the task starts before its precedence holds on what ended
+    actor_busy,    ///< one actor runs two tasks at once
+    resource_busy, ///< one resource is held by two tasks at once
+    alternatives,  ///< work on an alternative the schedule did not need, beside another
+    final_missing  ///< the final task is never done
 };
 [[nodiscard]] const char* to_string(Rule r) noexcept;
 
 struct Violation {
     Rule rule = Rule::final_missing;
-    double time = 0;            ///< when it breaks (infinity for final_missing)
-    std::vector<TaskId> tasks;  ///< the tasks involved, the one that breaks it first
-    std::string message;        ///< in the job's words, with the times
+    double time = 0;           ///< when it breaks (infinity for final_missing)
+    std::vector<TaskId> tasks; ///< the tasks involved, the one that breaks it first
+    std::string message;       ///< in the job's words, with the times
 
     /// The order of reports: earliest first, then by rule, then by tasks.
     friend bool operator<(const Violation& a, const Violation& b);
@@ -53,21 +53,24 @@ struct Violation {
 
 struct TraceVerdict {
     std::vector<Violation> violations; ///< every rule broken, sorted
-    std::string smt2;                  ///< Z3 only, when asked: the query (`z3` says unsat iff broken)
+    std::string smt2; ///< Z3 only, when asked: the query (`z3` says unsat iff broken)
     [[nodiscard]] bool valid() const noexcept { return violations.empty(); }
-    [[nodiscard]] const Violation* first() const noexcept { return violations.empty() ? nullptr : &violations[0]; }
+    [[nodiscard]] const Violation* first() const noexcept {
+        return violations.empty() ? nullptr : &violations[0];
+    }
 };
 
 /// Directly, from the core's definitions: evaluate() for precedence, can_take()
 /// for actors and levels, the choice points' exclusive sets for alternatives.
 /// The trace has each task at most once (the trace reader rejects repeats).
-[[nodiscard]] TraceVerdict check_trace(const Job& job, const Scenario& s, const std::vector<TraceEntry>& trace);
+[[nodiscard]] TraceVerdict check_trace(const Job& job, const Scenario& s,
+                                       const std::vector<TraceEntry>& trace);
 
 /// By Z3: the trace as fixed facts (in plan, start, end, actor of each task; the
 /// scenario's presence and levels), every rule a tracked assertion; unsat cores
 /// are taken and their members confirmed one by one until the rest is sat.
-[[nodiscard]] TraceVerdict z3_check_trace(const Job& job, const Scenario& s, const std::vector<TraceEntry>& trace,
-                                          bool smt2 = false);
+[[nodiscard]] TraceVerdict z3_check_trace(const Job& job, const Scenario& s,
+                                          const std::vector<TraceEntry>& trace, bool smt2 = false);
 
 /// The exclusive sets E(o,i) of every choice point (SEMANTICS.md 3). A schedule
 /// breaks the `alternatives` rule at o when it works on two of them and is still
@@ -75,9 +78,9 @@ struct TraceVerdict {
 /// nothing (I1). The core never does it on jobs whose alternatives share no tasks.
 struct ChoiceAlternatives {
     TaskId owner = no_task;
-    std::string choice;                      ///< `T6 | T9`
-    std::vector<std::string> alternative;    ///< `T6`, `T9`
-    std::vector<std::vector<TaskId>> tasks;  ///< E(o,i), sorted
+    std::string choice;                     ///< `T6 | T9`
+    std::vector<std::string> alternative;   ///< `T6`, `T9`
+    std::vector<std::vector<TaskId>> tasks; ///< E(o,i), sorted
 };
 [[nodiscard]] std::vector<ChoiceAlternatives> choice_alternatives(const Job& job);
 

@@ -34,11 +34,12 @@ struct PromelaOptions {
 struct SpinOptions {
     int max_failures = 2;
     bool actor_loss = true;
-    std::string work_dir;          ///< empty: a fresh temporary directory, removed afterwards
-    unsigned max_depth = 100000;   ///< pan -m
-    unsigned memory_mb = 4096;     ///< -DMEMLIM
-    bool liveness = true;          ///< also the acceptance-cycle search for I6/I7 (-a -f)
-    bool optimize = true;          ///< cc -O1 up to 20 tasks, -O2 beyond (measured in verify_bench); else -O0
+    std::string work_dir;        ///< empty: a fresh temporary directory, removed afterwards
+    unsigned max_depth = 100000; ///< pan -m
+    unsigned memory_mb = 4096;   ///< -DMEMLIM
+    bool liveness = true;        ///< also the acceptance-cycle search for I6/I7 (-a -f)
+    bool optimize =
+        true; ///< cc -O1 up to 20 tasks, -O2 beyond (measured in verify_bench); else -O0
     /// How pan stores states: -DCOLLAPSE (exact, the default), -DHC4 (hash
     /// compaction: a state may be missed, with a small probability), or -DBITSTATE
     /// (a few bits a state: coverage is not exhaustive, so "holds" is reported
@@ -48,17 +49,17 @@ struct SpinOptions {
 
 struct SpinResult {
     bool holds = true;
-    bool complete = true;          ///< false: depth too small, memory out, or a tool failed
-    std::size_t states = 0;        ///< stored, safety search
+    bool complete = true;   ///< false: depth too small, memory out, or a tool failed
+    std::size_t states = 0; ///< stored, safety search
     std::size_t matched = 0;
     std::size_t transitions = 0;
     std::size_t depth = 0;
-    double seconds = 0;            ///< both searches, compile excluded
+    double seconds = 0; ///< both searches, compile excluded
     double compile_seconds = 0;
     std::size_t memory_bytes = 0;
-    std::string note;              ///< what went wrong, in SPIN's words
+    std::string note;                             ///< what went wrong, in SPIN's words
     std::optional<Counterexample> counterexample; ///< from the trail, as core events
-    std::string failed_search;     ///< which search found it: safety, or the LTL formula's name
+    std::string failed_search; ///< which search found it: safety, or the LTL formula's name
 };
 
 /// nullopt when spin and a C compiler are on PATH; else what is missing.
