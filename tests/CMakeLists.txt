@@ -66,7 +66,8 @@ set_tests_properties(cli.check_models cli.check_broken_fails cli.fmt_models_cano
 # A consumer project outside the tree, built against the installed package.
 add_test(NAME install.consumer
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${PROJECT_BINARY_DIR}
-          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer-work -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
+          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer-work -DCXX=${CMAKE_CXX_COMPILER}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
 set_tests_properties(install.consumer PROPERTIES LABELS install TIMEOUT 600)
 
 # The README's first command's job, as a user runs it: verify the casing model.

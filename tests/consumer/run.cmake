@@ -39,6 +39,22 @@ foreach(pc core verify runtime)
     message(FATAL_ERROR "pkg-config hrcplan-${pc}: ${rc} ${flags} ${why}")
   endif()
 endforeach()
+# a program built by hand from pkg-config alone links: the libraries are static,
+# so what they use (Z3 for verify) is in the public Requires
+execute_process(COMMAND ${CMAKE_COMMAND} -E env PKG_CONFIG_PATH=${WORK_DIR}/prefix/lib/pkgconfig:${WORK_DIR}/prefix/lib/x86_64-linux-gnu/pkgconfig
+                        ${PKG_CONFIG} --cflags --libs hrcplan-verify
+                RESULT_VARIABLE rc OUTPUT_VARIABLE flags OUTPUT_STRIP_TRAILING_WHITESPACE)
+separate_arguments(flags UNIX_COMMAND "${flags}")
+execute_process(COMMAND ${CXX} ${SOURCE_DIR}/tests/consumer/pkgconfig_verify.cpp ${flags}
+                        -o ${WORK_DIR}/pkgconfig_verify
+                RESULT_VARIABLE rc ERROR_VARIABLE why)
+if(rc)
+  message(FATAL_ERROR "a program built from pkg-config hrcplan-verify does not link: ${why}")
+endif()
+execute_process(COMMAND ${WORK_DIR}/pkgconfig_verify RESULT_VARIABLE rc OUTPUT_VARIABLE out)
+if(rc OR NOT out MATCHES "errors 0")
+  message(FATAL_ERROR "the pkg-config program failed: ${rc} ${out}")
+endif()
 if(NOT EXISTS ${WORK_DIR}/prefix/share/doc/hrcplan/LICENSE)
   message(FATAL_ERROR "the licence is not installed")
 endif()

@@ -52,7 +52,7 @@ struct Coverage {
         false; ///< I6: the failure bound stopped a recovery, or the run ended blocked
     bool oracle_rules = false; ///< oracle: a re-opening, a correction, a choice with no achievable
                                ///< way, or a start that left its choice open
-    bool busy_scan = false; ///< scan: two ready tasks that one free actor could take
+    bool busy_scan = false;    ///< scan: two ready tasks that one free actor could take
     bool copies_scanned =
         false; ///< scan: a schedule() started two or more tasks with recovery copies in the order
     bool none_achievable = false; ///< reference: an undecided choice with no achievable alternative

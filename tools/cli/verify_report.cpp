@@ -236,8 +236,8 @@ std::string verify_html(const Job& job, const verify::VerifyReport& r, const Ver
         marked_options.extra_legend.push_back(
             {"single point of failure", "fillcolor=\"#ffffff\", color=\"#8e24aa\", penwidth=4"});
     if (!in_sets.empty())
-        marked_options.extra_legend.push_back(
-            {"in a failure set (its numbers)", "fillcolor=\"#ffffff\", color=\"#ef6c00\", "
+        marked_options.extra_legend.push_back({"in a failure set (its numbers)",
+                                               "fillcolor=\"#ffffff\", color=\"#ef6c00\", "
                                                "penwidth=3, style=\"rounded,filled,dashed\""});
     std::string dot = verify::export_dot(job, marked_options);
     if (dot.rfind('}') != std::string::npos) {
