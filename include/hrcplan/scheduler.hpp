@@ -27,7 +27,9 @@ template <class T> class Result {
     Result(InputError e) : v_(std::move(e)) {}
     [[nodiscard]] bool ok() const noexcept { return v_.index() == 0; }
     [[nodiscard]] const T& value() const& { return std::get<0>(v_); }
-    [[nodiscard]] T&& value() && { return std::get<0>(std::move(v_)); }
+    /// The value, moved out: by value, so that `for (auto& x : f().value())` is safe
+    /// (a reference into the temporary Result would dangle).
+    [[nodiscard]] T value() && { return std::get<0>(std::move(v_)); }
     [[nodiscard]] const InputError& error() const { return std::get<1>(v_); }
 
   private:

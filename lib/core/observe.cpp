@@ -150,7 +150,7 @@ Result<Observed> observe_impl(const State& in, const Event& event, NodeId resolv
 Result<State> state_of(Result<Observed> r) {
     if (!r.ok())
         return r.error();
-    return std::move(std::move(r).value().state);
+    return std::move(r).value().state;
 }
 
 } // namespace

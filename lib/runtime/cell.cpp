@@ -177,8 +177,26 @@ std::vector<Output> Cell::report(const State& before, const Observed* observed,
     return out;
 }
 
+namespace {
+// the job text's SHA-256 as runtime::sha256_hex gives it: the journal's check that
+// the job file did not change is only as good as this argument
+bool is_sha256_hex(const std::string& s) {
+    return s.size() == 64 && std::all_of(s.begin(), s.end(), [](char c) {
+               return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f');
+           });
+}
+Error bad_sha256(const std::string& s) {
+    return Error{ErrorKind::bad_argument,
+                 "the job's SHA-256 must be 64 lowercase hex digits (runtime::sha256_hex of "
+                 "the job text), not \"" +
+                     s.substr(0, 80) + "\""};
+}
+} // namespace
+
 Expected<Cell> Cell::open(Job job, std::string job_sha256, CellOptions options,
                           Observer* observer) {
+    if (!is_sha256_hex(job_sha256))
+        return bad_sha256(job_sha256);
     std::optional<Journal> journal;
     if (options.resume && options.journal_path.empty())
         return Error{ErrorKind::journal_io, "resume needs a journal"};
@@ -194,6 +212,8 @@ Expected<Cell> Cell::open(Job job, std::string job_sha256, CellOptions options,
 
 Expected<Cell> Cell::open(Job job_value, std::string job_sha256, CellOptions options,
                           std::optional<Journal> journal, Observer* observer) {
+    if (!is_sha256_hex(job_sha256))
+        return bad_sha256(job_sha256);
     Cell c(std::move(job_value));
     c.observer_ = observer;
     const Job& job = c.job_;

@@ -46,6 +46,23 @@ bool has_start(const std::vector<rt::Output>& out, const std::string& task) {
     return false;
 }
 
+TEST(Runtime, OpenRefusesAJobSha256ThatIsNotOne) {
+    // a wrong argument would silently turn off the journal's check that the job
+    // file did not change
+    Casing c;
+    const std::string path = temp_journal("bad-sha");
+    for (std::string sha : {std::string(), std::string("nothex"), c.sha.substr(1),
+                            std::string(64, 'G'), c.sha + "0"}) {
+        rt::CellOptions o;
+        o.journal_path = path;
+        auto cell = rt::Cell::open(c.job, sha, o);
+        ASSERT_FALSE(cell.ok()) << sha;
+        EXPECT_EQ(cell.error().kind, rt::ErrorKind::bad_argument);
+        EXPECT_FALSE(fs::exists(path)) << "nothing is written for a refused open";
+    }
+    EXPECT_TRUE(rt::Cell::open(c.job, c.sha).ok());
+}
+
 TEST(Runtime, AnEventThatDoesNotFitIsAnErrorAndChangesNothing) {
     Casing c;
     rt::Cell cell = open_ok(c);

@@ -96,6 +96,7 @@ class Cell {
   public:
     /// Opens a job whose text has SHA-256 `job_sha256` (sha256_hex() of the text;
     /// the journal's header records it, and a resume refuses another text).
+    /// A `job_sha256` that is not 64 lowercase hex digits is ErrorKind::bad_argument.
     /// With options.journal_path, opens the journal first (Journal::open). O(n),
     /// plus the journal's replay on resume (one observe() + schedule() per event).
     [[nodiscard]] static Expected<Cell>

@@ -64,6 +64,7 @@ enum class ErrorKind {
     journal_exists,  ///< a journal that is not empty, opened without resume
     journal_damaged, ///< the journal fails a check, or does not replay through the core
     scenario,        ///< the scenario does not fit the job (or the journal's)
+    bad_argument,    ///< a malformed argument: the job's SHA-256 is not 64 hex digits
 };
 
 /// An error value: its kind and why, in the job's words.
@@ -80,7 +81,9 @@ template <class T> class Expected {
     [[nodiscard]] bool ok() const noexcept { return v_.index() == 0; }
     [[nodiscard]] T& value() & { return std::get<0>(v_); }
     [[nodiscard]] const T& value() const& { return std::get<0>(v_); }
-    [[nodiscard]] T&& value() && { return std::get<0>(std::move(v_)); }
+    /// The value, moved out: by value, so that `for (auto& o : cell.apply(e).value())`
+    /// is safe (a reference into the temporary Expected would dangle).
+    [[nodiscard]] T value() && { return std::get<0>(std::move(v_)); }
     [[nodiscard]] const Error& error() const { return std::get<1>(v_); }
 
   private:
