@@ -1,6 +1,7 @@
 // Abandoned work (issue 11): a running task of no more use is abandoned, its
 // actor freed, and every part of hrcplan says so: the core's effects, simulate,
 // replay and both checkers, run, and the pictures. Split from verdicts_test.cpp.
+#include "regressions.hpp"
 #include "run_support.hpp"
 #include "test_util.hpp"
 
@@ -25,17 +26,6 @@ using namespace hrcplan;
 using namespace hrcplan::testing;
 
 namespace {
-
-Job regression(const std::string& name) {
-    return parse_ok(slurp(source_path("models/regressions/" + name + ".job")));
-}
-
-Simulation simulate_ok(const Job& job, const Scenario& s, const SimulationScript& script = {},
-                       StartOptions o = {}) {
-    auto r = simulate(job, s, script, o);
-    EXPECT_TRUE(r.ok()) << (r.ok() ? "" : r.error().message);
-    return std::move(r).value();
-}
 
 TEST(Abandon, ARunningTaskOfNoMoreUseIsAbandonedAndItsActorFreed) {
     Job job = regression("abandon");

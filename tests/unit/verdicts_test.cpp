@@ -4,6 +4,7 @@
 // and words around failures, minimal failure sets, and the smaller defects.
 // The regression jobs live in models/regressions/ (every one verifies clean with
 // both engines: tests/unit/spin_test.cpp and verify_test.cpp).
+#include "regressions.hpp"
 #include "run_support.hpp"
 #include "test_util.hpp"
 
@@ -32,10 +33,6 @@ using namespace hrcplan::testing;
 
 namespace {
 
-Job regression(const std::string& name) {
-    return parse_ok(slurp(source_path("models/regressions/" + name + ".job")));
-}
-
 // the time each task's attempts succeeded, by task
 std::multimap<std::string, double> succeeded(const Simulation& sim) {
     std::multimap<std::string, double> out;
@@ -56,13 +53,6 @@ std::vector<double> starts_of(const Simulation& sim, const std::string& task) {
 bool has_event(const Simulation& sim, const std::string& kind, const std::string& task) {
     return std::any_of(sim.events.begin(), sim.events.end(),
                        [&](const TraceEvent& e) { return e.kind == kind && e.task == task; });
-}
-
-Simulation simulate_ok(const Job& job, const Scenario& s, const SimulationScript& script = {},
-                       StartOptions o = {}) {
-    auto r = simulate(job, s, script, o);
-    EXPECT_TRUE(r.ok()) << (r.ok() ? "" : r.error().message);
-    return std::move(r).value();
 }
 
 // ------------------------------------------------------------ 2. whole paths
