@@ -101,8 +101,10 @@ ExploreResult explore_distributed(const Job& job, const Scenario& s, const Explo
         return result;
     }
     search::Packer packer(job, options.symmetry,
-                          /*portable=*/true); // one key for a state in every process
+                          /*portable=*/true, // one key for a state in every process
+                          options.dead_tasks);
     result.symmetry_classes = packer.classes().size();
+    result.dead_tasks = options.dead_tasks;
     search::Visited visited(options.compact, 1);
     const std::size_t memory_bound =
         options.max_memory ? options.max_memory : default_memory_bound();

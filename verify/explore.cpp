@@ -428,8 +428,9 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
         result.violation = Counterexample{Property::safety, started.error().message, s, {}};
         return result;
     }
-    search::Packer packer(job, options.symmetry);
+    search::Packer packer(job, options.symmetry, false, options.dead_tasks);
     result.symmetry_classes = packer.classes().size();
+    result.dead_tasks = options.dead_tasks;
     search::Visited visited(options.compact, std::max(1u, options.threads));
     std::vector<search::Step> trace;
     const std::size_t memory_bound =
@@ -448,6 +449,8 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
         std::vector<std::uint32_t> key;
         packer.pack(root, key);
         visited.insert(key);
+        if (options.visit)
+            options.visit(root);
         trace.push_back({0, 0});
         frontier.push_back({root, 0});
     }
@@ -459,8 +462,11 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
         return search::expand_state(job, s, options, *item.state, item.index, position,
                                     local.finished, transitions, [&](State&& st, std::uint32_t m) {
                                         packer.pack(st, local.key);
-                                        if (visited.insert(local.key))
+                                        if (visited.insert(local.key)) {
+                                            if (options.visit)
+                                                options.visit(st);
                                             local.out.push_back({std::move(st), item.index, m});
+                                        }
                                     });
     };
 

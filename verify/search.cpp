@@ -73,7 +73,8 @@ struct Bits {
 
 } // namespace
 
-Packer::Packer(const Job& job, bool symmetry, bool portable) : portable_(portable) {
+Packer::Packer(const Job& job, bool symmetry, bool portable, bool dead_tasks)
+    : portable_(portable), dead_tasks_(dead_tasks) {
     if (symmetry)
         classes_ = interchangeable_actors(job);
     while ((1u << actor_width_) < job.actor_count())
@@ -98,17 +99,39 @@ void Packer::pack(const State& s, std::vector<std::uint32_t>& out) {
     const std::uint32_t n = static_cast<std::uint32_t>(s.node_count());
     // canonical order: the job's tasks by id, then the copies by interned name (or,
     // portable, by the names themselves: the same in every process)
+    // dead tasks (docs/verification.md, "Dead tasks"): not running, not a goal, and
+    // every task whose formula names them done, failed or dead itself. Nothing the
+    // core does from here on reads them, so they are left out of the key. Readers
+    // first: the reverse of a topological order.
+    std::vector<bool> dead;
+    if (dead_tasks_) {
+        dead.assign(n, false);
+        for (auto it = g.topo.rbegin(); it != g.topo.rend(); ++it) {
+            const NodeId x = *it;
+            if (s.status(x) == Status::running ||
+                std::find(g.goals.begin(), g.goals.end(), x) != g.goals.end())
+                continue;
+            bool read_no_more = true;
+            for (NodeId r : g.dependents_of(x))
+                read_no_more = read_no_more && (s.status(r) == Status::done ||
+                                                s.status(r) == Status::failed || dead[r]);
+            dead[x] = read_no_more;
+        }
+    }
+    auto is_dead = [&](NodeId x) { return !dead.empty() && dead[x]; };
     std::vector<std::pair<std::uint32_t, NodeId>> copies;
     if (portable_) {
         std::vector<std::pair<std::string_view, NodeId>> named;
         for (NodeId x = top; x < n; ++x)
-            named.emplace_back(g.nodes[x].name, x);
+            if (!is_dead(x))
+                named.emplace_back(g.nodes[x].name, x);
         std::sort(named.begin(), named.end());
         for (std::size_t i = 0; i < named.size(); ++i)
             copies.emplace_back(static_cast<std::uint32_t>(i), named[i].second);
     } else {
         for (NodeId x = top; x < n; ++x)
-            copies.emplace_back(intern(g.nodes[x].name), x);
+            if (!is_dead(x))
+                copies.emplace_back(intern(g.nodes[x].name), x);
         std::sort(copies.begin(), copies.end());
     }
     auto canonical = [&](NodeId x) -> std::uint32_t {
@@ -150,8 +173,17 @@ void Packer::pack(const State& s, std::vector<std::uint32_t>& out) {
             b.small(c.first);
         }
     auto node = [&](NodeId x) {
+        if (!dead.empty()) {
+            b.put(dead[x] ? 1 : 0, 1);
+            if (dead[x])
+                return;
+        }
         const TaskRun& r = s.run(x);
         b.put(static_cast<std::uint32_t>(r.status), 2);
+        // a done or failed task never runs again: its counters and decisions are
+        // read no more, only its status (by the formulas that name it)
+        if (dead_tasks_ && (r.status == Status::done || r.status == Status::failed))
+            return;
         if (r.failures == 0 && r.restores == 0 && r.corrections == 0) {
             b.put(0, 1);
         } else {

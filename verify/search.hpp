@@ -43,7 +43,9 @@ class Packer {
     /// portable: the copies' names go into the key as text, ordered by name, so
     /// that every process of a distributed search packs a state alike (interned
     /// ids depend on the order in which a process met the names)
-    Packer(const Job& job, bool symmetry, bool portable = false);
+    /// dead_tasks: leave the tasks out that nothing reads any more (not running, not a
+    /// goal, every task that names them done; docs/verification.md, "Dead tasks")
+    Packer(const Job& job, bool symmetry, bool portable = false, bool dead_tasks = false);
     void pack(const State& s, std::vector<std::uint32_t>& out);
     /// Extra words appended by the caller (failure sets: the atoms used).
     [[nodiscard]] bool symmetric() const noexcept { return !classes_.empty(); }
@@ -57,6 +59,7 @@ class Packer {
     std::vector<std::uint8_t> actor_bits_;
     std::uint32_t actor_width_ = 1;
     bool portable_ = false;
+    bool dead_tasks_ = false;
     std::shared_mutex names_mutex_;
     std::unordered_map<std::string, std::uint32_t> names_;
 };

@@ -140,6 +140,8 @@ EngineResult explorer_result(const ExploreResult& r, int processes) {
     e.stored_bytes = r.stored_bytes;
     if (r.symmetry_classes)
         e.reductions.push_back("symmetry");
+    if (r.dead_tasks)
+        e.reductions.push_back("dead-tasks");
     if (r.compact)
         e.reductions.push_back("hash-compaction");
     e.omission_probability = r.omission_probability;
@@ -280,6 +282,7 @@ VerifyReport verify_job(const Job& job, const VerifyOptions& options) {
     eo.actor_loss = options.actor_loss;
     eo.compact = options.compact;
     eo.symmetry = options.symmetry;
+    eo.dead_tasks = options.dead_tasks;
     eo.max_memory = options.max_memory;
     eo.max_states = options.max_states;
     if (options.explore)

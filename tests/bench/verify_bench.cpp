@@ -65,6 +65,7 @@ void Spin(benchmark::State& state, const char* file) {
 struct Mode {
     bool symmetry = true, compact = false, identical = false;
     unsigned threads = 1;
+    bool dead_tasks = false; ///< the dead-task reduction (off: the abstraction's own states)
 };
 
 void Stations(benchmark::State& state, int lines, int stations, Mode mode) {
@@ -74,6 +75,7 @@ void Stations(benchmark::State& state, int lines, int stations, Mode mode) {
     o.symmetry = mode.symmetry;
     o.compact = mode.compact;
     o.threads = mode.threads;
+    o.dead_tasks = mode.dead_tasks;
     std::size_t states = 0, stored = 0, memory = 0;
     double seconds = 0, omission = 0;
     bool complete = true;
@@ -103,6 +105,9 @@ void Stations(benchmark::State& state, int lines, int stations, Mode mode) {
 BENCHMARK_CAPTURE(Stations, 2x3_exact, 2, 3, Mode{false, false, false, 1})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
+BENCHMARK_CAPTURE(Stations, 2x3_dead, 2, 3, Mode{false, false, false, 1, true})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 BENCHMARK_CAPTURE(Stations, 2x3_compact, 2, 3, Mode{false, true, false, 1})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
@@ -118,11 +123,20 @@ BENCHMARK_CAPTURE(Stations, 2x3_identical_symmetry, 2, 3, Mode{true, false, true
 BENCHMARK_CAPTURE(Stations, 3x2_exact, 3, 2, Mode{false, false, false, 1})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
+BENCHMARK_CAPTURE(Stations, 3x2_dead, 3, 2, Mode{false, false, false, 1, true})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 // minutes each: run with --benchmark_filter=3x3 (or 4x4)
 BENCHMARK_CAPTURE(Stations, 3x3_exact, 3, 3, Mode{false, false, false, 1})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
+BENCHMARK_CAPTURE(Stations, 3x3_dead, 3, 3, Mode{false, false, false, 1, true})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 BENCHMARK_CAPTURE(Stations, 3x3_compact_2threads, 3, 3, Mode{false, true, false, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(Stations, 4x4_dead_compact_2threads, 4, 4, Mode{false, true, false, 2, true})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
 BENCHMARK_CAPTURE(Stations, 4x4_compact_2threads, 4, 4, Mode{false, true, false, 2})

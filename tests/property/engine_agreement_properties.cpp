@@ -45,6 +45,7 @@ RC_GTEST_PROP(EngineAgreement, SpinAndTheExplorerAgreeOnGeneratedJobs, ()) {
     for (const auto& s : space) {
         verify::ExploreOptions eo;
         eo.symmetry = false; // the abstraction's own count, which SPIN's matches
+        eo.dead_tasks = false;
         auto r = verify::explore(g.job, s, eo);
         states += r.states;
         holds = holds && !r.violation;

@@ -1,10 +1,18 @@
 // The explorer's reductions and storage modes change how much it stores, never
 // what it finds (issue 12): on generated jobs with interchangeable actors,
-// recovery, optional actors and shared resources, symmetry reduction, hash
-// compaction and worker threads give the same verdict, counterexamples of the
-// same (shortest) length that replay in the core, and never more states.
+// recovery, optional actors and shared resources, symmetry reduction, the
+// dead-task reduction, hash compaction and worker threads give the same verdict,
+// counterexamples of the same (shortest) length that replay in the core, and never
+// more states. The dead-task reduction is a quotient: the keys it gives the states
+// of the full search are exactly the states it searches, end states included.
+#include "../../verify/search.hpp"
+
 #include <hrcplan/parse.hpp>
 #include <hrcplan/verify/explore.hpp>
+
+#include <map>
+#include <set>
+#include <tuple>
 
 #include <gtest/gtest.h>
 #include <rapidcheck/gtest.h>
@@ -70,9 +78,11 @@ std::string gen_symmetric_job() {
     return t + "task F \"f\" by any human after " + sinks + " final\n";
 }
 
-verify::ExploreOptions options(bool symmetry, bool compact, unsigned threads) {
+verify::ExploreOptions options(bool symmetry, bool compact, unsigned threads,
+                               bool dead_tasks = false) {
     verify::ExploreOptions o;
     o.symmetry = symmetry;
+    o.dead_tasks = dead_tasks;
     o.compact = compact;
     o.threads = threads;
     return o;
@@ -90,7 +100,14 @@ RC_GTEST_PROP(Reductions, ChangeWhatIsStoredNeverWhatIsFound, ()) {
     auto sym = verify::explore(job, s, options(true, false, 1));
     auto compact = verify::explore(job, s, options(true, true, 1));
     auto threads = verify::explore(job, s, options(true, false, 2));
-    RC_ASSERT(full.complete && sym.complete && compact.complete && threads.complete);
+    auto dead = verify::explore(job, s, options(false, false, 1, true));
+    auto both = verify::explore(job, s, options(true, true, 2, true));
+    RC_ASSERT(full.complete && sym.complete && compact.complete && threads.complete &&
+              dead.complete && both.complete);
+    RC_CLASSIFY(dead.states < full.states, "dead tasks merged states");
+    RC_ASSERT(dead.states <= full.states);
+    RC_ASSERT(both.states <= dead.states);
+    RC_ASSERT((full.finished > 0) == (dead.finished > 0));
     RC_TAG(sym.symmetry_classes > 0 ? "symmetric actors" : "no symmetry");
     RC_TAG(full.violation ? "fails" : "holds");
     RC_CLASSIFY(sym.states < full.states, "symmetry merged states");
@@ -100,7 +117,7 @@ RC_GTEST_PROP(Reductions, ChangeWhatIsStoredNeverWhatIsFound, ()) {
     RC_ASSERT(threads.states == sym.states);
     RC_ASSERT(threads.transitions == sym.transitions);
     RC_ASSERT((full.finished > 0) == (sym.finished > 0));
-    for (const auto* r : {&sym, &compact, &threads}) {
+    for (const auto* r : {&sym, &compact, &threads, &dead, &both}) {
         RC_ASSERT(r->violation.has_value() == full.violation.has_value());
         if (!full.violation)
             continue;
@@ -110,4 +127,94 @@ RC_GTEST_PROP(Reductions, ChangeWhatIsStoredNeverWhatIsFound, ()) {
     }
 }
 
+// The dead-task reduction is the quotient of the full state graph: every state of the
+// full search, keyed as the reduction keys it, is a state the reduced search stores,
+// and every state it stores is one of them; so are the end states (finished or
+// blocked). Without violations only: a search that stops at one sees a prefix.
+RC_GTEST_PROP(Reductions, DeadTasksAreAQuotient, ()) {
+    const std::string text = gen_symmetric_job();
+    auto parsed = parse_job(text);
+    RC_PRE(parsed.job.has_value());
+    const Job& job = *parsed.job;
+    auto space = scenario_space(job, 6);
+    RC_PRE(!space.empty());
+    const Scenario s = *rc::gen::elementOf(space);
+    verify::search::Packer reduced(job, false, false, true);
+    auto keyed = [&](std::set<std::vector<std::uint32_t>>& all,
+                     std::set<std::vector<std::uint32_t>>& ends) {
+        return [&](const State& st) {
+            std::vector<std::uint32_t> key;
+            reduced.pack(st, key);
+            bool running = false;
+            for (NodeId x = 0; x < st.node_count(); ++x)
+                running = running || st.status(x) == Status::running;
+            if (!running)
+                ends.insert(key);
+            all.insert(std::move(key));
+        };
+    };
+    std::set<std::vector<std::uint32_t>> full_all, full_ends, dead_all, dead_ends;
+    auto o = options(false, false, 1);
+    o.visit = keyed(full_all, full_ends);
+    auto full = verify::explore(job, s, o);
+    auto od = options(false, false, 1, true);
+    od.visit = keyed(dead_all, dead_ends);
+    auto dead = verify::explore(job, s, od);
+    RC_PRE(!full.violation);
+    RC_ASSERT(!dead.violation);
+    RC_TAG(dead.states < full.states ? "merged" : "nothing dead to merge");
+    RC_ASSERT(dead.states == dead_all.size()); // the visitor sees every stored state
+    RC_LOG() << text << "\n" << describe(job, s) << "\n";
+    RC_ASSERT(full_all == dead_all);
+    RC_ASSERT(full_ends == dead_ends);
+    RC_ASSERT(dead.finished <= full.finished);
+    RC_ASSERT((dead.finished > 0) == (full.finished > 0));
+}
+
 } // namespace
+
+// The bisimulation itself: states of the full search that the dead-task reduction
+// keys alike have moves to successors it keys alike, and meet the same violation.
+RC_GTEST_PROP(Reductions, DeadTasksMergeOnlyBisimilarStates, ()) {
+    const std::string text = gen_symmetric_job();
+    auto parsed = parse_job(text);
+    RC_PRE(parsed.job.has_value());
+    const Job& job = *parsed.job;
+    auto space = scenario_space(job, 6);
+    RC_PRE(!space.empty());
+    const Scenario s = *rc::gen::elementOf(space);
+    verify::search::Packer reduced(job, false, false, true);
+    std::map<std::vector<std::uint32_t>, std::vector<State>> groups;
+    auto o = options(false, false, 1);
+    o.max_states = 20000;
+    o.visit = [&](const State& st) {
+        std::vector<std::uint32_t> key;
+        reduced.pack(st, key);
+        auto& g = groups[key];
+        if (g.size() < 4)
+            g.push_back(st);
+    };
+    (void)verify::explore(job, s, o);
+    const verify::ExploreOptions eo; // K = 2, as the search above
+    auto next = [&](const State& st) {
+        std::set<std::vector<std::uint32_t>> out;
+        std::size_t finished = 0;
+        std::atomic<std::size_t> transitions{0};
+        auto found = verify::search::expand_state(job, s, eo, st, 0, 0, finished, transitions,
+                                                  [&](State&& n, std::uint32_t) {
+                                                      std::vector<std::uint32_t> key;
+                                                      reduced.pack(n, key);
+                                                      out.insert(std::move(key));
+                                                  });
+        return std::tuple(std::move(out), found ? int(found->property) : -1, finished);
+    };
+    bool merged = false;
+    for (const auto& [key, states] : groups) {
+        const auto first = next(states[0]);
+        for (std::size_t i = 1; i < states.size(); ++i) {
+            merged = true;
+            RC_ASSERT(next(states[i]) == first);
+        }
+    }
+    RC_TAG(merged ? "merged" : "nothing merged");
+}

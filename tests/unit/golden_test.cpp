@@ -19,7 +19,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::vector<std::string> jobs_in(const std::string& dir) {
+std::vector<std::string> relative_jobs_in(const std::string& dir) {
     std::vector<std::string> out;
     for (const auto& e : fs::directory_iterator(source_path(dir)))
         if (e.path().extension() == ".job")
@@ -43,14 +43,14 @@ void check_golden(const std::string& rel, int expected_exit) {
 }
 
 TEST(Golden, BrokenModelsGiveTheirExactDiagnosticsAndFail) {
-    auto files = jobs_in("models/broken");
+    auto files = relative_jobs_in("models/broken");
     ASSERT_GE(files.size(), 20u);
     for (const auto& f : files)
         check_golden(f, 1);
 }
 
 TEST(Golden, ParseCases) {
-    auto files = jobs_in("tests/parse");
+    auto files = relative_jobs_in("tests/parse");
     ASSERT_GE(files.size(), 5u);
     for (const auto& f : files) {
         bool warnings_only = f.find("warn") != std::string::npos;
@@ -60,7 +60,7 @@ TEST(Golden, ParseCases) {
 
 TEST(Golden, EveryErrorClassHasABrokenModel) {
     std::set<std::string> seen;
-    for (const auto& rel : jobs_in("models/broken")) {
+    for (const auto& rel : relative_jobs_in("models/broken")) {
         cli::CheckedFile f = cli::check_text(rel, slurp(source_path(rel)));
         ASSERT_TRUE(f.diagnostics.has_errors()) << rel;
         for (const auto& d : f.diagnostics.items())

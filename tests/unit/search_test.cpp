@@ -1,6 +1,7 @@
 // The explorer at scale (issue 12): packed states, hash compaction, symmetry
 // between interchangeable actors, worker threads, the memory and state bounds,
 // and what verify reports of them.
+#include "../../verify/search.hpp"
 #include "cli_run.hpp"
 #include "lines.hpp"
 #include "test_util.hpp"
@@ -16,6 +17,7 @@
 #include <barrier>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <thread>
 
 namespace {
@@ -23,9 +25,12 @@ namespace {
 using namespace hrcplan;
 using namespace hrcplan::testing;
 
-verify::ExploreOptions with(bool symmetry, bool compact = false, unsigned threads = 1) {
+// dead_tasks off unless asked: each test looks at one reduction
+verify::ExploreOptions with(bool symmetry, bool compact = false, unsigned threads = 1,
+                            bool dead_tasks = false) {
     verify::ExploreOptions o;
     o.symmetry = symmetry;
+    o.dead_tasks = dead_tasks;
     o.compact = compact;
     o.threads = threads;
     return o;
@@ -59,6 +64,83 @@ TEST(Search, HashCompactionFindsTheSameStatesAndSaysHowLikelyAMissIs) {
         EXPECT_LT(compact.omission_probability, 1e-9);
         // 8 bytes a fingerprint (at most 3/4 full) and 8 of trace, plus the shards' fixed part
         EXPECT_LT(compact.stored_bytes, exact.stored_bytes + 64 * 1024);
+    }
+}
+
+TEST(Search, DeadTasksMergeRunsThatDifferOnlyInFinishedWork) {
+    // which way a finished station took, and how often its robot failed, is read
+    // by nothing any more: with the reduction those runs are one state
+    Job job = parse_ok(lines_job(2, 3));
+    for (const auto& s : scenario_space(job)) {
+        auto full = verify::explore(job, s, with(false));
+        auto dead = verify::explore(job, s, with(false, false, 1, true));
+        ASSERT_TRUE(full.complete && dead.complete);
+        EXPECT_EQ(dead.violation.has_value(), full.violation.has_value()) << describe(job, s);
+        EXPECT_EQ(dead.finished > 0, full.finished > 0);
+        EXPECT_LE(dead.max_depth, full.max_depth); // a class is as near as its nearest member
+        EXPECT_TRUE(dead.dead_tasks);
+        EXPECT_FALSE(full.dead_tasks);
+        EXPECT_LT(dead.states * 2, full.states) << describe(job, s); // at least halved here
+    }
+}
+
+TEST(Search, ATaskReadOnlyByAFailedOneIsDeadToo) {
+    // found by Reductions.DeadTasksAreAQuotient: T1 corrected (failed) or T2 restored
+    // (done) leave T0 read by nothing; when only a done reader counted, the two runs
+    // got different keys one move later, and the reduced search lost states
+    Job job = parse_ok("job \"sym\"\nactor H1 human\nactor R1 robot\nactor R2 robot\n"
+                       "task T0 \"t\" by any robot uses fixture\n"
+                       "task T1 \"t\" by any robot after T0 uses fixture {\n"
+                       "  correct {\n    task hand \"h\" by any human duration 2\n  }\n}\n"
+                       "task T2 \"t\" by any robot after T1 uses fixture retries 1 {\n"
+                       "  restore {\n    task back \"b\" by any robot\n  }\n}\n"
+                       "task T3 \"t\" by any robot after T0 uses fixture\n"
+                       "task T4 \"t\" by any robot after T2 & T0 uses fixture\n"
+                       "task F \"f\" by any human after T3 & T4 final\n");
+    const Scenario s = full_scenario(job);
+    verify::search::Packer reduced(job, false, false, true);
+    auto collect = [&](std::set<std::vector<std::uint32_t>>& keys) {
+        return [&](const State& st) {
+            std::vector<std::uint32_t> key;
+            reduced.pack(st, key);
+            keys.insert(std::move(key));
+        };
+    };
+    std::set<std::vector<std::uint32_t>> of_full, of_dead;
+    auto o = with(false);
+    o.visit = collect(of_full);
+    auto full = verify::explore(job, s, o);
+    auto od = with(false, false, 1, true);
+    od.visit = collect(of_dead);
+    auto dead = verify::explore(job, s, od);
+    ASSERT_FALSE(full.violation);
+    ASSERT_FALSE(dead.violation);
+    EXPECT_LT(dead.states, full.states);
+    EXPECT_EQ(dead.states, of_dead.size());
+    EXPECT_EQ(of_full, of_dead); // every class of the full search, and no other
+}
+
+TEST(Search, SeededBugsAreFoundAsShortWithEveryReduction) {
+    for (const auto& file : jobs_in("models/broken-runtime")) {
+        Job job = parse_ok(slurp(file));
+        bool found = false;
+        for (const auto& s : scenario_space(job)) {
+            auto none = verify::explore(job, s, with(false));
+            for (const auto& o :
+                 {with(true), with(false, false, 1, true), with(true, true, 2, true)}) {
+                auto r = verify::explore(job, s, o);
+                ASSERT_EQ(r.violation.has_value(), none.violation.has_value()) << file;
+                if (!none.violation)
+                    continue;
+                found = true;
+                EXPECT_EQ(r.violation->property, none.violation->property) << file;
+                EXPECT_EQ(r.violation->events.size(), none.violation->events.size()) << file;
+                auto rep = verify::replay_events(job, s, r.violation->events, 2);
+                EXPECT_TRUE(rep.fits) << file;
+                EXPECT_FALSE(rep.finished) << file;
+            }
+        }
+        EXPECT_TRUE(found) << file;
     }
 }
 
@@ -156,7 +238,7 @@ TEST(Search, VerifyReportsTheFiguresAndTheReductions) {
         // at least a word of key a state; small searches pay for a whole 64 KB arena block
         EXPECT_GE(e["bytes_per_state"].get<double>(), 4.0);
         EXPECT_EQ(e["threads"].get<unsigned>(), 1u); // 12 scenarios: in parallel, one worker each
-        EXPECT_EQ(e["reductions"], nlohmann::json::array({"symmetry"}));
+        EXPECT_EQ(e["reductions"], nlohmann::json::array({"symmetry", "dead-tasks"}));
     }
     auto plain =
         cli_run({"verify", file, "--engine", "explore", "--json", "--no-reduction", "--compact"});
@@ -345,15 +427,17 @@ TEST(Distributed, ThreeMembersFindTheStatesOfOneProcessAndAgree) {
     for (const std::string& text :
          {lines_job(2, 2), slurp(source_path("models/casing-assembly.job"))}) {
         Job job = parse_ok(text);
-        for (bool symmetry : {false, true})
+        for (int reductions : {0, 1, 2}) // none, symmetry, symmetry and dead tasks
             for (const auto& s : scenario_space(job)) {
-                auto one = verify::explore(job, s, with(symmetry));
-                auto single =
-                    verify::explore_distributed(job, s, with(symmetry), *verify::single_exchange());
+                const auto o = with(reductions > 0, false, 1, reductions > 1);
+                auto one = verify::explore(job, s, o);
+                auto single = verify::explore_distributed(job, s, o, *verify::single_exchange());
                 EXPECT_EQ(single.states, one.states);
-                auto three = distributed(text, s, with(symmetry), 3);
+                auto three = distributed(text, s, o, 3);
                 for (const auto& r : three) {
-                    EXPECT_EQ(r.states, one.states) << describe(job, s) << " symmetry " << symmetry;
+                    EXPECT_EQ(r.states, one.states)
+                        << describe(job, s) << " reductions " << reductions;
+                    EXPECT_EQ(r.dead_tasks, reductions > 1);
                     EXPECT_EQ(r.transitions, one.transitions);
                     EXPECT_EQ(r.finished, one.finished);
                     EXPECT_EQ(r.max_depth, one.max_depth);
@@ -369,8 +453,8 @@ TEST(Distributed, ASeededBugIsFoundWithAShortestCounterexampleThatReplays) {
     Job job = parse_ok(text);
     std::size_t found = 0;
     for (const auto& s : scenario_space(job)) {
-        auto one = verify::explore(job, s, with(true));
-        auto three = distributed(text, s, with(true), 3);
+        auto one = verify::explore(job, s, with(true, false, 1, true));
+        auto three = distributed(text, s, with(true, false, 1, true), 3);
         for (const auto& r : three) {
             ASSERT_EQ(r.violation.has_value(), one.violation.has_value());
             if (!one.violation)

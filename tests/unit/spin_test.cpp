@@ -19,16 +19,8 @@ namespace {
 verify::ExploreOptions unreduced() {
     verify::ExploreOptions eo;
     eo.symmetry = false; // the abstraction's own count, which SPIN's matches
+    eo.dead_tasks = false;
     return eo;
-}
-
-std::vector<std::string> jobs_in(const std::string& dir) {
-    std::vector<std::string> out;
-    for (const auto& e : std::filesystem::directory_iterator(source_path(dir)))
-        if (e.path().extension() == ".job")
-            out.push_back(e.path().string());
-    std::sort(out.begin(), out.end());
-    return out;
 }
 
 TEST(Spin, IsInstalled) {
@@ -46,6 +38,7 @@ TEST(Spin, GoodModelsVerifyCleanAndBothEnginesAgree) {
             for (const auto& s : scenario_space(job)) {
                 verify::ExploreOptions eo;
                 eo.symmetry = false; // the abstraction's own count, which SPIN's matches
+                eo.dead_tasks = false;
                 auto r = verify::explore(job, s, eo);
                 EXPECT_FALSE(r.violation) << file;
                 states += r.states;
@@ -86,13 +79,22 @@ TEST(Spin, EverySeededBugIsFoundAndItsTrailBreaksTheSamePropertyInTheCore) {
 
 TEST(Spin, VerifyBothEnginesOnTheReadmeModel) {
     std::ostringstream out, err;
-    int code = cli::run({"verify", source_path("models/casing-assembly.job")}, out, err);
+    int code =
+        cli::run({"verify", source_path("models/casing-assembly.job"), "--no-reduction"}, out, err);
     EXPECT_EQ(code, 0) << out.str() << err.str();
     EXPECT_NE(
         out.str().find("spin, every scenario in one model: 658 states (the explorer's 656 + 2)"),
         std::string::npos)
         << out.str();
     EXPECT_NE(out.str().find("(explore and SPIN agree)"), std::string::npos);
+    // with the reductions (the default) the verdicts are compared, not the counts
+    std::ostringstream red, rerr;
+    EXPECT_EQ(cli::run({"verify", source_path("models/casing-assembly.job")}, red, rerr), 0);
+    EXPECT_NE(red.str().find("658 states (not compared: the explorer's reductions stored 496; "
+                             "--no-reduction compares them)"),
+              std::string::npos)
+        << red.str();
+    EXPECT_NE(red.str().find("(explore and SPIN agree)"), std::string::npos);
     std::ostringstream out2, err2;
     EXPECT_EQ(cli::run({"verify", source_path("models/broken-runtime/failure-then-loss.job"),
                         "--engine", "spin"},

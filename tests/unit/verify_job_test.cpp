@@ -49,7 +49,7 @@ TEST(VerifyJob, ABundledModelHoldsInEveryScenario) {
         states += e.states;
     }
     EXPECT_EQ(r.explored, states);
-    EXPECT_GT(states, 500u);
+    EXPECT_GT(states, 400u); // 496 with the dead-task reduction, 656 without
     EXPECT_TRUE(r.counterexamples().empty());
     EXPECT_FALSE(r.spin);
     // T1 has no recovery and no alternative: a single point of failure, a finding

@@ -18,15 +18,6 @@ using namespace hrcplan::testing;
 
 namespace {
 
-std::vector<std::string> jobs_in(const std::string& dir) {
-    std::vector<std::string> out;
-    for (const auto& e : std::filesystem::directory_iterator(source_path(dir)))
-        if (e.path().extension() == ".job")
-            out.push_back(e.path().string());
-    std::sort(out.begin(), out.end());
-    return out;
-}
-
 TEST(Verify, EveryGoodModelVerifiesClean) {
     for (const auto& dir : {"models", "models/impossible", "models/regressions"})
         for (const auto& file : jobs_in(dir)) {

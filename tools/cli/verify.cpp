@@ -212,6 +212,7 @@ struct Verify : Command {
         o.actor_loss = !no_loss;
         o.compact = compact;
         o.symmetry = !no_reduction;
+        o.dead_tasks = !no_reduction;
         o.spin_bitstate = spin_bitstate;
         o.spin_work_dir = work_dir;
         o.threads = threads;
@@ -278,8 +279,8 @@ std::unique_ptr<Command> add_verify(CLI::App& app) {
         "reported incomplete (coverage is not exhaustive)");
     cmd->app->add_flag(
         "--no-reduction", cmd->no_reduction,
-        "explorer: no symmetry reduction between interchangeable actors (then SPIN's state count "
-        "is compared with the explorer's)");
+        "explorer: no reductions, neither symmetry between interchangeable actors nor dead tasks "
+        "(then SPIN's state count is compared with the explorer's)");
     cmd->app
         ->add_option("-j,--threads", cmd->threads,
                      "explorer: worker threads (default: every core; scenarios in parallel, or one "

@@ -41,11 +41,20 @@ struct ExploreOptions {
     /// Symmetry reduction between interchangeable actors (README: Reductions). Off:
     /// the state count is the abstraction's own, which SPIN's must match.
     bool symmetry = true;
+    /// Dead-task reduction (docs/verification.md, "Dead tasks"): tasks that nothing
+    /// will read again (not running, not a goal, every task that names them done) are
+    /// left out of a state's key, so that runs that differ only in how finished work
+    /// went are one state. Off: the abstraction's own state count.
+    bool dead_tasks = true;
     unsigned threads = 1; ///< workers expanding each BFS level
     /// Called about every progress_interval seconds while the search runs (from a
     /// worker thread), and at the end of a BFS level at the earliest.
     std::function<void(const ExploreProgress&)> progress;
     double progress_interval = 1.0;
+    /// Called with every state the search stores, the initial one first (from a
+    /// worker thread; in BFS order when threads == 1). For tests and coverage
+    /// tools; not called by the distributed search.
+    std::function<void(const State&)> visit;
 };
 
 /// Half of the machine's memory, and at most 80% of the address-space limit.
@@ -90,7 +99,8 @@ struct ExploreResult {
     bool compact = false;            ///< hash compaction was on
     double omission_probability = 0; ///< compact: bound on the chance that a state was missed
     std::size_t symmetry_classes =
-        0; ///< interchangeable actor classes the reduction used (0: none)
+        0;                   ///< interchangeable actor classes the reduction used (0: none)
+    bool dead_tasks = false; ///< the dead-task reduction was on
     unsigned threads = 1;
     std::optional<Counterexample> violation; ///< the first found, on a shortest run (BFS)
 };

@@ -53,7 +53,8 @@ struct VerifyOptions {
     /// Hash compaction: the explorer stores 64-bit fingerprints (the report bounds
     /// the probability that a state was missed), SPIN's pan is built with -DHC4.
     bool compact = false;
-    bool symmetry = true; ///< the explorer's symmetry reduction between interchangeable actors
+    bool symmetry = true;   ///< the explorer's symmetry reduction between interchangeable actors
+    bool dead_tasks = true; ///< the explorer's dead-task reduction (ExploreOptions::dead_tasks)
     bool spin_bitstate = false; ///< SPIN: bitstate search; a clean result is incomplete
     std::string spin_work_dir;  ///< keep SPIN's files here; empty: a temporary directory
     /// Explorer workers; 0: every core. Scenarios run in parallel, one worker each,
