@@ -65,8 +65,10 @@ FailureSetsResult minimal_failure_sets(const Job& job, const Scenario& s,
     if (!started.ok())
         return result;
     // the visited set holds packed keys (search.hpp) with the atoms used appended;
-    // only one BFS level's states are kept, and a trace of (parent, move) per state
-    search::Packer packer(job, false);
+    // only one BFS level's states are kept, and a trace of (parent, move) per state.
+    // Dead tasks leave the key (docs/verification.md, "Dead tasks"): the atoms used,
+    // appended, keep which tasks failed.
+    search::Packer packer(job, false, false, /*dead_tasks=*/true);
     search::Visited visited(false, 1);
     std::vector<search::Step> trace;
     std::map<Atoms, std::pair<std::uint32_t, std::string>>

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <mutex>
 #include <queue>
 #include <tuple>
 #include <unordered_map>
@@ -389,6 +390,59 @@ std::uint32_t replace_ref(Graph& g, std::uint32_t old, NodeId t, const std::vect
     }
     }
     return at;
+}
+
+namespace {
+
+std::uint64_t graph_hash(const Graph& g) {
+    std::uint64_t h = 0xcbf29ce484222325ull;
+    auto mix = [&](std::uint64_t v) { h = (h ^ v) * 0x100000001b3ull; };
+    mix(g.nodes.size());
+    for (const GraphNode& n : g.nodes) {
+        mix(n.origin);
+        mix(n.formula);
+        mix(n.serves);
+        for (char c : n.name)
+            mix(static_cast<unsigned char>(c));
+    }
+    mix(g.formulas.size());
+    for (FormulaNode f : g.formulas)
+        mix(f.bits);
+    for (NodeId goal : g.goals)
+        mix(goal);
+    return h;
+}
+
+// The live graphs by hash. Entries whose graph died are dropped when the pool has
+// doubled since the last sweep, so it stays about as large as the live graphs.
+struct GraphPool {
+    std::mutex mutex;
+    std::unordered_multimap<std::uint64_t, std::weak_ptr<const Graph>> graphs;
+    std::size_t sweep_at = 1024;
+};
+
+GraphPool& pool() {
+    static GraphPool p; // weak references only: the states own their graphs
+    return p;
+}
+
+} // namespace
+
+std::shared_ptr<const Graph> shared_graph(Graph g) {
+    const std::uint64_t h = graph_hash(g);
+    GraphPool& p = pool();
+    std::lock_guard lock(p.mutex);
+    auto [first, last] = p.graphs.equal_range(h);
+    for (auto it = first; it != last; ++it)
+        if (auto live = it->second.lock(); live && *live == g)
+            return live;
+    auto made = std::make_shared<const Graph>(std::move(g));
+    if (p.graphs.size() >= p.sweep_at) {
+        std::erase_if(p.graphs, [](const auto& e) { return e.second.expired(); });
+        p.sweep_at = std::max<std::size_t>(1024, 2 * p.graphs.size());
+    }
+    p.graphs.emplace(h, made);
+    return made;
 }
 
 } // namespace hrcplan::detail

@@ -19,7 +19,7 @@ void install_graph(Transient& t, detail::Graph g,
         decisions[id] = d;
     t.tasks() = PersistentVector<TaskRun>(tasks);
     t.decisions() = PersistentVector<Decision>(decisions);
-    t.graph() = std::make_shared<const detail::Graph>(std::move(g));
+    t.graph() = detail::shared_graph(std::move(g)); // one copy of equal graphs
 }
 
 } // namespace

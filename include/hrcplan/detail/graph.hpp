@@ -7,6 +7,7 @@
 #include <hrcplan/job.hpp>
 #include <hrcplan/state.hpp>
 
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -21,6 +22,7 @@ struct GraphNode {
     std::uint32_t formula = 0; ///< root in Graph::formulas; refs are NodeIds
     NodeId serves = no_node;   ///< for a recovery copy: the task it recovers
     BlockKind kind = BlockKind::restore;
+    friend bool operator==(const GraphNode&, const GraphNode&) = default;
 };
 
 struct ChoicePoint {
@@ -30,6 +32,7 @@ struct ChoicePoint {
     std::vector<std::vector<NodeId>> exclusive; ///< E(o,i)
     std::vector<std::vector<NodeId>> entries;   ///< entry tasks of E(o,i)
     NodeId corrects = no_node;                  ///< made by the correct path of this task
+    friend bool operator==(const ChoicePoint&, const ChoicePoint&) = default;
 };
 
 struct Graph {
@@ -55,6 +58,8 @@ struct Graph {
     /// task; when a goal fails and its correct path goes around it, the exits of
     /// that path replace it.
     std::vector<NodeId> goals;
+
+    friend bool operator==(const Graph&, const Graph&) = default;
 
     [[nodiscard]] FormulaView formula(NodeId n) const {
         return FormulaView(&formulas[nodes[n].formula]);
@@ -115,6 +120,13 @@ std::uint32_t and_with(Graph& g, std::uint32_t root, const std::vector<NodeId>& 
 /// `made` (a correct block around a failed task). Returns the new root.
 std::uint32_t replace_ref(Graph& g, std::uint32_t old, NodeId t, const std::vector<NodeId>& exits,
                           std::vector<std::uint32_t>& made);
+
+/// The graph, shared: when a graph equal to `g` is alive (made by the same
+/// recoveries in the same order, in any state of any run), that one, else `g` made
+/// shared. A recovery makes a new graph; runs that differ only in the order of
+/// other moves then share one instead of holding a copy each (hash-consing, as a
+/// string pool does). Thread-safe; O(size of g) for the hash and one comparison.
+[[nodiscard]] std::shared_ptr<const Graph> shared_graph(Graph g);
 
 /// The adapted graph of a state.
 [[nodiscard]] const Graph& graph_of(const State& s) noexcept;
