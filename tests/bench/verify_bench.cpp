@@ -4,6 +4,7 @@
 // safety search (pan), not building pan.c (reported as compile_s).
 #include "lines.hpp" // the L x S generator (tests/support/lines.hpp), shared with the tests
 
+#include <hrcplan/detail/graph.hpp>
 #include <hrcplan/parse.hpp>
 #include <hrcplan/verify/explore.hpp>
 #include <hrcplan/verify/spin.hpp>
@@ -12,6 +13,7 @@
 
 #include <fstream>
 #include <sstream>
+#include <unordered_set>
 
 namespace {
 
@@ -136,6 +138,18 @@ BENCHMARK_CAPTURE(Stations, 3x3_dead, 3, 3, Mode{false, false, false, 1, true})
 BENCHMARK_CAPTURE(Stations, 3x3_compact_2threads, 3, 3, Mode{false, true, false, 2})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
+BENCHMARK_CAPTURE(Stations, 3x3_dead_compact, 3, 3, Mode{false, true, false, 1, true})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(Stations, 3x3_dead_2threads, 3, 3, Mode{false, false, false, 2, true})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(Stations, 4x4_dead, 4, 4, Mode{false, false, false, 1, true})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(Stations, 4x4_dead_2threads, 4, 4, Mode{false, false, false, 2, true})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 BENCHMARK_CAPTURE(Stations, 4x4_dead_compact_2threads, 4, 4, Mode{false, true, false, 2, true})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
@@ -159,3 +173,30 @@ BENCHMARK_CAPTURE(Spin, gearbox, "models/gearbox-assembly.job")
 } // namespace
 
 BENCHMARK_MAIN();
+// What a State kept in a BFS level costs on a 66-task job: the first 100,000 states of
+// one scenario kept at once, their memory counted once per shared part (State::
+// memory_bytes), and how many distinct adapted graphs they hold (detail::shared_graph).
+void FrontierBytes(benchmark::State& state, int lines, int stations) {
+    Job job = *parse_job(testing::lines_job(lines, stations, false)).job;
+    auto space = scenario_space(job);
+    for (auto _ : state) {
+        std::vector<State> kept;
+        verify::ExploreOptions o;
+        o.max_states = 100000;
+        o.visit = [&](const State& s) { kept.push_back(s); };
+        (void)verify::explore(job, space[0], o);
+        std::unordered_set<const void*> seen;
+        std::size_t total = 0, graphs = 0;
+        std::unordered_set<const void*> gs;
+        for (const auto& s : kept) {
+            total += s.memory_bytes(seen);
+            gs.insert(&hrcplan::detail::graph_of(s));
+        }
+        state.counters["states"] = double(kept.size());
+        state.counters["bytes_per_state"] = double(total) / double(kept.size());
+        state.counters["graphs"] = double(gs.size());
+        std::unordered_set<const void*> one;
+        state.counters["graph_bytes"] = double(kept.back().memory_bytes(one));
+    }
+}
+BENCHMARK_CAPTURE(FrontierBytes, 4x4, 4, 4)->Iterations(1)->Unit(benchmark::kMillisecond);
