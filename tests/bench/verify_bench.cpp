@@ -173,7 +173,7 @@ BENCHMARK_CAPTURE(Spin, gearbox, "models/gearbox-assembly.job")
 } // namespace
 
 BENCHMARK_MAIN();
-// What a State kept in a BFS level costs on a 66-task job: the first 100,000 states of
+// What a State kept in a BFS level costs on a 66-task job: the first 300,000 states of
 // one scenario kept at once, their memory counted once per shared part (State::
 // memory_bytes), and how many distinct adapted graphs they hold (detail::shared_graph).
 void FrontierBytes(benchmark::State& state, int lines, int stations) {
@@ -182,7 +182,7 @@ void FrontierBytes(benchmark::State& state, int lines, int stations) {
     for (auto _ : state) {
         std::vector<State> kept;
         verify::ExploreOptions o;
-        o.max_states = 100000;
+        o.max_states = 300000;
         o.visit = [&](const State& s) { kept.push_back(s); };
         (void)verify::explore(job, space[0], o);
         std::unordered_set<const void*> seen;
