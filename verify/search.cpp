@@ -97,8 +97,6 @@ void Packer::pack(const State& s, std::vector<std::uint32_t>& out) {
     const Job& job = s.job();
     const std::uint32_t top = static_cast<std::uint32_t>(job.top_level_count());
     const std::uint32_t n = static_cast<std::uint32_t>(s.node_count());
-    // canonical order: the job's tasks by id, then the copies by interned name (or,
-    // portable, by the names themselves: the same in every process)
     // dead tasks (docs/verification.md, "Dead tasks"): not running, not a goal, and
     // every task whose formula names them done, failed or dead itself. Nothing the
     // core does from here on reads them, so they are left out of the key. Readers
@@ -119,6 +117,8 @@ void Packer::pack(const State& s, std::vector<std::uint32_t>& out) {
         }
     }
     auto is_dead = [&](NodeId x) { return !dead.empty() && dead[x]; };
+    // canonical order: the job's tasks by id, then the live copies by interned name
+    // (or, portable, by the names themselves: the same in every process)
     std::vector<std::pair<std::uint32_t, NodeId>> copies;
     if (portable_) {
         std::vector<std::pair<std::string_view, NodeId>> named;

@@ -78,6 +78,22 @@ std::string gen_symmetric_job() {
     return t + "task F \"f\" by any human after " + sinks + " final\n";
 }
 
+// A generated job that parses, and one of its scenarios (discarded otherwise).
+struct Generated {
+    std::string text;
+    Job job;
+    Scenario scenario;
+};
+Generated generated_case() {
+    std::string text = gen_symmetric_job();
+    auto parsed = parse_job(text);
+    RC_PRE(parsed.job.has_value());
+    auto space = scenario_space(*parsed.job, 6);
+    RC_PRE(!space.empty());
+    const Scenario s = *rc::gen::elementOf(space);
+    return {std::move(text), *parsed.job, s};
+}
+
 verify::ExploreOptions options(bool symmetry, bool compact, unsigned threads,
                                bool dead_tasks = false) {
     verify::ExploreOptions o;
@@ -89,13 +105,9 @@ verify::ExploreOptions options(bool symmetry, bool compact, unsigned threads,
 }
 
 RC_GTEST_PROP(Reductions, ChangeWhatIsStoredNeverWhatIsFound, ()) {
-    const std::string text = gen_symmetric_job();
-    auto parsed = parse_job(text);
-    RC_PRE(parsed.job.has_value());
-    const Job& job = *parsed.job;
-    auto space = scenario_space(job, 6);
-    RC_PRE(!space.empty());
-    const Scenario s = *rc::gen::elementOf(space);
+    const Generated g = generated_case();
+    const Job& job = g.job;
+    const Scenario& s = g.scenario;
     auto full = verify::explore(job, s, options(false, false, 1));
     auto sym = verify::explore(job, s, options(true, false, 1));
     auto compact = verify::explore(job, s, options(true, true, 1));
@@ -132,13 +144,10 @@ RC_GTEST_PROP(Reductions, ChangeWhatIsStoredNeverWhatIsFound, ()) {
 // and every state it stores is one of them; so are the end states (finished or
 // blocked). Without violations only: a search that stops at one sees a prefix.
 RC_GTEST_PROP(Reductions, DeadTasksAreAQuotient, ()) {
-    const std::string text = gen_symmetric_job();
-    auto parsed = parse_job(text);
-    RC_PRE(parsed.job.has_value());
-    const Job& job = *parsed.job;
-    auto space = scenario_space(job, 6);
-    RC_PRE(!space.empty());
-    const Scenario s = *rc::gen::elementOf(space);
+    const Generated g = generated_case();
+    const std::string& text = g.text;
+    const Job& job = g.job;
+    const Scenario& s = g.scenario;
     verify::search::Packer reduced(job, false, false, true);
     auto keyed = [&](std::set<std::vector<std::uint32_t>>& all,
                      std::set<std::vector<std::uint32_t>>& ends) {
@@ -171,18 +180,12 @@ RC_GTEST_PROP(Reductions, DeadTasksAreAQuotient, ()) {
     RC_ASSERT((dead.finished > 0) == (full.finished > 0));
 }
 
-} // namespace
-
 // The bisimulation itself: states of the full search that the dead-task reduction
 // keys alike have moves to successors it keys alike, and meet the same violation.
 RC_GTEST_PROP(Reductions, DeadTasksMergeOnlyBisimilarStates, ()) {
-    const std::string text = gen_symmetric_job();
-    auto parsed = parse_job(text);
-    RC_PRE(parsed.job.has_value());
-    const Job& job = *parsed.job;
-    auto space = scenario_space(job, 6);
-    RC_PRE(!space.empty());
-    const Scenario s = *rc::gen::elementOf(space);
+    const Generated g = generated_case();
+    const Job& job = g.job;
+    const Scenario& s = g.scenario;
     verify::search::Packer reduced(job, false, false, true);
     std::map<std::vector<std::uint32_t>, std::vector<State>> groups;
     auto o = options(false, false, 1);
@@ -218,3 +221,5 @@ RC_GTEST_PROP(Reductions, DeadTasksMergeOnlyBisimilarStates, ()) {
     }
     RC_TAG(merged ? "merged" : "nothing merged");
 }
+
+} // namespace
