@@ -19,9 +19,6 @@
 #include <unordered_set>
 
 #include <sys/resource.h>
-#if defined(__GLIBC__)
-#include <malloc.h>
-#endif
 #include <unistd.h>
 
 namespace hrcplan::verify {
@@ -387,14 +384,6 @@ std::size_t virtual_memory_bound() {
     return static_cast<std::size_t>(rl.rlim_cur) / 10 * 9;
 }
 
-// freed states go back to the system, so that the next search (or scenario) is
-// measured against the memory bound from where this one started
-void release_memory() {
-#if defined(__GLIBC__)
-    malloc_trim(0);
-#endif
-}
-
 std::string megabytes(std::size_t bytes) {
     return std::to_string((bytes + 500'000) / 1'000'000) + " MB";
 }
@@ -414,7 +403,9 @@ std::size_t default_memory_bound() {
 
 ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& options) {
     struct Release {
-        ~Release() { release_memory(); } // last, after the visited set, the trace and the states
+        ~Release() {
+            search::release_memory();
+        } // last, after the visited set, the trace and the states
     } release;
     auto t0 = Clock::now();
     ExploreResult result;

@@ -5,10 +5,6 @@
 
 #include "search.hpp"
 
-#if defined(__GLIBC__)
-#include <malloc.h>
-#endif
-
 #include <algorithm>
 #include <chrono>
 #include <deque>
@@ -50,11 +46,7 @@ struct Item {
 FailureSetsResult minimal_failure_sets(const Job& job, const Scenario& s,
                                        const ExploreOptions& options) {
     struct Release {
-        ~Release() { // last: freed states go back to the system before the next search
-#if defined(__GLIBC__)
-            malloc_trim(0);
-#endif
-        }
+        ~Release() { search::release_memory(); } // last, after the states
     } release;
     auto t0 = std::chrono::steady_clock::now();
     FailureSetsResult result;

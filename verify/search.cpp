@@ -9,6 +9,9 @@
 #include <stdexcept>
 #include <tuple>
 #include <unistd.h>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 namespace hrcplan::verify::search {
 
@@ -413,6 +416,23 @@ MemoryUse memory_use() {
         return {};
     const auto page = static_cast<std::size_t>(sysconf(_SC_PAGESIZE));
     return {resident * page, pages * page};
+}
+
+// AddressSanitizer replaces malloc, and glibc's malloc_trim then walks an arena
+// that was never set up (a SEGV seen in CI): under a sanitizer, keep the memory.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define HRCPLAN_SANITIZED_ALLOCATOR 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(memory_sanitizer) ||                         \
+    __has_feature(thread_sanitizer)
+#define HRCPLAN_SANITIZED_ALLOCATOR 1
+#endif
+#endif
+
+void release_memory() {
+#if defined(__GLIBC__) && !defined(HRCPLAN_SANITIZED_ALLOCATOR)
+    malloc_trim(0);
+#endif
 }
 
 } // namespace hrcplan::verify::search

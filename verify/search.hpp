@@ -150,4 +150,9 @@ struct MemoryUse {
 };
 [[nodiscard]] MemoryUse memory_use();
 
+/// Gives freed memory back to the system (glibc's malloc_trim), so that the next
+/// search is measured against the memory bound from where this one started. Does
+/// nothing under AddressSanitizer, whose allocator glibc's trim must not walk.
+void release_memory();
+
 } // namespace hrcplan::verify::search
