@@ -36,7 +36,8 @@ hrcplan_test(unit_tests unit
   unit/package_test.cpp
   unit/search_test.cpp
   unit/conventions_test.cpp
-  unit/runtime_test.cpp)
+  unit/runtime_test.cpp
+  unit/shapes_test.cpp)
 
 # verify --html and the pictures in headless Chromium (label browser: not rerun
 # under the sanitizers, which would check Chromium's time rather than ours)
@@ -45,6 +46,8 @@ add_executable(browser_tests browser/report_browser_test.cpp)
 target_link_libraries(browser_tests PRIVATE GTest::gtest GTest::gtest_main PNG::PNG hrcplan::core)
 target_compile_definitions(browser_tests PRIVATE ${HRCPLAN_TEST_DEFS})
 gtest_discover_tests(browser_tests PROPERTIES LABELS browser TIMEOUT 300 DISCOVERY_TIMEOUT 60)
+
+hrcplan_test(shapes_spin_tests model unit/shapes_spin_test.cpp)
 
 hrcplan_test(property_tests property
   property/job_properties.cpp
