@@ -401,7 +401,12 @@ std::size_t default_memory_bound() {
     return bound;
 }
 
-ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& options) {
+namespace {
+
+// keep_trace: a (parent, move) per state, for the counterexample; compact mode
+// searches without it (8 bytes a state) and, when it finds a violation, again with it
+ExploreResult search_states(const Job& job, const Scenario& s, const ExploreOptions& options,
+                            bool keep_trace) {
     struct Release {
         ~Release() {
             search::release_memory();
@@ -547,9 +552,10 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
         if (!found)
             watch(true); // the bounds, at least once a level
         if (found) {
-            result.violation =
-                Counterexample{found->property, found->message, s,
-                               search::events_to(root, trace, found->parent, found->move)};
+            result.violation = Counterexample{
+                found->property, found->message, s,
+                keep_trace ? search::events_to(root, trace, found->parent, found->move)
+                           : std::vector<Event>{}};
             break;
         }
         if (!stopped.empty()) {
@@ -561,8 +567,11 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
         try {
             for (Local& local : locals)
                 for (Pending& p : local.out) {
-                    const auto index = static_cast<std::uint32_t>(trace.size());
-                    trace.push_back({p.parent, p.move});
+                    std::uint32_t index = 0;
+                    if (keep_trace) {
+                        index = static_cast<std::uint32_t>(trace.size());
+                        trace.push_back({p.parent, p.move});
+                    }
                     frontier.push_back({std::move(p.state), index});
                 }
         } catch (const std::bad_alloc&) {
@@ -581,6 +590,26 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
     result.memory_bytes = peak_resident > resident_at_start ? peak_resident - resident_at_start : 0;
     result.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
     return result;
+}
+
+} // namespace
+
+ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& options) {
+    if (!options.compact)
+        return search_states(job, s, options, true);
+    ExploreResult first = search_states(job, s, options, false);
+    if (!first.violation)
+        return first;
+    // the same search with the trace meets the violation at the same depth: the
+    // fingerprints, and so what looks visited, are the same
+    ExploreResult traced = search_states(job, s, options, true);
+    if (!traced.violation) { // another order of two workers' finds: keep the verdict
+        first.violation->message += " (its events could not be recovered)";
+        return first;
+    }
+    traced.seconds += first.seconds;
+    traced.memory_bytes = std::max(traced.memory_bytes, first.memory_bytes);
+    return traced;
 }
 
 std::vector<SinglePoint> single_points_of_failure(const Job& job,

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <stdexcept>
 #include <tuple>
@@ -246,13 +247,77 @@ constexpr std::uint32_t block_words =
 
 } // namespace
 
+// Compact: a shard's fingerprints are split by their next `bits` bits into 2^bits
+// buckets, each a sorted array of the remaining bits, in as few whole bytes as they
+// take (8 at first, 7 from 2^8 buckets on, 6 from 2^16). When the buckets hold 256
+// entries on average they split in two by the top stored bit, so a bucket's index
+// always carries the bits it does not store: every 64 bits still count (the same
+// omission probability), at about a sixteenth more than the stored width a state.
+constexpr std::size_t bucket_fill = 256;
+constexpr unsigned most_bucket_bits = 26;
+
+struct Bucket {
+    std::unique_ptr<std::uint8_t[]> data; ///< `size` remainders, ascending, `width` bytes each
+    std::uint32_t size = 0, cap = 0;
+    [[nodiscard]] std::uint64_t at(std::uint32_t i, unsigned width) const {
+        std::uint64_t v = 0;
+        std::memcpy(&v, data.get() + std::size_t{i} * width, width); // little endian
+        return v;
+    }
+    void put(std::uint32_t i, std::uint64_t r, unsigned width) {
+        std::memcpy(data.get() + std::size_t{i} * width, &r, width);
+    }
+    void reserve(std::uint32_t n, unsigned width) {
+        cap = n;
+        data = std::make_unique<std::uint8_t[]>(std::size_t{n} * width);
+    }
+    /// True when r was not there (it is now).
+    bool insert(std::uint64_t r, unsigned width) {
+        std::uint32_t lo = 0, hi = size;
+        while (lo < hi) {
+            const std::uint32_t mid = lo + (hi - lo) / 2;
+            const std::uint64_t v = at(mid, width);
+            if (v == r)
+                return false;
+            if (v < r)
+                lo = mid + 1;
+            else
+                hi = mid;
+        }
+        const std::size_t before = std::size_t{lo} * width, after = std::size_t{size - lo} * width;
+        if (size == cap) {
+            const std::uint32_t bigger = cap + std::max<std::uint32_t>(4, cap / 8);
+            auto grown = std::make_unique<std::uint8_t[]>(std::size_t{bigger} * width);
+            if (size) {
+                std::memcpy(grown.get(), data.get(), before);
+                std::memcpy(grown.get() + before + width, data.get() + before, after);
+            }
+            data = std::move(grown);
+            cap = bigger;
+        } else {
+            std::memmove(data.get() + before + width, data.get() + before, after);
+        }
+        put(lo, r, width);
+        ++size;
+        return true;
+    }
+    /// What it holds on the heap: the entries, rounded as malloc rounds, and its header.
+    [[nodiscard]] std::size_t bytes(unsigned width) const {
+        return cap ? (std::size_t{cap} * width + 15) / 16 * 16 + 16 : 0;
+    }
+};
+
 struct Visited::Shard {
     std::mutex mutex;
     std::vector<std::unique_ptr<std::uint32_t[]>> blocks; ///< exact: [length, words...] per key
     std::uint32_t used = block_words;                     ///< words used in the last block
     std::vector<std::uint32_t> slots;                     ///< exact: arena offset + 1; 0 empty
-    std::vector<std::uint64_t> prints;                    ///< compact: fingerprint; 0 empty
+    std::vector<Bucket> buckets; ///< compact: 2^bits, by the bits after the shard's
+    unsigned bits = 0;
+    unsigned stored = 64; ///< compact: the bits a bucket keeps of each fingerprint
     std::size_t count = 0;
+    [[nodiscard]] unsigned width() const { return (stored + 7) / 8; }
+    void split();
     [[nodiscard]] const std::uint32_t* at(std::uint32_t off) const {
         return blocks[off / block_words].get() + off % block_words;
     }
@@ -260,7 +325,40 @@ struct Visited::Shard {
 
 Visited::Visited(bool compact, unsigned threads)
     : compact_(compact), shard_bits_(threads > 1 ? 6 : 0),
-      shards_(new Shard[std::size_t{1} << shard_bits_]) {}
+      shards_(new Shard[std::size_t{1} << shard_bits_]) {
+    if (compact_)
+        for (std::size_t i = 0; i < (std::size_t{1} << shard_bits_); ++i) {
+            shards_[i].buckets.resize(1);
+            shards_[i].stored = 64 - shard_bits_;
+        }
+}
+
+// every bucket in two by the top bit it stores: those without it first (the array is
+// ascending), and the bit leaves the entries, which may then take a byte less
+void Visited::Shard::split() {
+    const unsigned old_width = width();
+    const std::uint64_t top = std::uint64_t{1} << (stored - 1);
+    --stored;
+    ++bits;
+    const unsigned new_width = width();
+    std::vector<Bucket> halves(buckets.size() * 2);
+    for (std::size_t i = 0; i < buckets.size(); ++i) {
+        const Bucket& b = buckets[i];
+        std::uint32_t cut = 0;
+        while (cut < b.size && !(b.at(cut, old_width) & top))
+            ++cut;
+        Bucket& low = halves[2 * i];
+        Bucket& high = halves[2 * i + 1];
+        const auto room = [](std::uint32_t n) { return n + std::max<std::uint32_t>(4, n / 8); };
+        low.reserve(room(cut), new_width);
+        high.reserve(room(b.size - cut), new_width);
+        for (std::uint32_t k = 0; k < cut; ++k)
+            low.put(low.size++, b.at(k, old_width), new_width);
+        for (std::uint32_t k = cut; k < b.size; ++k)
+            high.put(high.size++, b.at(k, old_width) & (top - 1), new_width);
+    }
+    buckets.swap(halves);
+}
 Visited::~Visited() = default;
 
 bool Visited::insert(std::span<const std::uint32_t> key) {
@@ -268,26 +366,13 @@ bool Visited::insert(std::span<const std::uint32_t> key) {
     Shard& sh = shards_[shard_bits_ ? h >> (64 - shard_bits_) : 0];
     std::lock_guard lock(sh.mutex);
     if (compact_) {
-        const std::uint64_t fp = h == 0 ? 1 : h;
-        auto place = [](std::vector<std::uint64_t>& t, std::uint64_t f) {
-            const std::size_t mask = t.size() - 1;
-            for (std::size_t i = f & mask;; i = (i + 1) & mask) {
-                if (t[i] == f)
-                    return false;
-                if (t[i] == 0) {
-                    t[i] = f;
-                    return true;
-                }
-            }
-        };
-        if ((sh.count + 1) * 4 > sh.prints.size() * 3) {
-            std::vector<std::uint64_t> bigger(std::max<std::size_t>(16, sh.prints.size() * 2), 0);
-            for (std::uint64_t f : sh.prints)
-                if (f)
-                    place(bigger, f);
-            sh.prints.swap(bigger);
-        }
-        bool fresh = place(sh.prints, fp);
+        if (sh.count >= sh.buckets.size() * bucket_fill && sh.bits < most_bucket_bits)
+            sh.split();
+        const std::uint64_t below =
+            sh.stored == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << sh.stored) - 1;
+        const std::uint64_t bucket =
+            sh.bits == 0 ? 0 : (h & (~std::uint64_t{0} >> shard_bits_)) >> sh.stored;
+        const bool fresh = sh.buckets[bucket].insert(h & below, sh.width());
         sh.count += fresh;
         return fresh;
     }
@@ -347,7 +432,9 @@ std::size_t Visited::bytes() const {
     for (std::size_t i = 0; i < (std::size_t{1} << shard_bits_); ++i) {
         std::lock_guard lock(shards_[i].mutex);
         n += shards_[i].blocks.size() * block_words * 4 + shards_[i].slots.capacity() * 4 +
-             shards_[i].prints.capacity() * 8;
+             shards_[i].buckets.capacity() * sizeof(Bucket);
+        for (const Bucket& b : shards_[i].buckets)
+            n += b.bytes(shards_[i].width());
     }
     return n;
 }

@@ -67,9 +67,11 @@ class Packer {
 /// A set of packed keys, in shards each behind its own lock (64 for several
 /// threads, else one). Exact: the keys themselves, in an arena of 64 KB blocks,
 /// and an open-addressing table of 32-bit offsets, at most 3/4 full. Compact
-/// (hash compaction, as SPIN's -DHC): only a 64-bit fingerprint of each key; two
-/// distinct states with one fingerprint make the second look visited, so the
-/// search may miss states, with the probability omission_probability().
+/// (hash compaction, as SPIN's -DHC): only a 64-bit fingerprint of each key, in
+/// 65,536 buckets by its top 16 bits, each a sorted array of the other 48 bits (6
+/// bytes a state, about 6.5 with the buckets' slack); two distinct states with one
+/// fingerprint make the second look visited, so the search may miss states, with
+/// the probability omission_probability().
 class Visited {
   public:
     Visited(bool compact, unsigned threads);

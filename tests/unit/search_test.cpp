@@ -62,9 +62,55 @@ TEST(Search, HashCompactionFindsTheSameStatesAndSaysHowLikelyAMissIs) {
         EXPECT_EQ(exact.omission_probability, 0.0);
         EXPECT_GT(compact.omission_probability, 0.0);
         EXPECT_LT(compact.omission_probability, 1e-9);
-        // 8 bytes a fingerprint (at most 3/4 full) and 8 of trace, plus the shards' fixed part
-        EXPECT_LT(compact.stored_bytes, exact.stored_bytes + 64 * 1024);
+        // fingerprints and no trace: less than the packed keys and their trace
+        EXPECT_LT(compact.stored_bytes, exact.stored_bytes);
     }
+}
+
+// The compact set on a million keys: each is new once and seen after, and the
+// buckets split as they fill, so that a state takes under 8 bytes (one shard, and
+// the 64 shards of several threads)
+TEST(Search, AFingerprintTakesUnderEightBytesOnceTheBucketsHaveSplit) {
+    for (unsigned threads : {1u, 2u}) {
+        verify::search::Visited v(true, threads);
+        constexpr std::uint32_t n = 1'000'000;
+        std::size_t fresh = 0;
+        for (std::uint32_t i = 0; i < n; ++i) {
+            const std::uint32_t key[2] = {i, i * 2654435761u};
+            fresh += v.insert(key);
+        }
+        EXPECT_EQ(fresh, n);
+        EXPECT_EQ(v.size(), n);
+        std::size_t again = 0;
+        for (std::uint32_t i = 0; i < n; i += 7) {
+            const std::uint32_t key[2] = {i, i * 2654435761u};
+            again += v.insert(key);
+        }
+        EXPECT_EQ(again, 0u); // every one found, in whichever bucket it went after splits
+        EXPECT_EQ(v.size(), n);
+        const std::uint32_t other[3] = {1, 2, 3};
+        EXPECT_TRUE(v.insert(other));
+        EXPECT_LT(static_cast<double>(v.bytes()) / n, 8.0) << threads;
+        EXPECT_GT(static_cast<double>(v.bytes()) / n, 5.0) << threads; // 6 or 7 stored
+    }
+}
+
+TEST(Search, ACompactSearchStillGivesTheShortestCounterexample) {
+    Job job = parse_ok(slurp(source_path("models/broken-runtime/failure-then-loss.job")));
+    bool found = false;
+    for (const auto& s : scenario_space(job)) {
+        auto exact = verify::explore(job, s, with(true, false, 1, true));
+        auto compact = verify::explore(job, s, with(true, true, 1, true));
+        ASSERT_EQ(exact.violation.has_value(), compact.violation.has_value());
+        if (!exact.violation)
+            continue;
+        found = true;
+        EXPECT_EQ(compact.violation->property, exact.violation->property);
+        EXPECT_EQ(compact.violation->events.size(), exact.violation->events.size());
+        EXPECT_GT(compact.violation->events.size(), 0u);
+        EXPECT_EQ(compact.violation->message, exact.violation->message);
+    }
+    EXPECT_TRUE(found);
 }
 
 TEST(Search, DeadTasksMergeRunsThatDifferOnlyInFinishedWork) {

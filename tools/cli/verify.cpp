@@ -270,9 +270,9 @@ std::unique_ptr<Command> add_verify(CLI::App& app) {
     cmd->only.add_to(*cmd->app);
     cmd->app->add_flag(
         "--compact", cmd->compact,
-        "hash compaction: the explorer stores 64-bit fingerprints instead of states (8 bytes a "
-        "state; "
-        "the probability that a state was missed is reported), SPIN's pan is built with -DHC4");
+        "hash compaction: the explorer stores 64-bit fingerprints instead of states and no "
+        "trace (6-8 bytes a state; a violation is searched for again for its events; the "
+        "probability that a state was missed is reported), SPIN's pan is built with -DHC4");
     cmd->app->add_flag(
         "--spin-bitstate", cmd->spin_bitstate,
         "SPIN: bitstate search (-DBITSTATE) for what exact search cannot hold; a clean result is "

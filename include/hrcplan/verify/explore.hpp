@@ -34,9 +34,11 @@ struct ExploreOptions {
     /// respected as well. The search ends with what it found, never killed.
     std::size_t max_memory = 0;
     /// Hash compaction (as SPIN's -DHC): store a 64-bit fingerprint of each state
-    /// instead of the state. 8 bytes a state in the visited set; two states with
-    /// one fingerprint make the search miss the second, with at most
-    /// ExploreResult::omission_probability.
+    /// instead of the state, and no trace: 6-8 bytes a state (the buckets' index
+    /// carries the fingerprint's bits they do not store; docs/verification.md). Two
+    /// states with one fingerprint make the search miss the second, with at most
+    /// ExploreResult::omission_probability. A violation is searched for again with
+    /// the trace, which gives its events: a violated run takes up to twice as long.
     bool compact = false;
     /// Symmetry reduction between interchangeable actors (README: Reductions). Off:
     /// the state count is the abstraction's own, which SPIN's must match.
@@ -93,8 +95,9 @@ struct ExploreResult {
     /// its start: the visited set, the trace and the two BFS levels' states.
     std::size_t memory_bytes = 0;
     /// What stays for every state: the visited set (packed keys, or fingerprints)
-    /// and the trace (parent and move, 8 bytes). stored_bytes / states is the
-    /// figure to compare with SPIN's bytes a state.
+    /// and the trace (parent and move, 8 bytes; compact: only in the search again
+    /// for a violation's events). stored_bytes / states is the figure to compare
+    /// with SPIN's bytes a state.
     std::size_t stored_bytes = 0;
     bool compact = false;            ///< hash compaction was on
     double omission_probability = 0; ///< compact: bound on the chance that a state was missed
