@@ -150,12 +150,13 @@ ExploreResult explore_distributed(const Job& job, const Scenario& s, const Explo
                     box.push_back(m);
                 });
             found_at = p;
-            if ((p & 255) == 255) {
+            if ((p & 255) == 255 || p + 1 == frontier.size()) { // and once a level
                 peak = std::max(peak, search::memory_use().resident);
                 over_bound =
                     peak > memory_bound ||
                     (options.max_states &&
-                     visited.size() * static_cast<std::size_t>(members) > options.max_states);
+                     visited.size() * static_cast<std::size_t>(members) > options.max_states) ||
+                    Clock::now() >= options.deadline;
             }
         }
         // a violation at this level: the lowest member that met one tells the others
@@ -191,7 +192,7 @@ ExploreResult explore_distributed(const Job& job, const Scenario& s, const Explo
         }
         if (group.max(over_bound ? 1 : 0)) {
             result.complete = false;
-            stopped = "the memory or state bound, in some process (--max-memory)";
+            stopped = "the memory, state or time bound, in some process (--max-memory, --max-time)";
             break;
         }
         // the successors to their owners; the new ones rebuilt from their paths

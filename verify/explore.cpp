@@ -500,6 +500,8 @@ ExploreResult search_states(const Job& job, const Scenario& s, const ExploreOpti
                     stopped = "the address-space limit (ulimit -v)";
                 else if (options.max_states && states > options.max_states)
                     stopped = "the state bound (" + std::to_string(options.max_states) + " states)";
+                else if (Clock::now() >= options.deadline)
+                    stopped = "the time bound (--max-time)";
                 if (!stopped.empty())
                     halt = true;
             }

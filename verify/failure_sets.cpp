@@ -104,7 +104,8 @@ FailureSetsResult minimal_failure_sets(const Job& job, const Scenario& s,
             for (Item& item : frontier) {
                 if ((++expanded & 1023) == 0 || &item == &frontier.back()) {
                     if (search::memory_use().resident > memory_bound ||
-                        (options.max_states && visited.size() > options.max_states)) {
+                        (options.max_states && visited.size() > options.max_states) ||
+                        std::chrono::steady_clock::now() >= options.deadline) {
                         result.complete = false;
                         break;
                     }

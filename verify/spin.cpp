@@ -15,7 +15,9 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <poll.h>
 #include <regex>
+#include <signal.h>
 #include <spawn.h>
 #include <sstream>
 #include <sys/wait.h>
@@ -33,11 +35,14 @@ using Clock = std::chrono::steady_clock;
 struct Ran {
     int code = -1;
     std::string out;
+    bool timed_out = false; ///< killed at the deadline
 };
 
 // Runs a program from an argument vector (no shell: paths may hold any
-// character) in `dir`, stdout and stderr together.
-Ran run(const std::string& dir, const std::vector<std::string>& argv) {
+// character) in `dir`, stdout and stderr together. At the deadline the program and
+// whatever it started (cc's passes: its own process group) are killed.
+Ran run(const std::string& dir, const std::vector<std::string>& argv,
+        Clock::time_point deadline = Clock::time_point::max()) {
     Ran r;
     int fd[2];
     if (::pipe(fd) != 0) {
@@ -55,9 +60,14 @@ Ran run(const std::string& dir, const std::vector<std::string>& argv) {
     for (const auto& a : argv)
         args.push_back(const_cast<char*>(a.c_str()));
     args.push_back(nullptr);
+    posix_spawnattr_t attr;
+    posix_spawnattr_init(&attr);
+    posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP);
+    posix_spawnattr_setpgroup(&attr, 0);
     pid_t pid = 0;
-    int rc = posix_spawnp(&pid, args[0], &actions, nullptr, args.data(), environ);
+    int rc = posix_spawnp(&pid, args[0], &actions, &attr, args.data(), environ);
     posix_spawn_file_actions_destroy(&actions);
+    posix_spawnattr_destroy(&attr);
     ::close(fd[1]);
     if (rc != 0) {
         ::close(fd[0]);
@@ -66,6 +76,23 @@ Ran run(const std::string& dir, const std::vector<std::string>& argv) {
     }
     std::array<char, 4096> buf{};
     for (;;) {
+        if (deadline != Clock::time_point::max() && !r.timed_out) {
+            const auto left =
+                std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now())
+                    .count();
+            pollfd p{fd[0], POLLIN, 0};
+            const int ready =
+                left > 0 ? ::poll(&p, 1, static_cast<int>(std::min<long long>(left, 1000))) : 0;
+            if (ready < 0 && errno == EINTR)
+                continue;
+            if (ready == 0) {
+                if (Clock::now() < deadline)
+                    continue;
+                r.timed_out = true;
+                ::kill(-pid, SIGKILL); // the group: cc and its passes, or pan
+                continue;              // read what is left, up to the end of the pipe
+            }
+        }
         ssize_t n = ::read(fd[0], buf.data(), buf.size());
         if (n < 0 && errno == EINTR)
             continue;
@@ -255,15 +282,26 @@ SpinResult spin_verify(const Job& job, const std::vector<Scenario>& scenarios,
     std::ofstream(dir / "model.pml") << model;
     auto fail = [&](std::string note, const Ran& r) {
         result.complete = false;
-        result.note = std::move(note) + ": " + r.out.substr(0, 2000);
+        result.note = r.timed_out ? "stopped at the time bound (--max-time): " + note
+                                  : std::move(note) + ": " + r.out.substr(0, 2000);
         if (temporary)
             fs::remove_all(dir);
         return result;
     };
+    const auto run = [&options](const std::string& in, const std::vector<std::string>& argv) {
+        return verify::run(in, argv, options.deadline);
+    };
     auto t0 = Clock::now();
+    if (t0 >= options.deadline) {
+        result.complete = false;
+        result.note = "not started: the time bound (--max-time) had passed";
+        if (temporary)
+            fs::remove_all(dir);
+        return result;
+    }
     Ran a = run(dir.string(), {"spin", "-a", "model.pml"});
-    if (a.code != 0)
-        return fail("spin -a failed", a);
+    if (a.code != 0 || a.timed_out)
+        return fail(a.timed_out ? "spin -a did not finish" : "spin -a failed", a);
     // -O1 builds in half the time of -O2, which pays on small models; on large ones
     // -O2 searches five times faster (gearbox: 57 s against 11 s, tests/bench/verify_bench)
     const char* level = !options.optimize ? "-O0" : job.top_level_count() <= 20 ? "-O1" : "-O2";
@@ -282,13 +320,15 @@ SpinResult spin_verify(const Job& job, const std::vector<Scenario>& scenarios,
                                 : options.storage == Storage::bitstate   ? "-DBITSTATE"
                                                                          : "-DCOLLAPSE";
     Ran cs = compile({"-DNOCLAIM", "-DSAFETY", storage}, "pan_safety");
-    if (cs.code != 0)
-        return fail("compiling pan.c failed", cs);
+    if (cs.code != 0 || cs.timed_out)
+        return fail(cs.timed_out ? "pan.c was still compiling" : "compiling pan.c failed", cs);
     Ran cl;
     if (options.liveness) {
         cl = compile({storage}, "pan_live");
-        if (cl.code != 0)
-            return fail("compiling pan.c for liveness failed", cl);
+        if (cl.code != 0 || cl.timed_out)
+            return fail(cl.timed_out ? "pan.c was still compiling (liveness)"
+                                     : "compiling pan.c for liveness failed",
+                        cl);
     }
     result.compile_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
     // -w22: a 32 MB hash table (the default 128 MB costs more to clear than small models take to
@@ -304,6 +344,11 @@ SpinResult spin_verify(const Job& job, const std::vector<Scenario>& scenarios,
             searches.push_back({ltl, {"./pan_live", "-a", "-f", "-N", ltl, hash, depth}});
     for (const auto& [name, cmd] : searches) {
         Ran p = run(dir.string(), cmd);
+        if (p.timed_out) {
+            result.complete = false;
+            result.note = "stopped at the time bound (--max-time) in the " + name + " search";
+            break;
+        }
         if (p.out.find("VECTORSZ too small") != std::string::npos)
             return fail("pan's state vector is too small for this model (" + name + ")", p);
         PanReport rep = parse_pan(p.out);

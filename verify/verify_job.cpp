@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cctype>
+#include <chrono>
 #include <memory>
 #include <thread>
 
@@ -223,8 +224,9 @@ void run_explorer(const Job& job, const std::vector<Scenario>& space, const Veri
 }
 
 void run_spin(const Job& job, const std::vector<Scenario>& space, const VerifyOptions& options,
-              VerifyReport& report) {
+              std::chrono::steady_clock::time_point deadline, VerifyReport& report) {
     SpinOptions so;
+    so.deadline = deadline;
     so.max_failures = options.max_failures;
     so.actor_loss = options.actor_loss;
     so.work_dir = options.spin_work_dir;
@@ -257,6 +259,12 @@ void run_spin(const Job& job, const std::vector<Scenario>& space, const VerifyOp
 } // namespace
 
 VerifyReport verify_job(const Job& job, const VerifyOptions& options) {
+    using Clock = std::chrono::steady_clock;
+    const Clock::time_point deadline =
+        options.max_seconds > 0
+            ? Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                 std::chrono::duration<double>(options.max_seconds))
+            : Clock::time_point::max();
     VerifyReport report;
     report.max_failures = options.max_failures;
     report.actor_loss = options.actor_loss;
@@ -285,6 +293,7 @@ VerifyReport verify_job(const Job& job, const VerifyOptions& options) {
     eo.dead_tasks = options.dead_tasks;
     eo.max_memory = options.max_memory;
     eo.max_states = options.max_states;
+    eo.deadline = deadline;
     if (options.explore)
         run_explorer(job, space, options, eo, report);
     for (const auto& row : report.scenarios)
@@ -296,7 +305,7 @@ VerifyReport verify_job(const Job& job, const VerifyOptions& options) {
             report.omission_probability += e.omission_probability;
         }
     if (options.spin)
-        run_spin(job, space, options, report);
+        run_spin(job, space, options, deadline, report);
 
     if (options.failure_sets) {
         report.single_points = single_points_of_failure(job, space);

@@ -9,7 +9,9 @@
 #include <hrcplan/scheduler.hpp>
 #include <hrcplan/verify/distributed.hpp>
 #include <hrcplan/verify/explore.hpp>
+#include <hrcplan/verify/failure_sets.hpp>
 #include <hrcplan/verify/spin.hpp>
+#include <hrcplan/verify/verify_job.hpp>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -269,6 +271,40 @@ TEST(Search, TheBoundsEndTheSearchIncompleteAndSayWhich) {
     EXPECT_FALSE(b.complete);
     EXPECT_NE(b.stopped.find("state bound"), std::string::npos) << b.stopped;
     EXPECT_GT(verify::default_memory_bound(), std::size_t{1} << 28);
+    verify::ExploreOptions late;
+    late.deadline = std::chrono::steady_clock::now(); // passed by the first check
+    auto t = verify::explore(job, full_scenario(job), late);
+    EXPECT_FALSE(t.complete);
+    EXPECT_NE(t.stopped.find("time bound"), std::string::npos) << t.stopped;
+    EXPECT_FALSE(t.violation);
+    EXPECT_LT(t.states, verify::explore(job, full_scenario(job)).states);
+    auto sets = verify::minimal_failure_sets(job, full_scenario(job), late);
+    EXPECT_FALSE(sets.complete);
+}
+
+// --max-time: one deadline for every search of the run; what it stopped is
+// incomplete, never "holds", and the bound is named
+TEST(Search, VerifyUnderATimeBoundIsIncompleteAndSaysSo) {
+    const std::string file = write_temp("timed.job", lines_job(3, 3)); // 12.7 s of search
+    auto r = cli_run(
+        {"verify", file, "--engine", "explore", "--max-time", "1s", "--no-progress", "-j1"});
+    EXPECT_EQ(r.code, 1) << r.out << r.err;
+    EXPECT_NE(r.out.find("INCOMPLETE"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("the time bound (--max-time)"), std::string::npos) << r.out;
+    EXPECT_EQ(r.out.find("all properties hold"), std::string::npos) << r.out;
+    verify::VerifyOptions vo;
+    vo.spin = false;
+    vo.max_seconds = 0.5;
+    vo.threads = 1;
+    auto report = verify::verify_job(parse_ok(lines_job(3, 3)), vo);
+    EXPECT_FALSE(report.complete);
+    EXPECT_FALSE(report.failure_sets_complete);
+    EXPECT_EQ(report.verdict, verify::Verdict::incomplete);
+    for (const char* bad : {"soon", "-5s", "0", "10y"}) {
+        auto u = cli_run({"verify", file, "--engine", "explore", "--max-time", bad});
+        EXPECT_EQ(u.code, 2) << bad << ": " << u.err;
+        EXPECT_NE(u.err.find("--max-time"), std::string::npos) << u.err;
+    }
 }
 
 TEST(Search, VerifyReportsTheFiguresAndTheReductions) {

@@ -104,6 +104,24 @@ TEST(Spin, VerifyBothEnginesOnTheReadmeModel) {
     EXPECT_NE(out2.str().find("the trail replayed in the core:"), std::string::npos);
 }
 
+// a deadline kills spin, cc or pan where they are (its whole process group), and
+// the result is incomplete: nothing was established, so not "violated" either
+TEST(Spin, ATimeBoundStopsSpinIncomplete) {
+    Job job = parse_ok(slurp(source_path("models/gearbox-assembly.job"))); // minutes in SPIN
+    verify::SpinOptions so;
+    so.deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(1500);
+    auto spin = verify::spin_verify(job, {}, so);
+    EXPECT_FALSE(spin.complete);
+    EXPECT_TRUE(spin.holds);
+    EXPECT_FALSE(spin.counterexample);
+    EXPECT_NE(spin.note.find("time bound (--max-time)"), std::string::npos) << spin.note;
+    verify::SpinOptions passed;
+    passed.deadline = std::chrono::steady_clock::now();
+    auto none = verify::spin_verify(job, {}, passed);
+    EXPECT_FALSE(none.complete);
+    EXPECT_NE(none.note.find("time bound"), std::string::npos) << none.note;
+}
+
 TEST(Spin, ExportsArePlainText) {
     std::ostringstream out, err;
     ASSERT_EQ(cli::run({"export", source_path("models/casing-assembly.job"), "--format", "dot"},

@@ -58,6 +58,28 @@ std::optional<std::size_t> parse_size(const std::string& text) {
     return static_cast<std::size_t>(v * scale);
 }
 
+// "90", "90s", "10m", "1.5h" (seconds when no unit)
+std::optional<double> parse_duration(const std::string& text) {
+    std::size_t used = 0;
+    double v = 0;
+    try {
+        v = std::stod(text, &used);
+    } catch (const std::exception&) {
+        return std::nullopt;
+    }
+    const std::string unit = text.substr(used);
+    double scale = 1;
+    if (unit == "m" || unit == "min")
+        scale = 60;
+    else if (unit == "h")
+        scale = 3600;
+    else if (!unit.empty() && unit != "s")
+        return std::nullopt;
+    if (!(v > 0) || v * scale > 1e9)
+        return std::nullopt;
+    return v * scale;
+}
+
 // The progress line of long searches, on stderr, about once a second: the
 // searches running now, their states and speed, and how many scenarios are done.
 class Progress {
@@ -125,7 +147,7 @@ struct Verify : Command {
     std::string work_dir, html;
     bool compact = false, no_reduction = false, no_progress = false, spin_bitstate = false;
     unsigned threads = 0;
-    std::string max_memory;
+    std::string max_memory, max_time;
     bool mpi = false;
     verify::Exchange* group = nullptr; ///< --mpi: the processes of this search
 
@@ -207,6 +229,15 @@ struct Verify : Command {
                 return usage;
             }
             o.max_memory = *bytes;
+        }
+        if (!max_time.empty()) {
+            auto seconds = parse_duration(max_time);
+            if (!seconds) {
+                err << "hrcplan: --max-time " << max_time
+                    << ": expected a duration such as 90s, 10m or 2h\n";
+                return usage;
+            }
+            o.max_seconds = *seconds;
         }
         o.max_failures = max_failures;
         o.actor_loss = !no_loss;
@@ -302,6 +333,10 @@ std::unique_ptr<Command> add_verify(CLI::App& app) {
         "--max-memory", cmd->max_memory,
         "explorer: stop with an incomplete verdict past this resident memory, e.g. 2G or 512M "
         "(default: half of the machine's memory, within ulimit -v)");
+    cmd->app->add_option("--max-time", cmd->max_time,
+                         "stop every search (explorer, SPIN, failure sets) with an incomplete "
+                         "verdict once this much time has passed, e.g. 90s, 10m or 2h "
+                         "(default: no bound)");
     cmd->app->add_flag(
         "--no-progress", cmd->no_progress,
         "no progress line on stderr (printed about once a second during long searches)");

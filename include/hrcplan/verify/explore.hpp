@@ -10,6 +10,7 @@
 #include <hrcplan/scenario.hpp>
 #include <hrcplan/state.hpp>
 
+#include <chrono>
 #include <cstddef>
 #include <functional>
 #include <optional>
@@ -33,6 +34,9 @@ struct ExploreOptions {
     /// bytes; 0: default_memory_bound(). The address-space limit (ulimit -v) is
     /// respected as well. The search ends with what it found, never killed.
     std::size_t max_memory = 0;
+    /// Stop (verdict unknown) at this moment; max(): no bound. verify's --max-time
+    /// sets one deadline for every search of the run.
+    std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max();
     /// Hash compaction (as SPIN's -DHC): store a 64-bit fingerprint of each state
     /// instead of the state, and no trace: 6-8 bytes a state (the buckets' index
     /// carries the fingerprint's bits they do not store; docs/verification.md). Two

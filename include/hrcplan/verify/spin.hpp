@@ -8,6 +8,7 @@
 #include <hrcplan/scenario.hpp>
 #include <hrcplan/verify/explore.hpp>
 
+#include <chrono>
 #include <map>
 #include <optional>
 #include <string>
@@ -45,6 +46,9 @@ struct SpinOptions {
     /// (a few bits a state: coverage is not exhaustive, so "holds" is reported
     /// incomplete).
     enum class Storage { collapse, hash_compact, bitstate } storage = Storage::collapse;
+    /// spin, cc and pan are killed at this moment, and the result is incomplete;
+    /// max(): no bound (verify's --max-time).
+    std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max();
 };
 
 struct SpinResult {

@@ -67,6 +67,10 @@ struct VerifyOptions {
     /// The explorer (and the failure-set search) stops, verdict incomplete, past
     /// this many states a scenario; 0: no bound.
     std::size_t max_states = 0;
+    /// Every search of the run (the explorer's, SPIN's, the failure sets') stops,
+    /// verdict incomplete, once this many seconds have passed since verify_job
+    /// began; 0: no bound.
+    double max_seconds = 0;
     /// Also the single points of failure and the minimal failure sets (findings).
     bool failure_sets = true;
     /// Single points of failure and failure sets are errors (VerifyReport::ok and
