@@ -76,6 +76,31 @@ TEST(Cli, JsonDiagnostics) {
     EXPECT_EQ(j[0]["message"], "T2 is marked final, but T1 already is: exactly one task is final");
 }
 
+// every command with --json answers a job that does not parse in JSON too, on
+// stdout, with check --json's diagnostics; the text stays on stderr
+TEST(Cli, JsonCommandsReportAnInvalidJobInJson) {
+    const std::string file =
+        temp_file("bad-json.job", "job \"x\"\nactor H human\ntask A \"a\" by H after\n");
+    const std::string trace = temp_file("bad-json.trace", "");
+    for (std::vector<std::string> args : {std::vector<std::string>{"verify", file, "--json"},
+                                          {"simulate", file, "--json"},
+                                          {"schedule", file, "--json"},
+                                          {"replay", file, trace, "--json"}}) {
+        auto r = hrcplan_cli(args);
+        EXPECT_EQ(r.code, 1) << args[0];
+        auto j = nlohmann::json::parse(r.out);
+        EXPECT_EQ(j["verdict"], "failed") << args[0];
+        EXPECT_EQ(j["file"], file) << args[0];
+        ASSERT_EQ(j["diagnostics"].size(), 1u) << args[0];
+        EXPECT_EQ(j["diagnostics"][0]["line"], 4) << args[0];
+        EXPECT_EQ(j["diagnostics"][0]["column"], 1) << args[0];
+        EXPECT_EQ(j["diagnostics"][0]["severity"], "error") << args[0];
+        EXPECT_NE(r.err.find(file + ":4:1: error:"), std::string::npos) << r.err;
+        args.pop_back(); // without --json: nothing on stdout
+        EXPECT_EQ(hrcplan_cli(args).out, "") << args[0];
+    }
+}
+
 TEST(Cli, WerrorTurnsWarningsIntoErrors) {
     std::string f =
         temp_file("warn.job", "job \"x\"\nactor R robot\ntask A \"a\" by R level 2 final\n");

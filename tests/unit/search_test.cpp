@@ -292,6 +292,14 @@ TEST(Search, VerifyUnderATimeBoundIsIncompleteAndSaysSo) {
     EXPECT_NE(r.out.find("INCOMPLETE"), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("the time bound (--max-time)"), std::string::npos) << r.out;
     EXPECT_EQ(r.out.find("all properties hold"), std::string::npos) << r.out;
+    auto js = cli_run({"verify", file, "--engine", "explore", "--max-time", "1s", "--no-progress",
+                       "-j1", "--json"});
+    EXPECT_EQ(js.code, 1);
+    auto j = nlohmann::json::parse(js.out);
+    EXPECT_EQ(j["result"], "incomplete"); // not violated: nothing was found
+    EXPECT_EQ(j["verdict"], "failed");    // the exit status: not established
+    EXPECT_NE(j["why"].get<std::string>().find("the time bound (--max-time)"), std::string::npos)
+        << j["why"];
     verify::VerifyOptions vo;
     vo.spin = false;
     vo.max_seconds = 0.5;

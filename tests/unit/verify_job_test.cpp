@@ -179,6 +179,8 @@ TEST(VerifyJob, JsonCounterexamplesAreTheEventsRunReads) {
     auto run = cli_run({"verify", file, "--engine", "explore", "--json", "--no-progress"});
     ASSERT_EQ(run.code, 1) << run.err;
     auto j = nlohmann::json::parse(run.out);
+    EXPECT_EQ(j["result"], "violated");
+    EXPECT_EQ(j["verdict"], "failed");
     auto r = verify::verify_job(parse_ok(slurp(file)), explorer_only());
     ASSERT_EQ(j["scenarios"].size(), r.scenarios.size());
     std::size_t checked = 0;

@@ -116,6 +116,8 @@ TEST(Verify, JsonStrictAndSinglePointsOfFailure) {
     ASSERT_EQ(r.code, 0) << r.err;
     auto j = nlohmann::json::parse(r.out);
     EXPECT_EQ(j["verdict"], "ok");
+    EXPECT_EQ(j["result"], "holds");
+    EXPECT_EQ(j["why"], "");
     EXPECT_EQ(j["scenarios"].size(), 4u);
     EXPECT_TRUE(j["scenarios"][0]["engines"]["explore"]["holds"].get<bool>());
     EXPECT_GT(j["scenarios"][0]["engines"]["explore"]["states"].get<int>(), 100);

@@ -1,5 +1,6 @@
 // hrcplan check FILE...: syntax, job rules and static checks, as diagnostics.
 #include "cli/commands.hpp"
+#include "cli/findings.hpp"
 #include "cli/report.hpp"
 #include "cli/scenario_options.hpp"
 
@@ -41,7 +42,7 @@ CheckedFile check_text(const std::string& file, std::string text) {
     return result;
 }
 
-LoadedJob load_job(const std::string& file, std::ostream& err) {
+LoadedJob load_job(const std::string& file, std::ostream& err, std::ostream* json) {
     LoadedJob out;
     std::string why;
     auto text = read_file(file, why);
@@ -54,6 +55,13 @@ LoadedJob load_job(const std::string& file, std::ostream& err) {
     ParseResult parsed = parse_job(out.text);
     if (!parsed.job) {
         err << render(parsed.diagnostics, display_name(file), out.text);
+        if (json)
+            *json << nlohmann::json{{"file", display_name(file)},
+                                    {"diagnostics",
+                                     diagnostics_json(parsed.diagnostics, display_name(file))},
+                                    {"verdict", "failed"}}
+                         .dump()
+                  << "\n";
         out.exit = failed;
         return out;
     }

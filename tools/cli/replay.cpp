@@ -204,7 +204,7 @@ struct Replay : Command {
             err << "hrcplan: the job and the trace cannot both be standard input\n";
             return usage;
         }
-        LoadedJob loaded = load_job(file, err);
+        LoadedJob loaded = load_job(file, err, json ? &out : nullptr);
         if (!loaded.job)
             return loaded.exit;
         const Job& job = *loaded.job;

@@ -23,13 +23,15 @@ CheckedFile check_text(const std::string& file, std::string text);
 
 /// A job file read and parsed for a command that needs a valid job: on failure
 /// the diagnostics (or why it cannot be read) are on `err` and `exit` says how to
-/// end (usage for an unreadable file, failed for an invalid job).
+/// end (usage for an unreadable file, failed for an invalid job). With `json` (a
+/// command's --json), an invalid job's diagnostics also go there, as one line:
+/// {"file", "diagnostics": [check --json's objects], "verdict": "failed"}.
 struct LoadedJob {
     std::optional<Job> job;
     std::string text;
     int exit = 0;
 };
-LoadedJob load_job(const std::string& file, std::ostream& err);
+LoadedJob load_job(const std::string& file, std::ostream& err, std::ostream* json = nullptr);
 
 /// `FILE: ok: 15 tasks, 2 actors, 4 scenarios, every scenario feasible` or
 /// `FILE: 2 errors, 1 warning`.

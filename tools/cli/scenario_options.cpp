@@ -70,9 +70,9 @@ Result<Scenario> ScenarioOptions::scenario(const Job& job) const {
 }
 
 JobAndScenario load_job_and_scenario(const std::string& file, const ScenarioOptions& options,
-                                     std::ostream& err) {
+                                     std::ostream& err, std::ostream* json) {
     JobAndScenario out;
-    LoadedJob loaded = load_job(file, err);
+    LoadedJob loaded = load_job(file, err, json);
     if (!loaded.job) {
         out.exit = loaded.exit;
         return out;

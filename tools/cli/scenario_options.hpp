@@ -31,7 +31,7 @@ struct JobAndScenario {
     int exit = 0;
 };
 JobAndScenario load_job_and_scenario(const std::string& file, const ScenarioOptions& options,
-                                     std::ostream& err);
+                                     std::ostream& err, std::ostream* json = nullptr);
 
 /// A task of the job, or a name a recovery copy of one would have
 /// (`T4.restore1.ask`: task, block kind and copy number, the block's task).

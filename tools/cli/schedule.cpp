@@ -25,7 +25,7 @@ struct ScheduleCommand : Command {
     unsigned timeout_ms = 60000;
 
     int run(std::ostream& out, std::ostream& err) override {
-        JobAndScenario loaded = load_job_and_scenario(file, scenario, err);
+        JobAndScenario loaded = load_job_and_scenario(file, scenario, err, json ? &out : nullptr);
         if (!loaded.job)
             return loaded.exit;
         const Job& job = *loaded.job;

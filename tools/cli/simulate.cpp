@@ -103,7 +103,7 @@ struct Simulate : Command {
     }
 
     int run(std::ostream& out, std::ostream& err) override {
-        JobAndScenario loaded = load_job_and_scenario(file, scenario, err);
+        JobAndScenario loaded = load_job_and_scenario(file, scenario, err, json ? &out : nullptr);
         if (!loaded.job)
             return loaded.exit;
         const Job& job = *loaded.job;

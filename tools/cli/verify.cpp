@@ -194,7 +194,7 @@ struct Verify : Command {
                 err << "hrcplan: " << *why << "\n";
                 return usage;
             }
-        LoadedJob loaded = load_job(file, err);
+        LoadedJob loaded = load_job(file, err, json ? &out : nullptr);
         if (!loaded.job)
             return loaded.exit;
         const Job& job = *loaded.job;

@@ -200,7 +200,9 @@ nlohmann::json report_json(const Job& job, const verify::VerifyReport& r, const 
             {"failure_sets", fs},
             {"failure_sets_complete", r.failure_sets_complete},
             {"findings", diagnostics_json(r.findings, file)},
-            {"verdict", r.ok ? "ok" : "failed"}};
+            {"verdict", r.ok ? "ok" : "failed"},
+            {"result", verify::to_string(r.verdict)},
+            {"why", r.why}};
 }
 
 void report_text(std::ostream& out, const Job& job, const verify::VerifyReport& r,
