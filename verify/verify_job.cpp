@@ -230,6 +230,8 @@ void run_spin(const Job& job, const std::vector<Scenario>& space, const VerifyOp
     so.max_failures = options.max_failures;
     so.actor_loss = options.actor_loss;
     so.work_dir = options.spin_work_dir;
+    if (options.spin_max_depth)
+        so.max_depth = options.spin_max_depth;
     so.storage = options.spin_bitstate ? SpinOptions::Storage::bitstate
                  : options.compact     ? SpinOptions::Storage::hash_compact
                                        : SpinOptions::Storage::collapse;
@@ -239,14 +241,17 @@ void run_spin(const Job& job, const std::vector<Scenario>& space, const VerifyOp
     for (const auto& row : report.scenarios)
         for (const auto& e : row.engines)
             explore_holds = explore_holds && e.holds;
-    // SPIN that could not run (a model beyond its limits, a compile error)
-    // established nothing: with the explorer beside it, the explorer decides
+    // SPIN that did not finish (a model beyond its limits, a compile error, its
+    // memory, the time bound) established no "holds": with the explorer beside it,
+    // the explorer decides. A counterexample it found counts all the same.
     report.spin_ran = spin.complete || spin.states > 0;
-    if (report.spin_ran || !options.explore) {
+    report.spin_decided = spin.complete || !spin.holds || !options.explore;
+    if (report.spin_decided) {
         report.holds = report.holds && spin.holds;
         report.complete = report.complete && spin.complete;
     }
     if (options.explore && spin.complete) {
+        report.engines_compared = true;
         bool disagree = spin.holds != explore_holds;
         // where both hold, SPIN stores the explorer's states plus two (README), where
         // the explorer stored the abstraction's own states: no symmetry, no compaction

@@ -151,16 +151,34 @@ std::pair<std::string, std::size_t> echo_line(std::string_view line, std::size_t
     return {out, columns};
 }
 
+// A message or file name for a terminal: control bytes (a stray ESC in a job file
+// that a message quotes) as \xNN, so that no diagnostic can drive the terminal.
+std::string printable(std::string_view text) {
+    std::string out;
+    out.reserve(text.size());
+    for (char ch : text) {
+        const auto c = static_cast<unsigned char>(ch);
+        if (c < 0x20 || c == 0x7F) {
+            char buf[8];
+            std::snprintf(buf, sizeof buf, "\\x%02X", c);
+            out += buf;
+        } else {
+            out += ch;
+        }
+    }
+    return out;
+}
+
 } // namespace
 
 std::string render(const Diagnostic& d, std::string_view file, std::string_view source) {
-    std::string out(file);
+    std::string out = printable(file);
     if (d.pos.known())
         out += ":" + std::to_string(d.pos.line) + ":" + std::to_string(d.pos.column);
     out += ": ";
     out += to_string(d.severity);
     out += ": ";
-    out += d.message;
+    out += printable(d.message);
     out += '\n';
     if (d.pos.known() && !source.empty() && d.pos.offset <= source.size()) {
         std::size_t start = d.pos.offset;

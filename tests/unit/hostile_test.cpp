@@ -67,6 +67,19 @@ TEST(Hostile, RandomPrintableGarbageGivesBoundedErrors) {
     EXPECT_LE(r.diagnostics.error_count(), max_syntax_errors);
 }
 
+// a message that quotes what it found quotes control bytes as \xNN: a job file
+// cannot drive the terminal of whoever checks it
+TEST(Hostile, ControlBytesInAMessageAreEscaped) {
+    const std::string text = "job \"a\"\nactor H human\n\x1b[31mRED\n";
+    ParseResult parsed = parse_job(text);
+    ASSERT_FALSE(parsed.job);
+    const std::string shown = render(parsed.diagnostics, "j\x07.job", text);
+    EXPECT_EQ(shown.find('\x1b'), std::string::npos) << shown;
+    EXPECT_EQ(shown.find('\x07'), std::string::npos) << shown;
+    EXPECT_NE(shown.find("\\x1B"), std::string::npos) << shown;
+    EXPECT_NE(shown.find("j\\x07.job:3:1:"), std::string::npos) << shown;
+}
+
 TEST(Hostile, InvalidUtf8InAString) {
     expect_one_error(prelude + "task T1 \"caf\xE9\" by H final\n", "invalid UTF-8 (byte 0xE9)");
 }

@@ -308,7 +308,8 @@ TEST(Search, VerifyUnderATimeBoundIsIncompleteAndSaysSo) {
     EXPECT_FALSE(report.complete);
     EXPECT_FALSE(report.failure_sets_complete);
     EXPECT_EQ(report.verdict, verify::Verdict::incomplete);
-    for (const char* bad : {"soon", "-5s", "0", "10y"}) {
+    for (const char* bad : {"soon", "-5s", "0", "10y", "0x2", "+5", " 5", "5s ", "1e-9", "1e99",
+                            "5ms", "1h30m", ""}) {
         auto u = cli_run({"verify", file, "--engine", "explore", "--max-time", bad});
         EXPECT_EQ(u.code, 2) << bad << ": " << u.err;
         EXPECT_NE(u.err.find("--max-time"), std::string::npos) << u.err;

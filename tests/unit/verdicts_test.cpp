@@ -20,6 +20,7 @@
 #include <hrcplan/verify/pictures.hpp>
 #include <hrcplan/verify/replay.hpp>
 #include <hrcplan/verify/spin.hpp>
+#include <hrcplan/verify/verify_job.hpp>
 
 #include <nlohmann/json.hpp>
 
@@ -500,6 +501,57 @@ TEST(Defects, VerifyDoesNotSayTheEnginesAgreeWhenSpinDidNotRun) {
     std::filesystem::remove(path);
     EXPECT_EQ(r.out.find("explore and SPIN agree"), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("only the explorer decided"), std::string::npos) << r.out;
+}
+
+// SPIN stopped part way (here pan's depth bound, as --max-time or its memory would)
+// beside an explorer that finished decides nothing either way: the explorer's
+// "holds" stands, whichever of SPIN's searches was cut
+TEST(Defects, SpinStoppedPartWayDecidesNothingBesideACompleteExplorer) {
+    if (verify::spin_missing())
+        GTEST_SKIP() << *verify::spin_missing();
+    Job job = parse_ok(slurp(source_path("models/casing-assembly.job")));
+    verify::VerifyOptions o;
+    o.failure_sets = false;
+    o.spin_max_depth = 6; // far below a run's length: pan stores states, then says so
+    auto r = verify::verify_job(job, o);
+    ASSERT_TRUE(r.spin);
+    EXPECT_FALSE(r.spin->complete);
+    EXPECT_GT(r.spin->states, 0u);
+    EXPECT_TRUE(r.spin_ran);
+    EXPECT_FALSE(r.spin_decided);
+    EXPECT_FALSE(r.engines_compared);
+    EXPECT_EQ(r.verdict, verify::Verdict::holds) << r.why;
+    EXPECT_TRUE(r.ok);
+    // and a SPIN that ran alone decides: incomplete
+    verify::VerifyOptions alone = o;
+    alone.explore = false;
+    auto a = verify::verify_job(job, alone);
+    EXPECT_TRUE(a.spin_decided);
+    EXPECT_EQ(a.verdict, verify::Verdict::incomplete);
+    EXPECT_FALSE(a.ok);
+}
+
+// the JSON says what each search established, not only that it found nothing
+TEST(Defects, JsonResultsSayIncompleteForStoppedSearches) {
+    const std::string file = source_path("models/figure-1.job");
+    auto r = cli_run({"verify", file, "--engine", "explore", "--json", "--max-time", "0.001"});
+    EXPECT_EQ(r.code, 1) << r.err;
+    auto j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["result"], "incomplete");
+    EXPECT_TRUE(j["engines_agree"].is_null()); // SPIN was not asked: nothing compared
+    for (const auto& row : j["scenarios"]) {
+        const auto& e = row["engines"]["explore"];
+        EXPECT_EQ(e["result"], "incomplete") << e;
+        EXPECT_FALSE(e["complete"].get<bool>());
+    }
+    auto done = cli_run({"verify", file, "--json"});
+    EXPECT_EQ(done.code, 0) << done.out;
+    auto d = nlohmann::json::parse(done.out);
+    EXPECT_EQ(d["engines_agree"], true);
+    EXPECT_EQ(d["spin"]["result"], "holds");
+    EXPECT_EQ(d["spin"]["decided"], true);
+    for (const auto& row : d["scenarios"])
+        EXPECT_EQ(row["engines"]["explore"]["result"], "holds");
 }
 
 TEST(Defects, ResumeRefusesAnotherScenarioThanTheJournals) {

@@ -25,6 +25,7 @@
 #include <map>
 #include <mutex>
 #include <ostream>
+#include <regex>
 #include <sstream>
 #include <unistd.h>
 
@@ -58,23 +59,16 @@ std::optional<std::size_t> parse_size(const std::string& text) {
     return static_cast<std::size_t>(v * scale);
 }
 
-// "90", "90s", "10m", "1.5h" (seconds when no unit)
+// "90", "90s", "10m", "1.5h" (seconds when no unit): digits, a decimal point,
+// one unit, nothing else (no sign, no spaces, no exponent, no hex)
 std::optional<double> parse_duration(const std::string& text) {
-    std::size_t used = 0;
-    double v = 0;
-    try {
-        v = std::stod(text, &used);
-    } catch (const std::exception&) {
+    static const std::regex form(R"(([0-9]{1,9})(\.[0-9]{1,9})?(s|m|min|h)?)");
+    std::smatch m;
+    if (!std::regex_match(text, m, form))
         return std::nullopt;
-    }
-    const std::string unit = text.substr(used);
-    double scale = 1;
-    if (unit == "m" || unit == "min")
-        scale = 60;
-    else if (unit == "h")
-        scale = 3600;
-    else if (!unit.empty() && unit != "s")
-        return std::nullopt;
+    const double v = std::stod(m[1].str() + m[2].str());
+    const std::string unit = m[3].str();
+    const double scale = unit == "m" || unit == "min" ? 60 : unit == "h" ? 3600 : 1;
     if (!(v > 0) || v * scale > 1e9)
         return std::nullopt;
     return v * scale;
@@ -148,6 +142,7 @@ struct Verify : Command {
     bool compact = false, no_reduction = false, no_progress = false, spin_bitstate = false;
     unsigned threads = 0;
     std::string max_memory, max_time;
+    CLI::Option* max_time_option = nullptr; ///< given at all (even as "")
     bool mpi = false;
     verify::Exchange* group = nullptr; ///< --mpi: the processes of this search
 
@@ -230,7 +225,7 @@ struct Verify : Command {
             }
             o.max_memory = *bytes;
         }
-        if (!max_time.empty()) {
+        if (max_time_option && max_time_option->count() > 0) {
             auto seconds = parse_duration(max_time);
             if (!seconds) {
                 err << "hrcplan: --max-time " << max_time
@@ -333,10 +328,11 @@ std::unique_ptr<Command> add_verify(CLI::App& app) {
         "--max-memory", cmd->max_memory,
         "explorer: stop with an incomplete verdict past this resident memory, e.g. 2G or 512M "
         "(default: half of the machine's memory, within ulimit -v)");
-    cmd->app->add_option("--max-time", cmd->max_time,
-                         "stop every search (explorer, SPIN, failure sets) with an incomplete "
-                         "verdict once this much time has passed, e.g. 90s, 10m or 2h "
-                         "(default: no bound)");
+    cmd->max_time_option =
+        cmd->app->add_option("--max-time", cmd->max_time,
+                             "stop every search (explorer, SPIN, failure sets) with an incomplete "
+                             "verdict once this much time has passed, e.g. 90s, 10m or 2h "
+                             "(default: no bound)");
     cmd->app->add_flag(
         "--no-progress", cmd->no_progress,
         "no progress line on stderr (printed about once a second during long searches)");

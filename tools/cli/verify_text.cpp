@@ -110,8 +110,12 @@ std::string verdict_words(const verify::VerifyReport& r, const verify::VerifyOpt
                                            : "single points of failure or failure sets (--strict)";
     if (both && r.spin->complete && r.engines_agree)
         words += " (explore and SPIN agree)";
-    else if (both && !r.spin_ran)
-        words += " (only the explorer decided: SPIN did not run: " + r.spin->note + ")";
+    else if (both && !r.spin_decided) {
+        const std::string spin =
+            std::string(r.spin_ran ? "SPIN did not finish" : "SPIN did not run");
+        words += r.complete ? " (only the explorer decided: " + spin + ": " + r.spin->note + ")"
+                            : " (" + spin + " either: " + r.spin->note + ")";
+    }
     if (o.compact && o.explore && r.complete)
         words += " (hash compaction: the probability that the explorer missed a state is at most " +
                  scientific(r.omission_probability) + ")";
@@ -125,6 +129,7 @@ nlohmann::json report_json(const Job& job, const verify::VerifyReport& r, const 
         for (const auto& e : row.engines) {
             nlohmann::json je{{"holds", e.holds},
                               {"complete", e.complete},
+                              {"result", verify::to_string(e.verdict())},
                               {"states", e.states},
                               {"seconds", e.seconds},
                               {"memory_bytes", e.memory_bytes}};
@@ -170,6 +175,10 @@ nlohmann::json report_json(const Job& job, const verify::VerifyReport& r, const 
         const auto& spin = *r.spin;
         jspin = {{"holds", spin.holds},
                  {"complete", spin.complete},
+                 {"result", !spin.holds     ? "violated"
+                            : spin.complete ? "holds"
+                                            : "incomplete"},
+                 {"decided", r.spin_decided},
                  {"states", spin.states},
                  {"matched", spin.matched},
                  {"transitions", spin.transitions},
@@ -188,21 +197,22 @@ nlohmann::json report_json(const Job& job, const verify::VerifyReport& r, const 
                 {"search", spin.failed_search},
                 {"events", events_json(spin.counterexample->events)}};
     }
-    return {{"job", std::string(job.name())},
-            {"spin", jspin},
-            {"static_errors", r.static_errors},
-            {"max_failures", r.max_failures},
-            {"holds", r.holds},
-            {"complete", r.complete},
-            {"engines_agree", r.engines_agree},
-            {"scenarios", js},
-            {"single_points_of_failure", sp},
-            {"failure_sets", fs},
-            {"failure_sets_complete", r.failure_sets_complete},
-            {"findings", diagnostics_json(r.findings, file)},
-            {"verdict", r.ok ? "ok" : "failed"},
-            {"result", verify::to_string(r.verdict)},
-            {"why", r.why}};
+    return {
+        {"job", std::string(job.name())},
+        {"spin", jspin},
+        {"static_errors", r.static_errors},
+        {"max_failures", r.max_failures},
+        {"holds", r.holds},
+        {"complete", r.complete},
+        {"engines_agree", r.engines_compared ? nlohmann::json(r.engines_agree) : nlohmann::json()},
+        {"scenarios", js},
+        {"single_points_of_failure", sp},
+        {"failure_sets", fs},
+        {"failure_sets_complete", r.failure_sets_complete},
+        {"findings", diagnostics_json(r.findings, file)},
+        {"verdict", r.ok ? "ok" : "failed"},
+        {"result", verify::to_string(r.verdict)},
+        {"why", r.why}};
 }
 
 void report_text(std::ostream& out, const Job& job, const verify::VerifyReport& r,

@@ -55,8 +55,9 @@ struct VerifyOptions {
     bool compact = false;
     bool symmetry = true;   ///< the explorer's symmetry reduction between interchangeable actors
     bool dead_tasks = true; ///< the explorer's dead-task reduction (ExploreOptions::dead_tasks)
-    bool spin_bitstate = false; ///< SPIN: bitstate search; a clean result is incomplete
-    std::string spin_work_dir;  ///< keep SPIN's files here; empty: a temporary directory
+    bool spin_bitstate = false;  ///< SPIN: bitstate search; a clean result is incomplete
+    std::string spin_work_dir;   ///< keep SPIN's files here; empty: a temporary directory
+    unsigned spin_max_depth = 0; ///< pan -m; 0: SpinOptions' default
     /// Explorer workers; 0: every core. Scenarios run in parallel, one worker each,
     /// or one scenario's BFS levels get several workers when there are fewer
     /// scenarios than workers.
@@ -135,6 +136,13 @@ struct VerifyReport {
     /// SPIN established something (it ran; a model beyond its limits or a failed
     /// compile did not): otherwise, with the explorer beside it, the explorer decides.
     bool spin_ran = false;
+    /// SPIN's verdict counts: it finished, or it found a counterexample, or it ran
+    /// alone. SPIN stopped part way (its memory, --max-time) beside the explorer
+    /// decides nothing, as one that could not run.
+    bool spin_decided = false;
+    /// SPIN and the explorer both finished, so that their verdicts were compared
+    /// (engines_agree says how).
+    bool engines_compared = false;
     std::size_t explored = 0; ///< the explorer's states over every scenario
     bool reduced = false; ///< the explorer used a reduction somewhere (state counts not comparable)
     double omission_probability = 0; ///< the explorer's, summed over scenarios
@@ -145,7 +153,8 @@ struct VerifyReport {
     bool holds = true;         ///< no engine that decided found a violation
     bool complete = true;      ///< every search that decided was complete
     /// The overall verdict: violated when a counterexample was found; holds only
-    /// when every search was complete and the engines agree; else incomplete.
+    /// when every search that decided was complete and, where both engines
+    /// finished, they agree; else incomplete.
     Verdict verdict = Verdict::holds;
     std::string why; ///< incomplete: why, in words
     std::vector<SinglePoint> single_points;
