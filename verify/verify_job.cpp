@@ -343,8 +343,15 @@ VerifyReport verify_job(const Job& job, const VerifyOptions& options) {
     } else {
         report.verdict = Verdict::holds;
     }
+    // --strict asks that no failure set blocks the job: a search for them that stopped
+    // early establishes none of that, whatever it found
+    const bool strict_undecided =
+        options.strict && options.failure_sets && !report.failure_sets_complete;
+    if (strict_undecided && report.why.empty())
+        report.why = "--strict: the search for minimal failure sets was incomplete, so there may "
+                     "be sets it did not meet";
     report.ok = report.holds && report.complete && report.engines_agree &&
-                !(options.strict && report.has_findings());
+                !(options.strict && report.has_findings()) && !strict_undecided;
     return report;
 }
 

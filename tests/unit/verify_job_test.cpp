@@ -174,6 +174,44 @@ TEST(VerifyJob, FailureSetsAndProgress) {
     EXPECT_TRUE(r.failure_sets_complete);
 }
 
+// --strict asks that no failure set blocks the job. A search for the sets that a bound
+// stopped has not shown that, even when it found none: the report is not ok and says why.
+TEST(VerifyJob, StrictNeedsTheWholeSearchForFailureSets) {
+    // every task is restored or corrected: one failure never blocks
+    Job job = parse_ok(R"(job "all recovered"
+actor H human
+actor R robot
+task A "a" by R { restore { task ha "home a" by H } correct { task ca "a by hand" by H } }
+task B "b" by R after A { restore { task hb "home b" by H } correct { task cb "b by hand" by H } }
+task F "f" by H after B final { restore { task hf "home f" by R } correct { task cf "by R" by R } }
+)");
+    auto o = explorer_only();
+    o.max_failures = 1;
+    o.strict = true;
+    auto whole = verify::verify_job(job, o);
+    ASSERT_EQ(whole.verdict, verify::Verdict::holds) << whole.why;
+    ASSERT_TRUE(whole.failure_sets_complete);
+    ASSERT_FALSE(whole.has_findings());
+    EXPECT_TRUE(whole.ok); // complete, and no set: --strict is satisfied
+    std::size_t explored = 0, searched = 0;
+    for (const auto& row : whole.scenarios)
+        explored = std::max(explored, row.engines.at(0).states);
+    for (const auto& f : whole.failure_sets)
+        searched = std::max(searched, f.states);
+    // a bound that the explorer's searches stay under and the failure sets' do not
+    ASSERT_LT(explored, searched) << explored << " " << searched;
+    o.max_states = explored;
+    auto cut = verify::verify_job(job, o);
+    EXPECT_TRUE(cut.complete); // the properties' searches finished ...
+    EXPECT_EQ(cut.verdict, verify::Verdict::holds);
+    EXPECT_FALSE(cut.failure_sets_complete); // ... the failure sets' did not
+    EXPECT_FALSE(cut.has_findings());
+    EXPECT_FALSE(cut.ok);
+    EXPECT_NE(cut.why.find("failure sets was incomplete"), std::string::npos) << cut.why;
+    o.strict = false; // without --strict the sets are findings only: the verdict stands
+    EXPECT_TRUE(verify::verify_job(job, o).ok);
+}
+
 TEST(VerifyJob, JsonCounterexamplesAreTheEventsRunReads) {
     std::string file = source_path(seeded_bug);
     auto run = cli_run({"verify", file, "--engine", "explore", "--json", "--no-progress"});

@@ -103,11 +103,14 @@ void print_failure_sets(std::ostream& out, const Job& job, const verify::VerifyR
 // The words of the verdict line, from what the report established.
 std::string verdict_words(const verify::VerifyReport& r, const verify::VerifyOptions& o) {
     const bool both = o.explore && o.spin && r.spin;
-    std::string words = r.ok               ? "all properties hold in every scenario"
-                        : !r.complete      ? "unknown: a search was incomplete"
-                        : !r.holds         ? "a property fails"
-                        : !r.engines_agree ? "the engines disagree"
-                                           : "single points of failure or failure sets (--strict)";
+    std::string words =
+        r.ok               ? "all properties hold in every scenario"
+        : !r.complete      ? "unknown: a search was incomplete"
+        : !r.holds         ? "a property fails"
+        : !r.engines_agree ? "the engines disagree"
+        : o.strict && o.failure_sets && !r.failure_sets_complete && !r.has_findings()
+            ? "unknown: the search for failure sets was incomplete (--strict)"
+            : "single points of failure or failure sets (--strict)";
     if (both && r.spin->complete && r.engines_agree)
         words += " (explore and SPIN agree)";
     else if (both && !r.spin_decided) {
