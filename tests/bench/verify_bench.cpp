@@ -2,7 +2,8 @@
 // the exported model, K = 2, every scenario, on the casing model and the 42-task
 // gearbox model. Counters: states, states per second, memory. SPIN's time is its
 // safety search (pan), not building pan.c (reported as compile_s).
-#include "lines.hpp" // the L x S generator (tests/support/lines.hpp), shared with the tests
+#include "lines.hpp"     // the L x S generator (tests/support/lines.hpp), shared with the tests
+#include "por_bound.hpp" // what a partial-order reduction could save
 
 #include <hrcplan/detail/graph.hpp>
 #include <hrcplan/parse.hpp>
@@ -168,6 +169,108 @@ BENCHMARK_CAPTURE(Explore, gearbox, "models/gearbox-assembly.job")
 BENCHMARK_CAPTURE(Spin, gearbox, "models/gearbox-assembly.job")
     ->Unit(benchmark::kMillisecond)
     ->UseManualTime()
+    ->Iterations(1);
+
+// What any persistent-set (stubborn-set) reduction could save, measured rather than
+// argued (tests/support/por_bound.hpp, docs/verification.md): every scenario, K = 2,
+// the dead-task reduction's graph. irreducible: the share of states with two moves or
+// more where every persistent set is every enabled move; skippable: the share of
+// their moves outside the smallest persistent set allowed; quiet: the share of those
+// states where only completions are enabled, and the same two figures for them.
+void PorBoundOf(benchmark::State& state, const Job& job, bool static_relation) {
+    verify::ExploreOptions o;
+    o.dead_tasks = true;
+    testing::PorBound total;
+    for (auto _ : state) {
+        total = {};
+        for (const auto& s : scenario_space(job)) {
+            std::set<testing::MovePair> conflicts;
+            if (static_relation)
+                (void)testing::por_bound(job, s, o, 400000, &conflicts, true);
+            auto b = testing::por_bound(job, s, o, 400000, static_relation ? &conflicts : nullptr);
+            total.states += b.states;
+            total.branching += b.branching;
+            total.irreducible += b.irreducible;
+            total.moves += b.moves;
+            total.skippable += b.skippable;
+            total.pairs += b.pairs;
+            total.commuting += b.commuting;
+            total.quiet += b.quiet;
+            total.quiet_irreducible += b.quiet_irreducible;
+            total.quiet_moves += b.quiet_moves;
+            total.quiet_skippable += b.quiet_skippable;
+            total.complete = total.complete && b.complete && !b.violated;
+        }
+    }
+    state.counters["tasks"] = static_cast<double>(job.top_level_count());
+    state.counters["states"] = static_cast<double>(total.states);
+    state.counters["branching"] = static_cast<double>(total.branching);
+    state.counters["irreducible"] =
+        static_cast<double>(total.irreducible) / static_cast<double>(total.branching);
+    state.counters["skippable"] =
+        static_cast<double>(total.skippable) / static_cast<double>(total.moves);
+    state.counters["commuting_pairs"] =
+        static_cast<double>(total.commuting) / static_cast<double>(total.pairs);
+    state.counters["quiet"] =
+        static_cast<double>(total.quiet) / static_cast<double>(total.branching);
+    state.counters["quiet_irreducible"] =
+        static_cast<double>(total.quiet_irreducible) / static_cast<double>(total.quiet);
+    state.counters["quiet_skippable"] =
+        static_cast<double>(total.quiet_skippable) / static_cast<double>(total.quiet_moves);
+    state.counters["complete"] = total.complete;
+}
+void PorBoundLines(benchmark::State& state, int lines, int stations, bool dedicated,
+                   bool static_relation) {
+    PorBoundOf(state,
+               *parse_job(dedicated ? testing::dedicated_lines_job(lines, stations)
+                                    : testing::lines_job(lines, stations))
+                    .job,
+               static_relation);
+}
+void PorBoundModel(benchmark::State& state, const char* file, bool static_relation) {
+    PorBoundOf(state, load(file), static_relation);
+}
+BENCHMARK_CAPTURE(PorBoundLines, shared_2x2, 2, 2, false, false)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(PorBoundLines, shared_2x2_static, 2, 2, false, true)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(PorBoundLines, shared_2x3, 2, 3, false, false)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(PorBoundLines, shared_2x3_static, 2, 3, false, true)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(PorBoundLines, shared_3x2, 3, 2, false, false)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(PorBoundLines, shared_3x2_static, 3, 2, false, true)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(PorBoundLines, dedicated_2x2, 2, 2, true, false)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(PorBoundLines, dedicated_2x2_static, 2, 2, true, true)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(PorBoundLines, dedicated_3x2, 3, 2, true, false)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(PorBoundLines, dedicated_3x2_static, 3, 2, true, true)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(PorBoundModel, casing, "models/casing-assembly.job", false)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(PorBoundModel, casing_static, "models/casing-assembly.job", true)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(PorBoundModel, gearbox, "models/gearbox-assembly.job", false)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(PorBoundModel, gearbox_static, "models/gearbox-assembly.job", true)
+    ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
 
 } // namespace
