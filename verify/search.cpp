@@ -48,8 +48,9 @@ struct Bits {
     std::vector<std::uint32_t>& out;
     std::uint64_t acc = 0;
     unsigned n = 0;
-    void put(std::uint32_t v, unsigned width) { // width <= 32; n < 32 before and after
-        const std::uint64_t masked = width == 32 ? v : (v & ((1u << width) - 1));
+    // width <= 32; n < 32 before and after (inlined: it runs a few dozen times a key)
+    [[gnu::always_inline]] inline void put(std::uint32_t v, unsigned width) {
+        const std::uint64_t masked = v & ((std::uint64_t{1} << width) - 1);
         acc |= masked << n;
         n += width;
         if (n >= 32) {
@@ -58,7 +59,7 @@ struct Bits {
             n -= 32;
         }
     }
-    void small(std::uint32_t v) {
+    [[gnu::always_inline]] inline void small(std::uint32_t v) {
         if (v < 15) {
             put(v, 4);
         } else {
@@ -95,35 +96,63 @@ std::uint32_t Packer::intern(const std::string& name) {
     return names_.emplace(name, static_cast<std::uint32_t>(names_.size())).first->second;
 }
 
+namespace {
+
+// What one pack needs besides the key, kept per thread between packs so that a key
+// costs no allocation once the buffers have grown
+struct PackScratch {
+    std::vector<Status> status;     // per node, read once from the persistent vector
+    std::vector<std::uint8_t> dead; // per node: 1 dead (empty: the reduction is off)
+    std::vector<std::pair<std::uint32_t, NodeId>> copies;
+    std::vector<ActorId> rename, slot;
+    std::vector<std::tuple<bool, int, std::uint32_t, ActorId>> sig;
+};
+
+PackScratch& pack_scratch() {
+    thread_local PackScratch scratch;
+    return scratch;
+}
+
+} // namespace
+
 void Packer::pack(const State& s, std::vector<std::uint32_t>& out) {
     out.clear();
     const detail::Graph& g = detail::graph_of(s);
     const Job& job = s.job();
     const std::uint32_t top = static_cast<std::uint32_t>(job.top_level_count());
     const std::uint32_t n = static_cast<std::uint32_t>(s.node_count());
+    PackScratch& scratch = pack_scratch();
+    std::vector<Status>& status = scratch.status;
+    status.resize(n);
+    for (NodeId x = 0; x < n; ++x)
+        status[x] = s.status(x);
     // dead tasks (docs/verification.md, "Dead tasks"): not running, not a goal, and
     // every task whose formula names them done, failed or dead itself. Nothing the
     // core does from here on reads them, so they are left out of the key. Readers
     // first: the reverse of a topological order.
-    std::vector<bool> dead;
+    std::vector<std::uint8_t>& dead = scratch.dead;
+    dead.clear();
     if (dead_tasks_) {
-        dead.assign(n, false);
+        dead.assign(n, 0);
         for (auto it = g.topo.rbegin(); it != g.topo.rend(); ++it) {
             const NodeId x = *it;
-            if (s.status(x) == Status::running ||
+            if (status[x] == Status::running ||
                 std::find(g.goals.begin(), g.goals.end(), x) != g.goals.end())
                 continue;
             bool read_no_more = true;
             for (NodeId r : g.dependents_of(x))
-                read_no_more = read_no_more && (s.status(r) == Status::done ||
-                                                s.status(r) == Status::failed || dead[r]);
-            dead[x] = read_no_more;
+                if (!(status[r] == Status::done || status[r] == Status::failed || dead[r])) {
+                    read_no_more = false;
+                    break;
+                }
+            dead[x] = read_no_more ? 1 : 0;
         }
     }
     auto is_dead = [&](NodeId x) { return !dead.empty() && dead[x]; };
     // canonical order: the job's tasks by id, then the live copies by interned name
     // (or, portable, by the names themselves: the same in every process)
-    std::vector<std::pair<std::uint32_t, NodeId>> copies;
+    std::vector<std::pair<std::uint32_t, NodeId>>& copies = scratch.copies;
+    copies.clear();
     if (portable_) {
         std::vector<std::pair<std::string_view, NodeId>> named;
         for (NodeId x = top; x < n; ++x)
@@ -148,12 +177,16 @@ void Packer::pack(const State& s, std::vector<std::uint32_t>& out) {
     // actors: identity, or renumbered within each interchangeable class
     const Scenario& sc = s.scenario();
     const std::size_t actors = sc.present.size();
-    std::vector<ActorId> rename(actors),
-        slot(actors); // rename[a]: a's canonical id; slot[c]: who has id c
+    // rename[a]: a's canonical id; slot[c]: who has id c
+    std::vector<ActorId>& rename = scratch.rename;
+    std::vector<ActorId>& slot = scratch.slot;
+    rename.resize(actors);
+    slot.resize(actors);
     for (ActorId a = 0; a < actors; ++a)
         rename[a] = slot[a] = a;
     for (const auto& cls : classes_) {
-        std::vector<std::tuple<bool, int, std::uint32_t, ActorId>> sig;
+        auto& sig = scratch.sig;
+        sig.clear();
         for (ActorId a : cls) {
             NodeId busy = s.busy_with(a);
             sig.emplace_back(sc.present[a], sc.level[a],
