@@ -170,6 +170,15 @@ TEST(Conventions, AnUnknownOptionIsNamedWithTheClosestOneOfItsCommand) {
     EXPECT_EQ(cli::edit_distance("kitten", "sitting"), 3u);
 }
 
+TEST(Conventions, AnOptionGivenTwiceIsSaidInOurWords) {
+    auto r = cli({"verify", casing, "--max-failures", "1", "--max-failures", "2"});
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("--max-failures: given 2 times; it takes one value"), std::string::npos)
+        << r.err;
+    EXPECT_EQ(r.err.find("At Most"), std::string::npos) << r.err;
+    EXPECT_EQ(cli::plain_parse_error("something else"), "something else");
+}
+
 // ------------------------------------------- diagnostics at the definition
 
 // T0 (line 4) by R and nothing recovers it: a single point of failure

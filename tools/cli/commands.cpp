@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <regex>
 #include <string_view>
 
 namespace hrcplan::cli {
@@ -117,6 +118,17 @@ std::optional<std::string> closest(std::string_view word,
     if (!best || best_distance > 2 || best_distance * 2 >= std::max(word.size(), best->size()))
         return std::nullopt;
     return best;
+}
+
+// CLI11's words for an option given more often than it takes values, in ours:
+// "--max-failures: At Most 1 required but received 2" becomes "--max-failures:
+// given 2 times; it takes one value". Other messages pass unchanged.
+std::string plain_parse_error(const std::string& what) {
+    static const std::regex at_most(R"(^(\S+): At Most 1 required but received (\d+)$)");
+    std::smatch m;
+    if (std::regex_match(what, m, at_most))
+        return m[1].str() + ": given " + m[2].str() + " times; it takes one value";
+    return what;
 }
 
 namespace {
@@ -246,7 +258,7 @@ int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
         else if (args.empty())
             err << "hrcplan: a command is required\n";
         else
-            err << "hrcplan: " << e.what() << "\n";
+            err << "hrcplan: " << plain_parse_error(e.what()) << "\n";
         if (!app.get_subcommands().empty())
             err << "run 'hrcplan " << app.get_subcommands().front()->get_name()
                 << " --help' for its options\n";

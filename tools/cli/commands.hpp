@@ -39,6 +39,10 @@ std::size_t edit_distance(std::string_view a, std::string_view b);
 std::optional<std::string> closest(std::string_view word,
                                    const std::vector<std::string>& candidates);
 
+/// CLI11's message for an option given more often than it takes values, in our words
+/// ("--max-failures: given 2 times; it takes one value"); other messages unchanged.
+std::string plain_parse_error(const std::string& what);
+
 /// Reads a whole file (`-`: standard input, once); nullopt (and `error` set)
 /// when it cannot be read (a directory cannot).
 std::optional<std::string> read_file(const std::string& path, std::string& error);
