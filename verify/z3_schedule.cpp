@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <map>
 #include <sstream>
 
@@ -27,7 +28,7 @@ class Encoding {
             std::string id(job.id(t));
             x_.push_back(c.bool_const(("x_" + id).c_str()));
             start_.push_back(c.int_const(("s_" + id).c_str()));
-            duration_.push_back(static_cast<int>(std::llround(job.duration(t) * scale)));
+            duration_.push_back(static_cast<std::int64_t>(std::llround(job.duration(t) * scale)));
         }
         encode_plan();
         encode_precedence();
@@ -171,7 +172,7 @@ class Encoding {
     const Scenario& s_;
     z3::context& c_;
     std::vector<z3::expr> x_, start_;
-    std::vector<int> duration_;
+    std::vector<std::int64_t> duration_; // thousandths: up to 1e12, beyond 32 bits
     std::map<TaskId, std::vector<std::pair<ActorId, z3::expr>>> on_;
     std::vector<std::pair<z3::expr, std::string>> assertions_;
     std::vector<std::vector<bool>> required_;

@@ -1,6 +1,7 @@
 #include "test_util.hpp"
 
 #include "cli/commands.hpp"
+#include "cli/scenario_options.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -159,6 +160,36 @@ TEST(Cli, ScheduleOptimalPrintsTheMinimumBesideTheOnlineMakespan) {
     EXPECT_EQ(v["feasible"], true);
     EXPECT_EQ(v["optimal"], true);
     EXPECT_LE(v["makespan"].get<double>(), v["online_makespan"].get<double>());
+}
+
+// Durations go to Z3 in thousandths: 3,000,000 s is 3e9 of them, beyond 32 bits. A
+// 32-bit encoding wrapped it to a negative number and "proved" a makespan of 1.
+TEST(Cli, ScheduleTakesDurationsBeyond32BitsOfThousandths) {
+    const std::string f = temp_file("long.job", "job \"long\"\nactor H human\n"
+                                                "task A \"a\" by H duration 3000000\n"
+                                                "task F \"f\" by H after A duration 1 final\n");
+    auto r = hrcplan_cli({"schedule", f, "--optimal"});
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find("makespan 3000001 (minimum, proven by Z3); the online scheduler: 3000001"),
+              std::string::npos)
+        << r.out;
+    EXPECT_NE(r.out.find("3000000  3000001  H"), std::string::npos) << r.out; // not 3e+06
+    const std::string g =
+        temp_file("longest.job", "job \"longest\"\nactor H human\n"
+                                 "task A \"a\" by H duration 1000000000\n"
+                                 "task F \"f\" by H after A duration 0.001 final\n");
+    auto big = hrcplan_cli({"schedule", g, "--optimal", "--json"});
+    ASSERT_EQ(big.code, 0) << big.err;
+    auto v = nlohmann::json::parse(big.out);
+    EXPECT_DOUBLE_EQ(v["makespan"].get<double>(), 1000000000.001);
+    auto smt = hrcplan_cli({"export", f, "--format", "smt2"});
+    EXPECT_NE(smt.out.find("3000000000"), std::string::npos) << smt.out;
+    // times print in thousandths, in full, without floating-point noise
+    EXPECT_EQ(cli::format_number(3e6), "3000000");
+    EXPECT_EQ(cli::format_number(0.0009999275207519531), "0.001");
+    EXPECT_EQ(cli::format_number(1999999999.9980001), "1999999999.998");
+    EXPECT_EQ(cli::format_number(12.25), "12.25");
+    EXPECT_EQ(cli::format_number(-0.0001), "0");
 }
 
 TEST(Cli, ScheduleOfAnInfeasibleScenarioNamesTheReasonsFromTheUnsatCore) {

@@ -145,8 +145,22 @@ CLI::Validator finite_in(double lo, double hi) {
 
 std::string format_number(double d) {
     char buf[64];
-    auto [end, ec] = std::to_chars(buf, buf + sizeof buf, d);
-    return std::string(buf, end);
+    if (!std::isfinite(d) || std::fabs(d) >= 1e15) {
+        auto [end, ec] = std::to_chars(buf, buf + sizeof buf, d);
+        return std::string(buf, end);
+    }
+    // times are counted in thousandths: print those, in full, without the floating
+    // point's noise (0.0009999275 is 0.001; 3e+06 is 3000000)
+    double rounded = std::round(d * 1000) / 1000;
+    if (rounded == 0)
+        rounded = 0; // no "-0"
+    auto [end, ec] = std::to_chars(buf, buf + sizeof buf, rounded, std::chars_format::fixed, 3);
+    std::string text(buf, end);
+    while (text.back() == '0')
+        text.pop_back();
+    if (text.back() == '.')
+        text.pop_back();
+    return text;
 }
 
 } // namespace hrcplan::cli

@@ -40,7 +40,8 @@ JobAndScenario load_job_and_scenario(const std::string& file, const ScenarioOpti
 /// A CLI11 check: a finite number in [lo, hi] (CLI::Range lets NaN through).
 CLI::Validator finite_in(double lo, double hi);
 
-/// `3`, `0.5`, `12.25`: the shortest text that reads back the same.
+/// `3`, `0.5`, `12.25`, `3000000`: a time in thousandths, fixed, without trailing zeros
+/// (numbers of 1e15 and beyond: the shortest text that reads back the same).
 std::string format_number(double d);
 
 } // namespace hrcplan::cli

@@ -75,16 +75,26 @@ struct ScheduleCommand : Command {
                     out << (i ? "; " : "") << r.why[i];
                 out << "\n";
             } else {
-                out << "\n   start      end  actor  task\n";
+                // columns as wide as their longest entry (times of 1e9 s have 10 digits)
+                std::size_t ws = 8, we = 9, wa = 5;
                 for (const auto& t : r.schedule) {
-                    std::string s = format_number(t.start), e = format_number(t.end);
-                    out << std::string(8 - std::min<std::size_t>(8, s.size()), ' ') << s
-                        << std::string(9 - std::min<std::size_t>(9, e.size()), ' ') << e << "  "
-                        << job.actor(t.actor).name
-                        << std::string(7 - std::min<std::size_t>(6, job.actor(t.actor).name.size()),
-                                       ' ')
-                        << job.id(t.task) << "  " << job.description(t.task) << "\n";
+                    ws = std::max(ws, format_number(t.start).size() + 2);
+                    we = std::max(we, format_number(t.end).size() + 2);
+                    wa = std::max(wa, job.actor(t.actor).name.size());
                 }
+                auto right = [](const std::string& v, std::size_t w) {
+                    return std::string(w - std::min(w, v.size()), ' ') + v;
+                };
+                auto left = [](const std::string& v, std::size_t w) {
+                    return v + std::string(w - std::min(w, v.size()), ' ');
+                };
+                out << "\n"
+                    << right("start", ws) << right("end", we) << "  " << left("actor", wa)
+                    << "  task\n";
+                for (const auto& t : r.schedule)
+                    out << right(format_number(t.start), ws) << right(format_number(t.end), we)
+                        << "  " << left(job.actor(t.actor).name, wa) << "  " << job.id(t.task)
+                        << "  " << job.description(t.task) << "\n";
                 out << "\nmakespan " << format_number(r.makespan)
                     << (optimal ? " (minimum, proven by Z3)"
                                 : " (a feasible schedule; --optimal for the minimum)");
