@@ -136,6 +136,35 @@ TaskId root_owner(const Job& job, TaskId t) {
     return t;
 }
 
+// Whether a recovery block can run to its end in scenario s: every exit (a task of
+// the block that no other task of it names; the served task waits for all of them)
+// achievable by the block's own tasks, each admissible, under their formulas. A `|`
+// inside a block is a choice like any other (SEMANTICS.md 9): an inadmissible
+// alternative does not stop the block while another can run. Formulas name tasks of
+// the block, or nothing outside it that the owner did not need already. A least
+// fixpoint, so that nothing counts as achievable through a cycle.
+bool block_can_run(const Job& job, BlockId b, const Scenario& s) {
+    const Block& blk = job.block(b);
+    std::vector<char> ok(blk.count, 0);
+    for (bool changed = true; changed;) {
+        changed = false;
+        for (TaskId x = blk.first; x < blk.first + blk.count; ++x) {
+            if (ok[x - blk.first] || !admissible(job, x, s))
+                continue;
+            if (evaluate(job.precedence(x), [&](TaskId u) {
+                    return u < blk.first || u >= blk.first + blk.count || ok[u - blk.first] != 0;
+                })) {
+                ok[x - blk.first] = 1;
+                changed = true;
+            }
+        }
+    }
+    for (TaskId e : job.block_exits(b))
+        if (!ok[e - blk.first])
+            return false;
+    return true;
+}
+
 void check_recovery(const Job& job, Diagnostics& d) {
     if (job.block_count() == 0)
         return;
@@ -153,11 +182,8 @@ void check_recovery(const Job& job, Diagnostics& d) {
         for (std::size_t i = 0; i < space.size(); ++i) {
             if (!achievable[i][root])
                 continue;
-            for (TaskId x = blk.first; x < blk.first + blk.count; ++x)
-                if (!admissible(job, x, space[i])) {
-                    failing.push_back(i);
-                    break;
-                }
+            if (!block_can_run(job, b, space[i]))
+                failing.push_back(i);
         }
         for (std::size_t i : failing) {
             bool maximal = true;

@@ -120,6 +120,52 @@ TEST(Checks, RecoveryPathMustBeAdmissibleWhereItsTaskRuns) {
     EXPECT_FALSE(verify::check_job(ok).has_errors());
 }
 
+// A `|` inside a block is a choice like any other: an inadmissible alternative does
+// not stop the block while another can run (found by a review: check said error,
+// verify and simulate ran the block to its end). Both alternatives out: an error.
+TEST(Checks, ARecoveryBlockNeedsOneWayThroughItsChoicesNotEveryTask) {
+    const std::string choice = R"(job "or-in-restore"
+actor H human levels 1..2
+actor R robot
+task A "Robot step" by R retries 2 {
+  restore {
+    task auto "Auto reset" by R
+    task hand "Hand reset" by H level 2
+    task conf "Confirm reset" by H after auto | hand
+  }
+}
+task F "Final" by H after A final
+)";
+    Job job = parse_ok(choice);
+    auto d = verify::check_job(job);
+    // H at level 1: the hand reset cannot run, the auto reset can
+    EXPECT_TRUE(codes(d).empty()) << d.items().front().message;
+    // the one way left needs a level nobody has with R present
+    std::string no_way = choice;
+    no_way.replace(no_way.find("by R\n"), 5, "by H level 2\n");
+    auto e = verify::check_job(parse_ok(no_way));
+    ASSERT_EQ(codes(e), (std::vector<std::string>{"recovery-inadmissible"}));
+    EXPECT_NE(e.items()[0].message.find("A.restore.auto needs level 2"), std::string::npos)
+        << e.items()[0].message;
+    // a correct path whose exit is inadmissible stays an error however its entries choose
+    Job chain = parse_ok(R"(job "x"
+actor H human levels 1..2
+actor R robot
+task A "a" by R {
+  correct {
+    task p "p" by R
+    task q "q" by H level 2
+    task z "z" by H level 2 after p | q
+  }
+}
+task F "f" by H after A final
+)");
+    auto c = verify::check_job(chain);
+    ASSERT_EQ(codes(c), (std::vector<std::string>{"recovery-inadmissible"}));
+    EXPECT_NE(c.items()[0].message.find("A.correct.z needs level 2"), std::string::npos)
+        << c.items()[0].message;
+}
+
 TEST(Checks, EveryBundledModelIsClean) {
     for (const char* name :
          {"figure-1", "casing-assembly", "casing-assembly-parallel", "gearbox-assembly"}) {
