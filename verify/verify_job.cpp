@@ -255,8 +255,8 @@ void run_spin(const Job& job, const std::vector<Scenario>& space, const VerifyOp
         bool disagree = spin.holds != explore_holds;
         // where both hold, SPIN stores the explorer's states plus two (README), where
         // the explorer stored the abstraction's own states: no symmetry, no compaction
-        report.states_agree =
-            !(spin.holds && explore_holds) || report.reduced || spin.states == report.explored + 2;
+        report.states_compared = spin.holds && explore_holds && !report.reduced;
+        report.states_agree = !report.states_compared || spin.states == report.explored + 2;
         report.engines_agree = !disagree && report.states_agree;
     }
 }

@@ -550,8 +550,36 @@ TEST(Defects, JsonResultsSayIncompleteForStoppedSearches) {
     EXPECT_EQ(d["engines_agree"], true);
     EXPECT_EQ(d["spin"]["result"], "holds");
     EXPECT_EQ(d["spin"]["decided"], true);
+    // figure-1 with the dead-task reduction: the counts were not compared
+    EXPECT_TRUE(d["spin"]["states_agree"].is_null()) << d["spin"];
     for (const auto& row : d["scenarios"])
         EXPECT_EQ(row["engines"]["explore"]["result"], "holds");
+    auto unreduced =
+        nlohmann::json::parse(cli_run({"verify", file, "--json", "--no-reduction"}).out);
+    EXPECT_EQ(unreduced["spin"]["states_agree"], true); // compared: SPIN's = explorer's + 2
+    // a job SPIN cannot take (recovery inside recovery): it ran not at all, so it decided
+    // nothing and compared nothing, alone or beside the explorer
+    const std::string nested = (std::filesystem::temp_directory_path() /
+                                ("hrcplan-nested-" + std::to_string(::getpid()) + ".job"))
+                                   .string();
+    std::ofstream(nested) << R"(job "nested"
+actor H human
+actor R robot
+task A "a" by R {
+  correct {
+    task fix "fix" by R { correct { task hand "by hand" by H } }
+  }
+}
+task F "f" by H after A final
+)";
+    for (const char* engine : {"both", "spin"}) {
+        auto n = nlohmann::json::parse(
+            cli_run({"verify", nested, "--json", "--no-reduction", "--engine", engine}).out);
+        EXPECT_EQ(n["spin"]["decided"], false) << engine << n["spin"];
+        EXPECT_TRUE(n["spin"]["states_agree"].is_null()) << engine << n["spin"];
+        EXPECT_EQ(n["spin"]["result"], "incomplete") << engine;
+        EXPECT_TRUE(n["engines_agree"].is_null()) << engine;
+    }
 }
 
 TEST(Defects, ResumeRefusesAnotherScenarioThanTheJournals) {

@@ -308,7 +308,7 @@ std::string verify_html(const Job& job, const verify::VerifyReport& r, const Ver
           << "</td><td class=\"num\">" << fixed(s.seconds, 2) << " s</td><td class=\"num\">"
           << fixed(s.compile_seconds, 2) << " s</td><td class=\"num\">" << megabytes(s.memory_bytes)
           << "</td><td>"
-          << (s.holds && r.explored
+          << (r.states_compared
                   ? (r.states_agree ? "yes (" : "NO (") + std::to_string(r.explored) + " + 2)"
                   : std::string("n/a"))
           << "</td></tr></table>\n";

@@ -181,7 +181,8 @@ nlohmann::json report_json(const Job& job, const verify::VerifyReport& r, const 
                  {"result", !spin.holds     ? "violated"
                             : spin.complete ? "holds"
                                             : "incomplete"},
-                 {"decided", r.spin_decided},
+                 // SPIN established the verdict: it finished, or found a counterexample
+                 {"decided", spin.complete || !spin.holds},
                  {"states", spin.states},
                  {"matched", spin.matched},
                  {"transitions", spin.transitions},
@@ -189,7 +190,8 @@ nlohmann::json report_json(const Job& job, const verify::VerifyReport& r, const 
                  {"seconds", spin.seconds},
                  {"compile_seconds", spin.compile_seconds},
                  {"memory_bytes", spin.memory_bytes},
-                 {"states_agree", r.states_agree}};
+                 {"states_agree",
+                  r.states_compared ? nlohmann::json(r.states_agree) : nlohmann::json()}};
         if (!spin.note.empty())
             jspin["note"] = spin.note;
         if (spin.counterexample)

@@ -149,6 +149,9 @@ struct VerifyReport {
     /// Where both engines hold completely without reductions, SPIN stored the
     /// explorer's states plus two.
     bool states_agree = true;
+    /// The state counts were compared: both engines finished and held, and the
+    /// explorer used no reduction (else states_agree says nothing).
+    bool states_compared = false;
     bool engines_agree = true; ///< same verdict, and states_agree
     bool holds = true;         ///< no engine that decided found a violation
     bool complete = true;      ///< every search that decided was complete
