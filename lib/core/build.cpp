@@ -494,9 +494,12 @@ class JobAssembler {
             if (tasks_[t].spec->final)
                 finals.push_back(t);
         if (finals.empty()) {
+            // a `final` on a task dropped as a duplicate id: that error says it all
+            const bool dropped = std::any_of(spec_.tasks.begin(), spec_.tasks.end(),
+                                             [](const TaskSpec& t) { return t.final; });
             if (data_.top_level == 0)
                 diag_.error("no-final", "the job has no task", spec_.pos);
-            else
+            else if (!dropped)
                 diag_.error("no-final", "no task is marked final: exactly one must be", spec_.pos);
             return;
         }

@@ -80,6 +80,32 @@ TEST(Hostile, ControlBytesInAMessageAreEscaped) {
     EXPECT_NE(shown.find("j\\x07.job:3:1:"), std::string::npos) << shown;
 }
 
+// a `final` on a task dropped as a duplicate id: one error, the duplicate, and no
+// "no task is marked final" beside it (the file does mark one)
+TEST(Hostile, AFinalDuplicateIsOneError) {
+    expect_one_error(prelude + "task A \"a\" by H\ntask A \"b\" by H after A final\n",
+                     "task id 'A' is defined twice (first at 3:6)");
+}
+
+// every command lists a broken job's diagnostics in file order, as check does
+TEST(Hostile, DiagnosticsComeInFileOrderFromEveryCommand) {
+    const std::string text = prelude + "task A \"a\" by H\ntask B \"b\" by H after Z\n";
+    auto path = std::filesystem::temp_directory_path() /
+                ("hrcplan-order-" + std::to_string(::getpid()) + ".job");
+    std::ofstream(path) << text;
+    for (const char* command : {"check", "verify", "simulate", "schedule", "fmt"}) {
+        std::ostringstream out, err;
+        EXPECT_EQ(cli::run({command, path.string()}, out, err), 1) << command;
+        const std::string e = err.str() + out.str();
+        const auto first = e.find(":1:1: error: no task is marked final");
+        const auto second = e.find(":4:23: error: unknown task 'Z'");
+        ASSERT_NE(first, std::string::npos) << command << ": " << e;
+        ASSERT_NE(second, std::string::npos) << command << ": " << e;
+        EXPECT_LT(first, second) << command << ": " << e;
+    }
+    std::filesystem::remove(path);
+}
+
 TEST(Hostile, InvalidUtf8InAString) {
     expect_one_error(prelude + "task T1 \"caf\xE9\" by H final\n", "invalid UTF-8 (byte 0xE9)");
 }

@@ -26,8 +26,13 @@ CheckedFile check_text(const std::string& file, std::string text) {
         result.diagnostics.append(verify::check_job(*parsed.job));
         result.job = std::move(parsed.job);
     }
-    // Report in file order; diagnostics without a position last.
-    auto items = result.diagnostics.items();
+    result.diagnostics = in_file_order(std::move(result.diagnostics));
+    return result;
+}
+
+Diagnostics in_file_order(Diagnostics diagnostics) {
+    // diagnostics without a position last; equal positions as they came
+    auto items = diagnostics.items();
     std::stable_sort(items.begin(), items.end(), [](const Diagnostic& a, const Diagnostic& b) {
         auto key = [](const Diagnostic& d) {
             return std::pair{d.pos.known() ? d.pos.line : UINT32_MAX,
@@ -38,8 +43,7 @@ CheckedFile check_text(const std::string& file, std::string text) {
     Diagnostics sorted;
     for (auto& d : items)
         sorted.add(std::move(d));
-    result.diagnostics = std::move(sorted);
-    return result;
+    return sorted;
 }
 
 LoadedJob load_job(const std::string& file, std::ostream& err, std::ostream* json) {
@@ -53,6 +57,7 @@ LoadedJob load_job(const std::string& file, std::ostream& err, std::ostream* jso
     }
     out.text = std::move(*text);
     ParseResult parsed = parse_job(out.text);
+    parsed.diagnostics = in_file_order(std::move(parsed.diagnostics));
     if (!parsed.job) {
         err << render(parsed.diagnostics, display_name(file), out.text);
         if (json)

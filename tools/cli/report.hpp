@@ -18,6 +18,9 @@ struct CheckedFile {
     std::optional<Job> job;  ///< when it parsed and built
 };
 
+/// Diagnostics in file order (line, column); those without a position last.
+Diagnostics in_file_order(Diagnostics diagnostics);
+
 /// Parses and checks `text` as `file`.
 CheckedFile check_text(const std::string& file, std::string text);
 
