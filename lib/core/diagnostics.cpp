@@ -187,9 +187,10 @@ std::string render(const Diagnostic& d, std::string_view file, std::string_view 
         std::size_t end = source.find('\n', d.pos.offset);
         if (end == std::string_view::npos)
             end = source.size();
-        auto [text, caret] = echo_line(source.substr(start, end - start), d.pos.offset - start);
-        while (!text.empty() && (text.back() == '\r'))
-            text.pop_back();
+        std::string_view line = source.substr(start, end - start);
+        if (!line.empty() && line.back() == '\r')
+            line.remove_suffix(1); // CRLF: the CR is the line break's, not the line's
+        auto [text, caret] = echo_line(line, std::min(d.pos.offset - start, line.size()));
         out += "  " + text + "\n";
         out += "  " + std::string(caret, ' ') + "^\n";
     }

@@ -72,7 +72,7 @@ std::string describe_token(const char* it, const char* end) {
     if (c >= 0x80) {
         std::size_t n = c >= 0xF0 ? 4 : c >= 0xE0 ? 3 : 2;
         return "'" + std::string(it, std::min<std::size_t>(n, static_cast<std::size_t>(end - it))) +
-               "'";
+               "' (names are ASCII: letters, digits and _; other text goes in \"...\")";
     }
     return "'" + std::string(1, *it) + "'";
 }

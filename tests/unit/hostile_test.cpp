@@ -106,6 +106,24 @@ TEST(Hostile, DiagnosticsComeInFileOrderFromEveryCommand) {
     std::filesystem::remove(path);
 }
 
+// a CRLF file's echoed line has no \x0D at its end: the CR belongs to the line break
+TEST(Hostile, ACrlfLineIsEchoedWithoutItsCr) {
+    const std::string text = "job \"x\"\r\nactor H human\r\ntask A \"a\" by X final\r\n";
+    ParseResult parsed = parse_job(text);
+    ASSERT_FALSE(parsed.job);
+    const std::string shown = render(parsed.diagnostics, "j.job", text);
+    EXPECT_NE(shown.find("j.job:3:15: error"), std::string::npos) << shown;
+    EXPECT_NE(shown.find("  task A \"a\" by X final\n"), std::string::npos) << shown;
+    EXPECT_EQ(shown.find("\\x0D"), std::string::npos) << shown;
+}
+
+// a name with a letter outside ASCII says what names may hold
+TEST(Hostile, ANonAsciiLetterInANameSaysNamesAreAscii) {
+    expect_one_error(std::string("job \"x\"\nactor H\xC3\xA9"
+                                 "ctor human\ntask A \"a\" by H final\n"),
+                     "(names are ASCII: letters, digits and _");
+}
+
 TEST(Hostile, InvalidUtf8InAString) {
     expect_one_error(prelude + "task T1 \"caf\xE9\" by H final\n", "invalid UTF-8 (byte 0xE9)");
 }
