@@ -186,10 +186,13 @@ void check_recovery(const Job& job, Diagnostics& d) {
                 failing.push_back(i);
         }
         for (std::size_t i : failing) {
-            bool maximal = true;
-            for (std::size_t j : failing)
+            bool maximal = true, stands_for_more = false;
+            for (std::size_t j : failing) {
                 if (j != i && dominated_by(job, space[i], space[j]))
                     maximal = false;
+                if (j != i && dominated_by(job, space[j], space[i]))
+                    stands_for_more = true;
+            }
             if (!maximal)
                 continue;
             std::vector<std::string> why;
@@ -206,8 +209,9 @@ void check_recovery(const Job& job, Diagnostics& d) {
             }
             std::string owner = job.qualified_id(blk.owner);
             d.error("recovery-inadmissible",
-                    "scenario " + describe(job, space[i]) + ": the " +
-                        std::string(to_string(blk.kind)) + " path of " + owner +
+                    "scenario " + describe(job, space[i]) +
+                        (stands_for_more ? " (and any with fewer actors or lower levels)" : "") +
+                        ": the " + std::string(to_string(blk.kind)) + " path of " + owner +
                         " cannot run where " + owner + " can: " + join(why, "; "),
                     pos);
         }
@@ -271,6 +275,32 @@ void check_unused_restore(const Job& job, Diagnostics& d) {
     }
 }
 
+// A choice of more than 64 alternatives gets no exclusive sets (SEMANTICS.md 3,
+// detail::analyse): the level rule then cannot weigh its alternatives against each
+// other, and it is decided by satisfaction alone. Say so where it is written.
+void check_wide_choices(const Job& job, Diagnostics& d) {
+    constexpr std::size_t widest = 64;
+    for (TaskId t = 0; t < job.task_count(); ++t) {
+        const FormulaView f = job.precedence(t);
+        const FormulaNode* nodes = f.data();
+        for (std::uint32_t i = 0; i < f.size(); ++i) { // the subtree's nodes, in order
+            const FormulaView node(nodes + i);
+            if (node.kind() != FormulaView::Kind::any)
+                continue;
+            const auto width = static_cast<std::size_t>(std::distance(node.begin(), node.end()));
+            if (width > widest)
+                d.warning("wide-choice",
+                          "a choice of " + std::to_string(width) +
+                              " alternatives in the "
+                              "precedence of " +
+                              job.qualified_id(t) + ": above " + std::to_string(widest) +
+                              " the level rule does not weigh them, so which way is taken "
+                              "follows from what is done first, not from the operators' levels",
+                          job.pos(t));
+        }
+    }
+}
+
 } // namespace
 
 Diagnostics check_job(const Job& job) {
@@ -297,6 +327,7 @@ Diagnostics check_job(const Job& job) {
     check_scenarios(job, d);
     check_recovery(job, d);
     check_unused_restore(job, d);
+    check_wide_choices(job, d);
     return d;
 }
 

@@ -166,6 +166,47 @@ task F "f" by H after A final
         << c.items()[0].message;
 }
 
+// recovery-inadmissible names its maximal scenario, and says when it stands for the
+// poorer ones too, as infeasible-scenario does
+TEST(Checks, AnInadmissibleRecoveryNamesTheClassItStandsFor) {
+    auto d = verify::check_job(parse_ok(R"(job "x"
+actor H human levels 1..3
+actor R robot
+task A "a" by R {
+  correct {
+    task fix "fix" by H level 3
+  }
+}
+task F "f" by H after A final
+)"));
+    ASSERT_EQ(codes(d), (std::vector<std::string>{"recovery-inadmissible"}));
+    EXPECT_NE(d.items()[0].message.find(
+                  "scenario H at level 2 (and any with fewer actors or lower levels): the correct "
+                  "path of A cannot run where A can: A.correct.fix needs level 3"),
+              std::string::npos)
+        << d.items()[0].message;
+}
+
+// a choice wider than 64 alternatives gets no exclusive sets, so the level rule
+// cannot weigh it: check says so; 64 are weighed as usual
+TEST(Checks, AChoiceOfMoreThan64AlternativesWarns) {
+    auto job_of = [](int n) {
+        std::string t = "job \"wide\"\nactor H human levels 1..2\n";
+        std::string alternatives;
+        for (int i = 1; i <= n; ++i) {
+            t += "task A" + std::to_string(i) + " \"a\" by H" + (i == n ? " level 2\n" : "\n");
+            alternatives += (i > 1 ? " | A" : "A") + std::to_string(i);
+        }
+        return t + "task F \"f\" by H after " + alternatives + " final\n";
+    };
+    auto wide = verify::check_job(parse_ok(job_of(65)));
+    ASSERT_EQ(codes(wide), (std::vector<std::string>{"wide-choice"}));
+    EXPECT_NE(wide.items()[0].message.find("a choice of 65 alternatives in the precedence of F"),
+              std::string::npos)
+        << wide.items()[0].message;
+    EXPECT_TRUE(codes(verify::check_job(parse_ok(job_of(64)))).empty());
+}
+
 TEST(Checks, EveryBundledModelIsClean) {
     for (const char* name :
          {"figure-1", "casing-assembly", "casing-assembly-parallel", "gearbox-assembly"}) {
