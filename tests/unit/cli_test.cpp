@@ -134,6 +134,20 @@ TEST(Cli, SimulateExitCodesAndOptionErrors) {
               0);
     EXPECT_EQ(hrcplan_cli({"simulate", job, "--without", "H"}).code, 2);
     EXPECT_EQ(hrcplan_cli({"simulate", job, "--level", "H=5"}).code, 2);
+    // a level for an actor the same command leaves out: which one was meant?
+    const std::string gearbox = source_path("models/gearbox-assembly.job");
+    for (const char* command : {"simulate", "verify", "schedule", "check"}) {
+        auto both = hrcplan_cli({command, gearbox, "--level", "H2=1", "--without", "H2"});
+        if (std::string(command) == "check") { // check takes no scenario options
+            EXPECT_EQ(both.code, 2);
+            continue;
+        }
+        EXPECT_EQ(both.code, 2) << command;
+        EXPECT_NE(both.err.find("--level H2=1: H2 is absent (--without H2): give one of the two"),
+                  std::string::npos)
+            << command << ": " << both.err;
+    }
+    EXPECT_EQ(hrcplan_cli({"simulate", gearbox, "--level", "1", "--without", "H2"}).code, 0);
     EXPECT_EQ(hrcplan_cli({"simulate", job, "--lose", "R@soon"}).code, 2);
     EXPECT_EQ(hrcplan_cli({"simulate", source_path("models/broken/cycle.job")}).code, 1);
     // blocked: the robot's only task fails for good and nothing corrects it

@@ -66,6 +66,13 @@ Result<Scenario> ScenarioOptions::scenario(const Job& job) const {
                               " is not optional, so every scenario has it"};
         s.present[*a] = false;
     }
+    // a level for someone who is not there: one of the two options is a mistake
+    for (const auto& l : levels)
+        if (auto eq = l.find('='); eq != std::string::npos)
+            if (auto a = job.find_actor(l.substr(0, eq)); a && !s.present[*a])
+                return InputError{"--level " + l + ": " + job.actor(*a).name +
+                                  " is absent (--without " + job.actor(*a).name +
+                                  "): give one of the two"};
     return s;
 }
 
