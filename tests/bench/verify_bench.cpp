@@ -182,25 +182,7 @@ void PorBoundOf(benchmark::State& state, const Job& job, bool static_relation) {
     o.dead_tasks = true;
     testing::PorBound total;
     for (auto _ : state) {
-        total = {};
-        for (const auto& s : scenario_space(job)) {
-            std::set<testing::MovePair> conflicts;
-            if (static_relation)
-                (void)testing::por_bound(job, s, o, 400000, &conflicts, true);
-            auto b = testing::por_bound(job, s, o, 400000, static_relation ? &conflicts : nullptr);
-            total.states += b.states;
-            total.branching += b.branching;
-            total.irreducible += b.irreducible;
-            total.moves += b.moves;
-            total.skippable += b.skippable;
-            total.pairs += b.pairs;
-            total.commuting += b.commuting;
-            total.quiet += b.quiet;
-            total.quiet_irreducible += b.quiet_irreducible;
-            total.quiet_moves += b.quiet_moves;
-            total.quiet_skippable += b.quiet_skippable;
-            total.complete = total.complete && b.complete && !b.violated;
-        }
+        total = testing::por_bound_job(job, o, 400000, static_relation);
     }
     state.counters["tasks"] = static_cast<double>(job.top_level_count());
     state.counters["states"] = static_cast<double>(total.states);
@@ -217,7 +199,7 @@ void PorBoundOf(benchmark::State& state, const Job& job, bool static_relation) {
         static_cast<double>(total.quiet_irreducible) / static_cast<double>(total.quiet);
     state.counters["quiet_skippable"] =
         static_cast<double>(total.quiet_skippable) / static_cast<double>(total.quiet_moves);
-    state.counters["complete"] = total.complete;
+    state.counters["complete"] = total.complete && !total.violated;
 }
 void PorBoundLines(benchmark::State& state, int lines, int stations, bool dedicated,
                    bool static_relation) {

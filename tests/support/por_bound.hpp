@@ -25,6 +25,7 @@
 
 #include "../../verify/search.hpp"
 
+#include <hrcplan/scenario.hpp>
 #include <hrcplan/scheduler.hpp>
 #include <hrcplan/verify/explore.hpp>
 
@@ -56,6 +57,28 @@ struct PorBound {
     std::size_t quiet = 0, quiet_irreducible = 0, quiet_moves = 0, quiet_skippable = 0;
     bool complete = true;  ///< false: max_states stopped the search
     bool violated = false; ///< a property failed on the way (not measured on)
+
+    PorBound& operator+=(const PorBound& o) {
+        states += o.states;
+        branching += o.branching;
+        irreducible += o.irreducible;
+        moves += o.moves;
+        skippable += o.skippable;
+        pairs += o.pairs;
+        commuting += o.commuting;
+        for (int i = 0; i < 4; ++i)
+            for (int j = 0; j < 4; ++j) {
+                pairs_by_kind[i][j] += o.pairs_by_kind[i][j];
+                commuting_by_kind[i][j] += o.commuting_by_kind[i][j];
+            }
+        quiet += o.quiet;
+        quiet_irreducible += o.quiet_irreducible;
+        quiet_moves += o.quiet_moves;
+        quiet_skippable += o.quiet_skippable;
+        complete = complete && o.complete;
+        violated = violated || o.violated;
+        return *this;
+    }
 };
 
 /// A move by what it does, the same in every state: its kind and the task's name (a
@@ -203,6 +226,20 @@ inline PorBound por_bound(const Job& job, const Scenario& scenario,
         following.clear();
     }
     return out;
+}
+
+/// por_bound() over every scenario of the job, summed; static_relation: each
+/// scenario's best static relation (a first search records its conflicts).
+inline PorBound por_bound_job(const Job& job, const verify::ExploreOptions& options,
+                              std::size_t max_states, bool static_relation) {
+    PorBound total;
+    for (const auto& s : scenario_space(job)) {
+        std::set<MovePair> conflicts;
+        if (static_relation)
+            (void)por_bound(job, s, options, max_states, &conflicts, true);
+        total += por_bound(job, s, options, max_states, static_relation ? &conflicts : nullptr);
+    }
+    return total;
 }
 
 } // namespace hrcplan::testing

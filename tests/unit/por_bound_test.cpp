@@ -19,21 +19,8 @@ PorBound measure(const std::string& text, int k, bool symmetry = false,
     verify::ExploreOptions o;
     o.max_failures = k;
     o.symmetry = symmetry;
-    PorBound total;
-    for (const auto& s : scenario_space(job)) {
-        std::set<MovePair> conflicts;
-        if (static_relation)
-            (void)por_bound(job, s, o, 100000, &conflicts, true);
-        auto b = por_bound(job, s, o, 100000, static_relation ? &conflicts : nullptr);
-        EXPECT_TRUE(b.complete && !b.violated);
-        total.states += b.states;
-        total.branching += b.branching;
-        total.irreducible += b.irreducible;
-        total.moves += b.moves;
-        total.skippable += b.skippable;
-        total.pairs += b.pairs;
-        total.commuting += b.commuting;
-    }
+    PorBound total = por_bound_job(job, o, 100000, static_relation);
+    EXPECT_TRUE(total.complete && !total.violated);
     return total;
 }
 
