@@ -126,8 +126,17 @@ RC_GTEST_PROP(Reductions, ChangeWhatIsStoredNeverWhatIsFound, ()) {
     RC_ASSERT(sym.states <= full.states);
     RC_ASSERT(compact.states ==
               sym.states); // a fingerprint collision in so few states: below 1e-30
-    RC_ASSERT(threads.states == sym.states);
-    RC_ASSERT(threads.transitions == sym.transitions);
+    // a complete search meets the same states with any number of workers; one that
+    // stops at a violation counts what it met by then, which other workers may have
+    // gone past (seed 7696647549076239375: 202 states against 197), so there only the
+    // violation and its depth must agree (below)
+    if (!sym.violation) {
+        RC_ASSERT(threads.states == sym.states);
+        RC_ASSERT(threads.transitions == sym.transitions);
+    } else {
+        RC_ASSERT(threads.max_depth == sym.max_depth);
+        RC_ASSERT(threads.violation->property == sym.violation->property);
+    }
     RC_ASSERT((full.finished > 0) == (sym.finished > 0));
     for (const auto* r : {&sym, &compact, &threads, &dead, &both}) {
         RC_ASSERT(r->violation.has_value() == full.violation.has_value());
