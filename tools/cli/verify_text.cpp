@@ -108,9 +108,9 @@ std::string verdict_words(const verify::VerifyReport& r, const verify::VerifyOpt
         : !r.complete      ? "unknown: a search was incomplete"
         : !r.holds         ? "a property fails"
         : !r.engines_agree ? "the engines disagree"
-        : o.strict && o.failure_sets && !r.failure_sets_complete && !r.has_findings()
-            ? "unknown: the search for failure sets was incomplete (--strict)"
-            : "single points of failure or failure sets (--strict)";
+        // what is left is --strict's: its findings, or none and an incomplete search for them
+        : !r.has_findings() ? "unknown: the search for failure sets was incomplete (--strict)"
+                            : "single points of failure or failure sets (--strict)";
     if (both && r.spin->complete && r.engines_agree)
         words += " (explore and SPIN agree)";
     else if (both && !r.spin_decided) {
