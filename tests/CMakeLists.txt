@@ -38,7 +38,9 @@ hrcplan_test(unit_tests unit
   unit/conventions_test.cpp
   unit/runtime_test.cpp
   unit/shapes_test.cpp
-  unit/por_bound_test.cpp)
+  unit/por_bound_test.cpp
+  unit/fresh_shapes_test.cpp
+  unit/verifier_faults_test.cpp)
 
 # verify --html and the pictures in headless Chromium (label browser: not rerun
 # under the sanitizers, which would check Chromium's time rather than ours)
@@ -85,6 +87,7 @@ set_tests_properties(cli.verify_casing cli.verify_seeded_bug_fails PROPERTIES LA
 set(HRCPLAN_TEST_PROPERTIES ENVIRONMENT "RC_PARAMS=max_success=60" TIMEOUT 900)
 hrcplan_test(model_tests model
   unit/spin_test.cpp
+  unit/verifier_faults_spin_test.cpp
   property/engine_agreement_properties.cpp)
 unset(HRCPLAN_TEST_PROPERTIES)
 # --no-reduction: SPIN's state count is compared with the explorer's own

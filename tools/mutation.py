@@ -43,6 +43,15 @@ UNIT_FILTER = "-" + ":".join([
     "Parse*", "ParserEdges*", "Print*", "Journal*", "JournalFormat*", "CheckLint*",
 ])
 PROPERTY_FILTER = "-" + ":".join(["JobProperties*", "Z3Encoding*", "Reductions*"])
+# A mutant of the verifier (verify/) is judged by every test that could see it
+# (issue 24): the SPIN and model tests too, and the reductions' properties.
+VERIFIER_UNIT_FILTER = "-" + ":".join([
+    "Mqtt*", "Package*", "FuzzCorpus*", "Browser*", "Conventions*", "Report*", "Hostile*",
+    "Parse*", "ParserEdges*", "Print*", "Journal*", "JournalFormat*",
+])
+VERIFIER_PROPERTY_FILTER = "-" + ":".join(["JobProperties*"])
+MODEL_RC_PARAMS = "max_success=60"
+SUITES = ("unit", "property", "model")
 RC_PARAMS = "max_success=300"
 TIME_BOUND = 240  # seconds per test executable and mutant
 
@@ -76,6 +85,11 @@ def parse_list(path):
             cur[section].append(line)
     ids = set()
     for m in mutants:
+        m["suites"] = [x.strip() for x in m.get("suites", "").split(",") if x.strip()] or (
+            list(SUITES) if is_verifier(m) else ["unit", "property"])
+        if set(m["suites"]) - set(SUITES):
+            raise ListError(f"{path}:{m['line']}: mutant {m.get('id')}: suites take {', '.join(SUITES)}")
+        m["caught_by"] = [x.strip() for x in m.get("caught_by", "").split(",") if x.strip()]
         for key in ("file", "rule"):
             if key not in m:
                 raise ListError(f"{path}:{m['line']}: mutant {m['id']} has no {key}")
@@ -91,6 +105,31 @@ def parse_list(path):
         if m["original"] == m["replacement"]:
             raise ListError(f"{path}:{m['line']}: mutant {m['id']} changes nothing")
     return mutants
+
+
+def is_verifier(m):
+    return m.get("file", "").startswith("verify/")
+
+
+def check_doc_claims(mutants, root):
+    """Every mutant the docs cite (`mutant ID in tools/mutants.txt`) is in the list
+    and names the test that catches it (caught_by), so that the campaign checks
+    the docs' claims about which test catches which bug (issue 32)."""
+    by_id = {m["id"]: m for m in mutants}
+    errors = []
+    docs = os.path.join(root, "docs")
+    for name in sorted(os.listdir(docs)):
+        if not name.endswith(".md"):
+            continue
+        with open(os.path.join(docs, name), encoding="utf-8") as f:
+            text = f.read()
+        for mid in re.findall(r"mutant\s+`([A-Za-z0-9_-]+)`", text):
+            if mid not in by_id:
+                errors.append(f"docs/{name} cites mutant {mid}, which tools/mutants.txt does not have")
+            elif not by_id[mid]["caught_by"]:
+                errors.append(f"docs/{name} cites mutant {mid}, which names no caught_by test")
+    if errors:
+        raise ListError("the docs' claims do not fit the mutant list:\n  " + "\n  ".join(errors))
 
 
 def snippet_spans(text, snippet):
@@ -184,32 +223,59 @@ class Campaign:
             if rc != 0:
                 print(out)
                 raise SystemExit("mutation: configuring the scratch build failed")
-        ok, out = self.build_tests()
+        ok, out = self.build_tests(self.args.suites)
         if not ok:
             print(out[-5000:])
             raise SystemExit("mutation: the pristine scratch tree does not build")
 
-    def build_tests(self):
-        rc, out, _ = run(["nice", "-n", "10", "cmake", "--build", self.build, f"-j{self.args.jobs}", "--target",
-                          "unit_tests", "property_tests", "hrcplan"])
+    def build_tests(self, suites=("unit", "property")):
+        targets = ["unit_tests", "property_tests", "hrcplan"] + (["model_tests"] if "model" in suites else [])
+        rc, out, _ = run(["nice", "-n", "10", "cmake", "--build", self.build, f"-j{self.args.jobs}", "--target"]
+                         + targets)
         return rc == 0, out
 
-    def tests(self):
-        """Both executables at once; the first failure kills the other. Returns
-        (killed, what)."""
-        env = dict(os.environ, RC_PARAMS=self.args.rc_params)
+    def executables(self):
         tests_dir = os.path.join(self.build, "tests")
+        return {"unit": os.path.join(tests_dir, "unit_tests"), "property": os.path.join(tests_dir, "property_tests"),
+                "model": os.path.join(tests_dir, "model_tests")}
+
+    def claim_holds(self, m):
+        """The tests the mutant names in caught_by, alone: does one of them fail?"""
+        tests_dir = os.path.join(self.build, "tests")
+        for name in m["caught_by"]:
+            for suite, exe in self.executables().items():
+                if suite not in m["suites"] or not os.path.exists(exe):
+                    continue
+                rc, out, _ = run([exe, "--gtest_list_tests", f"--gtest_filter={name}"], cwd=tests_dir)
+                if rc != 0 or "." not in out.replace("Running main() from", ""):
+                    continue
+                env = dict(os.environ, RC_PARAMS=self.args.rc_params)
+                rc, out, timed_out = run(["nice", "-n", "10", exe, f"--gtest_filter={name}", "--gtest_brief=1"],
+                                         cwd=tests_dir, env=env, timeout=self.args.time_bound)
+                if timed_out or rc != 0:
+                    return True
+        return False
+
+    def tests(self, m):
+        """The mutant's executables at once; the first failure kills the others.
+        Returns (killed, what)."""
+        tests_dir = os.path.join(self.build, "tests")
+        verifier = is_verifier(m)
+        exe = self.executables()
         cmds = {
-            "property": [os.path.join(tests_dir, "property_tests"), f"--gtest_filter={PROPERTY_FILTER}",
+            "property": [exe["property"], f"--gtest_filter={VERIFIER_PROPERTY_FILTER if verifier else PROPERTY_FILTER}",
                          "--gtest_fail_fast", "--gtest_brief=1"],
-            "unit": [os.path.join(tests_dir, "unit_tests"), f"--gtest_filter={UNIT_FILTER}", "--gtest_fail_fast",
-                     "--gtest_brief=1"],
+            "unit": [exe["unit"], f"--gtest_filter={VERIFIER_UNIT_FILTER if verifier else UNIT_FILTER}",
+                     "--gtest_fail_fast", "--gtest_brief=1"],
+            "model": [exe["model"], "--gtest_fail_fast", "--gtest_brief=1"],
         }
-        cmds = {k: v for k, v in cmds.items() if k in self.args.suites}
+        suites = [k for k in m["suites"] if k in self.args.suites]
+        cmds = {k: v for k, v in cmds.items() if k in suites}
         procs = {}
         logs = {}
         for k, c in cmds.items():
             logs[k] = tempfile.TemporaryFile(mode="w+", errors="replace")
+            env = dict(os.environ, RC_PARAMS=MODEL_RC_PARAMS if k == "model" else self.args.rc_params)
             procs[k] = subprocess.Popen(["nice", "-n", "10"] + c, cwd=tests_dir, env=env, stdout=logs[k],
                                         stderr=subprocess.STDOUT, text=True, start_new_session=True)
         start = time.time()
@@ -255,11 +321,16 @@ class Campaign:
         try:
             with open(path, "w", encoding="utf-8") as f:
                 f.write(mutated)
-            ok, out = self.build_tests()
+            ok, out = self.build_tests(m["suites"])
             if not ok:
                 err = [l for l in out.split("\n") if "error" in l]
                 return "stillborn", (err[0] if err else out[-300:]).strip()[:160], time.time() - t0
-            killed, what = self.tests()
+            if m["caught_by"] and not self.claim_holds(m):
+                # the docs (or the list) say these tests catch it: a claim that broke
+                return "survived", "not by its caught_by: " + ", ".join(m["caught_by"]), time.time() - t0
+            if m["caught_by"]:
+                return "killed", m["caught_by"][0] + " (caught_by)", time.time() - t0
+            killed, what = self.tests(m)
             return ("killed" if killed else "survived"), what, time.time() - t0
         finally:
             with open(path, "w", encoding="utf-8") as f:
@@ -276,17 +347,20 @@ def main():
     ap.add_argument("--rc-params", default=RC_PARAMS)
     ap.add_argument("--time-bound", type=int, default=TIME_BOUND)
     ap.add_argument("--include-equivalent", action="store_true", help="also run the mutants listed as equivalent")
-    ap.add_argument("--suites", default="unit,property",
-                    help="which test executables judge a mutant (default unit,property)")
+    ap.add_argument("--suites", default="unit,property,model",
+                    help="which test executables may judge a mutant (default unit,property,model); each "
+                         "mutant's own list (its suites: line, else unit,property and, for verify/, model) "
+                         "is cut to these")
     ap.add_argument("--check", action="store_true", help="only check the list against the sources")
     ap.add_argument("--list", action="store_true", help="print the mutants and exit")
     args = ap.parse_args()
     args.suites = [x for x in args.suites.split(",") if x]
-    if not args.suites or set(args.suites) - {"unit", "property"}:
-        ap.error("--suites takes unit, property or both")
+    if not args.suites or set(args.suites) - set(SUITES):
+        ap.error("--suites takes unit, property, model")
     try:
         mutants = parse_list(LIST)
         check_snippets(mutants, ROOT)
+        check_doc_claims(mutants, ROOT)
     except ListError as e:
         print(f"mutation: {e}", file=sys.stderr)
         return 2
@@ -296,7 +370,9 @@ def main():
         return 0
     if args.check:
         eq = sum("equivalent" in m for m in mutants)
-        print(f"mutation: {len(mutants)} mutants ({eq} equivalent), every snippet occurs once")
+        ver = sum(is_verifier(m) for m in mutants)
+        print(f"mutation: {len(mutants)} mutants ({eq} equivalent, {ver} of the verifier), every snippet "
+              "occurs once, every mutant the docs cite is listed with its caught_by test")
         return 0
     chosen = mutants
     if args.only:
@@ -308,9 +384,14 @@ def main():
     elif args.sample:
         # equivalent mutants and explained survivors are not sampled: CI fails on a
         # sampled survivor, and those are known
+        # drawn from both lists: the core's (lib/) and the verifier's (verify/), half each
         pool = [m for m in mutants if "equivalent" not in m and "survives" not in m]
         rng = random.Random(int(hashlib.sha256(str(args.seed).encode()).hexdigest(), 16))
-        chosen = sorted(rng.sample(pool, min(args.sample, len(pool))), key=mutants.index)
+        verifier = [m for m in pool if is_verifier(m)]
+        core = [m for m in pool if not is_verifier(m)]
+        n_verifier = min(len(verifier), args.sample // 2)
+        n_core = min(len(core), args.sample - n_verifier)
+        chosen = sorted(rng.sample(core, n_core) + rng.sample(verifier, n_verifier), key=mutants.index)
         print(f"mutation: a sample of {len(chosen)} (seed {args.seed})")
     if not args.include_equivalent and not args.only:
         skipped = [m for m in chosen if "equivalent" in m]

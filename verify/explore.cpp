@@ -200,8 +200,10 @@ std::optional<std::pair<Property, std::string>> check_start(const State& pre, co
             const int L = sc.level[a.actor];
             for (NodeId e : detail::graph_of(pre).equivalents(t)) {
                 int le = job.level(origin(pre, e));
-                if (job.is_human_task(origin(pre, e)) && needed(e) && ach(e) && job.level(o) < le &&
-                    le <= L)
+                // only an equivalent the operator can take suits them better
+                if (job.is_human_task(origin(pre, e)) &&
+                    can_take(job, origin(pre, e), a.actor, sc) && needed(e) && ach(e) &&
+                    job.level(o) < le && le <= L)
                     return bad(Property::level_rule, "the equivalent " + name(pre, e) +
                                                          " needs level " + std::to_string(le) +
                                                          ", which " + job.actor(a.actor).name +
@@ -229,7 +231,8 @@ std::optional<std::pair<Property, std::string>> check_start(const State& pre, co
                     for (NodeId f : detail::graph_of(pre).equivalents(e)) {
                         const int lf = job.level(origin(pre, f));
                         paper_rule =
-                            paper_rule && !(job.is_human_task(origin(pre, f)) && needed(f) &&
+                            paper_rule && !(job.is_human_task(origin(pre, f)) &&
+                                            can_take(job, origin(pre, f), b, sc) && needed(f) &&
                                             ach(f) && le < lf && lf <= sc.level[b]);
                     }
                     if (paper_rule)
@@ -269,8 +272,9 @@ struct Local {
 namespace search {
 
 // schedule() step by step, checking every start; what broke, if a start did
-std::optional<std::pair<Property, std::string>> settle(State& st) {
-    while (auto step = schedule_step(st)) {
+std::optional<std::pair<Property, std::string>> settle(State& st, const CoreSteps& core) {
+    auto next = [&] { return core.step ? core.step(st) : schedule_step(st); };
+    while (auto step = next()) {
         for (const Assignment& a : step->assignments)
             if (auto bad = check_start(st, a))
                 return bad;
@@ -335,7 +339,7 @@ std::optional<Found> expand_state(const Job& job, const Scenario& s, const Explo
         auto found = [&](Property p, std::string message) {
             return Found{p, std::move(message), index, m, position, k + 1};
         };
-        auto next = search::apply_move(cur, m);
+        auto next = search::take_move(cur, m, options.core);
         auto ev = [&] { return search::unpack_move(cur, m); }; // names, for messages only
         if (!next.ok())
             return found(Property::safety,
@@ -360,7 +364,7 @@ std::optional<Found> expand_state(const Job& job, const Scenario& s, const Explo
                                  " is admissible: " + blocked(next.value()).value_or("?"));
         }
         State st = std::move(next).value();
-        if (auto bad = settle(st))
+        if (auto bad = settle(st, options.core))
             return found(bad->first, std::move(bad->second));
         // I6: (budget used, tasks done) grows with every move, and both are bounded
         if (std::pair(budget_used(st, s), done_count(st)) <= progress)
@@ -436,7 +440,7 @@ ExploreResult search_states(const Job& job, const Scenario& s, const ExploreOpti
     std::size_t peak_resident = resident_at_start;
 
     State root = started.value();
-    if (auto bad = search::settle(root)) {
+    if (auto bad = search::settle(root, options.core)) {
         result.violation = Counterexample{bad->first, bad->second, s, {}};
         return result;
     }
@@ -554,10 +558,11 @@ ExploreResult search_states(const Job& job, const Scenario& s, const ExploreOpti
         if (!found)
             watch(true); // the bounds, at least once a level
         if (found) {
-            result.violation = Counterexample{
-                found->property, found->message, s,
-                keep_trace ? search::events_to(root, trace, found->parent, found->move)
-                           : std::vector<Event>{}};
+            result.violation =
+                Counterexample{found->property, found->message, s,
+                               keep_trace ? search::events_to(root, trace, found->parent,
+                                                              found->move, options.core)
+                                          : std::vector<Event>{}};
             break;
         }
         if (!stopped.empty()) {

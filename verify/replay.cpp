@@ -37,6 +37,8 @@ const char* to_string(Rule r) noexcept {
         return "resource-busy";
     case Rule::alternatives:
         return "alternatives";
+    case Rule::unneeded:
+        return "unneeded";
     case Rule::final_missing:
         return "final-missing";
     }
@@ -218,6 +220,14 @@ struct Words {
                     " (another alternative), though the schedule is complete without " +
                     (wasted.size() == 1 ? "it" : "them") + ": two equivalent paths"};
     }
+    Violation unneeded(TaskId t) const {
+        return {Rule::unneeded,
+                time(t),
+                {t},
+                id(t) + " runs on " + actor(f.actor[t]) + " from " + span(t) +
+                    ", but no route from the final task " + id(job.final_task()) +
+                    " needs it: work for nothing"};
+    }
     Violation final_missing() const {
         TaskId fin = job.final_task();
         return {Rule::final_missing, never, {fin}, "the final task " + id(fin) + " is never done"};
@@ -304,6 +314,23 @@ TraceVerdict check_trace(const Job& job, const Scenario& s, const std::vector<Tr
                 out.push_back(w.alternatives(c, j));
         }
     }
+    // unneeded: the tasks some route from the final task names, walked back
+    std::vector<char> route(job.top_level_count(), 0);
+    std::vector<TaskId> stack{job.final_task()};
+    route[job.final_task()] = 1;
+    while (!stack.empty()) {
+        TaskId t = stack.back();
+        stack.pop_back();
+        for_each_ref(job.precedence(t), [&](TaskId u) {
+            if (!route[u]) {
+                route[u] = 1;
+                stack.push_back(u);
+            }
+        });
+    }
+    for (const TraceEntry& e : trace)
+        if (!route[e.task])
+            out.push_back(w.unneeded(e.task));
     if (!f.done(job.final_task()))
         out.push_back(w.final_missing());
     std::sort(out.begin(), out.end());
@@ -456,6 +483,21 @@ TraceVerdict z3_check_trace(const Job& job, const Scenario& s, const std::vector
             rule(!(used[j] && z3::mk_or(others) && z3::mk_and(plan)), v);
         }
     }
+    // encode_routes: r_u (some route from the final task names u) is the final
+    // task, or some dependent's r; the graph is acyclic, so this has one solution
+    std::vector<z3::expr> route;
+    for (TaskId t = 0; t < n; ++t)
+        route.push_back(c.bool_const(("route_" + std::string(job.id(t))).c_str()));
+    for (TaskId t = 0; t < n; ++t) {
+        z3::expr_vector by(c);
+        if (t == job.final_task())
+            by.push_back(c.bool_val(true));
+        for (TaskId v : job.dependents(t))
+            by.push_back(route[v]);
+        facts.push_back(route[t] == (by.empty() ? c.bool_val(false) : z3::mk_or(by)));
+    }
+    for (TaskId t : in_trace)
+        rule(z3::implies(ran(t), route[t]), w.unneeded(t));
     // encode_plan
     rule(x[job.final_task()], w.final_missing());
 

@@ -129,7 +129,7 @@ inline achievable() {
     qx = topo[qt];
     if
     :: !on_[qx] -> ach[qx] = 0
-    :: st[qx] == DONE -> ach[qx] = 1
+    :: st[qx] == DONE || st[qx] == RUNNING -> ach[qx] = 1   /* running: achievable (section 8) */
     :: st[qx] == FAILED -> ach[qx] = 0
     :: else -> admissible(qx); evaluate(froot[qx]); ach[qx] = found && va[froot[qx]]
     fi
@@ -255,8 +255,12 @@ inline exclusive() {
 
 inline derive() { activate(); achievable(); values(); needed(); exclusive() }
 
-/* the level rule for node `node` on a human of level `lv`: ok = 1 when it holds */
-inline level_rule(node, lv) {
+/* may actor `who` take node `x` by name or kind (levels aside)? */
+#define named_for(x, who) ((who_kind[x] == 0 && who_actor[x] == who) || who_kind[x] == 1)
+
+/* the level rule for node `node` on human `hu`: ok = 1 when it holds; only
+   equivalents that hu can take count (docs/semantics.md section 7) */
+inline level_rule(node, hu) {
   ok = 1;
   for (qc : 0 .. C-1) {
     if
@@ -264,7 +268,7 @@ inline level_rule(node, lv) {
        for (qx : 0 .. N-1) {
          if
          :: excl[qc * N + qx] != 0 && excl[qc * N + qx] != excl[qc * N + node] && entry[qc * N + qx] &&
-            human_task[qx] && need[qx] && ach[qx] && tlevel[node] < tlevel[qx] && tlevel[qx] <= lv -> ok = 0
+            human_task[qx] && named_for(qx, hu) && need[qx] && ach[qx] && tlevel[node] < tlevel[qx] && tlevel[qx] <= level[hu] -> ok = 0
          :: else -> skip
          fi
        }
@@ -273,8 +277,8 @@ inline level_rule(node, lv) {
   }
 }
 
-/* the paper's rule for node2 on a human of level lv2 (a second copy, for team_rule): ok2 */
-inline paper_rule2(node2, lv2) {
+/* the paper's rule for node2 on human hu2 (a second copy, for team_rule): ok2 */
+inline paper_rule2(node2, hu2) {
   ok2 = 1;
   for (qc2 : 0 .. C-1) {
     if
@@ -282,7 +286,7 @@ inline paper_rule2(node2, lv2) {
        for (qx2 : 0 .. N-1) {
          if
          :: excl[qc2 * N + qx2] != 0 && excl[qc2 * N + qx2] != excl[qc2 * N + node2] && entry[qc2 * N + qx2] &&
-            human_task[qx2] && need[qx2] && ach[qx2] && tlevel[node2] < tlevel[qx2] && tlevel[qx2] <= lv2 -> ok2 = 0
+            human_task[qx2] && named_for(qx2, hu2) && need[qx2] && ach[qx2] && tlevel[node2] < tlevel[qx2] && tlevel[qx2] <= level[hu2] -> ok2 = 0
          :: else -> skip
          fi
        }
@@ -308,7 +312,7 @@ inline team_rule(node, actor) {
               :: ok && qb != actor && a_human[qb] && busy[qb] == 0 ->
                  ok3 = (who_kind[qx] == 0 && who_actor[qx] == qb) || who_kind[qx] == 1;
                  ok3 = ok3 && present[qb] && level[qb] >= tlevel[qx];
-                 if :: ok3 -> paper_rule2(qx, level[qb]); if :: ok2 -> ok = 0 :: else -> skip fi :: else -> skip fi
+                 if :: ok3 -> paper_rule2(qx, qb); if :: ok2 -> ok = 0 :: else -> skip fi :: else -> skip fi
               :: else -> skip
               fi
             }
@@ -337,7 +341,7 @@ inline next_start() {
          :: pick == NONE && busy[qa] == 0 ->
             who_ok(qy, qa);
             if
-            :: ok && a_human[qa] && !waive -> level_rule(qy, level[qa]); team_rule(qy, qa)
+            :: ok && a_human[qa] && !waive -> level_rule(qy, qa); team_rule(qy, qa)
             :: else -> skip
             fi;
             if :: ok -> pick = qy; pickact = qa :: else -> skip fi
@@ -356,7 +360,7 @@ inline start_it() {
   assert(present[pickact] && busy[pickact] == 0);        /* I4: actor */
   assert((held & tres[pick]) == 0);                      /* I4: resources */
   assert(need[pick]);                                    /* I1 */
-  if :: a_human[pickact] && !waive -> level_rule(pick, level[pickact]); team_rule(pick, pickact); assert(ok) /* I5 */ :: else -> skip fi;
+  if :: a_human[pickact] && !waive -> level_rule(pick, pickact); team_rule(pick, pickact); assert(ok) /* I5 */ :: else -> skip fi;
   st[pick] = RUNNING; act[pick] = pickact + 1;
   /* the choices it is exclusive to, when they may be decided */
   for (qc : 0 .. C-1) {

@@ -495,7 +495,7 @@ Event unpack_move(const State& s, std::uint32_t move) {
 }
 
 std::vector<Event> events_to(const State& root, const std::vector<Step>& trace, std::uint32_t i,
-                             std::optional<std::uint32_t> last) {
+                             std::optional<std::uint32_t> last, const CoreSteps& core) {
     std::vector<std::uint32_t> moves;
     for (; i != 0; i = trace[i].parent)
         moves.push_back(trace[i].move);
@@ -506,12 +506,21 @@ std::vector<Event> events_to(const State& root, const std::vector<Step>& trace, 
     State st = root;
     for (std::uint32_t m : moves) {
         events.push_back(unpack_move(st, m));
-        auto next = observe(st, events.back());
+        auto next = core.observe ? core.observe(st, events.back()) : observe(st, events.back());
         if (!next.ok())
             break;
-        st = schedule(next.value()).state;
+        if (core.step || core.observe) {
+            st = std::move(next).value();
+            (void)settle(st, core); // what it breaks was found; the names are what count here
+        } else {
+            st = schedule(next.value()).state;
+        }
     }
     return events;
+}
+
+Result<State> take_move(const State& s, std::uint32_t move, const CoreSteps& core) {
+    return core.observe ? core.observe(s, unpack_move(s, move)) : apply_move(s, move);
 }
 
 Result<State> apply_move(const State& s, std::uint32_t move) {

@@ -110,7 +110,8 @@ enum class MoveKind : std::uint32_t { succeeded = 0, restorable = 1, non_restora
 /// through the core (observe, then schedule) for their names.
 [[nodiscard]] std::vector<Event> events_to(const State& root, const std::vector<Step>& trace,
                                            std::uint32_t i,
-                                           std::optional<std::uint32_t> last = std::nullopt);
+                                           std::optional<std::uint32_t> last = std::nullopt,
+                                           const CoreSteps& core = {});
 /// The move applied: completions and failures by node (observe_running), no names.
 [[nodiscard]] Result<State> apply_move(const State& s, std::uint32_t move);
 
@@ -131,7 +132,9 @@ struct Found {
 };
 
 /// schedule() step by step, each start checked (I1, I4, I5); what broke, if a start did.
-std::optional<std::pair<Property, std::string>> settle(State& st);
+std::optional<std::pair<Property, std::string>> settle(State& st, const CoreSteps& core = {});
+/// `core`'s observe, or the core's own for the move (apply_move).
+[[nodiscard]] Result<State> take_move(const State& s, std::uint32_t move, const CoreSteps& core);
 
 /// A successor found by expand_state: settled, checked, not yet looked up.
 using Emit = std::function<void(State&&, std::uint32_t move)>;

@@ -36,13 +36,17 @@ struct Ran {
     int code = -1;
     std::string out;
     bool timed_out = false; ///< killed at the deadline
+    bool stopped = false;   ///< killed once its output held `stop_at`
 };
 
 // Runs a program from an argument vector (no shell: paths may hold any
 // character) in `dir`, stdout and stderr together. At the deadline the program and
 // whatever it started (cc's passes: its own process group) are killed.
+// With `stop_at`, the program is killed once its output holds that text (what
+// follows is not read): a trail replayed past an assertion inside a d_step can
+// loop there for ever, printing as it goes (issue 32's faulty models did).
 Ran run(const std::string& dir, const std::vector<std::string>& argv,
-        Clock::time_point deadline = Clock::time_point::max()) {
+        Clock::time_point deadline = Clock::time_point::max(), const std::string& stop_at = {}) {
     Ran r;
     int fd[2];
     if (::pipe(fd) != 0) {
@@ -98,7 +102,15 @@ Ran run(const std::string& dir, const std::vector<std::string>& argv,
             continue;
         if (n <= 0)
             break;
+        const std::size_t before = r.out.size();
         r.out.append(buf.data(), static_cast<std::size_t>(n));
+        if (!stop_at.empty() && !r.stopped &&
+            r.out.find(stop_at, before > stop_at.size() ? before - stop_at.size() : 0) !=
+                std::string::npos) {
+            r.stopped = true;
+            ::kill(-pid, SIGKILL);
+            break;
+        }
     }
     ::close(fd[0]);
     int status = 0;
@@ -279,6 +291,8 @@ SpinResult spin_verify(const Job& job, const std::vector<Scenario>& scenarios,
     po.scenarios = scenarios;
     std::vector<Scenario> space = scenarios.empty() ? scenario_space(job, 4096) : scenarios;
     std::string model = export_promela(job, po);
+    if (options.rewrite_model)
+        options.rewrite_model(model);
     std::ofstream(dir / "model.pml") << model;
     auto fail = [&](std::string note, const Ran& r) {
         result.complete = false;
@@ -372,7 +386,11 @@ SpinResult spin_verify(const Job& job, const std::vector<Scenario>& scenarios,
         result.holds = false;
         result.failed_search = name;
         // the trail, replayed: the scenario and the events the model printed
-        Ran t = run(dir.string(), {"spin", "-t", "-T", "model.pml"});
+        // the trail up to its error (spin -t goes on past an assertion in a d_step,
+        // and may loop there), within a minute and the run's deadline
+        Ran t = verify::run(dir.string(), {"spin", "-t", "-T", "model.pml"},
+                            std::min(options.deadline, Clock::now() + std::chrono::seconds(60)),
+                            ", Error: ");
         Counterexample cex;
         cex.property = property_of(rep.violation, name);
         cex.message = "SPIN, " + name +

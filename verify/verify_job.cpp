@@ -235,6 +235,7 @@ void run_spin(const Job& job, const std::vector<Scenario>& space, const VerifyOp
     so.storage = options.spin_bitstate ? SpinOptions::Storage::bitstate
                  : options.compact     ? SpinOptions::Storage::hash_compact
                                        : SpinOptions::Storage::collapse;
+    so.rewrite_model = options.spin_model_fault;
     report.spin = spin_verify(job, space, so);
     const SpinResult& spin = *report.spin;
     bool explore_holds = true;
@@ -299,6 +300,7 @@ VerifyReport verify_job(const Job& job, const VerifyOptions& options) {
     eo.max_memory = options.max_memory;
     eo.max_states = options.max_states;
     eo.deadline = deadline;
+    eo.core = options.core;
     if (options.explore)
         run_explorer(job, space, options, eo, report);
     for (const auto& row : report.scenarios)

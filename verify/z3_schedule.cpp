@@ -178,6 +178,46 @@ class Encoding {
     std::vector<std::vector<bool>> required_;
 };
 
+// Z3's model may put work in the plan that nothing needs: a second alternative of
+// a choice beside the one that is used, or a task no route from the final task
+// reaches. `replay` refuses such a schedule (rules alternatives and unneeded), and
+// a cell would never do it. So every task the plan can do without goes, dependents
+// first (reverse topological order), until none can: the plan that is left is
+// minimal (no task, and so no alternative's tasks, can go), its times are Z3's,
+// and its makespan is at most Z3's (docs/semantics.md, "The Z3 encoding").
+void drop_unused(const Job& job, ScheduleResult& r) {
+    const std::size_t n = job.top_level_count();
+    std::vector<char> kept(n, 0);
+    std::vector<double> start(n, 0), end(n, 0);
+    for (const ScheduledTask& t : r.schedule) {
+        kept[t.task] = 1;
+        start[t.task] = t.start;
+        end[t.task] = t.end;
+    }
+    auto holds = [&](TaskId v) {
+        return evaluate(job.precedence(v), [&](TaskId u) { return kept[u] && end[u] <= start[v]; });
+    };
+    // One pass suffices: dropping t can only make its own dependencies droppable,
+    // and they come later in this order; dropping a task never lets an earlier
+    // one go (precedence formulas are monotone).
+    auto topo = job.topological_order();
+    for (auto it = topo.rbegin(); it != topo.rend(); ++it) {
+        const TaskId t = *it;
+        if (!kept[t] || t == job.final_task())
+            continue;
+        kept[t] = 0; // only the tasks that name t can lose their precedence
+        for (TaskId v : job.dependents(t))
+            if (kept[v] && !holds(v)) {
+                kept[t] = 1;
+                break;
+            }
+    }
+    std::erase_if(r.schedule, [&](const ScheduledTask& t) { return !kept[t.task]; });
+    r.makespan = 0;
+    for (const ScheduledTask& t : r.schedule)
+        r.makespan = std::max(r.makespan, t.end);
+}
+
 template <class Model> ScheduleResult witness(const Job& job, const Encoding& enc, const Model& m) {
     ScheduleResult r;
     r.feasible = true;
@@ -197,6 +237,7 @@ template <class Model> ScheduleResult witness(const Job& job, const Encoding& en
     std::stable_sort(
         r.schedule.begin(), r.schedule.end(),
         [](const ScheduledTask& a, const ScheduledTask& b) { return a.start < b.start; });
+    drop_unused(job, r);
     return r;
 }
 

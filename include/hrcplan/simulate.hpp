@@ -42,6 +42,7 @@ struct ActorSummary {
     double wasted = 0;           ///< time spent on attempts that failed
     double idle = 0;             ///< present and not busy
     double present = 0;          ///< time present
+    bool ever_present = false;   ///< present at some time of the run (at 0, or joined)
     double functional_delay = 0; ///< idle while its next task waited for another actor's work
 };
 

@@ -104,6 +104,8 @@ std::string cause_text(const State& s, const Decision& d, const std::string& cho
     case DecidedBy::start:
         return " when " + g.nodes[d.cause].name + " started";
     case DecidedBy::satisfied:
+        if (chosen == "true") // no task to be done: it held from the start
+            return ": it holds without any task";
         return " when " + chosen + " was done";
     case DecidedBy::reopened:
         return " when it was re-opened: the alternative it had could no longer be achieved";
@@ -219,8 +221,12 @@ std::string explain(const State& s, NodeId x) {
             if (d.alternative < 0 || static_cast<std::uint32_t>(d.alternative) == i)
                 continue;
             const detail::ChoicePoint& cp = g.choices[c];
-            std::string chosen =
-                formula_text(g, FormulaView(&g.formulas[cp.alternatives[d.alternative]]), true);
+            const FormulaView alternative(&g.formulas[cp.alternatives[d.alternative]]);
+            if (alternative.kind() == FormulaView::Kind::truth)
+                return name + " is discarded: it is not needed: " + g.nodes[cp.owner].name +
+                       "'s precedence " + formula_text(g, FormulaView(&g.formulas[cp.at])) +
+                       " holds without it" + abandoned;
+            std::string chosen = formula_text(g, alternative, true);
             return name + " is discarded: the choice " +
                    formula_text(g, FormulaView(&g.formulas[cp.at])) + " of " +
                    g.nodes[cp.owner].name + " was decided for " + chosen +
@@ -260,15 +266,12 @@ std::string explain(const State& s, NodeId x) {
             continue;
         }
         // free and able: the level rule holds it back
-        int level = s.scenario().level[a];
-        for (NodeId e : g.equivalents(x)) {
-            TaskId eo = g.nodes[e].origin;
-            if (job.is_human_task(eo) && need(e) && ach[e] && job.level(o) < job.level(eo) &&
-                job.level(eo) <= level)
-                return name + " waits: " + g.nodes[e].name + " (level " +
-                       std::to_string(job.level(eo)) + ") suits operator " + job.actor(a).name +
-                       " at level " + std::to_string(level) + " better";
-        }
+        if (job.actor(a).kind == ActorKind::human)
+            if (auto e = internal::better_suited_for(s, x, a))
+                return name + " waits: " + g.nodes[*e].name + " (level " +
+                       std::to_string(job.level(g.nodes[*e].origin)) + ") suits operator " +
+                       job.actor(a).name + " at level " + std::to_string(s.scenario().level[a]) +
+                       " better";
         if (job.actor(a).kind == ActorKind::human)
             if (auto better = detail::better_suited_human(s, x, a))
                 return name + " waits: its equivalent " + g.nodes[better->first].name + " (level " +

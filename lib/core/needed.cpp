@@ -28,7 +28,9 @@ std::vector<bool> compute_achievable(const State& s) {
     std::vector<bool> ok(g.nodes.size(), false);
     for (NodeId x : g.topo) {
         Status st = s.status(x);
-        if (st == Status::done)
+        // running: its actor is at it and the monitor decides how it ends; a
+        // level drop below it does not take it away (semantics section 8)
+        if (st == Status::done || st == Status::running)
             ok[x] = true;
         else if (st == Status::failed)
             ok[x] = false;
@@ -85,21 +87,32 @@ std::vector<bool> compute_needed(const State& s, const std::vector<bool>& ach) {
     return need;
 }
 
-// The level rule (paper Algorithm 2, with SEMANTICS.md's departure): no needed,
-// achievable human equivalent e with T.level < e.level <= L.
-bool level_rule(const State& s, NodeId x, int level) {
+} // namespace
+
+// Clause 1 of the level rule (paper Algorithm 2, with docs/semantics.md's
+// departures): a needed, achievable human equivalent e that operator a can take,
+// with level(x) < level(e) <= L (L: a's level now). The rule holds when none is.
+std::optional<NodeId> better_suited_for(const State& s, NodeId x, ActorId a) {
     const auto& g = graph_of(s);
     const Job& job = s.job();
+    const int level = s.scenario().level[a];
     int own = job.level(g.nodes[x].origin);
     for (NodeId e : g.equivalents(x)) {
         TaskId eo = g.nodes[e].origin;
-        if (!job.is_human_task(eo) || !Derived::needed(s, e) || !Derived::achievable(s)[e])
+        if (!job.is_human_task(eo) || !can_take(job, eo, a, s.scenario()) ||
+            !Derived::needed(s, e) || !Derived::achievable(s)[e])
             continue;
         int el = job.level(eo);
         if (own < el && el <= level)
-            return false;
+            return e;
     }
-    return true;
+    return std::nullopt;
+}
+
+namespace {
+
+bool level_rule(const State& s, NodeId x, ActorId a) {
+    return !better_suited_for(s, x, a);
 }
 
 bool resources_free(const State& s, NodeId x) {
@@ -127,7 +140,7 @@ std::optional<std::pair<NodeId, ActorId>> better_suited(const State& s, NodeId x
             continue;
         for (ActorId b = 0; b < job.actor_count(); ++b)
             if (b != a && job.actor(b).kind == ActorKind::human && s.busy_with(b) == no_node &&
-                can_take(job, eo, b, s.scenario()) && level_rule(s, e, s.scenario().level[b]))
+                can_take(job, eo, b, s.scenario()) && level_rule(s, e, b))
                 return std::pair{e, b};
     }
     return std::nullopt;
@@ -146,7 +159,7 @@ std::optional<ActorId> pick_actor(const State& s, NodeId x, bool waive_level_rul
         if (s.busy_with(a) != no_node || !can_take(job, o, a, s.scenario()))
             continue;
         if (!waive_level_rule && job.actor(a).kind == ActorKind::human &&
-            (!level_rule(s, x, s.scenario().level[a]) || better_suited(s, x, a)))
+            (!level_rule(s, x, a) || better_suited(s, x, a)))
             continue;
         return a;
     }

@@ -54,7 +54,7 @@ Result<NodeId> running_target(const State& s, const std::string& name, NodeId re
     return resolved;
 }
 
-/// `fast`: the derived data was kept up to date (a completion of an achievable task).
+/// `fast`: the derived data was kept up to date (a completion).
 Outcome on_succeeded(Transient& t, const Succeeded& e, NodeId resolved, bool& fast) {
     const State& s = t.view();
     auto x = running_target(s, e.task, resolved);
@@ -65,10 +65,8 @@ Outcome on_succeeded(Transient& t, const Succeeded& e, NodeId resolved, bool& fa
     run.status = Status::done;
     run.actor = no_actor;
     t.tasks() = t.tasks().set(x.value(), run);
-    // A task that ran on after its operator's level dropped below it was not
-    // achievable; done, it is, and so may be what depends on it: re-derive.
-    if (!Derived::achievable(s)[x.value()])
-        return std::nullopt;
+    // a running task is achievable, whatever its operator's level is now
+    // (semantics section 8), so its completion keeps the derived data exact
     completed(t, x.value());
     fast = true;
     return std::nullopt;

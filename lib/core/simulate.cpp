@@ -31,8 +31,10 @@ class Simulator {
         std::stable_sort(externals_.begin(), externals_.end(),
                          [](const External& a, const External& b) { return a.time < b.time; });
         const Job& job = state_.job();
-        for (ActorId a = 0; a < job.actor_count(); ++a)
+        for (ActorId a = 0; a < job.actor_count(); ++a) {
             summary_.actors.push_back({job.actor(a).name, job.actor(a).kind});
+            summary_.actors.back().ever_present = state_.scenario().present[a];
+        }
     }
 
     Simulation run() {
@@ -194,6 +196,8 @@ class Simulator {
         }
         Observed observed = std::move(r).value();
         state_ = std::move(observed.state);
+        if (e.join && a)
+            summary_.actors[*a].ever_present = true;
         record(e.join ? "actor_joined" : "actor_lost", "", e.actor,
                e.actor + (e.join ? " joins" : " is lost"));
         if (busy != no_node) {

@@ -133,6 +133,10 @@ bool for_each_needed_alternative(const State& s, FormulaView any, const std::vec
 /// An actor who may start x now (free, able, resources free, the level rule),
 /// the level rule waived when `waive_level_rule`.
 std::optional<ActorId> pick_actor(const State& s, NodeId x, bool waive_level_rule = false);
+/// Clause 1 of the level rule: an equivalent of x that suits operator a better
+/// (a can take it, it is needed and achievable, its level is above x's and at
+/// most a's). The rule lets a start x when there is none.
+std::optional<NodeId> better_suited_for(const State& s, NodeId x, ActorId a);
 /// The level rule across a team: a better-suited equivalent and its human.
 std::optional<std::pair<NodeId, ActorId>> better_suited(const State& s, NodeId x, ActorId a);
 

@@ -101,7 +101,7 @@ inline bool level_rule_bites(const State& s) {
     for (NodeId y : ready_tasks(s))
         for (ActorId b : job.humans())
             if (s.busy_with(b) == no_node && can_take(job, origin(s, y), b, s.scenario()) &&
-                !reference::level_rule(s, y, s.scenario().level[b]))
+                !reference::level_rule(s, y, b))
                 return true;
     return false;
 }
@@ -145,7 +145,7 @@ inline void check_start(const State& pre, const Assignment& a, const Checks& c) 
             RC_ASSERT(pre.holder(r) == no_node);
     }
     if (c.i5 && job.actor(a.actor).kind == ActorKind::human &&
-        !reference::level_rule(pre, x, pre.scenario().level[a.actor])) {
+        !reference::level_rule(pre, x, a.actor)) {
         // the one exception: the rule is waived when nothing runs and nothing else could start
         for (ActorId b = 0; b < job.actor_count(); ++b)
             RC_ASSERT(pre.busy_with(b) == no_node);
@@ -153,7 +153,7 @@ inline void check_start(const State& pre, const Assignment& a, const Checks& c) 
             for (ActorId b = 0; b < job.actor_count(); ++b)
                 if (can_take(job, g.nodes[y].origin, b, pre.scenario()) &&
                     job.actor(b).kind == ActorKind::human)
-                    RC_ASSERT(!reference::level_rule(pre, y, pre.scenario().level[b]) || y == x ||
+                    RC_ASSERT(!reference::level_rule(pre, y, b) || y == x ||
                               hrcplan::detail::graph_of(pre).position[y] >
                                   hrcplan::detail::graph_of(pre).position[x] ||
                               !evaluate(g.formula(y),
@@ -289,6 +289,16 @@ inline void check_explain(const State& s, const oracle::Oracle& o, Coverage& cov
                 if (!against)
                     continue;
                 std::string text = explain(s, x);
+                if (FormulaView(&g.formulas[cp.alternatives[static_cast<std::size_t>(d)]]).kind() ==
+                    FormulaView::Kind::truth) {
+                    // decided for `true`: said in words (issue 24)
+                    RC_ASSERT(text.rfind(name + " is discarded: it is not needed: " +
+                                             std::string(node_name(s, cp.owner)) + "'s precedence ",
+                                         0) == 0);
+                    RC_ASSERT(text.find(" holds without it") != std::string::npos);
+                    cov.explained_rule = true;
+                    break;
+                }
                 RC_ASSERT(text.rfind(name + " is discarded: the choice ", 0) == 0);
                 RC_ASSERT(text.find(" of " + std::string(node_name(s, cp.owner)) +
                                     " was decided for ") != std::string::npos);
@@ -303,7 +313,7 @@ inline void check_explain(const State& s, const oracle::Oracle& o, Coverage& cov
                     continue;
                 if (s.busy_with(a) != no_node)
                     continue;
-                if (!o.level_rule(x, s.scenario().level[a], need, ach)) {
+                if (!o.level_rule(x, a, need, ach)) {
                     std::string text = explain(s, x);
                     if (text.find(" suits operator " + job.actor(a).name + " at level " +
                                   std::to_string(s.scenario().level[a]) + " better") ==

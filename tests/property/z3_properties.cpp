@@ -118,6 +118,34 @@ RC_GTEST_PROP(Z3Encoding, MinimumMakespanEqualsBruteForce, ()) {
     }
 }
 
+// Issue 24: every schedule `hrcplan schedule` prints is one `replay` accepts, by
+// both of its checkers: no alternative beside the one used, no work that no
+// route from the final task needs; and dropping that work never costs time.
+RC_GTEST_PROP(Z3Encoding, EveryScheduleIsOneBothReplayCheckersAccept, ()) {
+    GenOptions o;
+    o.max_tasks = 12;
+    o.recovery = false;
+    o.feasible = true;
+    o.tree = *rc::gen::arbitrary<bool>();
+    GeneratedJob g = *gen_job(o);
+    Scenario s = *rc::gen::elementOf(scenario_space(g.job, 64));
+    verify::ScheduleOptions opt;
+    opt.optimal = *rc::gen::arbitrary<bool>();
+    verify::ScheduleResult r = verify::z3_schedule(g.job, s, opt);
+    RC_PRE(r.feasible);
+    std::vector<verify::TraceEntry> trace;
+    for (const auto& t : r.schedule)
+        trace.push_back({t.task, t.actor, t.start, t.end, trace.size() + 1});
+    auto direct = verify::check_trace(g.job, s, trace);
+    auto z3 = verify::z3_check_trace(g.job, s, trace);
+    if (!direct.valid())
+        RC_FAIL(direct.first()->message);
+    if (!z3.valid())
+        RC_FAIL(z3.first()->message);
+    if (opt.optimal && g.job.top_level_count() <= 9u) // brute force is exponential
+        RC_ASSERT(std::abs(r.makespan - brute_force_makespan(g.job, s)) < 1e-9);
+}
+
 } // namespace
 
 namespace {

@@ -72,8 +72,8 @@ class Oracle {
             for (NodeId t = 0; t < g.nodes.size(); ++t) {
                 if (ach[t])
                     continue;
-                bool v = status_[t] == Status::done ||
-                         (status_[t] != Status::failed &&
+                bool v = status_[t] == Status::done || status_[t] == Status::running ||
+                         (status_[t] == Status::pending &&
                           admissible(job_, g.nodes[t].origin, scenario_) &&
                           evaluate(g.formula(t), [&](TaskId u) { return bool(ach[u]); }));
                 if (v) {
@@ -174,12 +174,13 @@ class Oracle {
         return job_.is_human_task(graph_->nodes[x].origin);
     }
 
-    /// Clause 1 of the level rule (section 7).
-    [[nodiscard]] bool level_rule(NodeId x, int level, const std::vector<bool>& need,
+    /// Clause 1 of the level rule (section 7): only equivalents operator a can take.
+    [[nodiscard]] bool level_rule(NodeId x, ActorId a, const std::vector<bool>& need,
                                   const std::vector<bool>& ach) const {
+        const int level = scenario_.level[a];
         for (NodeId e : equivalents(x))
-            if (human_task(e) && need[e] && ach[e] && level_of(x) < level_of(e) &&
-                level_of(e) <= level)
+            if (human_task(e) && can_take(job_, graph_->nodes[e].origin, a, scenario_) && need[e] &&
+                ach[e] && level_of(x) < level_of(e) && level_of(e) <= level)
                 return false;
         return true;
     }
@@ -201,7 +202,7 @@ class Oracle {
             for (ActorId b = 0; b < job_.actor_count(); ++b)
                 if (b != a && job_.actor(b).kind == ActorKind::human && busy_[b] == no_node &&
                     can_take(job_, graph_->nodes[e].origin, b, scenario_) &&
-                    level_rule(e, scenario_.level[b], need, ach))
+                    level_rule(e, b, need, ach))
                     return true;
         }
         return false;
@@ -211,7 +212,7 @@ class Oracle {
     [[nodiscard]] bool held_back(NodeId x, ActorId a) const {
         auto need = needed();
         auto ach = achievable();
-        return !level_rule(x, scenario_.level[a], need, ach) || held_by_team(x, a, need, ach);
+        return !level_rule(x, a, need, ach) || held_by_team(x, a, need, ach);
     }
 
     /// The next start of the definition-order scan (sections 7 and 8), or nothing.
@@ -234,8 +235,7 @@ class Oracle {
                         !can_take(job_, graph_->nodes[x].origin, a, scenario_))
                         continue;
                     if (waive == 0 && job_.actor(a).kind == ActorKind::human &&
-                        (!level_rule(x, scenario_.level[a], need, ach) ||
-                         held_by_team(x, a, need, ach)))
+                        (!level_rule(x, a, need, ach) || held_by_team(x, a, need, ach)))
                         continue;
                     return Assignment{x, a};
                 }

@@ -79,8 +79,9 @@ inline std::vector<bool> achievable(const State& s) {
     for (bool changed = true; changed;) {
         changed = false;
         for (NodeId t = 0; t < g.nodes.size(); ++t) {
-            bool v = s.status(t) == Status::done ||
-                     ((s.status(t) == Status::pending || s.status(t) == Status::running) &&
+            // running: achievable whatever its operator's level is now (section 8)
+            bool v = s.status(t) == Status::done || s.status(t) == Status::running ||
+                     (s.status(t) == Status::pending &&
                       admissible(s.job(), g.nodes[t].origin, s.scenario()) &&
                       evaluate(g.formula(t), [&](TaskId u) { return bool(ach[u]); }));
             if (v && !ach[t]) {
@@ -153,16 +154,18 @@ inline std::set<NodeId> equivalents(const Graph& g, NodeId x) {
     return out;
 }
 
-/// Paper Algorithm 2 with SEMANTICS.md's departure: may human task x start on an
-/// operator at `level`?
-inline bool level_rule(const State& s, NodeId x, int level) {
+/// Paper Algorithm 2 with docs/semantics.md's departures: may human task x start
+/// on operator a? Only equivalents that a can take (named for a or `any human`,
+/// at a level a has now) count.
+inline bool level_rule(const State& s, NodeId x, ActorId a) {
     const Graph& g = hrcplan::detail::graph_of(s);
     const Job& job = s.job();
+    const int level = s.scenario().level[a];
     auto need = needed(s);
     auto ach = achievable(s);
     for (NodeId e : equivalents(g, x)) {
         TaskId eo = g.nodes[e].origin;
-        if (job.is_human_task(eo) && need[e] && ach[e] &&
+        if (job.is_human_task(eo) && can_take(job, eo, a, s.scenario()) && need[e] && ach[e] &&
             job.level(g.nodes[x].origin) < job.level(eo) && job.level(eo) <= level)
             return false;
     }

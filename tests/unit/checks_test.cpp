@@ -123,6 +123,41 @@ TEST(Checks, RecoveryPathMustBeAdmissibleWhereItsTaskRuns) {
 // A `|` inside a block is a choice like any other: an inadmissible alternative does
 // not stop the block while another can run (found by a review: check said error,
 // verify and simulate ran the block to its end). Both alternatives out: an error.
+// Issue 32: a block with several exits runs to its end only when every exit can
+// run (the task it serves waits for all of them); one unrunnable exit is enough
+// for recovery-inadmissible, whichever exit it is.
+TEST(Checks, ARecoveryBlockWithAnUnrunnableExitIsInadmissible) {
+    const std::string two_exits = R"(job "two-exits"
+actor H human levels 1..2
+actor R robot
+task A "Robot step" by R retries 1 {
+  restore {
+    task wipe "Wipe the part" by R
+    task look "Inspect the part" by H level 2
+  }
+}
+task F "Final" by H after A final
+)";
+    Job job = parse_ok(two_exits);
+    ASSERT_EQ(job.block_exits(0).size(), 2u);
+    auto d = verify::check_job(job);
+    ASSERT_EQ(codes(d), (std::vector<std::string>{"recovery-inadmissible"}));
+    EXPECT_NE(d.items()[0].message.find("A.restore.look needs level 2"), std::string::npos)
+        << d.items()[0].message;
+    // the other exit unrunnable instead: the same error, for it
+    std::string other = two_exits;
+    other.replace(other.find("\"Wipe the part\" by R"), 20, "\"Wipe the part\" by H level 2");
+    other.replace(other.find("\"Inspect the part\" by H level 2"), 31, "\"Inspect the part\" by R");
+    auto e = verify::check_job(parse_ok(other));
+    ASSERT_EQ(codes(e), (std::vector<std::string>{"recovery-inadmissible"}));
+    EXPECT_NE(e.items()[0].message.find("A.restore.wipe needs level 2"), std::string::npos)
+        << e.items()[0].message;
+    // both exits runnable at every level: no error
+    std::string both = two_exits;
+    both.replace(both.find("by H level 2"), 12, "by H");
+    EXPECT_TRUE(codes(verify::check_job(parse_ok(both))).empty());
+}
+
 TEST(Checks, ARecoveryBlockNeedsOneWayThroughItsChoicesNotEveryTask) {
     const std::string choice = R"(job "or-in-restore"
 actor H human levels 1..2

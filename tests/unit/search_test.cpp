@@ -168,6 +168,56 @@ TEST(Search, ATaskReadOnlyByAFailedOneIsDeadToo) {
     EXPECT_EQ(of_full, of_dead); // every class of the full search, and no other
 }
 
+// A done or failed task keeps only its status in a reduced key: two runs that
+// differ only in how often T0 and T1 failed before T1 was corrected are one state.
+TEST(Search, ADoneOrFailedTaskKeepsOnlyItsStatus) {
+    Job job = parse_ok("job \"dead\"\nactor H human\nactor R robot\n"
+                       "task T0 \"t\" by R retries 1\n"
+                       "task T1 \"t\" by R after T0 retries 1 {\n"
+                       "  correct {\n    task fix \"f\" by H\n  }\n}\n"
+                       "task F \"f\" by H after T1 final\n");
+    auto run = [&](const std::vector<Event>& events) {
+        State s = schedule(start(job, full_scenario(job)).value()).state;
+        for (const Event& e : events) {
+            auto next = observe(s, e);
+            EXPECT_TRUE(next.ok()) << (next.ok() ? "" : next.error().message);
+            s = schedule(next.value()).state;
+        }
+        return s;
+    };
+    const FailureKind again = FailureKind::restorable, fix = FailureKind::non_restorable;
+    State x = run({Failed{"T0", again}, Succeeded{"T0"}, Failed{"T1", fix}});
+    State y = run({Succeeded{"T0"}, Failed{"T1", again}, Failed{"T1", fix}});
+    ASSERT_EQ(x.status(*job.find("T1")), Status::failed);
+    ASSERT_EQ(y.status(*job.find("T1")), Status::failed);
+    ASSERT_NE(x.run(*job.find("T0")).failures, y.run(*job.find("T0")).failures);
+    auto key = [&](const State& s, bool dead) {
+        verify::search::Packer p(job, false, false, dead);
+        std::vector<std::uint32_t> k;
+        p.pack(s, k);
+        return k;
+    };
+    EXPECT_NE(key(x, false), key(y, false)); // the abstraction's own keys tell them apart
+    EXPECT_EQ(key(x, true), key(y, true));   // T0 and T1 are read by nothing: one state
+}
+
+// Issue 32: the docs' claim about the dead-task rule, held by a test the mutation
+// campaign runs. A task read only by failed (corrected) tasks is dead too: the
+// casing model's scenarios store 496 states with the rule, 537 with the "only done
+// readers" version (mutant dead-tasks-only-done-readers in tools/mutants.txt,
+// which names this test), which is still a quotient, only a coarser one.
+TEST(Search, TheDeadTaskRuleCountsFailedReadersAsDone) {
+    Job job = parse_ok(slurp(source_path("models/casing-assembly.job")));
+    std::size_t states = 0;
+    for (const Scenario& s : scenario_space(job)) {
+        auto r = verify::explore(job, s, with(false, false, 1, true));
+        ASSERT_TRUE(r.complete);
+        ASSERT_FALSE(r.violation);
+        states += r.states;
+    }
+    EXPECT_EQ(states, 496u);
+}
+
 TEST(Search, SeededBugsAreFoundAsShortWithEveryReduction) {
     for (const auto& file : jobs_in("models/broken-runtime")) {
         Job job = parse_ok(slurp(file));

@@ -71,7 +71,10 @@ struct Simulate : Command {
             if (!names_task_or_copy(job, task))
                 return "--fail " + f + ": '" + task +
                        "' is neither a task of the job nor a recovery copy of one";
-            out.failures[task] = kinds;
+            // a task named again goes on where the last --fail of it ended:
+            // `--fail A=restorable --fail A=non_restorable` is A=restorable,non_restorable
+            auto& script = out.failures[task];
+            script.insert(script.end(), kinds.begin(), kinds.end());
         }
         auto at_time =
             [&](const std::string& opt, const std::string& v,
@@ -221,7 +224,7 @@ struct Simulate : Command {
         else
             out << "blocked at " << format_number(m.makespan) << ": " << m.blocked << "\n";
         for (const auto& a : m.actors)
-            if (a.present == 0)
+            if (!a.ever_present)
                 out << "  " << pad(a.name + ":", 6) << "absent\n";
             else
                 out << "  " << pad(a.name + ":", 6) << a.tasks << " tasks, busy "
@@ -245,7 +248,8 @@ std::unique_ptr<Command> add_simulate(CLI::App& app) {
     cmd->scenario.add_to(*cmd->app);
     cmd->app->add_option("--fail", cmd->fail,
                          "TASK=KIND[,KIND...]: the n-th attempt gets the n-th outcome "
-                         "(restorable, non_restorable); other attempts succeed");
+                         "(restorable, non_restorable); other attempts succeed; a task "
+                         "named again appends to its outcomes");
     cmd->app->add_option("--lose", cmd->lose,
                          "ACTOR@TIME: the actor is lost at that time (repeatable)");
     cmd->app->add_option("--join", cmd->join,

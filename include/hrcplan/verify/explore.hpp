@@ -8,6 +8,7 @@
 
 #include <hrcplan/job.hpp>
 #include <hrcplan/scenario.hpp>
+#include <hrcplan/scheduler.hpp>
 #include <hrcplan/state.hpp>
 
 #include <chrono>
@@ -24,6 +25,19 @@ struct ExploreProgress {
     std::size_t states = 0, transitions = 0, depth = 0;
     double seconds = 0;
     std::size_t resident_bytes = 0; ///< the whole process's
+};
+
+/// The core's transitions as the explorer takes them. `verify` always runs the
+/// core's own (the members empty). The verifier's own tests plant faults through
+/// them (tests/unit/verifier_faults_test.cpp), so that every property the explorer
+/// checks is seen to fire on a core that breaks it, and not only through the
+/// agreement of two engines (issue 32). Used by explore() and its counterexample's
+/// events; the failure sets and the distributed search take the core's.
+struct CoreSteps {
+    /// One start of the scheduler, as schedule_step(); nothing when none is due.
+    std::function<std::optional<Scheduled>(const State&)> step;
+    /// An environment event, as observe().
+    std::function<Result<State>(const State&, const Event&)> observe;
 };
 
 struct ExploreOptions {
@@ -61,6 +75,8 @@ struct ExploreOptions {
     /// worker thread; in BFS order when threads == 1). For tests and coverage
     /// tools; not called by the distributed search.
     std::function<void(const State&)> visit;
+    /// The transitions explored: the core's when empty (fault injection for tests).
+    CoreSteps core;
 };
 
 /// Half of the machine's memory, and at most 80% of the address-space limit.

@@ -37,6 +37,7 @@ enum class Rule {
     actor_busy,    ///< one actor runs two tasks at once
     resource_busy, ///< one resource is held by two tasks at once
     alternatives,  ///< work on an alternative the schedule did not need, beside another
+    unneeded,      ///< work on a task that no route from the final task names
     final_missing  ///< the final task is never done
 };
 [[nodiscard]] const char* to_string(Rule r) noexcept;

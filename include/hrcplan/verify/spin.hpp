@@ -9,6 +9,7 @@
 #include <hrcplan/verify/explore.hpp>
 
 #include <chrono>
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -49,6 +50,9 @@ struct SpinOptions {
     /// spin, cc and pan are killed at this moment, and the result is incomplete;
     /// max(): no bound (verify's --max-time).
     std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max();
+    /// Fault injection for the verifier's own tests (issue 32): rewrites the
+    /// exported model before SPIN reads it. Empty in every real run.
+    std::function<void(std::string& model)> rewrite_model;
 };
 
 struct SpinResult {

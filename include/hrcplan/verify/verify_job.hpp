@@ -87,6 +87,11 @@ struct VerifyOptions {
     /// gets the explorer's results; only rank 0 searches the failure sets. Needs
     /// `spin` off. Not owned.
     Exchange* group = nullptr;
+    /// Fault injection for the verifier's own tests (issue 32): the explorer's
+    /// transitions (ExploreOptions::core) and a rewrite of SPIN's model text
+    /// (SpinOptions::rewrite_model). Empty in every real run.
+    CoreSteps core;
+    std::function<void(std::string& model)> spin_model_fault;
 };
 
 /// One engine's search of one scenario.

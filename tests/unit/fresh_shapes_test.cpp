@@ -1,0 +1,226 @@
+// Issue 24: wrong results a new user found on fresh job shapes, each pinned by its
+// minimal example: schedules with work nothing needs, a level drop that abandoned
+// the running task, a level rule that waited for someone else's task, a replay
+// that accepted useless work, and the messages that misled.
+#include "cli_run.hpp"
+#include "test_util.hpp"
+
+#include <hrcplan/scheduler.hpp>
+#include <hrcplan/simulate.hpp>
+#include <hrcplan/verify/replay.hpp>
+#include <hrcplan/verify/z3_schedule.hpp>
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+#include <unistd.h>
+
+using namespace hrcplan;
+using namespace hrcplan::testing;
+
+namespace {
+
+std::vector<verify::TraceEntry> as_trace(const verify::ScheduleResult& r) {
+    std::vector<verify::TraceEntry> trace;
+    for (const auto& t : r.schedule)
+        trace.push_back({t.task, t.actor, t.start, t.end, trace.size() + 1});
+    return trace;
+}
+
+std::string rules_of(const verify::TraceVerdict& v) {
+    std::string out;
+    for (const auto& x : v.violations)
+        out += std::string(verify::to_string(x.rule)) + ": " + x.message + "\n";
+    return out;
+}
+
+State started(const Job& job, const Scenario& s) {
+    auto r = start(job, s);
+    EXPECT_TRUE(r.ok());
+    return schedule(r.value()).state;
+}
+
+State must(Result<State> r) {
+    if (!r.ok())
+        throw std::runtime_error("the event did not fit: " + r.error().message);
+    return std::move(r).value();
+}
+
+NodeId node(const Job& job, const char* id) {
+    return *job.find(id);
+}
+
+std::string write_temp(const std::string& name, const std::string& text) {
+    auto path = std::filesystem::temp_directory_path() /
+                ("hrcplan-fresh-" + std::to_string(getpid()) + "-" + name);
+    std::ofstream(path) << text;
+    return path.string();
+}
+
+// 1. `schedule` printed `A 0-2 R, B 0-1 H, F 1-2 H` for F after A | B, which replay
+// refused (two equivalent paths): the plan now holds no work nothing needs.
+TEST(FreshShapes, EveryScheduleIsOneBothReplayCheckersAccept) {
+    Job job = parse_ok("job \"alt\"\nactor H human\nactor R robot\n"
+                       "task A \"a\" by R duration 2\ntask B \"b\" by H\n"
+                       "task F \"final\" by H after A | B final\n");
+    const Scenario s = full_scenario(job);
+    for (bool optimal : {false, true}) {
+        verify::ScheduleOptions o;
+        o.optimal = optimal;
+        auto r = verify::z3_schedule(job, s, o);
+        ASSERT_TRUE(r.feasible);
+        auto trace = as_trace(r);
+        auto direct = verify::check_trace(job, s, trace);
+        auto z3 = verify::z3_check_trace(job, s, trace);
+        EXPECT_TRUE(direct.valid()) << rules_of(direct);
+        EXPECT_TRUE(z3.valid()) << rules_of(z3);
+        int alternatives = 0;
+        for (const auto& t : r.schedule)
+            alternatives += t.task == node(job, "A") || t.task == node(job, "B");
+        EXPECT_EQ(alternatives, 1) << "optimal " << optimal;
+        if (optimal)
+            EXPECT_DOUBLE_EQ(r.makespan, 2); // B 0-1, F 1-2
+    }
+}
+
+TEST(FreshShapes, ScheduleOnTheCommandLineListsOnlyTheChosenAlternative) {
+    std::string path = write_temp("alt.job", "job \"alt\"\nactor H human\nactor R robot\n"
+                                             "task A \"a\" by R duration 2\ntask B \"b\" by H\n"
+                                             "task F \"final\" by H after A | B final\n");
+    auto r = cli_run({"schedule", path, "--optimal", "--json"});
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(r.out.find("\"A\""), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("\"B\""), std::string::npos) << r.out;
+    std::filesystem::remove(path);
+}
+
+// 2 and 5. The docs decide that a task keeps running when its operator's level
+// drops below it; the core abandoned E, started N and refused `succeeded E`.
+TEST(FreshShapes, ALevelDropKeepsTheRunningTaskRunning) {
+    Job job = parse_ok("job \"drop\"\nactor H human levels 1..2\nactor R robot\n"
+                       "task E \"expert way\" by H level 2 duration 2\n"
+                       "task N \"novice way\" by H duration 5\n"
+                       "task G \"robot\" by R after E | N\n"
+                       "task F \"final\" by H after G final\n");
+    State s = started(job, full_scenario(job));
+    ASSERT_EQ(s.status(node(job, "E")), Status::running);
+    auto dropped = observe_effects(s, LevelChanged{"H", 1});
+    ASSERT_TRUE(dropped.ok());
+    EXPECT_TRUE(dropped.value().effects.abandoned.empty());
+    s = schedule(dropped.value().state).state;
+    EXPECT_EQ(s.status(node(job, "E")), Status::running);
+    EXPECT_EQ(s.status(node(job, "N")), Status::pending);
+    EXPECT_FALSE(blocked(s)) << *blocked(s);
+    s = schedule(must(observe(s, Succeeded{"E"}))).state;
+    EXPECT_EQ(s.status(node(job, "G")), Status::running);
+    s = schedule(must(observe(s, Succeeded{"G"}))).state;
+    s = schedule(must(observe(s, Succeeded{"F"}))).state;
+    EXPECT_TRUE(finished(s));
+    EXPECT_EQ(s.status(node(job, "N")), Status::pending); // never started: discarded
+}
+
+// 5. With no other way, the run said `blocked` while the task that unblocks it ran.
+TEST(FreshShapes, ARunIsNotBlockedWhileTheTaskThatUnblocksItRuns) {
+    Job job = parse_ok("job \"only\"\nactor H human levels 1..2\n"
+                       "task E \"expert way\" by H level 2 duration 2 retries 1\n"
+                       "task F \"final\" by H after E final\n");
+    State s = started(job, full_scenario(job));
+    s = schedule(must(observe(s, LevelChanged{"H", 1}))).state;
+    EXPECT_FALSE(blocked(s)) << *blocked(s);
+    EXPECT_TRUE(final_achievable(s));
+    s = schedule(must(observe(s, Succeeded{"E"}))).state;
+    EXPECT_EQ(s.status(node(job, "F")), Status::running);
+    // a retry after a failure needs level 2 again: then it is blocked
+    State failed =
+        schedule(must(observe(started(job, full_scenario(job)), LevelChanged{"H", 1}))).state;
+    failed = schedule(must(observe(failed, Failed{"E", FailureKind::restorable}))).state;
+    ASSERT_TRUE(blocked(failed));
+    EXPECT_NE(blocked(failed)->find("E needs level 2"), std::string::npos) << *blocked(failed);
+}
+
+// 3. Ann at level 2 idled from 0 to 10 for E, which only Bob may take.
+TEST(FreshShapes, TheLevelRuleWeighsOnlyAlternativesTheOperatorCanTake) {
+    Job job = parse_ok("job \"team\"\nactor Ann human levels 1..2\nactor Bob human levels 1..2\n"
+                       "task L \"l\" by Bob duration 10\ntask N \"n\" by Ann duration 2\n"
+                       "task E \"e\" by Bob level 2 duration 2\n"
+                       "task F \"f\" by any human after (N | E) & L final\n");
+    Scenario top = full_scenario(job); // both at level 2
+    auto sim = simulate(job, top, {});
+    ASSERT_TRUE(sim.ok());
+    EXPECT_TRUE(sim.value().summary.finished);
+    EXPECT_DOUBLE_EQ(sim.value().summary.makespan, 11);
+    State s = started(job, top);
+    EXPECT_EQ(s.status(node(job, "N")), Status::running); // at 0, on Ann
+    // an `any human` equivalent Ann could take still holds her back
+    Job any = parse_ok("job \"team\"\nactor Ann human levels 1..2\nactor Bob human levels 1..2\n"
+                       "task L \"l\" by Bob duration 10\ntask N \"n\" by Ann duration 2\n"
+                       "task E \"e\" by any human level 2 duration 2\n"
+                       "task F \"f\" by any human after (N | E) & L final\n");
+    State t = started(any, full_scenario(any));
+    EXPECT_EQ(t.status(node(any, "N")), Status::pending);
+    EXPECT_EQ(t.status(node(any, "E")), Status::running);
+}
+
+// 4. replay called a trace valid that ran Q, which no route from the final task needs.
+TEST(FreshShapes, ReplayRefusesWorkNoRouteFromTheFinalTaskNeeds) {
+    Job job = parse_ok("job \"waste\"\nactor H human\n"
+                       "task A \"a\" by H\ntask Q \"q\" by H\n"
+                       "task F \"final\" by H after A final\n");
+    const Scenario s = full_scenario(job);
+    std::vector<verify::TraceEntry> trace{
+        {node(job, "A"), 0, 0, 1, 1}, {node(job, "F"), 0, 1, 2, 2}, {node(job, "Q"), 0, 2, 3, 3}};
+    for (const auto& v :
+         {verify::check_trace(job, s, trace), verify::z3_check_trace(job, s, trace)}) {
+        ASSERT_EQ(v.violations.size(), 1u) << rules_of(v);
+        EXPECT_EQ(v.violations[0].rule, verify::Rule::unneeded);
+        EXPECT_EQ(v.violations[0].tasks, std::vector<TaskId>{node(job, "Q")});
+        EXPECT_NE(v.violations[0].message.find("no route from the final task F needs it"),
+                  std::string::npos)
+            << v.violations[0].message;
+    }
+    trace.pop_back();
+    EXPECT_TRUE(verify::check_trace(job, s, trace).valid());
+    EXPECT_TRUE(verify::z3_check_trace(job, s, trace).valid());
+}
+
+// 6. `--fail A=restorable --fail A=non_restorable` kept only the last.
+TEST(FreshShapes, AFailGivenTwiceForATaskAppendsInOrder) {
+    const std::string path = source_path("models/figure-1.job");
+    auto twice =
+        cli_run({"simulate", path, "--fail", "T1=restorable", "--fail", "T1=non_restorable"});
+    auto once = cli_run({"simulate", path, "--fail", "T1=restorable,non_restorable"});
+    auto last = cli_run({"simulate", path, "--fail", "T1=non_restorable"});
+    EXPECT_EQ(twice.code, once.code);
+    EXPECT_EQ(twice.out, once.out);
+    EXPECT_NE(twice.out, last.out);
+}
+
+// 7. `simulate --without R` on a job blocked at time 0 said `H: absent`.
+TEST(FreshShapes, APresentHumanIsNotCalledAbsentWhenTheRunBlocksAtZero) {
+    std::string path =
+        write_temp("zero.job", "job \"zero\"\nactor H human\nactor R robot optional\n"
+                               "task A \"a\" by R\n"
+                               "task F \"final\" by H after A final\n");
+    auto r = cli_run({"simulate", path, "--without", "R"});
+    EXPECT_EQ(r.code, 1) << r.out << r.err;
+    EXPECT_NE(r.out.find("blocked at 0"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("  R:    absent"), std::string::npos) << r.out;
+    EXPECT_EQ(r.out.find("  H:    absent"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("  H:    0 tasks"), std::string::npos) << r.out;
+    std::filesystem::remove(path);
+}
+
+// 8. `the choice A | true of F was decided for true when true was done`.
+TEST(FreshShapes, AChoiceThatHoldsWithoutTasksIsSaidInWords) {
+    Job job = parse_ok("job \"free\"\nactor H human\n"
+                       "task A \"a\" by H\ntask F \"final\" by H after A | true final\n");
+    State s = started(job, full_scenario(job));
+    EXPECT_EQ(explain(s, node(job, "A")),
+              "A is discarded: it is not needed: F's precedence A | true holds without it");
+    EXPECT_EQ(describe_choice(s, 0), "the choice A | true of F is decided for true: it holds "
+                                     "without any task");
+}
+
+} // namespace
