@@ -3,6 +3,7 @@
 // the running task, a level rule that waited for someone else's task, a replay
 // that accepted useless work, and the messages that misled.
 #include "cli_run.hpp"
+#include "run_support.hpp"
 #include "test_util.hpp"
 
 #include <hrcplan/scheduler.hpp>
@@ -11,6 +12,7 @@
 #include <hrcplan/verify/z3_schedule.hpp>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <filesystem>
 #include <fstream>
@@ -119,6 +121,38 @@ TEST(FreshShapes, ALevelDropKeepsTheRunningTaskRunning) {
     s = schedule(must(observe(s, Succeeded{"F"}))).state;
     EXPECT_TRUE(finished(s));
     EXPECT_EQ(s.status(node(job, "N")), Status::pending); // never started: discarded
+}
+
+// 2 and 5 as the issue ran them: `hrcplan run` on the line protocol.
+TEST(FreshShapes, RunKeepsTheTaskWhoseOperatorsLevelDroppedAndFinishes) {
+    std::string path =
+        write_temp("drop.job", "job \"drop\"\nactor H human levels 1..2\nactor R robot\n"
+                               "task E \"expert way\" by H level 2 duration 2\n"
+                               "task N \"novice way\" by H duration 5\n"
+                               "task G \"robot\" by R after E | N\n"
+                               "task F \"final\" by H after G final\n");
+    Child c({binary(), "run", path});
+    c.send(R"({"event":"level_changed","human":"H","level":1})");
+    c.send(R"({"event":"succeeded","task":"E"})");
+    c.send(R"({"event":"succeeded","task":"G"})");
+    c.send(R"({"event":"succeeded","task":"F"})");
+    c.close_input();
+    auto lines = c.lines();
+    EXPECT_EQ(c.wait_exit(), 0);
+    std::vector<std::string> events, started;
+    for (const auto& l : lines) {
+        auto j = nlohmann::json::parse(l);
+        events.push_back(j.value("event", ""));
+        if (j.value("event", "") == "start")
+            started.push_back(j.value("task", ""));
+    }
+    auto count = [&](const char* kind) { return std::count(events.begin(), events.end(), kind); };
+    EXPECT_EQ(count("abandoned"), 0);
+    EXPECT_EQ(count("blocked"), 0);
+    EXPECT_EQ(count("error"), 0);
+    EXPECT_EQ(count("finished"), 1);
+    EXPECT_EQ(started, (std::vector<std::string>{"E", "G", "F"}));
+    std::filesystem::remove(path);
 }
 
 // 5. With no other way, the run said `blocked` while the task that unblocks it ran.
