@@ -318,6 +318,19 @@ ScheduleResult z3_schedule(const Job& job, const Scenario& scenario,
         r.proven_optimal = true;
     } else if (verdict == z3::unknown) {
         r.timed_out = true;
+    } else {
+        // no schedule: the reasons come from the tracked, unoptimised query's core
+        // (z3::optimize gives none); an upper bound alone cannot be the cause, as the
+        // caller's bound is a makespan some schedule has, but say so if it ever is
+        ScheduleOptions plain = options;
+        plain.optimal = false;
+        plain.smt2 = false;
+        ScheduleResult why = z3_schedule(job, scenario, plain);
+        if (why.feasible && options.upper_bound)
+            r.why = {"no schedule ends by " + std::to_string(*options.upper_bound)};
+        else
+            r.why = std::move(why.why);
+        r.timed_out = why.timed_out;
     }
     if (options.smt2) {
         std::ostringstream text;

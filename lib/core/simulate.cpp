@@ -40,11 +40,16 @@ class Simulator {
     Simulation run() {
         // every pending task counts as needed before the run, so that what is not
         // needed from the start is reported (and explained) at time 0
-        std::vector<bool> need(state_.node_count(), true);
+        needed_.assign(state_.node_count(), 1);
+        full_ = true;
         std::vector<Decision> decisions = decisions_of(state_);
         for (std::size_t events = 0; events < script_.max_events; ++events) {
             Scheduled sched = schedule(state_);
             state_ = std::move(sched.state);
+            take(sched.effects.discard_candidates);
+            for (const Assignment& a : sched.assignments)
+                if (a.task < needed_.size())
+                    needed_[a.task] = 0; // running: never needed
             const auto& abandoned = sched.effects.abandoned;
             std::size_t next_abandoned = 0;
             for (std::size_t k = 0; k < sched.assignments.size(); ++k) {
@@ -61,7 +66,7 @@ class Simulator {
             }
             while (next_abandoned < abandoned.size())
                 abandon(abandoned[next_abandoned++]);
-            report_changes(need, decisions);
+            report_changes(decisions);
             if (finished(state_)) {
                 const auto& g = detail::graph_of(state_);
                 record("finished", std::string(node_name(state_, g.final)), "",
@@ -95,14 +100,14 @@ class Simulator {
                 break;
             }
             double t = external ? std::max(now_, externals_[next_external_].time) : next_end;
-            account(t, need);
+            account(t);
             now_ = t;
             if (external) {
                 apply_external(externals_[next_external_++]);
             } else {
                 complete(next);
             }
-            report_changes(need, decisions); // what the event itself decided or discarded
+            report_changes(decisions); // what the event itself decided or discarded
         }
         summary_.makespan = now_;
         finish_summary();
@@ -122,8 +127,16 @@ class Simulator {
             {now_, std::move(kind), std::move(task), std::move(actor), std::move(description)});
     }
 
-    // Newly decided or re-decided choices, newly discarded tasks.
-    void report_changes(std::vector<bool>& need, std::vector<Decision>& decisions) {
+    // The tasks a transition may have discarded (Effects::discard_candidates).
+    void take(const std::vector<NodeId>& candidates) {
+        candidates_.insert(candidates_.end(), candidates.begin(), candidates.end());
+    }
+
+    // Newly decided or re-decided choices, newly discarded tasks. After a start or
+    // a completion Needed only shrinks, and the core's candidates hold every task
+    // it dropped: O(what changed). After a failure or an actor's loss or join
+    // (choices re-open, recovery copies appear) everything is looked at again.
+    void report_changes(std::vector<Decision>& decisions) {
         std::vector<Decision> now_decisions = decisions_of(state_);
         for (std::size_t c = 0; c < now_decisions.size(); ++c) {
             Decision before = c < decisions.size() ? decisions[c] : Decision{};
@@ -132,16 +145,38 @@ class Simulator {
                 record("choice", "", "", describe_choice(state_, c));
         }
         decisions = std::move(now_decisions);
-        std::vector<bool> now_need = needed_tasks(state_);
-        for (NodeId x : scan_order(state_))
-            if (state_.status(x) == Status::pending && !now_need[x] &&
-                (x >= need.size() || need[x]))
+        if (full_) {
+            std::vector<bool> now_need = needed_tasks(state_);
+            for (NodeId x : scan_order(state_))
+                if (state_.status(x) == Status::pending && !now_need[x] &&
+                    (x >= needed_.size() || needed_[x]))
+                    record("discarded", std::string(node_name(state_, x)), "", explain(state_, x));
+            needed_.assign(now_need.begin(), now_need.end());
+            full_ = false;
+            candidates_.clear();
+            return;
+        }
+        const auto& g = detail::graph_of(state_);
+        std::sort(candidates_.begin(), candidates_.end(),
+                  [&](NodeId a, NodeId b) { return g.position[a] < g.position[b]; });
+        candidates_.erase(std::unique(candidates_.begin(), candidates_.end()), candidates_.end());
+        for (NodeId x : candidates_) {
+            if (x >= needed_.size() || !needed_[x])
+                continue;
+            if (state_.status(x) != Status::pending) {
+                needed_[x] = 0;
+                continue;
+            }
+            if (!is_needed(state_, x)) {
+                needed_[x] = 0;
                 record("discarded", std::string(node_name(state_, x)), "", explain(state_, x));
-        need = std::move(now_need);
+            }
+        }
+        candidates_.clear();
     }
 
     // Time from now_ to t: busy, idle and functional delay per actor.
-    void account(double t, const std::vector<bool>& need) {
+    void account(double t) {
         double span = t - now_;
         if (span <= 0)
             return;
@@ -157,7 +192,7 @@ class Simulator {
                 (job.actor(a).kind == ActorKind::human ? human_busy : robot_busy) = true;
             } else {
                 s.idle += span;
-                if (waits_on_another(a, need))
+                if (waits_on_another(a))
                     s.functional_delay += span;
             }
         }
@@ -166,20 +201,19 @@ class Simulator {
     }
 
     // Some needed pending task that actor a could take waits for a task another
-    // actor is running.
-    bool waits_on_another(ActorId a, const std::vector<bool>& need) const {
+    // actor is running: a dependent of a running task (O(their dependents), not
+    // O(n), for each idle actor and event).
+    bool waits_on_another(ActorId a) const {
         const auto& g = detail::graph_of(state_);
-        for (NodeId x = 0; x < g.nodes.size(); ++x) {
-            if (state_.status(x) != Status::pending || x >= need.size() || !need[x] ||
-                !can_take(state_.job(), g.nodes[x].origin, a, state_.scenario()))
+        const Job& job = state_.job();
+        for (ActorId b = 0; b < job.actor_count(); ++b) {
+            const NodeId u = state_.busy_with(b);
+            if (b == a || u == no_node)
                 continue;
-            bool waits = false;
-            for_each_ref(g.formula(x), [&](TaskId u) {
-                if (state_.status(u) == Status::running && state_.run(u).actor != a)
-                    waits = true;
-            });
-            if (waits)
-                return true;
+            for (NodeId x : g.dependents_of(u))
+                if (state_.status(x) == Status::pending && x < needed_.size() && needed_[x] &&
+                    can_take(job, g.nodes[x].origin, a, state_.scenario()))
+                    return true;
         }
         return false;
     }
@@ -196,6 +230,7 @@ class Simulator {
         }
         Observed observed = std::move(r).value();
         state_ = std::move(observed.state);
+        full_ = true; // presence changed: achievability, choices
         if (e.join && a)
             summary_.actors[*a].ever_present = true;
         record(e.join ? "actor_joined" : "actor_lost", "", e.actor,
@@ -249,6 +284,10 @@ class Simulator {
         }
         Observed observed = std::move(res).value();
         state_ = std::move(observed.state);
+        if (outcome)
+            full_ = true; // recovery: choices re-open, copies appear
+        else
+            take(observed.effects.discard_candidates);
         const std::string& actor = summary_.actors[r.actor].name;
         if (outcome) {
             waste(r, r.end - r.start);
@@ -319,6 +358,9 @@ class Simulator {
     double now_ = 0;
     std::vector<TraceEvent> events_;
     SimulationSummary summary_;
+    std::vector<char> needed_;       ///< per node: needed at the last report
+    std::vector<NodeId> candidates_; ///< may have been discarded since the last report
+    bool full_ = true;               ///< since the last report: an event that re-derives all
 };
 
 } // namespace

@@ -7,9 +7,11 @@
 // `events_per_second` counts starts and completions.
 #include <hrcplan/parse.hpp>
 #include <hrcplan/scheduler.hpp>
+#include <hrcplan/simulate.hpp>
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <map>
 #include <queue>
 
@@ -246,8 +248,72 @@ void BM_KeepEveryState(benchmark::State& state) {
     state.counters["all_over_one"] = ratio;
 }
 
+// Issue 25: `simulate` against the core's own run (what `run` does per event) on
+// the same job: a chain and a star of n tasks. The simulator reports what each
+// event changed from the core's effects, not by scanning every task, so its cost
+// per event stays near the core's (target: within 3x at 100k tasks).
+const Job& shape_of(int tasks, bool star) {
+    static std::map<std::pair<int, bool>, Job> cache;
+    auto key = std::pair(tasks, star);
+    auto it = cache.find(key);
+    if (it == cache.end()) {
+        std::string s = "job \"shape\"\nactor H human\nactor R robot\n";
+        for (int i = 0; i < tasks; ++i)
+            s += "task T" + std::to_string(i) + " \"t\" by " + (i % 2 ? "H" : "R") +
+                 (star || i == 0 ? std::string() : " after T" + std::to_string(i - 1)) + "\n";
+        s += "task F \"f\" by H after ";
+        if (star)
+            for (int i = 0; i < tasks; ++i)
+                s += (i ? " & T" : "T") + std::to_string(i);
+        else
+            s += "T" + std::to_string(tasks - 1);
+        s += " final\n";
+        it = cache.emplace(key, *parse_job(s).job).first;
+    }
+    return it->second;
+}
+
+void BM_ShapeCore(benchmark::State& state) {
+    const Job& job = shape_of(static_cast<int>(state.range(0)), state.range(1) != 0);
+    std::size_t events = 0;
+    for (auto _ : state) {
+        CoreRun r = run_core(job, false);
+        events = r.events;
+        benchmark::DoNotOptimize(r);
+    }
+    event_counters(state, events);
+}
+
+void BM_ShapeSimulate(benchmark::State& state) {
+    const Job& job = shape_of(static_cast<int>(state.range(0)), state.range(1) != 0);
+    std::size_t events = 0;
+    for (auto _ : state) {
+        auto r = simulate(job, full_scenario(job), {});
+        events = static_cast<std::size_t>(
+            std::count_if(r.value().events.begin(), r.value().events.end(), [](const auto& e) {
+                return e.kind == "start" || e.kind == "succeeded";
+            })); // as the core's run counts them
+        benchmark::DoNotOptimize(r);
+    }
+    event_counters(state, events);
+}
+
 } // namespace
 
+// the star only at 10k: the core's own completions are quadratic there (each one
+// evaluates F's formula of n operands), 250 s at 100k, and so is `run`
+BENCHMARK(BM_ShapeCore)
+    ->Args({10000, 0})
+    ->Args({100000, 0})
+    ->Args({10000, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK(BM_ShapeSimulate)
+    ->Args({10000, 0})
+    ->Args({100000, 0})
+    ->Args({10000, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 BENCHMARK(BM_CoreRun)->Arg(1000)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PaperAlgorithm1Run)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_KeepEveryState)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond)->Iterations(1);

@@ -98,6 +98,55 @@ TEST(FreshShapes, ScheduleOnTheCommandLineListsOnlyTheChosenAlternative) {
     std::filesystem::remove(path);
 }
 
+// The review of issue 24's fixes: `schedule --optimal` gave no reason for an
+// infeasible scenario (z3::optimize has no unsat core), and its JSON lacked
+// online_makespan.
+TEST(FreshShapes, AnInfeasibleOptimalScheduleSaysWhy) {
+    std::string path =
+        write_temp("none.job", "job \"m\"\nactor H human\nactor R robot optional\n"
+                               "task A \"a\" by R\ntask F \"f\" by H after A final\n");
+    for (bool optimal : {false, true}) {
+        std::vector<std::string> args{"schedule", path, "--without", "R"};
+        if (optimal)
+            args.push_back("--optimal");
+        auto text = cli_run(args);
+        EXPECT_EQ(text.code, 1);
+        EXPECT_NE(text.out.find("no schedule: A needs R (absent)"), std::string::npos) << text.out;
+        args.push_back("--json");
+        auto j = nlohmann::json::parse(cli_run(args).out);
+        EXPECT_FALSE(j["feasible"].get<bool>());
+        EXPECT_FALSE(j["why"].empty()) << j.dump();
+        ASSERT_TRUE(j.contains("online_makespan"));
+        EXPECT_TRUE(j["online_makespan"].is_null());
+    }
+    std::filesystem::remove(path);
+}
+
+// The review: replay rounded times to thousandths, so F starting at 0.9996 on
+// the robot that ran A until 1 was valid.
+TEST(FreshShapes, ReplayRefusesTimesFinerThanThousandths) {
+    std::string job = write_temp("d.job", "job \"d\"\nactor R robot\ntask A \"a\" by R duration 1\n"
+                                          "task F \"f\" by R after A duration 1 final\n");
+    std::string fine = write_temp("fine.trace", "0 1 R A\n0.9996 1.9996 R F\n");
+    std::string json =
+        write_temp("fine.jsonl", "{\"event\":\"start\",\"time\":0,\"task\":\"A\",\"actor\":\"R\"}\n"
+                                 "{\"event\":\"succeeded\",\"time\":1.0004,\"task\":\"A\"}\n");
+    std::string whole = write_temp("whole.trace", "0 1 R A\n1 2 R F\n");
+    auto r = cli_run({"replay", job, fine});
+    EXPECT_EQ(r.code, 1) << r.out << r.err;
+    EXPECT_NE((r.out + r.err).find("the time 0.9996 is not a whole number of thousandths"),
+              std::string::npos)
+        << r.out << r.err;
+    auto k = cli_run({"replay", job, json});
+    EXPECT_EQ(k.code, 1);
+    EXPECT_NE((k.out + k.err).find("the time 1.0004 is not a whole number of thousandths"),
+              std::string::npos)
+        << k.out << k.err;
+    EXPECT_EQ(cli_run({"replay", job, whole}).code, 0);
+    for (const auto& p : {job, fine, json, whole})
+        std::filesystem::remove(p);
+}
+
 // 2 and 5. The docs decide that a task keeps running when its operator's level
 // drops below it; the core abandoned E, started N and refused `succeeded E`.
 TEST(FreshShapes, ALevelDropKeepsTheRunningTaskRunning) {

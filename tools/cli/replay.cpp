@@ -13,6 +13,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <fstream>
 #include <map>
 #include <ostream>
@@ -48,6 +49,24 @@ std::optional<double> number(const std::string& w) {
     } catch (const std::exception&) {
         return std::nullopt;
     }
+}
+
+// Times are counted in thousandths, as durations are (docs/cli.md): a time with a
+// finer part would be rounded by both checkers, and a trace that breaks a rule by
+// less than a thousandth would pass (issue 24's review: F at 0.9996 after A ending
+// at 1).
+bool whole_thousandths(double v) {
+    const double k = v * 1000;
+    return std::abs(k - std::round(k)) <= 1e-6 * std::max(1.0, std::abs(k));
+}
+
+std::string thousandths_error(double v) {
+    std::ostringstream o;
+    o.precision(12); // as written, not rounded to thousandths
+    o << v;
+    return "the time " + o.str() +
+           " is not a whole number of thousandths (times are counted in thousandths, as "
+           "durations are)";
 }
 
 } // namespace
@@ -108,7 +127,11 @@ ReadTrace read_trace(const Job& job, const std::string& text) {
                     auto t = job.find(str("task"));
                     bool timed =
                         j.contains("time") && j["time"].is_number() && j["time"].get<double>() >= 0;
-                    if (!t || !timed) {
+                    if (timed && !whole_thousandths(j["time"].get<double>())) {
+                        r.diagnostics.error("trace-syntax",
+                                            thousandths_error(j["time"].get<double>()),
+                                            at(begin + first));
+                    } else if (!t || !timed) {
                         r.diagnostics.error(
                             "trace-task",
                             !timed ? "the event has no time"
@@ -166,6 +189,12 @@ ReadTrace read_trace(const Job& job, const std::string& text) {
                                             at(begin + w[0].second));
                     else if (!e || *e < *s)
                         r.diagnostics.error("trace-syntax", "the end must be a number >= the start",
+                                            at(begin + w[1].second));
+                    else if (!whole_thousandths(*s))
+                        r.diagnostics.error("trace-syntax", thousandths_error(*s),
+                                            at(begin + w[0].second));
+                    else if (!whole_thousandths(*e))
+                        r.diagnostics.error("trace-syntax", thousandths_error(*e),
                                             at(begin + w[1].second));
                     else if (!a)
                         r.diagnostics.error("trace-actor",

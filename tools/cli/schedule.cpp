@@ -62,8 +62,9 @@ struct ScheduleCommand : Command {
                              {"makespan", r.makespan},
                              {"schedule", rows},
                              {"why", r.why}};
-            if (online_makespan)
-                j["online_makespan"] = *online_makespan;
+            // null when the online scheduler does not finish in the scenario
+            j["online_makespan"] =
+                online_makespan ? nlohmann::json(*online_makespan) : nlohmann::json();
             out << j.dump(2) << "\n";
         } else {
             out << job.name() << ", scenario " << describe(job, sc) << "\n";
