@@ -145,6 +145,49 @@ TEST(VerifierFaults, ASafetyCheckSeesABusyActorTakeATask) {
     expect_found(job, core, {Property::safety, 0, "the actor was running A"});
 }
 
+// I4, every condition of a start on its own: a claimed start when the core has
+// none left at the root, of a task on an actor that breaks exactly one condition.
+TEST(VerifierFaults, ASafetyCheckSeesEachBrokenConditionOfAStart) {
+    Job job = parse_ok("job \"i4s\"\nactor H human\nactor R robot\nactor Q robot optional\n"
+                       "task A \"a\" by R duration 2 uses press\ntask B \"b\" by H after A\n"
+                       "task C \"c\" by any robot uses press\ntask D \"d\" by H\n"
+                       "task E \"e\" by H\ntask F \"final\" by H after B & C & D & E final\n");
+    Scenario without_q = full_scenario(job);
+    without_q.present[*job.find_actor("Q")] = false;
+    expect_holds_with_the_core(job);
+    struct Lie {
+        const char* task;
+        const char* actor;
+        bool q_absent;
+        const char* says;
+    };
+    for (const Lie& lie :
+         {Lie{"B", "H", false, "its precedence did not hold"},
+          Lie{"C", "Q", false, "press was held by A"},
+          Lie{"E", "Q", false, "the actor cannot take it"},
+          Lie{"C", "Q", true, "the actor is absent"}, Lie{"A", "Q", false, "it was running"}}) {
+        const NodeId t = id_of(job, lie.task);
+        const ActorId a = *job.find_actor(lie.actor);
+        auto make = [t, a] {
+            return lying_step(
+                [t, a](const State& s,
+                       const std::optional<Scheduled>& step) -> std::optional<Scheduled> {
+                    if (step)
+                        return std::nullopt;
+                    return Scheduled{s, {Assignment{t, a}}, {}};
+                });
+        };
+        const Scenario sc = lie.q_absent ? without_q : full_scenario(job);
+        verify::ExploreOptions o;
+        o.core = make();
+        auto r = verify::explore(job, sc, o);
+        ASSERT_TRUE(r.violation) << lie.says;
+        EXPECT_EQ(r.violation->property, Property::safety) << r.violation->message;
+        EXPECT_EQ(r.violation->events.size(), 0u);
+        EXPECT_NE(r.violation->message.find(lie.says), std::string::npos) << r.violation->message;
+    }
+}
+
 // I5: the scheduler sends the level-2 operator down the novice way while
 // something else runs (no waiver): the same fault as an off-by-one in `le <= L`.
 TEST(VerifierFaults, ALevelRuleCheckSeesTheNoviceWayTakenByAnExpert) {
