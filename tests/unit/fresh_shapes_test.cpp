@@ -8,6 +8,7 @@
 
 #include <hrcplan/scheduler.hpp>
 #include <hrcplan/simulate.hpp>
+#include <hrcplan/verify/explore.hpp>
 #include <hrcplan/verify/replay.hpp>
 #include <hrcplan/verify/z3_schedule.hpp>
 
@@ -244,6 +245,21 @@ TEST(FreshShapes, TheLevelRuleWeighsOnlyAlternativesTheOperatorCanTake) {
     State t = started(any, full_scenario(any));
     EXPECT_EQ(t.status(node(any, "N")), Status::pending);
     EXPECT_EQ(t.status(node(any, "E")), Status::running);
+}
+
+// 3, in the verifier: the explorer's I5 check weighs the same equivalents as the
+// core's rule, so the job where Ann does N at once verifies (with E counted for
+// Ann the check would call her start of N a level-rule violation).
+TEST(FreshShapes, TheExplorersLevelRuleCheckWeighsOnlyWhatTheOperatorCanTake) {
+    Job job = parse_ok("job \"team\"\nactor Ann human levels 1..2\nactor Bob human levels 1..2\n"
+                       "task L \"l\" by Bob duration 10\ntask N \"n\" by Ann duration 2\n"
+                       "task E \"e\" by Bob level 2 duration 2\n"
+                       "task F \"f\" by any human after (N | E) & L final\n");
+    for (const Scenario& s : scenario_space(job)) {
+        auto r = verify::explore(job, s);
+        EXPECT_TRUE(r.complete);
+        EXPECT_FALSE(r.violation) << describe(job, s) << ": " << r.violation->message;
+    }
 }
 
 // 4. replay called a trace valid that ran Q, which no route from the final task needs.
