@@ -27,6 +27,8 @@ for t in "${targets[@]}"; do
   seeds=("$root/tests/fuzz/corpus/$t")
   [ -d "$root/tests/fuzz/regressions/$t" ] && seeds+=("$root/tests/fuzz/regressions/$t")
   fixed=()
+  # the JSON readers get a dictionary (tokens, and brackets to reach nesting depth)
+  [ "$t" != parse ] && fixed+=("-dict=$root/tests/fuzz/json.dict")
   [ -n "${HRCPLAN_FUZZ_SEED:-}" ] && fixed+=("-seed=$HRCPLAN_FUZZ_SEED")
   [ -n "${HRCPLAN_FUZZ_RUNS:-}" ] && fixed+=("-runs=$HRCPLAN_FUZZ_RUNS")
   "$build/tests/fuzz/fuzz_$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \

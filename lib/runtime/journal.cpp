@@ -85,7 +85,7 @@ JournalRead read_journal(const Job& job, std::string_view job_sha256, std::strin
         std::uint32_t next = 0;
         auto payload = verify_line(line, crc, next, why);
         if (!payload && number == 1) {
-            auto old = nlohmann::json::parse(line, nullptr, false);
+            auto old = parse_json(line);
             if (old.is_object() && old.contains("job") && !old.contains("journal"))
                 return fail(
                     number,
@@ -96,15 +96,19 @@ JournalRead read_journal(const Job& job, std::string_view job_sha256, std::strin
         if (!payload)
             return fail(number, why);
         crc = next;
-        auto j = nlohmann::json::parse(*payload, nullptr, false);
-        if (j.is_discarded() || !j.is_object())
+        std::string invalid;
+        auto j = parse_json(*payload, &invalid);
+        if (j.is_discarded())
+            return fail(number, invalid == "not JSON" ? "not a JSON object"
+                                                      : "not a JSON object: " + invalid);
+        if (!j.is_object())
             return fail(number, "not a JSON object");
         if (!header) {
             if (!j.contains("journal"))
                 return fail(number, "no format version: not a journal of this hrcplan (format " +
                                         std::to_string(journal_format) + ")");
             if (!j["journal"].is_number_integer() || j["journal"] != journal_format)
-                return fail(number, "journal format " + j["journal"].dump() +
+                return fail(number, "journal format " + shown_json(j["journal"]) +
                                         ", but this hrcplan reads format " +
                                         std::to_string(journal_format));
             for (const auto& [k, v] : j.items())
@@ -115,7 +119,7 @@ JournalRead read_journal(const Job& job, std::string_view job_sha256, std::strin
                 return fail(number, "the header has no \"job\" name");
             if (j["job"].get<std::string>() != job.name())
                 return fail(number, "not a journal of job " + std::string(job.name()) +
-                                        " (it is of job " + j["job"].dump() + ")");
+                                        " (it is of job " + shown_json(j["job"]) + ")");
             if (!j.contains("job_sha256") || !j["job_sha256"].is_string())
                 return fail(number, "the header has no \"job_sha256\"");
             if (j["job_sha256"].get<std::string>() != job_sha256)
@@ -132,7 +136,7 @@ JournalRead read_journal(const Job& job, std::string_view job_sha256, std::strin
                 j["max_failures"].get<std::int64_t>() > std::numeric_limits<int>::max())
                 return fail(number, "\"max_failures\" must be an integer from 0 to " +
                                         std::to_string(std::numeric_limits<int>::max()) + ", not " +
-                                        (j.contains("max_failures") ? j["max_failures"].dump()
+                                        (j.contains("max_failures") ? shown_json(j["max_failures"])
                                                                     : "missing"));
             r.max_failures = static_cast<int>(j["max_failures"].get<std::int64_t>());
             if (!j.contains("scenario") || !j["scenario"].is_object())
@@ -155,7 +159,7 @@ JournalRead read_journal(const Job& job, std::string_view job_sha256, std::strin
         JournalEntry entry{e.value(), std::nullopt, number};
         if (j.contains("id")) {
             if (!ids.insert(j["id"].dump()).second)
-                return fail(number, "the id " + j["id"].dump() + " is in the journal twice");
+                return fail(number, "the id " + shown_json(j["id"]) + " is in the journal twice");
             entry.id = event_id(j);
         }
         r.entries.push_back(std::move(entry));

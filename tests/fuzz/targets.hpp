@@ -83,7 +83,7 @@ inline void events(std::string_view data) {
     const Job& job = casing_job();
     State s = schedule(start(job, full_scenario(job)).value()).state;
     for_each_line(data, [&](std::string_view line) {
-        auto j = nlohmann::json::parse(line, nullptr, false);
+        auto j = runtime::parse_json(line);
         if (j.is_discarded())
             return;
         auto e = runtime::parse_event(j);

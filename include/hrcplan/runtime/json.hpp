@@ -11,10 +11,28 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cstddef>
 #include <optional>
+#include <string>
 #include <string_view>
 
 namespace hrcplan::runtime {
+
+/// The deepest nesting of arrays and objects that parse_json() accepts. An event,
+/// a journal line or a trace line nests 3 deep at most.
+inline constexpr std::size_t max_json_depth = 64;
+
+/// One JSON text, strictly, or a discarded value (`is_discarded()`) with the
+/// reason in `why`: not JSON (also trailing bytes, and a NUL byte anywhere),
+/// arrays and objects nested deeper than max_json_depth (refused before any value
+/// is built, so that neither parsing nor destroying it recurses over the input's
+/// depth), or a key that appears twice in one object. Every reader of hrcplan's
+/// JSON lines (events, MQTT messages, journals, traces) parses with it.
+[[nodiscard]] nlohmann::json parse_json(std::string_view text, std::string* why = nullptr);
+
+/// A value as an error message quotes it: its JSON text, cut after 60 bytes (and
+/// never inside a UTF-8 sequence).
+[[nodiscard]] std::string shown_json(const nlohmann::json& v);
 
 /// A monitor event from one JSON object, or why not. Every value must fit its
 /// type exactly (no narrowing, no defaults), and a field the event does not have
