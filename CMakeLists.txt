@@ -125,7 +125,7 @@ if(HRCPLAN_BUILD_TOOLS)
   add_library(hrcplan_cli STATIC tools/cli/commands.cpp tools/cli/check.cpp tools/cli/fmt.cpp
     tools/cli/scenario_options.cpp tools/cli/simulate.cpp tools/cli/schedule.cpp tools/cli/replay.cpp
     tools/cli/verify.cpp tools/cli/export.cpp tools/cli/run.cpp tools/cli/mqtt.cpp tools/cli/pictures.cpp
-    tools/cli/verify_report.cpp tools/cli/verify_text.cpp tools/cli/findings.cpp)
+    tools/cli/verify_report.cpp tools/cli/verify_text.cpp tools/cli/findings.cpp tools/cli/output_file.cpp)
   pkg_check_modules(MOSQUITTO REQUIRED IMPORTED_TARGET libmosquitto)
   find_package(Threads REQUIRED)
   target_include_directories(hrcplan_cli PUBLIC ${PROJECT_SOURCE_DIR}/tools)

@@ -1,5 +1,6 @@
 // hrcplan fmt FILE: the canonical text of a job.
 #include "cli/commands.hpp"
+#include "cli/output_file.hpp"
 #include "cli/report.hpp"
 
 #include <hrcplan/parse.hpp>
@@ -35,10 +36,9 @@ struct Fmt : Command {
         }
         if (in_place) {
             if (canonical != loaded.text) {
-                std::ofstream o(file, std::ios::binary | std::ios::trunc);
-                o << canonical;
-                if (!o.flush()) {
-                    err << "hrcplan: cannot write " << file << "\n";
+                // never truncated in place: a full disk keeps the old text
+                if (auto why = write_output(file, canonical); !why.empty()) {
+                    err << "hrcplan: " << why << "\n";
                     return usage;
                 }
             }

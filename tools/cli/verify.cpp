@@ -4,6 +4,7 @@
 // points of failure.
 #include "cli/commands.hpp"
 #include "cli/digest.hpp"
+#include "cli/output_file.hpp"
 #include "cli/report.hpp"
 #include "cli/scenario_options.hpp"
 #include "cli/verify_report.hpp"
@@ -257,10 +258,11 @@ struct Verify : Command {
         const std::string words = verdict_words(report, o);
         const std::string name = display_name(file);
         if (!html.empty()) {
-            std::ofstream f(html);
-            f << verify_html(job, report, {name, sha256_hex(loaded.text), flags(), strict, words});
-            if (!f) {
-                err << "hrcplan: cannot write " << html << "\n";
+            if (auto why = write_output(
+                    html, verify_html(job, report,
+                                      {name, sha256_hex(loaded.text), flags(), strict, words}));
+                !why.empty()) {
+                err << "hrcplan: " << why << "\n";
                 return usage;
             }
         }
@@ -288,7 +290,7 @@ std::unique_ptr<Command> add_verify(CLI::App& app) {
     cmd->app
         ->add_option("--max-failures", cmd->max_failures,
                      "K: failures and losses of one run (default 2)")
-        ->check(CLI::Range(0, 8));
+        ->check(whole_in(0, 8));
     cmd->app->add_flag("--no-actor-loss", cmd->no_loss, "optional actors stay for the whole run");
     cmd->app->add_flag("--strict", cmd->strict,
                        "single points of failure and minimal failure sets are errors");
@@ -312,7 +314,7 @@ std::unique_ptr<Command> add_verify(CLI::App& app) {
                      "explorer: worker threads (default: every core; scenarios in parallel, or one "
                      "scenario's "
                      "levels when there are fewer scenarios than cores)")
-        ->check(CLI::Range(1, 256));
+        ->check(whole_in(1, 256));
     cmd->app->add_flag(
         "--mpi", cmd->mpi,
 #if HRCPLAN_HAVE_MPI
@@ -336,12 +338,16 @@ std::unique_ptr<Command> add_verify(CLI::App& app) {
     cmd->app->add_flag(
         "--no-progress", cmd->no_progress,
         "no progress line on stderr (printed about once a second during long searches)");
-    cmd->app->add_option("--work-dir", cmd->work_dir,
-                         "keep SPIN's files here (model.pml, pan.c, trails)");
-    cmd->app->add_option(
-        "--html", cmd->html,
-        "also write a self-contained HTML report to PATH: the graph, scenarios by engine and by "
-        "property, counterexamples as timelines");
+    cmd->app
+        ->add_option("--work-dir", cmd->work_dir,
+                     "keep SPIN's files here (model.pml, pan.c, trails)")
+        ->check(non_empty_path());
+    cmd->app
+        ->add_option(
+            "--html", cmd->html,
+            "also write a self-contained HTML report to PATH: the graph, scenarios by engine and "
+            "by property, counterexamples as timelines")
+        ->check(non_empty_path());
     return cmd;
 }
 
