@@ -347,7 +347,7 @@ Applied Cell::apply(const Event& event, std::optional<EventId> id) {
         if (!journal_->append(payload)) {
             std::string why = std::strerror(errno);
             broken_ = true;
-            return refuse(ErrorKind::journal_io, "cannot write the journal (" + why + ")");
+            return refuse(ErrorKind::journal_io, "cannot write " + journal_->path() + ": " + why);
         }
     }
     std::vector<Output> out;

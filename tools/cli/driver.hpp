@@ -39,6 +39,8 @@ struct DriverOptions {
     std::string journal_path;
     bool resume = false;
     int max_failures = 16;
+    /// --max-failures was given: on --resume it must be the journal's bound
+    bool max_failures_given = false;
 };
 
 class Driver {
@@ -67,6 +69,7 @@ class Driver {
 
     Sink sink_;
     std::optional<runtime::Cell> cell_;
+    std::ostream* err_ = nullptr; ///< open()'s: a journal that cannot be written is said there too
 };
 
 /// The MQTT bridge: `hrcplan run FILE --mqtt HOST:PORT`. Defined in mqtt.cpp.
@@ -77,6 +80,7 @@ struct MqttOptions {
     std::string client_id;       ///< default hrcplan-JOB
     double connect_timeout = 30; ///< seconds to wait for the broker at start
     bool stay = false;           ///< keep serving after the job is finished
+    bool take_over = false;      ///< start even if another bridge's status says online
 };
 int run_mqtt(const DriverOptions& options, const MqttOptions& mqtt, std::ostream& out,
              std::ostream& err);

@@ -40,6 +40,7 @@ bool Driver::finished() const {
 }
 
 int Driver::open(const DriverOptions& o, std::ostream& err) {
+    err_ = &err;
     LoadedJob loaded = load_job(o.file, err);
     if (!loaded.job)
         return loaded.exit;
@@ -78,6 +79,12 @@ int Driver::open(const DriverOptions& o, std::ostream& err) {
             return usage;
         }
     }
+    if (resumed && o.max_failures_given && o.max_failures != journal->contents().max_failures) {
+        err << "hrcplan: --resume goes on with the journal's failure bound (--max-failures "
+            << journal->contents().max_failures << "); --max-failures " << o.max_failures
+            << " asks for another: leave it out, or start a new journal\n";
+        return usage;
+    }
     if (!resumed) {
         auto s = o.scenario.scenario(job);
         if (!s.ok()) {
@@ -114,7 +121,8 @@ bool Driver::feed(std::string_view text, std::size_t number) {
     }
     if (text.find_first_not_of(" \t\r") == std::string::npos)
         return true;
-    auto j = nlohmann::json::parse(text, nullptr, false);
+    std::string invalid;
+    auto j = runtime::parse_json(text, &invalid);
     auto id = runtime::event_id(j);
     auto error = [&](const std::string& message) {
         nlohmann::json line{{"event", "error"}, {"line", number}, {"message", message}};
@@ -123,16 +131,27 @@ bool Driver::feed(std::string_view text, std::size_t number) {
         emit(line);
         return true;
     };
-    auto e = j.is_discarded() ? Result<Event>(InputError{"not JSON"}) : runtime::parse_event(j);
+    auto e = j.is_discarded() ? Result<Event>(InputError{invalid}) : runtime::parse_event(j);
     if (!e.ok())
         return error(e.error().message);
     auto applied = cell_->apply(e.value(), id);
     if (!applied.ok()) {
         if (applied.error().kind != runtime::ErrorKind::journal_io)
             return error(applied.error().message);
-        emit({{"event", "error"},
-              {"line", number},
-              {"message", applied.error().message + "; stopping"}});
+        nlohmann::json line{{"event", "error"},
+                            {"line", number},
+                            {"message", applied.error().message + "; stopping"}};
+        if (id)
+            line["id"] = runtime::to_json(*id);
+        emit(line);
+        if (err_) {
+            // standard error too: the monitor reads standard output, the operator this
+            *err_ << "hrcplan: " << applied.error().message << " (the event of line " << number;
+            if (id)
+                *err_ << ", id " << id->text();
+            *err_ << "); stopping\n";
+            err_->flush();
+        }
         return false; // the journal cannot be written
     }
     for (const auto& out : applied.value())
@@ -148,6 +167,7 @@ struct Run : Command {
     MqttOptions mqtt;
 
     int run(std::ostream& o, std::ostream& err) override {
+        options.max_failures_given = app->count("--max-failures") > 0;
         if (options.file == "-" && mqtt_address.empty()) {
             err << "hrcplan: run: the job cannot come from standard input: the monitor's events do "
                    "(with --mqtt it can)\n";
@@ -250,14 +270,16 @@ std::unique_ptr<Command> add_run(CLI::App& app) {
     cmd->app->add_option("file", cmd->options.file, "job file (- reads standard input with --mqtt)")
         ->required();
     cmd->options.scenario.add_to(*cmd->app);
-    cmd->app->add_option("--journal", cmd->options.journal_path,
-                         "append every accepted event to PATH (fsynced)");
+    cmd->app
+        ->add_option("--journal", cmd->options.journal_path,
+                     "append every accepted event to PATH (fsynced)")
+        ->check(non_empty_path());
     cmd->app->add_flag("--resume", cmd->options.resume,
                        "rebuild the state from the journal, then go on");
     cmd->app
         ->add_option("--max-failures", cmd->options.max_failures,
                      "the run's failure bound (default 16)")
-        ->check(CLI::Range(0, INT_MAX));
+        ->check(whole_in(0, INT_MAX));
     cmd->app->add_option(
         "--mqtt", cmd->mqtt_address,
         "serve through an MQTT broker at HOST:PORT instead of standard input and output");
@@ -270,6 +292,8 @@ std::unique_ptr<Command> add_run(CLI::App& app) {
                      "seconds to wait for the broker at start (default 30)")
         ->check(finite_in(0, 86400));
     cmd->app->add_flag("--stay", cmd->mqtt.stay, "keep serving after the job is finished (MQTT)");
+    cmd->app->add_flag("--take-over", cmd->mqtt.take_over,
+                       "start even if another bridge's status on the broker says online (MQTT)");
     return cmd;
 }
 

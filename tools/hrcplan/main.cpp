@@ -1,5 +1,6 @@
 #include "cli/commands.hpp"
 
+#include <csignal>
 #include <cstdio>
 #include <exception>
 #include <iostream>
@@ -8,6 +9,9 @@
 // cli::run catches what a command throws; this catches the rest (the argument
 // vector, the streams): exit 3, never 1, which means "a property fails".
 int main(int argc, char** argv) {
+    // past `ulimit -f` a write fails with EFBIG, which every output reports
+    // (naming its file, exit 2), instead of SIGXFSZ killing hrcplan without a word
+    std::signal(SIGXFSZ, SIG_IGN);
     try {
         std::vector<std::string> args(argv + 1, argv + argc);
         int rc = hrcplan::cli::run(args, std::cout, std::cerr);
