@@ -46,6 +46,8 @@ std::string display_name(const std::string& path) {
 }
 
 std::optional<std::string> read_file(const std::string& path, std::string& error) {
+    static const std::string too_large =
+        "longer than 64 MiB (67108864 bytes), the most an input file may have";
     if (path == "-") {
         if (standard_input_read) {
             error = "standard input was already read";
@@ -54,8 +56,13 @@ std::optional<std::string> read_file(const std::string& path, std::string& error
         standard_input_read = true;
         std::string text;
         char buf[1 << 16];
-        while (standard_input->read(buf, sizeof buf) || standard_input->gcount() > 0)
+        while (standard_input->read(buf, sizeof buf) || standard_input->gcount() > 0) {
             text.append(buf, static_cast<std::size_t>(standard_input->gcount()));
+            if (text.size() > max_input_bytes) {
+                error = too_large;
+                return std::nullopt;
+            }
+        }
         if (standard_input->bad()) {
             error = "read error";
             return std::nullopt;
@@ -77,8 +84,13 @@ std::optional<std::string> read_file(const std::string& path, std::string& error
     // silently truncated file)
     std::string text;
     char buf[1 << 16];
-    while (in.read(buf, sizeof buf) || in.gcount() > 0)
+    while (in.read(buf, sizeof buf) || in.gcount() > 0) {
         text.append(buf, static_cast<std::size_t>(in.gcount()));
+        if (text.size() > max_input_bytes) {
+            error = too_large;
+            return std::nullopt;
+        }
+    }
     if (in.bad()) {
         error = "read error";
         return std::nullopt;

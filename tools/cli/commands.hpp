@@ -43,8 +43,13 @@ std::optional<std::string> closest(std::string_view word,
 /// ("--max-failures: given 2 times; it takes one value"); other messages unchanged.
 std::string plain_parse_error(const std::string& what);
 
+/// The largest input file (a job, a trace; standard input too) a command reads:
+/// 64 MiB. A longer one (or an endless device such as /dev/zero) is refused once
+/// that much was read.
+inline constexpr std::size_t max_input_bytes = std::size_t{64} << 20;
+
 /// Reads a whole file (`-`: standard input, once); nullopt (and `error` set)
-/// when it cannot be read (a directory cannot).
+/// when it cannot be read (a directory cannot) or is longer than max_input_bytes.
 std::optional<std::string> read_file(const std::string& path, std::string& error);
 
 // Subcommands register themselves on the app and run after parsing.

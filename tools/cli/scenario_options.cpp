@@ -31,6 +31,26 @@ std::optional<int> to_int(std::string_view s) {
 
 Result<Scenario> ScenarioOptions::scenario(const Job& job) const {
     Scenario s = full_scenario(job);
+    // a level given twice the same way is a mistake (as a repeated --max-failures
+    // is), not the last one winning: `--level H=1 --level H=2`, `--level 1 --level 2`
+    std::vector<std::string> given(job.actor_count() + 1);
+    for (const auto& l : levels) {
+        auto eq = l.find('=');
+        std::size_t slot = job.actor_count(); // a bare N: every human
+        if (eq != std::string::npos) {
+            auto a = job.find_actor(l.substr(0, eq));
+            if (!a)
+                continue; // named below
+            slot = *a;
+        }
+        if (!given[slot].empty())
+            return InputError{"--level " + l + ": " +
+                              (slot == job.actor_count()
+                                   ? std::string("every human's level")
+                                   : job.actor(static_cast<ActorId>(slot)).name + "'s level") +
+                              " is already given (--level " + given[slot] + ")"};
+        given[slot] = l;
+    }
     for (const auto& l : levels) {
         auto eq = l.find('=');
         std::vector<ActorId> who;
@@ -148,6 +168,33 @@ CLI::Validator finite_in(double lo, double hi) {
             return {};
         },
         "NUMBER in [" + format_number(lo) + ", " + format_number(hi) + "]");
+}
+
+CLI::Validator whole_in(long long lo, long long hi) {
+    return CLI::Validator(
+        [lo, hi](std::string& text) -> std::string {
+            long long v = 0;
+            const char* begin = text.data();
+            const char* end = text.data() + text.size();
+            bool digits =
+                !text.empty() &&
+                text.find_first_not_of("0123456789", text[0] == '-' ? 1 : 0) == std::string::npos &&
+                text != "-";
+            auto [p, ec] = std::from_chars(begin, end, v);
+            if (!digits || ec != std::errc{} || p != end || v < lo || v > hi)
+                return "'" + text + "' is not a whole number from " + std::to_string(lo) + " to " +
+                       std::to_string(hi) + " (in decimal)";
+            return {};
+        },
+        "INT in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+}
+
+CLI::Validator non_empty_path() {
+    return CLI::Validator(
+        [](std::string& text) -> std::string {
+            return text.empty() ? std::string("an empty path") : std::string();
+        },
+        "PATH");
 }
 
 std::string format_number(double d) {

@@ -40,6 +40,14 @@ JobAndScenario load_job_and_scenario(const std::string& file, const ScenarioOpti
 /// A CLI11 check: a finite number in [lo, hi] (CLI::Range lets NaN through).
 CLI::Validator finite_in(double lo, double hi);
 
+/// A CLI11 check: a whole number in [lo, hi], in decimal digits only (CLI11
+/// itself reads `0x10` as 16, `0b11` as 3 and `0o7` as 7).
+CLI::Validator whole_in(long long lo, long long hi);
+
+/// A CLI11 check: a path that is not empty (`--journal ""` is refused rather than
+/// taken as no journal).
+CLI::Validator non_empty_path();
+
 /// `3`, `0.5`, `12.25`, `3000000`: a time in thousandths, fixed, without trailing zeros
 /// (numbers of 1e15 and beyond: the shortest text that reads back the same).
 std::string format_number(double d);
