@@ -1,6 +1,7 @@
 // hrcplan check FILE...: syntax, job rules and static checks, as diagnostics.
 #include "cli/commands.hpp"
 #include "cli/findings.hpp"
+#include "cli/output_file.hpp"
 #include "cli/report.hpp"
 #include "cli/scenario_options.hpp"
 
@@ -74,6 +75,43 @@ LoadedJob load_job(const std::string& file, std::ostream& err, std::ostream* jso
     return out;
 }
 
+namespace {
+// The number of scenarios exactly, in decimal, however large (scenario_space_size
+// stops at 2^64 - 1): "12 scenarios", or "more than 2^64 scenarios (a number of
+// 302 digits)" past 20 digits.
+std::string scenario_count(const Job& job) {
+    std::vector<std::uint32_t> limbs{1}; // base 10^9, least significant first
+    for (ActorId a = 0; a < job.actor_count(); ++a) {
+        const Actor& actor = job.actor(a);
+        std::uint64_t choices =
+            actor.kind == ActorKind::human
+                ? static_cast<std::uint64_t>(actor.max_level - actor.min_level + 1)
+                : 1;
+        if (actor.optional)
+            ++choices;
+        std::uint64_t carry = 0;
+        for (auto& limb : limbs) {
+            std::uint64_t v = limb * choices + carry;
+            limb = static_cast<std::uint32_t>(v % 1000000000u);
+            carry = v / 1000000000u;
+        }
+        while (carry) {
+            limbs.push_back(static_cast<std::uint32_t>(carry % 1000000000u));
+            carry /= 1000000000u;
+        }
+    }
+    std::string digits = std::to_string(limbs.back());
+    for (std::size_t i = limbs.size() - 1; i-- > 0;) {
+        std::string part = std::to_string(limbs[i]);
+        digits += std::string(9 - part.size(), '0') + part;
+    }
+    if (digits.size() > 20) // at least 10^20, more than 2^64
+        return "more than 2^64 scenarios (a number of " + std::to_string(digits.size()) +
+               " digits)";
+    return digits + (digits == "1" ? " scenario" : " scenarios");
+}
+} // namespace
+
 std::string summary(const CheckedFile& f) {
     auto errors = f.diagnostics.error_count();
     auto warnings = f.diagnostics.warning_count();
@@ -84,8 +122,8 @@ std::string summary(const CheckedFile& f) {
         return f.file + ": " + plural(errors, "error") + ", " + plural(warnings, "warning");
     const Job& job = *f.job;
     std::string s = f.file + ": ok: " + plural(job.top_level_count(), "task") + ", " +
-                    plural(job.actor_count(), "actor") + ", " +
-                    plural(scenario_space_size(job), "scenario") + ", every scenario feasible";
+                    plural(job.actor_count(), "actor") + ", " + scenario_count(job) +
+                    ", every scenario feasible";
     if (warnings)
         s += "; " + plural(warnings, "warning");
     return s;
@@ -133,11 +171,11 @@ struct Check : Command {
             if (!smt2_dir.empty()) {
                 auto path = std::filesystem::path(smt2_dir) /
                             (stem + ".scenario" + std::to_string(i + 1) + ".smt2");
-                std::ofstream file(path);
-                file << "; " << f.file << ", scenario " << describe(job, v.scenario) << "\n"
-                     << v.smt2;
-                if (!file.flush()) {
-                    err << "hrcplan: cannot write " << path.string() << "\n";
+                if (auto why =
+                        write_output(path.string(), "; " + f.file + ", scenario " +
+                                                        describe(job, v.scenario) + "\n" + v.smt2);
+                    !why.empty()) {
+                    err << "hrcplan: " << why << "\n";
                     written = false;
                 }
             }
