@@ -1,6 +1,7 @@
 // hrcplan export FILE --format promela|dot|svg|smt2: the job for SPIN, Graphviz
 // (or a picture through it, coloured by a run with --trace) or Z3.
 #include "cli/commands.hpp"
+#include "cli/output_file.hpp"
 #include "cli/pictures.hpp"
 #include "cli/report.hpp"
 #include "cli/scenario_options.hpp"
@@ -31,7 +32,7 @@ bool is_journal(const std::string& text) {
         auto first = line.find_first_not_of(" \t\r");
         if (first == std::string::npos)
             continue;
-        auto j = nlohmann::json::parse(line, nullptr, false);
+        auto j = runtime::parse_json(line);
         return !j.is_discarded() && j.is_object() && j.contains("journal");
     }
     return false;
@@ -144,8 +145,9 @@ struct Export : Command {
                 std::string why;
                 auto svg = graphviz_svg(text, why);
                 if (!svg) {
+                    // the job is fine; the picture cannot be drawn: not "errors in the job"
                     err << "hrcplan: " << why << "\n";
-                    return failed;
+                    return usage;
                 }
                 text = *svg;
             }
@@ -158,10 +160,8 @@ struct Export : Command {
             out << text;
             return ok;
         }
-        std::ofstream f(output);
-        f << text;
-        if (!f.flush()) {
-            err << "hrcplan: cannot write " << output << "\n";
+        if (auto why = write_output(output, text); !why.empty()) {
+            err << "hrcplan: " << why << "\n";
             return usage;
         }
         return ok;
@@ -191,11 +191,12 @@ std::unique_ptr<Command> add_export(CLI::App& app) {
             "while the "
             "longest precedence chain is at most 8 tasks or no longer than the widest rank)")
         ->check(CLI::IsMember({"auto", "lr", "tb"}));
-    cmd->app->add_option("-o,--output", cmd->output, "write to PATH instead of standard output");
+    cmd->app->add_option("-o,--output", cmd->output, "write to PATH instead of standard output")
+        ->check(non_empty_path());
     cmd->app
         ->add_option("--max-failures", cmd->max_failures,
                      "promela: K, failures and losses of one run (default 2)")
-        ->check(CLI::Range(0, 8));
+        ->check(whole_in(0, 8));
     cmd->app->add_flag("--no-actor-loss", cmd->no_loss,
                        "promela: optional actors stay (default: they may be lost)");
     cmd->scenario.add_to(*cmd->app);

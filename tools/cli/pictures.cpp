@@ -3,6 +3,8 @@
 
 #include "cli/scenario_options.hpp"
 
+#include <hrcplan/runtime/json.hpp>
+
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -52,6 +54,28 @@ std::string xml_escape(std::string_view s) {
     return out;
 }
 
+static std::string graphviz_failure(std::string log, const std::string& dir) {
+    // the temporary directory is gone when the message is read: never named
+    for (std::size_t at; (at = log.find(dir)) != std::string::npos;) {
+        std::size_t end = at + dir.size();
+        while (end < log.size() && log[end] != ':' && log[end] != ' ' && log[end] != '\n')
+            ++end;
+        log.replace(at, end - at, "the picture");
+    }
+    if (log.find("longer than 16384") != std::string::npos)
+        return "the picture is beyond Graphviz's limits: a string in it (a task's name or "
+               "description) is longer than the 16384 characters dot reads";
+    if (log.find("Edge length") != std::string::npos ||
+        log.find("larger than maximum") != std::string::npos)
+        return "the picture is beyond Graphviz's limits: an edge would be longer than the 65535 "
+               "points dot lays out (a node too wide, from a long name or description)";
+    if (log.size() > 2000)
+        log = log.substr(0, 2000) + "...";
+    while (!log.empty() && (log.back() == '\n' || log.back() == ' '))
+        log.pop_back();
+    return "Graphviz's dot failed: " + log;
+}
+
 std::optional<std::string> graphviz_svg(const std::string& dot, std::string& why) {
     namespace fs = std::filesystem;
     std::error_code ec;
@@ -88,7 +112,7 @@ std::optional<std::string> graphviz_svg(const std::string& dot, std::string& why
             std::ifstream l(log);
             std::stringstream m;
             m << l.rdbuf();
-            why = "Graphviz's dot failed: " + m.str();
+            why = graphviz_failure(m.str(), dir.string());
         }
     }
     fs::remove_all(dir, ec);
@@ -185,7 +209,7 @@ std::optional<std::map<std::string, verify::TaskMark>> marks_from_trace(const Jo
         if (first == std::string::npos || line[first] == '#')
             continue;
         if (line[first] == '{') {
-            auto j = nlohmann::json::parse(line, nullptr, false);
+            auto j = runtime::parse_json(line);
             if (j.is_discarded() || !j.is_object()) {
                 fail(first + 1, "not a JSON object");
                 continue;
