@@ -8,6 +8,7 @@
 #include <array>
 #include <cerrno>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -35,7 +36,41 @@ using Clock = std::chrono::steady_clock;
 struct Ran {
     int code = -1;
     std::string out;
-    bool timed_out = false; ///< killed at the deadline
+    bool timed_out = false;   ///< killed at the deadline
+    bool interrupted = false; ///< killed because hrcplan got SIGINT or SIGTERM
+};
+
+// SIGINT or SIGTERM, caught while spin_verify runs (StopSignals): the running
+// program's process group is sent the signal and killed, the temporary directory
+// removed, and then the signal raised again with its old disposition.
+volatile std::sig_atomic_t stop_signal = 0;
+
+extern "C" void spin_on_stop_signal(int sig) {
+    stop_signal = sig;
+}
+
+struct StopSignals {
+    struct sigaction old_int {};
+    struct sigaction old_term {};
+    StopSignals() {
+        stop_signal = 0;
+        struct sigaction sa {};
+        sa.sa_handler = spin_on_stop_signal;
+        sigemptyset(&sa.sa_mask);
+        sa.sa_flags = 0; // no SA_RESTART: a blocked poll or read returns at once
+        ::sigaction(SIGINT, &sa, &old_int);
+        ::sigaction(SIGTERM, &sa, &old_term);
+    }
+    StopSignals(const StopSignals&) = delete;
+    StopSignals& operator=(const StopSignals&) = delete;
+    ~StopSignals() {
+        ::sigaction(SIGINT, &old_int, nullptr);
+        ::sigaction(SIGTERM, &old_term, nullptr);
+        if (int sig = stop_signal) {
+            stop_signal = 0;
+            ::raise(sig); // as if it had come now: by default, hrcplan ends by it
+        }
+    }
 };
 
 // Runs a program from an argument vector (no shell: paths may hold any
@@ -44,6 +79,11 @@ struct Ran {
 Ran run(const std::string& dir, const std::vector<std::string>& argv,
         Clock::time_point deadline = Clock::time_point::max()) {
     Ran r;
+    if (stop_signal) { // nothing more is started once hrcplan is asked to stop
+        r.interrupted = true;
+        r.out = "stopped by a signal";
+        return r;
+    }
     int fd[2];
     if (::pipe(fd) != 0) {
         r.out = std::string("pipe: ") + std::strerror(errno);
@@ -76,17 +116,25 @@ Ran run(const std::string& dir, const std::vector<std::string>& argv,
     }
     std::array<char, 4096> buf{};
     for (;;) {
-        if (deadline != Clock::time_point::max() && !r.timed_out) {
-            const auto left =
-                std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now())
-                    .count();
+        if (!r.timed_out && !r.interrupted) {
+            long long wait = 200; // how often a caught signal is looked at, at most
+            if (deadline != Clock::time_point::max())
+                wait = std::min<long long>(
+                    wait,
+                    std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now())
+                        .count());
             pollfd p{fd[0], POLLIN, 0};
-            const int ready =
-                left > 0 ? ::poll(&p, 1, static_cast<int>(std::min<long long>(left, 1000))) : 0;
+            const int ready = wait > 0 ? ::poll(&p, 1, static_cast<int>(wait)) : 0;
+            if (int sig = stop_signal) {
+                r.interrupted = true;
+                ::kill(-pid, sig);     // forwarded to the group: cc and its passes, or pan
+                ::kill(-pid, SIGKILL); // and nothing of it outlives hrcplan
+                continue;
+            }
             if (ready < 0 && errno == EINTR)
                 continue;
             if (ready == 0) {
-                if (Clock::now() < deadline)
+                if (deadline == Clock::time_point::max() || Clock::now() < deadline)
                     continue;
                 r.timed_out = true;
                 ::kill(-pid, SIGKILL); // the group: cc and its passes, or pan
@@ -252,8 +300,20 @@ SpinResult spin_verify(const Job& job, const std::vector<Scenario>& scenarios,
         result.note = "not exported: " + *why;
         return result;
     }
+    // declared before the directory's guard, so destroyed after it: on SIGINT or
+    // SIGTERM the directory is gone before the signal is raised again
+    StopSignals signals;
     bool temporary = options.work_dir.empty();
     fs::path dir;
+    struct RemoveDirectory {
+        const fs::path& dir;
+        const bool& temporary;
+        ~RemoveDirectory() {
+            std::error_code ec;
+            if (temporary && !dir.empty())
+                fs::remove_all(dir, ec);
+        }
+    } remove_directory{dir, temporary};
     if (temporary) {
         // a fresh private directory (mkdtemp), not a predictable name
         std::string templ = (fs::temp_directory_path() / "hrcplan-spin-XXXXXX").string();
