@@ -38,7 +38,8 @@ hrcplan_test(unit_tests unit
   unit/conventions_test.cpp
   unit/runtime_test.cpp
   unit/shapes_test.cpp
-  unit/por_bound_test.cpp)
+  unit/por_bound_test.cpp
+  unit/faults_test.cpp)
 
 # verify --html and the pictures in headless Chromium (label browser: not rerun
 # under the sanitizers, which would check Chromium's time rather than ours)

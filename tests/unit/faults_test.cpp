@@ -1,0 +1,554 @@
+// Faults at the edges, round two (issue 25): input nested as deep as a line
+// allows, duplicate keys and NUL bytes in events, files replaced without ever
+// being truncated, and the command line's silent choices made loud. Each test
+// failed on main before its fix.
+#include "cli_run.hpp"
+#include "run_support.hpp"
+
+#include "cli/commands.hpp"
+#include "cli/driver.hpp"
+
+#include <hrcplan/runtime/journal.hpp>
+#include <hrcplan/verify/spin.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <cerrno>
+#include <csignal>
+#include <fcntl.h>
+#include <filesystem>
+#include <fstream>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <thread>
+#include <unistd.h>
+
+using namespace hrcplan;
+using namespace hrcplan::testing;
+namespace fs = std::filesystem;
+
+#if defined(__SANITIZE_ADDRESS__)
+#define HRCPLAN_UNDER_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define HRCPLAN_UNDER_ASAN 1
+#endif
+#endif
+
+namespace {
+
+const std::string casing = source_path("models/casing-assembly.job");
+
+std::string temp_path(const std::string& name) {
+    return (fs::temp_directory_path() /
+            ("hrcplan-faults-" + std::to_string(::getpid()) + "-" + name))
+        .string();
+}
+
+std::string nested(std::size_t depth) {
+    return std::string(depth, '[') + std::string(depth, ']');
+}
+
+struct InProcess {
+    std::vector<nlohmann::json> out;
+    cli::Driver driver{[this](const nlohmann::json& j) { out.push_back(j); }};
+    std::ostringstream err;
+    int rc = -1;
+    explicit InProcess(const cli::DriverOptions& o) { rc = driver.open(o, err); }
+    std::vector<nlohmann::json> feed(const std::string& line) {
+        std::size_t from = out.size();
+        driver.feed(line, ++number);
+        return {out.begin() + static_cast<std::ptrdiff_t>(from), out.end()};
+    }
+    std::size_t number = 0;
+};
+
+cli::DriverOptions casing_options() {
+    cli::DriverOptions o;
+    o.file = casing;
+    return o;
+}
+
+// The binary run with `input` on standard input and standard output and error
+// captured, under a file size limit (RLIMIT_FSIZE) when `fsize_limit` is not 0.
+struct Ran {
+    int status = -1;
+    std::string out, err;
+    [[nodiscard]] bool exited() const { return WIFEXITED(status); }
+    [[nodiscard]] int code() const { return WIFEXITED(status) ? WEXITSTATUS(status) : -1; }
+};
+
+std::string read_all(int fd) {
+    std::string text;
+    char buf[4096];
+    for (ssize_t n; (n = ::read(fd, buf, sizeof buf)) != 0;) {
+        if (n < 0) {
+            if (errno == EINTR)
+                continue;
+            break;
+        }
+        text.append(buf, static_cast<std::size_t>(n));
+    }
+    ::close(fd);
+    return text;
+}
+
+// standard output and error are pipes (a file size limit does not apply to
+// them); the outputs these tests make are far below a pipe's buffer
+Ran spawn(const std::vector<std::string>& args, const std::string& input = "",
+          rlim_t fsize_limit = 0, bool ignore_xfsz = false, rlim_t memory_limit = 0) {
+    std::string in = temp_path("stdin");
+    {
+        std::ofstream f(in, std::ios::binary);
+        f << input;
+    }
+    int out[2], err[2];
+    EXPECT_EQ(pipe(out), 0);
+    EXPECT_EQ(pipe(err), 0);
+    pid_t pid = fork();
+    if (pid == 0) {
+        int i = ::open(in.c_str(), O_RDONLY);
+        dup2(i, 0);
+        dup2(out[1], 1);
+        dup2(err[1], 2);
+        close(out[0]);
+        close(err[0]);
+        if (ignore_xfsz)
+            std::signal(SIGXFSZ, SIG_IGN);
+        if (fsize_limit) {
+            rlimit r{fsize_limit, fsize_limit};
+            setrlimit(RLIMIT_FSIZE, &r);
+        }
+        if (memory_limit) {
+            rlimit r{memory_limit, memory_limit};
+            setrlimit(RLIMIT_AS, &r);
+        }
+        std::vector<char*> argv;
+        for (const auto& a : args)
+            argv.push_back(const_cast<char*>(a.c_str()));
+        argv.push_back(nullptr);
+        execv(argv[0], argv.data());
+        _exit(127);
+    }
+    close(out[1]);
+    close(err[1]);
+    Ran r;
+    r.out = read_all(out[0]);
+    r.err = read_all(err[0]);
+    waitpid(pid, &r.status, 0);
+    fs::remove(in);
+    return r;
+}
+
+// ------------------------------------------------------ 1. nesting depth
+
+TEST(Faults, AnEventNestedOneHundredThousandDeepIsAnErrorLineNotACrash) {
+    const std::string deep = nested(100000); // 200 KB, under the 1 MiB line limit
+    Child c({binary(), "run", casing});
+    c.send(R"({"event":"succeeded","task":)" + deep + "}");
+    c.send(R"({"event":)" + deep + "}");
+    c.send(R"({"event":"failed","task":"T1","kind":)" + deep + "}");
+    c.send(R"({"event":"level_changed","human":"H","level":)" + deep + "}");
+    c.send(R"({"event":"succeeded","task":"T1"})");
+    c.close_input();
+    auto lines = c.lines();
+    EXPECT_EQ(c.wait_exit(), 0);
+    ASSERT_EQ(lines.size(), 7u);
+    for (std::size_t i = 2; i < 6; ++i) {
+        auto e = nlohmann::json::parse(lines[i]);
+        EXPECT_EQ(e["event"], "error") << lines[i];
+        EXPECT_EQ(e["line"], i - 1);
+        EXPECT_NE(e["message"].get<std::string>().find("nested deeper than 64"), std::string::npos)
+            << lines[i];
+        EXPECT_LT(lines[i].size(), 200u);
+    }
+    // the state unchanged: T1 still ran, and its success starts T2
+    auto next = nlohmann::json::parse(lines[6]);
+    EXPECT_EQ(next["event"], "start");
+    EXPECT_EQ(next["task"], "T2");
+}
+
+TEST(Faults, AnErrorAboutADeepValueBuiltInMemoryQuotesOnlyItsStart) {
+    // a library user may hand parse_event a value of any depth: the message is
+    // made without serialising it (nlohmann's dump() recurses)
+    nlohmann::json deep = nlohmann::json::array();
+    nlohmann::json* at = &deep;
+    for (int i = 0; i < 100000; ++i) {
+        at->push_back(nlohmann::json::array());
+        at = &(*at)[0];
+    }
+    nlohmann::json j{{"event", "succeeded"}};
+    j["task"] = std::move(deep);
+    auto e = cli::parse_event(j);
+    ASSERT_FALSE(e.ok());
+    EXPECT_EQ(e.error().message, "\"task\" must be a string, not " + std::string(60, '[') + "...");
+}
+
+TEST(Faults, AJournalWithAValidChainAndADeepHeaderValueIsRefusedNotACrash) {
+    std::string journal = temp_path("deep.journal");
+    std::uint32_t crc = 0;
+    std::string line = runtime::journal_line(R"({"journal":)" + nested(100000) + "}", 0, crc);
+    {
+        std::ofstream f(journal, std::ios::binary);
+        f << line << '\n';
+    }
+    Child c({binary(), "run", casing, "--journal", journal, "--resume"});
+    c.close_input();
+    auto lines = c.lines();
+    EXPECT_EQ(c.wait_exit(), 1);
+    EXPECT_TRUE(lines.empty());
+    // and the reader in process says why, naming the line
+    auto r = runtime::read_journal(parse_ok(slurp(casing)), "x", slurp(journal));
+    EXPECT_EQ(r.error_line, 1u);
+    EXPECT_NE(r.error.find("nested deeper than 64"), std::string::npos) << r.error;
+    fs::remove(journal);
+}
+
+// ------------------------------------------------- 2. the event parser's gaps
+
+TEST(Faults, ADuplicateKeyInAnEventIsAnErrorAndChangesNothing) {
+    InProcess p(casing_options());
+    ASSERT_EQ(p.rc, 0) << p.err.str();
+    auto dup = p.feed(R"({"event":"succeeded","task":"T9","task":"T1"})");
+    ASSERT_EQ(dup.size(), 1u);
+    EXPECT_EQ(dup[0]["event"], "error") << dup[0].dump();
+    EXPECT_NE(dup[0]["message"].get<std::string>().find("\"task\" appears twice"),
+              std::string::npos)
+        << dup[0].dump();
+    auto again = p.feed(R"({"event":"succeeded","task":"T1","event":"succeeded"})");
+    ASSERT_EQ(again.size(), 1u);
+    EXPECT_EQ(again[0]["event"], "error");
+    // T1 still runs: its success now starts T2
+    auto ok = p.feed(R"({"event":"succeeded","task":"T1"})");
+    ASSERT_FALSE(ok.empty());
+    EXPECT_EQ(ok[0]["event"], "start");
+    EXPECT_EQ(ok[0]["task"], "T2");
+}
+
+TEST(Faults, BytesAfterANulInALineMakeTheLineInvalid) {
+    InProcess p(casing_options());
+    ASSERT_EQ(p.rc, 0) << p.err.str();
+    for (std::string tail : {std::string(), std::string("garbage"), std::string("}")}) {
+        std::string line = R"({"event":"succeeded","task":"T1"})";
+        line += '\0';
+        line += tail;
+        auto out = p.feed(line);
+        ASSERT_EQ(out.size(), 1u) << tail;
+        EXPECT_EQ(out[0]["event"], "error") << tail;
+    }
+    // and through the binary's line reader
+    Child c({binary(), "run", casing});
+    std::string line = R"({"event":"succeeded","task":"T1"})";
+    line += '\0';
+    line += "garbage";
+    c.send(line);
+    c.close_input();
+    auto lines = c.lines();
+    EXPECT_EQ(c.wait_exit(), 0);
+    ASSERT_EQ(lines.size(), 3u);
+    EXPECT_EQ(nlohmann::json::parse(lines[2])["event"], "error");
+}
+
+// -------------------------------------- 3. files replaced, never truncated
+
+// a job of `tasks` tasks that is not in canonical form (blank lines between its lines)
+std::string untidy_job(int tasks) {
+    std::string text = chain_job(tasks, false), out;
+    for (char ch : text) {
+        out += ch;
+        if (ch == '\n')
+            out += "\n";
+    }
+    return out;
+}
+
+TEST(Faults, FmtInPlacePastTheFileSizeLimitLeavesTheJobFileIntact) {
+    fs::path dir = temp_path("fmt-dir");
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    std::string job = (dir / "chain.job").string();
+    const std::string text = untidy_job(600);
+    ASSERT_GT(text.size(), 3 * 4096u);
+    {
+        std::ofstream f(job, std::ios::binary);
+        f << text;
+    }
+    // SIGXFSZ ignored here, so that main's truncate-then-write shows as a short file
+    auto r = spawn({binary(), "fmt", "-i", job}, "", 4096, true);
+    EXPECT_EQ(r.code(), 2) << r.err;
+    EXPECT_NE(r.err.find("cannot write " + job), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find(".chain.job."), std::string::npos) << "a temporary name: " << r.err;
+    EXPECT_EQ(slurp(job), text) << "the job file was damaged";
+    // nothing left behind in the directory
+    std::size_t files = 0;
+    for (const auto& e : fs::directory_iterator(dir))
+        files += e.path().filename() != "chain.job";
+    EXPECT_EQ(files, 0u);
+    // and without the limit it is rewritten, keeping its permissions
+    fs::permissions(job, fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read);
+    auto good = spawn({binary(), "fmt", "-i", job});
+    EXPECT_EQ(good.code(), 0) << good.err;
+    EXPECT_EQ(spawn({binary(), "fmt", "--check", job}).code(), 0);
+    EXPECT_EQ(fs::status(job).permissions(),
+              fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read);
+    fs::remove_all(dir);
+}
+
+TEST(Faults, ExportAndVerifyOutputsPastTheFileSizeLimitKeepTheOldFile) {
+    fs::path dir = temp_path("out-dir");
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    std::string pml = (dir / "casing.pml").string(), html = (dir / "casing.html").string();
+    for (const auto& p : {pml, html}) {
+        std::ofstream f(p, std::ios::binary);
+        f << "the old file";
+    }
+    auto e = spawn({binary(), "export", casing, "-o", pml}, "", 1024, true);
+    EXPECT_EQ(e.code(), 2) << e.err;
+    EXPECT_EQ(slurp(pml), "the old file");
+    auto v = spawn({binary(), "verify", casing, "--engine", "explore", "--max-failures", "0",
+                    "--no-progress", "--html", html},
+                   "", 1024, true);
+    EXPECT_EQ(v.code(), 2) << v.err;
+    EXPECT_NE(v.err.find("cannot write " + html), std::string::npos) << v.err;
+    EXPECT_EQ(slurp(html), "the old file");
+    std::size_t files = 0;
+    for ([[maybe_unused]] const auto& entry : fs::directory_iterator(dir))
+        ++files;
+    EXPECT_EQ(files, 2u);
+    fs::remove_all(dir);
+}
+
+// ---------------------------------------- 4. ulimit -f and the journal
+
+std::string casing_input_with_ids() {
+    std::string input;
+    int n = 0;
+    for (const auto& e : casing_events()) {
+        auto j = nlohmann::json::parse(e);
+        j["id"] = "e" + std::to_string(++n);
+        input += j.dump() + "\n";
+    }
+    return input;
+}
+
+TEST(Faults, AJournalPastTheFileSizeLimitIsAnErrorNamingTheFileAndTheEventNotASignal) {
+    std::string journal = temp_path("fsize.journal");
+    fs::remove(journal);
+    // room for the header and a few events, not for the whole run
+    auto r = spawn({binary(), "run", casing, "--journal", journal}, casing_input_with_ids(), 600);
+    EXPECT_TRUE(r.exited()) << "killed by signal " << WTERMSIG(r.status);
+    EXPECT_EQ(r.code(), 2) << r.err;
+    EXPECT_NE(r.err.find("cannot write " + journal), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(", id \"e"), std::string::npos) << r.err;
+    EXPECT_NE(r.out.find("\"event\":\"error\""), std::string::npos) << r.out;
+    fs::remove(journal);
+    // and a header that cannot be written at all
+    auto h = spawn({binary(), "run", casing, "--journal", journal}, casing_input_with_ids(), 64);
+    EXPECT_TRUE(h.exited()) << "killed by signal " << WTERMSIG(h.status);
+    EXPECT_EQ(h.code(), 2) << h.err;
+    EXPECT_NE(h.err.find("cannot write " + journal), std::string::npos) << h.err;
+    fs::remove(journal);
+}
+
+// ------------------------------------------------------ 5. silent choices
+
+TEST(Faults, ResumeWithAnotherFailureBoundIsAUsageErrorLikeAnotherLevel) {
+    std::string journal = temp_path("bound.journal");
+    fs::remove(journal);
+    auto first = spawn({binary(), "run", casing, "--journal", journal},
+                       R"({"event":"succeeded","task":"T1"})"
+                       "\n");
+    ASSERT_EQ(first.code(), 0) << first.err;
+    auto other =
+        spawn({binary(), "run", casing, "--journal", journal, "--resume", "--max-failures", "0"});
+    EXPECT_EQ(other.code(), 2) << other.err;
+    EXPECT_NE(other.err.find("--max-failures 16"), std::string::npos) << other.err;
+    // the journal's own bound, or none, goes on
+    EXPECT_EQ(
+        spawn({binary(), "run", casing, "--journal", journal, "--resume", "--max-failures", "16"})
+            .code(),
+        0);
+    EXPECT_EQ(spawn({binary(), "run", casing, "--journal", journal, "--resume"}).code(), 0);
+    fs::remove(journal);
+}
+
+TEST(Faults, AnEmptyPathIsRefusedNotTakenAsNone) {
+    auto run = spawn({binary(), "run", casing, "--journal", ""});
+    EXPECT_EQ(run.code(), 2) << run.err;
+    EXPECT_NE(run.err.find("empty path"), std::string::npos) << run.err;
+    auto verify = cli_run({"verify", casing, "--engine", "explore", "--max-failures", "0",
+                           "--no-progress", "--work-dir", ""});
+    EXPECT_EQ(verify.code, 2) << verify.err;
+    auto html = cli_run({"verify", casing, "--engine", "explore", "--max-failures", "0",
+                         "--no-progress", "--html", ""});
+    EXPECT_EQ(html.code, 2) << html.err;
+    auto exported = cli_run({"export", casing, "-o", ""});
+    EXPECT_EQ(exported.code, 2) << exported.err;
+    EXPECT_TRUE(exported.out.empty());
+}
+
+TEST(Faults, ALevelGivenTwiceForTheSameHumanIsAUsageError) {
+    auto twice = cli_run({"simulate", casing, "--level", "H=1", "--level", "H=2"});
+    EXPECT_EQ(twice.code, 2) << twice.err;
+    EXPECT_NE(twice.err.find("already given"), std::string::npos) << twice.err;
+    EXPECT_TRUE(twice.out.empty());
+    EXPECT_EQ(cli_run({"simulate", casing, "--level", "1", "--level", "2"}).code, 2);
+    // one level per human is still fine
+    EXPECT_EQ(cli_run({"simulate", casing, "--level", "H=1"}).code, 0);
+}
+
+TEST(Faults, NumbersOfFlagsAreDecimalOnly) {
+    for (const char* text : {"0x10", "0b1", "0o7", "+3", " 3", "3 "}) {
+        auto verify = cli_run(
+            {"verify", casing, "--engine", "explore", "--no-progress", "--max-failures", text});
+        EXPECT_EQ(verify.code, 2) << text << ": " << verify.err;
+        auto exported = cli_run({"export", casing, "--max-failures", text});
+        EXPECT_EQ(exported.code, 2) << text << ": " << exported.err;
+        EXPECT_TRUE(exported.out.empty()) << text;
+    }
+    auto run = spawn({binary(), "run", casing, "--max-failures", "0x10"});
+    EXPECT_EQ(run.code(), 2) << run.err;
+    EXPECT_NE(run.err.find("decimal"), std::string::npos) << run.err;
+    EXPECT_EQ(cli_run({"export", casing, "--max-failures", "3"}).code, 0);
+}
+
+TEST(Faults, AnEndlessInputFileIsRefusedPastSixtyFourMebibytes) {
+    // a memory limit, so that the unbounded read of main ends (as out of memory)
+    // instead of taking the machine's memory; the sanitizers' build needs its own
+#ifdef HRCPLAN_UNDER_ASAN
+    const rlim_t memory = 0;
+#else
+    const rlim_t memory = rlim_t{1} << 30;
+#endif
+    auto r = spawn({binary(), "check", "/dev/zero"}, "", 0, false, memory);
+    EXPECT_EQ(r.code(), 2) << r.err;
+    EXPECT_NE(r.err.find("cannot read /dev/zero"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("64 MiB"), std::string::npos) << r.err;
+}
+
+// ------------------------------------------- 6. scenario counts past 2^64
+
+TEST(Faults, CheckCountsScenariosPastTwoToTheSixtyFourWithoutWrappingOrSaturating) {
+    std::string text = "job \"many\"\nactor R robot\n";
+    for (int i = 0; i < 1000; ++i)
+        text += "actor H" + std::to_string(i) + " human optional\n";
+    text += "task T \"t\" by R final\n";
+    std::string job = temp_path("many.job");
+    {
+        std::ofstream f(job);
+        f << text;
+    }
+    auto r = cli_run({"check", job});
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(r.out.find("18446744073709551615"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("more than 2^64 scenarios (a number of 302 digits)"), std::string::npos)
+        << r.out;
+    // exactly, when it fits
+    std::string small = "job \"few\"\nactor R robot\n";
+    for (int i = 0; i < 64; ++i)
+        small += "actor H" + std::to_string(i) + " human optional\n";
+    small += "task T \"t\" by R final\n";
+    {
+        std::ofstream f(job);
+        f << small;
+    }
+    auto exact = cli_run({"check", job});
+    EXPECT_EQ(exact.code, 0) << exact.err;
+    EXPECT_NE(exact.out.find("18446744073709551616 scenarios"), std::string::npos) << exact.out;
+    fs::remove(job);
+}
+
+// ---------------------------------------------------- 7. --topic-prefix
+
+TEST(Faults, ATopicPrefixNoBrokerTakesIsAUsageErrorBeforeConnecting) {
+    for (const std::string& prefix : {std::string("cell\xff\xfe"), std::string(70000, 'a'),
+                                      std::string("a/+/b"), std::string("cell\x01")}) {
+        // no broker on port 1: main tried to connect (exit 1), or served nothing for ever
+        auto r = spawn({binary(), "run", casing, "--mqtt", "127.0.0.1:1", "--connect-timeout", "1",
+                        "--topic-prefix", prefix});
+        EXPECT_EQ(r.code(), 2) << prefix.substr(0, 20) << ": " << r.err.substr(0, 300);
+        EXPECT_NE(r.err.find("--topic-prefix"), std::string::npos) << r.err.substr(0, 300);
+        EXPECT_LT(r.err.size(), 400u);
+    }
+}
+
+// ------------------------------------------ 8. SPIN stopped by a signal
+
+// the processes whose working directory is under `dir`
+std::vector<pid_t> working_under(const fs::path& dir) {
+    std::vector<pid_t> found;
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator("/proc", ec)) {
+        const std::string name = e.path().filename().string();
+        if (name.find_first_not_of("0123456789") != std::string::npos)
+            continue;
+        auto cwd = fs::read_symlink(e.path() / "cwd", ec);
+        if (!ec && cwd.string().rfind(dir.string(), 0) == 0)
+            found.push_back(std::stoi(name));
+    }
+    return found;
+}
+
+TEST(Faults, VerifyWithSpinStoppedBySigtermLeavesNoCompilerAndNoDirectory) {
+    if (auto why = verify::spin_missing())
+        GTEST_SKIP() << *why;
+    for (int sig : {SIGTERM, SIGINT}) {
+        fs::path tmp = temp_path("spin-tmp-" + std::to_string(sig));
+        fs::remove_all(tmp);
+        fs::create_directories(tmp);
+        pid_t pid = fork();
+        if (pid == 0) {
+            int null = ::open("/dev/null", O_RDWR);
+            dup2(null, 0);
+            dup2(null, 1);
+            dup2(null, 2);
+            ::setenv("TMPDIR", tmp.c_str(), 1);
+            execl(binary().c_str(), binary().c_str(), "verify", casing.c_str(), "--engine", "spin",
+                  "--no-progress", static_cast<char*>(nullptr));
+            _exit(127);
+        }
+        // wait until SPIN or cc runs in its directory (or verify ended first)
+        int status = 0;
+        bool ended = false;
+        while (working_under(tmp).empty()) {
+            if (waitpid(pid, &status, WNOHANG) == pid) {
+                ended = true;
+                break;
+            }
+            std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        }
+        ASSERT_FALSE(ended) << "verify ended before it ran anything";
+        ::kill(pid, sig);
+        ASSERT_EQ(waitpid(pid, &status, 0), pid);
+        EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == sig) << status;
+        // what it started was killed (the kernel may take a moment to reap it)
+        for (int i = 0; i < 1000 && !working_under(tmp).empty(); ++i)
+            std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        EXPECT_TRUE(working_under(tmp).empty()) << "cc or pan outlived hrcplan";
+        EXPECT_TRUE(fs::is_empty(tmp)) << "the temporary directory was left behind";
+        fs::remove_all(tmp);
+    }
+}
+
+// --------------------------------------- 11. pictures past Graphviz's limits
+
+TEST(Faults, AnSvgBeyondGraphvizsLimitsIsExitTwoNamingTheLimitAndNoTemporaryFile) {
+    std::string job = temp_path("wide.job");
+    {
+        std::ofstream f(job);
+        f << "job \"wide\"\nactor H human\ntask T1 \"" << std::string(17000, 'x')
+          << "\" by H\ntask T2 \"t\" by H after T1 final\n";
+    }
+    ASSERT_EQ(cli_run({"check", job}).code, 0);
+    std::string svg = temp_path("wide.svg");
+    auto r = cli_run({"export", job, "--format", "svg", "-o", svg});
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("16384"), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find("hrcplan-dot"), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find("graph.dot"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(svg));
+    fs::remove(job);
+}
+
+} // namespace
