@@ -125,13 +125,13 @@ struct Client {
             << "the test client did not connect";
     }
     // publishes and waits until the broker has it (PUBACK)
-    void publish(const std::string& topic, const std::string& payload) {
+    void publish(const std::string& topic, const std::string& payload, bool retain = false) {
         {
             std::lock_guard l(mu);
             ++published;
         }
         EXPECT_EQ(mosquitto_publish(m, nullptr, topic.c_str(), static_cast<int>(payload.size()),
-                                    payload.data(), 1, false),
+                                    payload.data(), 1, retain),
                   MOSQ_ERR_SUCCESS);
         std::unique_lock l(mu);
         EXPECT_TRUE(cv.wait_for(l, 20s, [&] { return acked >= published; }))
@@ -344,6 +344,110 @@ TEST(Mqtt, AFreshRunIgnoresEventsLeftForAnEarlierRunAndResumeTakesThem) {
                 << "a fresh run took a stale event: " << l;
     }
     fs::remove(journal);
+}
+
+// The exit code of a child that must end by itself; one that is still running
+// after `limit` (it would serve for ever) is killed and gives -1000.
+int exit_within(Child& c, std::chrono::seconds limit) {
+    auto until = std::chrono::steady_clock::now() + limit;
+    int status = 0;
+    while (waitpid(c.pid, &status, WNOHANG) == 0) {
+        if (std::chrono::steady_clock::now() > until) {
+            c.kill9();
+            c.wait_exit();
+            return -1000;
+        }
+        std::this_thread::sleep_for(20ms);
+    }
+    c.reaped = true;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
+}
+
+TEST(Mqtt, ARetainedMessageOnTheEventsTopicIsAnErrorNotAnEventOfTheRun) {
+    Broker broker;
+    const std::string p = "cell/retained" + std::to_string(broker.port);
+    Client monitor(broker.port, "monitor-" + std::to_string(broker.port), {p + "/schedule"});
+    // left by someone long ago: the broker gives it to every new subscriber
+    monitor.publish(p + "/events", R"({"event":"succeeded","task":"T1"})", true);
+    Child bridge({binary(), "run", source_path("models/casing-assembly.job"), "--mqtt",
+                  "127.0.0.1:" + std::to_string(broker.port), "--topic-prefix", p});
+    ASSERT_TRUE(monitor.wait_for(p + "/schedule", [](const auto& j) {
+        return j.value("event", "") == "error" &&
+               j.value("message", "").find("retained") != std::string::npos;
+    })) << "no error for the retained message";
+    // T1 still runs: its success, now sent, is accepted and starts T2
+    monitor.publish(p + "/events", R"({"event":"succeeded","task":"T1","id":7})");
+    ASSERT_TRUE(monitor.wait_for(p + "/schedule", [](const auto& j) {
+        return j.value("event", "") == "start" && j.value("task", "") == "T2";
+    }));
+    std::vector<std::string> kinds;
+    for (const auto& l : monitor.on(p + "/schedule"))
+        kinds.push_back(nlohmann::json::parse(l).value("event", "") + " " +
+                        nlohmann::json::parse(l).value("task", ""));
+    EXPECT_EQ(kinds, (std::vector<std::string>{"scenario ", "start T1", "error ", "accepted ",
+                                               "start T2"}));
+    kill(bridge.pid, SIGTERM);
+    EXPECT_EQ(bridge.wait_exit(), 0);
+}
+
+TEST(Mqtt, ASecondBridgeOnTheSameTopicsIsRefusedAndATakeOverIsVisible) {
+    Broker broker;
+    const std::string p = "cell/two" + std::to_string(broker.port);
+    Client monitor(broker.port, "monitor-" + std::to_string(broker.port), {p + "/schedule"});
+    const std::vector<std::string> args{binary(),
+                                        "run",
+                                        source_path("models/casing-assembly.job"),
+                                        "--mqtt",
+                                        "127.0.0.1:" + std::to_string(broker.port),
+                                        "--topic-prefix",
+                                        p};
+    Child first(args);
+    ASSERT_TRUE(monitor.wait_for(p + "/schedule",
+                                 [](const auto& j) { return j.value("task", "") == "T1"; }));
+    {
+        // the same job, the same topics and client id: refused before it connects as a bridge
+        Child second(args);
+        EXPECT_EQ(exit_within(second, 60s), 2);
+        EXPECT_TRUE(second.lines().empty());
+    }
+    // the first one still serves alone
+    monitor.publish(p + "/events", R"({"event":"succeeded","task":"T1","id":1})");
+    ASSERT_TRUE(monitor.wait_for(p + "/schedule", [](const auto& j) {
+        return j.value("event", "") == "accepted" && j.value("id", 0) == 1;
+    }));
+    // --take-over starts anyway, says so, and the first one stops, saying why
+    auto take = args;
+    take.push_back("--take-over");
+    Child third(take);
+    EXPECT_EQ(exit_within(first, 60s), 2);
+    auto lines = first.lines();
+    ASSERT_FALSE(lines.empty());
+    auto last = nlohmann::json::parse(lines.back());
+    EXPECT_EQ(last["event"], "error") << lines.back();
+    EXPECT_NE(last.value("message", "").find("took over"), std::string::npos) << lines.back();
+    kill(third.pid, SIGTERM);
+    EXPECT_EQ(exit_within(third, 60s), 0);
+}
+
+TEST(Mqtt, AnEventNestedOneHundredThousandDeepIsAnErrorAndTheBridgeServesOn) {
+    Broker broker;
+    const std::string p = "cell/deep" + std::to_string(broker.port);
+    Client monitor(broker.port, "monitor-" + std::to_string(broker.port), {p + "/schedule"});
+    Child bridge({binary(), "run", source_path("models/casing-assembly.job"), "--mqtt",
+                  "127.0.0.1:" + std::to_string(broker.port), "--topic-prefix", p});
+    ASSERT_TRUE(monitor.wait_for(p + "/schedule",
+                                 [](const auto& j) { return j.value("task", "") == "T1"; }));
+    monitor.publish(p + "/events", R"({"event":"succeeded","task":)" + std::string(100000, '[') +
+                                       std::string(100000, ']') + "}");
+    ASSERT_TRUE(monitor.wait_for(p + "/schedule", [](const auto& j) {
+        return j.value("event", "") == "error" &&
+               j.value("message", "").find("nested deeper") != std::string::npos;
+    })) << "the bridge did not answer the deep event";
+    monitor.publish(p + "/events", R"({"event":"succeeded","task":"T1"})");
+    EXPECT_TRUE(monitor.wait_for(p + "/schedule",
+                                 [](const auto& j) { return j.value("task", "") == "T2"; }));
+    kill(bridge.pid, SIGTERM);
+    EXPECT_EQ(bridge.wait_exit(), 0);
 }
 
 } // namespace

@@ -40,13 +40,21 @@ extern "C" void on_stop_signal(int) {
     stop_requested = true;
 }
 
+struct Message {
+    std::string payload;
+    bool retained = false; ///< a retained message, held by the broker for any subscriber
+};
+
 struct Bridge {
     std::mutex m;
     std::condition_variable cv;
-    std::deque<std::string> inbox;
+    std::deque<Message> inbox;
     bool connected = false;
     std::size_t unacked = 0; ///< QoS 1 publishes without their PUBACK yet
-    std::string events_topic;
+    std::string events_topic, status_topic, run_id;
+    std::string taken_over_by; ///< the run id of another bridge that said it is online here
+    std::string displaced;     ///< the run this one took over from (--take-over): not another
+    int connects = 0;          ///< connections so far: the status is said again on each
     std::ostream* err = nullptr;
     mosquitto* mosq = nullptr;
 
@@ -73,8 +81,11 @@ extern "C" void on_connect(mosquitto* mosq, void* self, int rc) {
     if (rc != 0)
         return;
     mosquitto_subscribe(mosq, nullptr, b->events_topic.c_str(), 1);
+    // the status too: another bridge saying it is online here has taken over
+    mosquitto_subscribe(mosq, nullptr, b->status_topic.c_str(), 1);
     std::lock_guard lock(b->m);
     b->connected = true;
+    ++b->connects;
     b->cv.notify_all();
 }
 
@@ -89,7 +100,15 @@ extern "C" void on_message(mosquitto*, void* self, const mosquitto_message* msg)
     std::string payload(static_cast<const char*>(msg->payload),
                         static_cast<std::size_t>(msg->payloadlen));
     std::lock_guard lock(b->m);
-    b->inbox.push_back(std::move(payload));
+    if (b->status_topic == msg->topic) {
+        auto j = nlohmann::json::parse(payload, nullptr, false);
+        if (j.is_object() && j.value("status", "") == "online" && j.contains("run") &&
+            j["run"].is_string() && j["run"].get<std::string>() != b->run_id &&
+            j["run"].get<std::string>() != b->displaced)
+            b->taken_over_by = j["run"].get<std::string>();
+    } else {
+        b->inbox.push_back({std::move(payload), msg->retain});
+    }
     b->cv.notify_all();
 }
 
@@ -138,6 +157,102 @@ bool wipe_session(const std::string& host, int port, const std::string& id, doub
     return rc == MOSQ_ERR_SUCCESS;
 }
 
+// Who serves the job now: the retained P/status as the broker holds it, read
+// through a connection of its own (a client id of its own, clean session), so
+// that asking does not take over a live bridge's session. A probe message
+// published after both subscriptions comes back after any retained status.
+struct Owner {
+    std::string status_topic, probe_topic;
+    int subacks = 0;
+    bool echoed = false, connected = false, published = false;
+    std::string status; ///< the retained status's payload, if any
+};
+
+extern "C" void on_owner_connect(mosquitto* m, void* self, int rc) {
+    auto* o = static_cast<Owner*>(self);
+    if (rc != 0)
+        return;
+    o->connected = true;
+    mosquitto_subscribe(m, nullptr, o->status_topic.c_str(), 1);
+    mosquitto_subscribe(m, nullptr, o->probe_topic.c_str(), 1);
+}
+
+extern "C" void on_owner_subscribe(mosquitto* m, void* self, int, int, const int*) {
+    auto* o = static_cast<Owner*>(self);
+    if (++o->subacks == 2)
+        mosquitto_publish(m, nullptr, o->probe_topic.c_str(), 1, "?", 1, false);
+}
+
+extern "C" void on_owner_publish(mosquitto*, void* self, int) {
+    static_cast<Owner*>(self)->published = true;
+}
+
+extern "C" void on_owner_message(mosquitto*, void* self, const mosquitto_message* msg) {
+    auto* o = static_cast<Owner*>(self);
+    if (o->status_topic == msg->topic)
+        o->status.assign(static_cast<const char*>(msg->payload),
+                         static_cast<std::size_t>(msg->payloadlen));
+    else if (o->probe_topic == msg->topic)
+        o->echoed = true;
+}
+
+// The run id of another bridge whose status on the broker is "online", or
+// empty; nullopt when the broker did not answer in time.
+std::optional<std::string> online_owner(const std::string& host, int port, const std::string& id,
+                                        const std::string& status_topic,
+                                        const std::string& probe_topic, double timeout,
+                                        const std::string* take_over_status, std::ostream& err) {
+    using namespace std::chrono;
+    auto deadline = steady_clock::now() + duration<double>(timeout);
+    Owner o;
+    o.status_topic = status_topic;
+    o.probe_topic = probe_topic;
+    mosquitto* m = mosquitto_new(id.c_str(), true, &o);
+    if (!m)
+        return std::nullopt;
+    mosquitto_connect_callback_set(m, on_owner_connect);
+    mosquitto_subscribe_callback_set(m, on_owner_subscribe);
+    mosquitto_message_callback_set(m, on_owner_message);
+    mosquitto_publish_callback_set(m, on_owner_publish);
+    int rc = MOSQ_ERR_UNKNOWN;
+    while (!stop_requested) {
+        rc = mosquitto_connect(m, host.c_str(), port, 10);
+        if (rc == MOSQ_ERR_SUCCESS || steady_clock::now() > deadline)
+            break;
+        std::this_thread::sleep_for(milliseconds(200));
+    }
+    if (rc == MOSQ_ERR_SUCCESS) {
+        while (!o.echoed && !stop_requested && steady_clock::now() < deadline &&
+               mosquitto_loop(m, 50, 1) == MOSQ_ERR_SUCCESS) {
+        }
+        auto j = nlohmann::json::parse(o.status, nullptr, false);
+        if (o.echoed && take_over_status && j.is_object() && j.value("status", "") == "online") {
+            // --take-over: this bridge's status first, on this connection of its own, so
+            // that the live bridge hears it and stops before the shared client id is used
+            o.published = false;
+            mosquitto_publish(m, nullptr, status_topic.c_str(),
+                              static_cast<int>(take_over_status->size()), take_over_status->data(),
+                              1, true);
+            while (!o.published && steady_clock::now() < deadline &&
+                   mosquitto_loop(m, 50, 1) == MOSQ_ERR_SUCCESS) {
+            }
+        }
+        mosquitto_disconnect(m);
+        mosquitto_loop(m, 20, 1);
+    }
+    mosquitto_destroy(m);
+    if (!o.echoed) {
+        err << "hrcplan: no MQTT broker at " << host << ":" << port << " within " << timeout
+            << " s\n";
+        return std::nullopt;
+    }
+    auto j = nlohmann::json::parse(o.status, nullptr, false);
+    if (j.is_object() && j.value("status", "") == "online" && j.contains("run") &&
+        j["run"].is_string())
+        return j["run"].get<std::string>();
+    return std::string();
+}
+
 struct LibInit {
     LibInit() { mosquitto_lib_init(); }
     ~LibInit() { mosquitto_lib_cleanup(); }
@@ -173,12 +288,15 @@ int run_mqtt(const DriverOptions& options, const MqttOptions& mo, std::ostream& 
         if (j.value("event", "") == "start" || j.value("event", "") == "running")
             b.publish(prefix + "/actor/" + j.value("actor", ""), line);
     };
+    // held, on standard output too, until the bridge serves: a bridge refused
+    // (another one serves the job, a bad prefix, no broker) writes no lines
     auto sink = [&](const nlohmann::json& j) {
-        out << j.dump() << "\n" << std::flush;
-        if (live)
+        if (live) {
+            out << j.dump() << "\n" << std::flush;
             send(j);
-        else
+        } else {
             held.push_back(j);
+        }
     };
     Driver driver(sink);
     if (int rc = driver.open(options, err); rc != ok)
@@ -195,9 +313,64 @@ int run_mqtt(const DriverOptions& options, const MqttOptions& mo, std::ostream& 
     b.events_topic = prefix + "/events";
     schedule_topic = prefix + "/schedule";
     status_topic = prefix + "/status";
+    b.status_topic = status_topic;
+    b.run_id = run_id;
+    // every topic the bridge uses must be one a broker takes: a bridge that says
+    // "serving" while it subscribed to nothing would wait for ever
+    {
+        std::vector<std::string> topics{b.events_topic, schedule_topic, status_topic};
+        for (ActorId a = 0; a < driver.job().actor_count(); ++a)
+            topics.push_back(prefix + "/actor/" + driver.job().actor(a).name);
+        std::string shown = mo.prefix.size() > 60 ? mo.prefix.substr(0, 60) + "..." : mo.prefix;
+        for (const auto& t : topics) {
+            std::string why;
+            if (t.size() > 65535)
+                why = "makes a topic of " + std::to_string(t.size()) +
+                      " bytes, and MQTT's topics have at most 65535";
+            else if (t.find('\0') != std::string::npos ||
+                     mosquitto_validate_utf8(t.data(), static_cast<int>(t.size())) !=
+                         MOSQ_ERR_SUCCESS)
+                why = "is not valid UTF-8 (or holds a control character MQTT refuses)";
+            else if (mosquitto_pub_topic_check2(t.data(), t.size()) != MOSQ_ERR_SUCCESS)
+                why = "makes an invalid topic";
+            if (!why.empty()) {
+                err << "hrcplan: --topic-prefix " << why << ": "
+                    << nlohmann::json(shown).dump(-1, ' ', true,
+                                                  nlohmann::json::error_handler_t::replace)
+                    << "\n";
+                return usage;
+            }
+        }
+    }
     const std::string client_id = mo.client_id.empty() ? "hrcplan-" + job_name : mo.client_id;
 
     LibInit lib;
+    // one bridge a job: a second one on the same topics would split its events
+    // (and, with the same client id, each connection would take the other's over)
+    {
+        const std::string online = nlohmann::json{
+            {"status", "online"},
+            {"job", job_name},
+            {"run", run_id},
+            {"accepted",
+             driver.accepted()}}.dump();
+        auto owner = online_owner(mo.host, mo.port, client_id + "-owner-" + run_id, status_topic,
+                                  prefix + "/owner/" + run_id, mo.connect_timeout,
+                                  mo.take_over ? &online : nullptr, err);
+        if (!owner)
+            return failed;
+        if (!owner->empty()) {
+            if (!mo.take_over) {
+                err << "hrcplan: another bridge (run " << *owner << ") serves " << prefix
+                    << ": its " << status_topic
+                    << " says online; stop it first, or --take-over if it is gone\n";
+                return usage;
+            }
+            err << "hrcplan: taking over " << prefix << " from the bridge of run " << *owner
+                << " (--take-over)\n";
+            b.displaced = *owner;
+        }
+    }
     if (!options.resume && !wipe_session(mo.host, mo.port, client_id, mo.connect_timeout, err))
         return failed;
     b.mosq = mosquitto_new(client_id.c_str(), /*clean_session=*/false, &b);
@@ -269,25 +442,60 @@ int run_mqtt(const DriverOptions& options, const MqttOptions& mo, std::ostream& 
                   .dump(),
               true);
     live = true;
-    for (const auto& j : held)
+    for (const auto& j : held) {
+        out << j.dump() << "\n";
         send(j);
+    }
+    out << std::flush;
     held.clear();
 
     std::size_t number = 0;
     bool announced_end = false;
+    int connects_seen = 1;
     int exit = ok;
+    std::string taken_over_by;
     while (!stop_requested) {
         std::string payload;
+        bool retained = false;
         {
             std::unique_lock lock(b.m);
-            b.cv.wait_for(lock, milliseconds(100), [&] { return !b.inbox.empty(); });
+            b.cv.wait_for(lock, milliseconds(100),
+                          [&] { return !b.inbox.empty() || !b.taken_over_by.empty(); });
+            if (!b.taken_over_by.empty()) {
+                taken_over_by = b.taken_over_by;
+                break;
+            }
+            if (b.connects > connects_seen && !announced_end) {
+                // connected again: the status says online again (a will of a lost
+                // connection may have said offline meanwhile)
+                connects_seen = b.connects;
+                lock.unlock();
+                b.publish(status_topic,
+                          nlohmann::json{{"status", "online"},
+                                         {"job", job_name},
+                                         {"run", run_id},
+                                         {"accepted", driver.accepted()}}
+                              .dump(),
+                          true);
+                continue;
+            }
             if (b.inbox.empty()) {
                 if (announced_end && b.unacked == 0)
                     break;
                 continue;
             }
-            payload = std::move(b.inbox.front());
+            payload = std::move(b.inbox.front().payload);
+            retained = b.inbox.front().retained;
             b.inbox.pop_front();
+        }
+        if (retained) {
+            // a retained message is held by the broker for every new subscriber: not an
+            // event that happened in this run (a fresh bridge would apply it at start)
+            sink({{"event", "error"},
+                  {"line", ++number},
+                  {"message", "a retained message on " + b.events_topic +
+                                  " is not applied: events are published without retain"}});
+            continue;
         }
         if (!driver.feed(payload, ++number)) {
             exit = usage; // the journal cannot be written
@@ -298,6 +506,16 @@ int run_mqtt(const DriverOptions& options, const MqttOptions& mo, std::ostream& 
                       nlohmann::json{{"status", "finished"}, {"job", job_name}}.dump(), true);
             announced_end = true;
         }
+    }
+    if (!taken_over_by.empty()) {
+        // visible in the output (and so on P/schedule) and on standard error
+        sink({{"event", "error"},
+              {"message",
+               "another bridge (run " + taken_over_by + ") took over " + prefix + ": stopping"}});
+        err << "hrcplan: another bridge (run " << taken_over_by << ") took over " << prefix
+            << ": stopping\n";
+        exit = usage;
+        announced_end = true; // its status stands: no "offline" over it
     }
     // the end of the job, or a signal: the last publishes acknowledged (a few
     // seconds at most), then a clean disconnect, so no will is sent
