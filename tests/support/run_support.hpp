@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include <csignal>
+#include <cstdlib>
 #include <sstream>
 #include <string>
 #include <sys/wait.h>
@@ -87,7 +88,11 @@ struct Child {
     }
 };
 
+// the binary under test; HRCPLAN_TEST_BINARY runs the tests against another build
+// (for instance main's, to see a new test fail there)
 inline std::string binary() {
+    if (const char* other = std::getenv("HRCPLAN_TEST_BINARY"); other && *other)
+        return other;
     return HRCPLAN_BINARY;
 }
 
