@@ -40,7 +40,8 @@ hrcplan_test(unit_tests unit
   unit/shapes_test.cpp
   unit/por_bound_test.cpp
   unit/fresh_shapes_test.cpp
-  unit/verifier_faults_test.cpp)
+  unit/verifier_faults_test.cpp
+  unit/faults_test.cpp)
 
 # verify --html and the pictures in headless Chromium (label browser: not rerun
 # under the sanitizers, which would check Chromium's time rather than ours)
