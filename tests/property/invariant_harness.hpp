@@ -247,8 +247,10 @@ inline bool recovery_applies(const State& s, NodeId x, FailureKind kind) {
                 return false;
         return true;
     };
+    // a retry needs x itself admissible again: a task whose operator's level dropped
+    // while it ran stays achievable only until it ends (semantics section 8)
     if (kind == FailureKind::restorable && s.run(x).failures < job.retries(o))
-        return admissible_block(job.restore_block(o));
+        return admissible(job, o, s.scenario()) && admissible_block(job.restore_block(o));
     return job.correct_block(o) != no_block && admissible_block(job.correct_block(o));
 }
 

@@ -205,6 +205,38 @@ TEST(FreshShapes, RunKeepsTheTaskWhoseOperatorsLevelDroppedAndFinishes) {
     std::filesystem::remove(path);
 }
 
+// The review: `run` exited 0 on a run that ended blocked (cli.md: 1, as simulate).
+TEST(FreshShapes, ARunThatEndsBlockedIsExitOne) {
+    std::string path = write_temp("single.job", "job \"single\"\nactor R robot\n"
+                                                "task F \"f\" by R final\n");
+    Child blocked_run({binary(), "run", path});
+    blocked_run.send(R"({"event":"failed","task":"F","kind":"non_restorable"})");
+    blocked_run.close_input();
+    auto lines = blocked_run.lines();
+    EXPECT_EQ(blocked_run.wait_exit(), 1);
+    ASSERT_FALSE(lines.empty());
+    EXPECT_EQ(nlohmann::json::parse(lines.back())["event"], "blocked");
+    Child part_way({binary(), "run", path}); // left part way: 0, --resume goes on
+    part_way.close_input();
+    (void)part_way.lines();
+    EXPECT_EQ(part_way.wait_exit(), 0);
+    Child done({binary(), "run", path});
+    done.send(R"({"event":"succeeded","task":"F"})");
+    done.close_input();
+    (void)done.lines();
+    EXPECT_EQ(done.wait_exit(), 0);
+    std::filesystem::remove(path);
+}
+
+// Issue 25's leftovers in simulate: times and counts are decimal only.
+TEST(FreshShapes, SimulateTakesDecimalTimesAndCountsOnly) {
+    const std::string path = source_path("models/casing-assembly.job");
+    EXPECT_EQ(cli_run({"simulate", path, "--lose", "R@0x10"}).code, 2);
+    EXPECT_EQ(cli_run({"simulate", path, "--join", "R@inf"}).code, 2);
+    EXPECT_EQ(cli_run({"simulate", path, "--max-failures", "0x10"}).code, 2);
+    EXPECT_EQ(cli_run({"simulate", path, "--max-failures", "16"}).code, 0);
+}
+
 // 5. With no other way, the run said `blocked` while the task that unblocks it ran.
 TEST(FreshShapes, ARunIsNotBlockedWhileTheTaskThatUnblocksItRuns) {
     Job job = parse_ok("job \"only\"\nactor H human levels 1..2\n"

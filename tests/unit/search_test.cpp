@@ -218,6 +218,43 @@ TEST(Search, TheDeadTaskRuleCountsFailedReadersAsDone) {
     EXPECT_EQ(states, 496u);
 }
 
+// Issue 32: a live task's own counters are part of its key. A failing once and B
+// failing once leave the same statuses and the same budget; only which task has
+// a retry left tells the two apart (with the counters left out, mutant
+// packed-key-drops-counters, the two became one state).
+TEST(Search, ALiveTasksFailureCountIsPartOfItsKey) {
+    Job job = parse_ok("job \"two\"\nactor H human\nactor R robot\n"
+                       "task A \"a\" by R retries 1\ntask B \"b\" by H retries 1\n"
+                       "task F \"f\" by H after A & B final\n");
+    State s0 = schedule(start(job, full_scenario(job)).value()).state;
+    State a = schedule(observe(s0, Failed{"A", FailureKind::restorable}).value()).state;
+    State b = schedule(observe(s0, Failed{"B", FailureKind::restorable}).value()).state;
+    ASSERT_EQ(a.status(*job.find("A")), Status::running);
+    ASSERT_EQ(b.status(*job.find("B")), Status::running);
+    for (bool dead : {false, true}) {
+        verify::search::Packer p(job, false, false, dead);
+        std::vector<std::uint32_t> ka, kb;
+        p.pack(a, ka);
+        p.pack(b, kb);
+        EXPECT_NE(ka, kb) << "dead-task reduction " << dead;
+    }
+}
+
+// Issue 32: symmetry classes are actors of one kind, one optionality and one
+// level range that no task names (mutant symmetry-ignores-levels merged humans of
+// different ranges, whose runs differ by the level rule).
+TEST(Search, ActorsOfDifferentLevelRangesAreNotInterchangeable) {
+    auto classes = [](const char* actors) {
+        Job job = parse_ok(std::string("job \"c\"\n") + actors +
+                           "task A \"a\" by any human\ntask F \"f\" by any human after A final\n");
+        return verify::search::interchangeable_actors(job);
+    };
+    EXPECT_EQ(classes("actor H1 human levels 1..2\nactor H2 human levels 1..2\n").size(), 1u);
+    EXPECT_TRUE(classes("actor H1 human levels 1..2\nactor H2 human levels 1..1\n").empty());
+    EXPECT_TRUE(classes("actor H1 human levels 2..2\nactor H2 human levels 1..2\n").empty());
+    EXPECT_TRUE(classes("actor H1 human\nactor H2 human optional\n").empty());
+}
+
 TEST(Search, SeededBugsAreFoundAsShortWithEveryReduction) {
     for (const auto& file : jobs_in("models/broken-runtime")) {
         Job job = parse_ok(slurp(file));

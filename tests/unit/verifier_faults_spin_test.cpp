@@ -116,4 +116,55 @@ TEST(VerifierFaultsSpin, CountsThatDifferAreReportedAsADisagreementNeverAsAgreem
     EXPECT_EQ(text.str().find("explore and SPIN agree"), std::string::npos);
 }
 
+// Issue 24's level rule in SPIN's model too: on the job where Ann does N at once
+// (E is Bob's), SPIN's scheduler makes the core's runs, state for state (with
+// Bob's E counted for Ann, mutant pml-level-rule-counts-others, it holds her back
+// and the counts part).
+TEST(VerifierFaultsSpin, SpinsLevelRuleWeighsOnlyWhatTheOperatorCanTake) {
+    if (auto missing = verify::spin_missing())
+        GTEST_SKIP() << *missing;
+    Job job = parse_ok("job \"team\"\nactor Ann human levels 1..2\nactor Bob human levels 1..2\n"
+                       "task L \"l\" by Bob duration 10\ntask N \"n\" by Ann duration 2\n"
+                       "task E \"e\" by Bob level 2 duration 2\n"
+                       "task F \"f\" by any human after (N | E) & L final\n");
+    verify::VerifyOptions o;
+    o.symmetry = false;
+    o.dead_tasks = false;
+    o.failure_sets = false;
+    o.threads = 1;
+    auto r = verify::verify_job(job, o);
+    ASSERT_TRUE(r.spin);
+    EXPECT_TRUE(r.spin->holds) << r.spin->note;
+    ASSERT_TRUE(r.states_compared);
+    EXPECT_EQ(r.spin->states, r.explored + 2);
+    EXPECT_TRUE(r.engines_agree);
+    EXPECT_TRUE(r.ok);
+}
+
+// Verdicts that differ are a disagreement too (mutant agreement-ignores-verdicts
+// looked only at the counts): SPIN's model without the level rule fails I5 where
+// the explorer, on the core, finds the job holds.
+TEST(VerifierFaultsSpin, VerdictsThatDifferAreADisagreement) {
+    if (auto missing = verify::spin_missing())
+        GTEST_SKIP() << *missing;
+    Job job = parse_ok(level_job);
+    verify::VerifyOptions o;
+    o.failure_sets = false;
+    o.threads = 1;
+    o.spin_model_fault =
+        replace("ok && a_human[qa] && !waive -> level_rule(qy, qa); team_rule(qy, qa)",
+                "ok && a_human[qa] && !waive -> skip");
+    auto r = verify::verify_job(job, o);
+    ASSERT_TRUE(r.spin);
+    EXPECT_FALSE(r.spin->holds);
+    ASSERT_TRUE(r.engines_compared);
+    EXPECT_FALSE(r.engines_agree);
+    EXPECT_FALSE(r.ok);
+    const std::string words = cli::verdict_words(r, o);
+    EXPECT_EQ(words.find("agree)"), std::string::npos) << words;
+    std::ostringstream text;
+    cli::report_text(text, job, r, o, words);
+    EXPECT_NE(text.str().find("THE ENGINES DISAGREE"), std::string::npos) << text.str();
+}
+
 } // namespace

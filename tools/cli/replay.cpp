@@ -3,6 +3,7 @@
 // writes, or plain lines `START END ACTOR TASK` (`#` starts a comment). Both the
 // core's direct check and Z3 judge it; they must agree.
 #include "cli/commands.hpp"
+#include "cli/output_file.hpp"
 #include "cli/report.hpp"
 #include "cli/scenario_options.hpp"
 #include "cli/trace.hpp"
@@ -105,14 +106,20 @@ ReadTrace read_trace(const Job& job, const std::string& text) {
             if (r.diagnostics.error_count() >= 20)
                 break;
             if (line[first] == '{') {
-                nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
+                // bounded: no recursion over the line's depth, no key twice, no NUL
+                std::string why_not;
+                nlohmann::json j = runtime::parse_json(line, &why_not);
                 auto str = [&](const char* key) {
                     return j.contains(key) && j[key].is_string() ? j[key].get<std::string>()
                                                                  : std::string();
                 };
                 std::string event = j.is_object() ? str("event") : std::string();
                 if (j.is_discarded() || !j.is_object()) {
-                    r.diagnostics.error("trace-syntax", "not a JSON object", at(begin + first));
+                    r.diagnostics.error("trace-syntax",
+                                        j.is_discarded() && !why_not.empty()
+                                            ? "not a JSON object: " + why_not
+                                            : "not a JSON object",
+                                        at(begin + first));
                 } else if (event == "scenario") {
                     auto s = runtime::scenario_from_json(
                         job, j.value("present", nlohmann::json()),
@@ -275,10 +282,9 @@ struct Replay : Command {
         verify::TraceVerdict z3 =
             verify::z3_check_trace(job, sc, trace.entries, !smt2_path.empty());
         if (!smt2_path.empty()) {
-            std::ofstream f(smt2_path);
-            f << z3.smt2 << "(check-sat)\n";
-            if (!f.flush()) {
-                err << "hrcplan: cannot write " << smt2_path << "\n";
+            const std::string why_not = write_output(smt2_path, z3.smt2 + "(check-sat)\n");
+            if (!why_not.empty()) {
+                err << "hrcplan: " << why_not << "\n";
                 return usage;
             }
         }

@@ -15,6 +15,7 @@
 
 #include <hrcplan/runtime/digest.hpp>
 #include <hrcplan/runtime/json.hpp>
+#include <hrcplan/scheduler.hpp>
 
 #include <nlohmann/json.hpp>
 
@@ -257,6 +258,10 @@ struct Run : Command {
             return usage;
         }
         flush();
+        // the input ended: a run that ended blocked is exit 1, as for simulate
+        // (docs/cli.md); finished, or stopped part way (--resume goes on), is 0
+        if (!driver.finished() && blocked(driver.state()))
+            return failed;
         return ok;
     }
 };

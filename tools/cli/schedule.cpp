@@ -1,6 +1,7 @@
 // hrcplan schedule FILE: a feasible (or, with --optimal, a minimum-makespan)
 // nominal schedule from Z3, beside the online scheduler's simulated makespan.
 #include "cli/commands.hpp"
+#include "cli/output_file.hpp"
 #include "cli/report.hpp"
 #include "cli/scenario_options.hpp"
 
@@ -41,10 +42,9 @@ struct ScheduleCommand : Command {
         options.smt2 = !smt2_path.empty();
         verify::ScheduleResult r = verify::z3_schedule(job, sc, options);
         if (!smt2_path.empty()) {
-            std::ofstream f(smt2_path);
-            f << r.smt2;
-            if (!f.flush()) {
-                err << "hrcplan: cannot write " << smt2_path << "\n";
+            const std::string why_not = write_output(smt2_path, r.smt2);
+            if (!why_not.empty()) {
+                err << "hrcplan: " << why_not << "\n";
                 return usage;
             }
         }

@@ -1,5 +1,6 @@
 // hrcplan simulate FILE: a deterministic run with durations and a scripted monitor.
 #include "cli/commands.hpp"
+#include "cli/output_file.hpp"
 #include "cli/pictures.hpp"
 #include "cli/report.hpp"
 #include "cli/scenario_options.hpp"
@@ -86,13 +87,18 @@ struct Simulate : Command {
             if (!job.find_actor(actor))
                 return opt + " " + v + ": no actor '" + actor + "'";
             try {
+                // decimal only (std::stod also takes 0x10, inf and nan)
+                const std::string text = v.substr(at + 1);
+                if (text.empty() || text.find_first_not_of("0123456789.") != std::string::npos)
+                    throw std::invalid_argument("time");
                 std::size_t used = 0;
                 double t = std::stod(v.substr(at + 1), &used);
                 if (used != v.size() - at - 1 || !(t >= 0) || !std::isfinite(t))
                     throw std::invalid_argument("time");
                 into.emplace_back(actor, t);
             } catch (const std::exception&) {
-                return opt + " " + v + ": the time must be a finite number >= 0";
+                return opt + " " + v +
+                       ": the time must be a decimal number >= 0 (seconds, as 12 or 2.5)";
             }
             return std::nullopt;
         };
@@ -127,13 +133,13 @@ struct Simulate : Command {
                 err << "hrcplan: " << *why << "\n";
                 return usage;
             }
-            std::ofstream f(gantt);
-            f << gantt_svg(job, s.events, s.summary.makespan,
-                           std::string(job.name()) + ", " + describe(job, sc) + ": " +
-                               (s.summary.finished ? "finished" : "blocked") + " at " +
-                               format_number(s.summary.makespan));
-            if (!f.flush()) {
-                err << "hrcplan: cannot write " << gantt << "\n";
+            const std::string why_not = write_output(
+                gantt, gantt_svg(job, s.events, s.summary.makespan,
+                                 std::string(job.name()) + ", " + describe(job, sc) + ": " +
+                                     (s.summary.finished ? "finished" : "blocked") + " at " +
+                                     format_number(s.summary.makespan)));
+            if (!why_not.empty()) {
+                err << "hrcplan: " << why_not << "\n";
                 return usage;
             }
         }
@@ -257,7 +263,7 @@ std::unique_ptr<Command> add_simulate(CLI::App& app) {
     cmd->app
         ->add_option("--max-failures", cmd->max_failures,
                      "the failure bound of the run (default 16)")
-        ->check(CLI::Range(0, INT_MAX));
+        ->check(whole_in(0, INT_MAX));
     cmd->app->add_flag("--json", cmd->json, "one JSON object per event, then a summary line");
     cmd->app->add_option(
         "--gantt", cmd->gantt,
