@@ -228,6 +228,16 @@ struct Words {
                     ", but no route from the final task " + id(job.final_task()) +
                     " needs it: work for nothing"};
     }
+    // t ends after the final task starts: nothing the final task waited for
+    Violation too_late(TaskId t) const {
+        TaskId fin = job.final_task();
+        return {Rule::unneeded,
+                time(t),
+                {t},
+                id(t) + " runs on " + actor(f.actor[t]) + " from " + span(t) +
+                    ", but the final task " + id(fin) + " starts at " + num(f.start[fin]) +
+                    ": nothing needs work that ends after it, so this is work for nothing"};
+    }
     Violation final_missing() const {
         TaskId fin = job.final_task();
         return {Rule::final_missing, never, {fin}, "the final task " + id(fin) + " is never done"};
@@ -331,6 +341,9 @@ TraceVerdict check_trace(const Job& job, const Scenario& s, const std::vector<Tr
     for (const TraceEntry& e : trace)
         if (!route[e.task])
             out.push_back(w.unneeded(e.task));
+        else if (e.task != job.final_task() && f.ran(job.final_task()) &&
+                 f.end[e.task] > f.start[job.final_task()])
+            out.push_back(w.too_late(e.task));
     if (!f.done(job.final_task()))
         out.push_back(w.final_missing());
     std::sort(out.begin(), out.end());
@@ -496,8 +509,14 @@ TraceVerdict z3_check_trace(const Job& job, const Scenario& s, const std::vector
             by.push_back(route[v]);
         facts.push_back(route[t] == (by.empty() ? c.bool_val(false) : z3::mk_or(by)));
     }
-    for (TaskId t : in_trace)
+    // a task on a route that ends after the final task starts is no use either
+    const TaskId fin = job.final_task();
+    for (TaskId t : in_trace) {
         rule(z3::implies(ran(t), route[t]), w.unneeded(t));
+        if (t != fin)
+            rule(z3::implies(ran(t) && route[t] && ran(fin), en[t] <= st[fin]),
+                 f.ran(fin) ? w.too_late(t) : Violation{Rule::unneeded, 0, {t}, ""});
+    }
     // encode_plan
     rule(x[job.final_task()], w.final_missing());
 

@@ -314,6 +314,19 @@ TEST(FreshShapes, ReplayRefusesWorkNoRouteFromTheFinalTaskNeeds) {
     trace.pop_back();
     EXPECT_TRUE(verify::check_trace(job, s, trace).valid());
     EXPECT_TRUE(verify::z3_check_trace(job, s, trace).valid());
+    // the second review: on a route, but after the final task started
+    Job free = parse_ok("job \"free\"\nactor H human\ntask A \"a\" by H\n"
+                        "task F \"final\" by H after A | true final\n");
+    std::vector<verify::TraceEntry> late{{node(free, "F"), 0, 0, 1, 1},
+                                         {node(free, "A"), 0, 1, 2, 2}};
+    for (const auto& v : {verify::check_trace(free, full_scenario(free), late),
+                          verify::z3_check_trace(free, full_scenario(free), late)}) {
+        ASSERT_EQ(v.violations.size(), 1u) << rules_of(v);
+        EXPECT_EQ(v.violations[0].rule, verify::Rule::unneeded);
+        EXPECT_NE(v.violations[0].message.find("nothing needs work that ends after it"),
+                  std::string::npos)
+            << v.violations[0].message;
+    }
 }
 
 // 6. `--fail A=restorable --fail A=non_restorable` kept only the last.

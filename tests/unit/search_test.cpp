@@ -218,19 +218,25 @@ TEST(Search, TheDeadTaskRuleCountsFailedReadersAsDone) {
     EXPECT_EQ(states, 496u);
 }
 
-// Issue 32: a live task's own counters are part of its key. A failing once and B
-// failing once leave the same statuses and the same budget; only which task has
-// a retry left tells the two apart (with the counters left out, mutant
-// packed-key-drops-counters, the two became one state).
+// Issue 32: a live task's own counters are part of its key. A failing twice and B
+// once, or A once and B twice: the same statuses, the same budget, both tasks with
+// counters; only how many retries each has left tells the two apart (with the
+// counts left out, mutant packed-key-drops-counters, the two became one state).
 TEST(Search, ALiveTasksFailureCountIsPartOfItsKey) {
     Job job = parse_ok("job \"two\"\nactor H human\nactor R robot\n"
-                       "task A \"a\" by R retries 1\ntask B \"b\" by H retries 1\n"
+                       "task A \"a\" by R retries 2\ntask B \"b\" by H retries 2\n"
                        "task F \"f\" by H after A & B final\n");
-    State s0 = schedule(start(job, full_scenario(job)).value()).state;
-    State a = schedule(observe(s0, Failed{"A", FailureKind::restorable}).value()).state;
-    State b = schedule(observe(s0, Failed{"B", FailureKind::restorable}).value()).state;
+    auto run = [&](const std::vector<const char*>& failing) {
+        State s = schedule(start(job, full_scenario(job)).value()).state;
+        for (const char* t : failing)
+            s = schedule(observe(s, Failed{t, FailureKind::restorable}).value()).state;
+        return s;
+    };
+    State a = run({"A", "A", "B"});
+    State b = run({"A", "B", "B"});
     ASSERT_EQ(a.status(*job.find("A")), Status::running);
     ASSERT_EQ(b.status(*job.find("B")), Status::running);
+    ASSERT_EQ(a.failures(), b.failures());
     for (bool dead : {false, true}) {
         verify::search::Packer p(job, false, false, dead);
         std::vector<std::uint32_t> ka, kb;
