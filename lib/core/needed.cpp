@@ -295,20 +295,30 @@ void recheck(Transient& t, const std::vector<NodeId>& candidates) {
 // propagate no Needed, so nothing else changes. O(actors x dependents).
 void abandon_unused(Transient& t) {
     const State& s = t.view();
-    for (ActorId a = 0; a < s.job().actor_count(); ++a) {
-        NodeId x = s.busy_with(a);
-        if (x == no_node || has_needed_source(s, x))
-            continue;
-        release(t, x);
-        TaskRun run = s.run(x);
-        run.status = Status::pending;
-        run.actor = no_actor;
-        run.needed = 0;
-        if (run.abandons < 255)
-            ++run.abandons;
-        t.tasks() = t.tasks().set(x, run);
-        t.abandoned(Abandonment{x, a});
-        t.candidate(x); // discarded now
+    for (bool stale = true; stale;) {
+        stale = false;
+        for (ActorId a = 0; a < s.job().actor_count(); ++a) {
+            NodeId x = s.busy_with(a);
+            if (x == no_node || has_needed_source(s, x))
+                continue;
+            release(t, x);
+            TaskRun run = s.run(x);
+            run.status = Status::pending;
+            run.actor = no_actor;
+            run.needed = 0;
+            if (run.abandons < 255)
+                ++run.abandons;
+            t.tasks() = t.tasks().set(x, run);
+            t.abandoned(Abandonment{x, a});
+            t.candidate(x); // discarded now
+            // A running task is achievable whatever its operator's level is now
+            // (section 2); pending again, it is achievable only if admissible. When
+            // its operator's level dropped below it, that changes: re-derive
+            // (rare: a level drop, then the task was of no more use).
+            stale = stale || !admissible(s.job(), graph_of(s).nodes[x].origin, s.scenario());
+        }
+        if (stale)
+            refresh(t);
     }
 }
 

@@ -402,8 +402,11 @@ TEST(Mqtt, ASecondBridgeOnTheSameTopicsIsRefusedAndATakeOverIsVisible) {
                                         "--topic-prefix",
                                         p};
     Child first(args);
-    ASSERT_TRUE(monitor.wait_for(p + "/schedule",
-                                 [](const auto& j) { return j.value("task", "") == "T1"; }));
+    std::string first_run; // the first bridge's run id, on each of its messages
+    ASSERT_TRUE(monitor.wait_for(p + "/schedule", [&first_run](const auto& j) {
+        first_run = j.value("run", "");
+        return j.value("task", "") == "T1";
+    }));
     {
         // the same job, the same topics and client id: refused before it connects as a bridge
         Child second(args);
@@ -425,6 +428,12 @@ TEST(Mqtt, ASecondBridgeOnTheSameTopicsIsRefusedAndATakeOverIsVisible) {
     auto last = nlohmann::json::parse(lines.back());
     EXPECT_EQ(last["event"], "error") << lines.back();
     EXPECT_NE(last.value("message", "").find("took over"), std::string::npos) << lines.back();
+    // SIGTERM once the third serves (its own messages come): sent earlier, it could
+    // arrive before its handler is in place, and end it by the signal (a CI run saw -15)
+    ASSERT_TRUE(monitor.wait_for(p + "/schedule", [&first_run](const auto& j) {
+        const std::string run = j.value("run", "");
+        return !run.empty() && run != first_run;
+    }));
     kill(third.pid, SIGTERM);
     EXPECT_EQ(exit_within(third, 60s), 0);
 }
