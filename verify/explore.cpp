@@ -2,6 +2,7 @@
 // schedule() leaves, one environment move per transition, every property checked
 // on the way. Nothing here re-implements the scheduler; it drives the core.
 #include <hrcplan/detail/graph.hpp>
+#include <hrcplan/run.hpp>
 #include <hrcplan/scheduler.hpp>
 #include <hrcplan/simulate.hpp>
 #include <hrcplan/verify/explore.hpp>
@@ -644,38 +645,35 @@ Replayed replay_events(const Job& job, const Scenario& s, const std::vector<Even
     Replayed r;
     StartOptions so;
     so.max_failures = max_failures;
-    auto st = start(job, s, so);
-    if (!st.ok()) {
+    auto run = hrcplan::replay(job, s, events, so);
+    if (!run.ok()) {
         r.fits = false;
-        r.lines.push_back(st.error().message);
+        r.lines.push_back(run.error().message);
         return r;
     }
-    auto started_text = [&](const Scheduled& sch) {
+    auto started_text = [&](const Step& move) {
         std::string out;
-        for (const auto& a : sch.assignments)
-            out += (out.empty() ? "" : ", ") + std::string(node_name(sch.state, a.task)) + " on " +
+        for (const auto& a : move.assignments())
+            out += (out.empty() ? "" : ", ") + std::string(node_name(move.state, a.task)) + " on " +
                    job.actor(a.actor).name;
         return out.empty() ? std::string("-") : out;
     };
-    Scheduled sch = schedule(st.value());
-    r.lines.push_back("   0  (start)" + std::string(28, ' ') + started_text(sch));
-    State cur = sch.state;
-    for (std::size_t i = 0; i < events.size(); ++i) {
-        auto next = observe(cur, events[i]);
-        if (!next.ok()) {
-            r.fits = false;
-            r.lines.push_back("event " + describe(events[i]) +
-                              " does not fit: " + next.error().message);
-            return r;
-        }
-        sch = schedule(next.value());
-        std::string ev = describe(events[i]);
-        std::string num = std::to_string(i + 1);
+    const auto& steps = run.value().steps;
+    r.lines.push_back("   0  (start)" + std::string(28, ' ') + started_text(steps.front()));
+    for (std::size_t i = 1; i < steps.size(); ++i) {
+        std::string ev = describe(*steps[i].event);
+        std::string num = std::to_string(i);
         r.lines.push_back(std::string(4 - std::min<std::size_t>(4, num.size()), ' ') + num + "  " +
                           ev + std::string(ev.size() < 35 ? 35 - ev.size() : 1, ' ') +
-                          started_text(sch));
-        cur = sch.state;
+                          started_text(steps[i]));
     }
+    if (const auto& refused = run.value().refused) {
+        r.fits = false;
+        r.lines.push_back("event " + describe(refused->event) +
+                          " does not fit: " + refused->error.message);
+        return r;
+    }
+    const State& cur = run.value().last();
     r.finished = finished(cur);
     r.blocked = blocked(cur);
     return r;

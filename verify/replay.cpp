@@ -186,8 +186,9 @@ struct Words {
                 std::string(job.resource_name(r)) + " is held by " + id(p[0]) + " (" + span(p[0]) +
                     ") and by " + id(p[1]) + " (" + span(p[1]) + ") at once"};
     }
-    // alternative j of c was worked on beside another one, and the schedule is a
-    // plan without it: it breaks when the later of the two was first worked on
+    // alternative j of c was worked on beside another one, and the schedule is
+    // still one without it (the others at their times): it breaks when the later
+    // of the two was first worked on
     Violation alternatives(const ChoiceAlternatives& c, std::size_t j) const {
         auto earliest = [&](const std::vector<TaskId>& set) {
             TaskId best = no_task;
@@ -217,7 +218,8 @@ struct Words {
                 {mine, other},
                 list + " (alternative " + c.alternative[j] + " of the choice " + c.choice + " of " +
                     id(c.owner) + ") worked on beside " + id(other) +
-                    " (another alternative), though the schedule is complete without " +
+                    " (another alternative), though the schedule, every other task at its "
+                    "times, is complete without " +
                     (wasted.size() == 1 ? "it" : "them") + ": two equivalent paths"};
     }
     Violation unneeded(TaskId t) const {
@@ -312,13 +314,17 @@ TraceVerdict check_trace(const Job& job, const Scenario& s, const std::vector<Tr
                 another = another || (i != j && used(i));
             if (!another || !used(j))
                 continue;
-            // the trace without alternative j's tasks, as a set: still a plan?
+            // the trace without alternative j's tasks, every other task at its own
+            // times: still a schedule (each kept task's precedence holds when it
+            // starts on the kept tasks ended by then) that does the final task?
             auto kept = [&](TaskId u) {
                 return f.done(u) && !std::binary_search(c.tasks[j].begin(), c.tasks[j].end(), u);
             };
             bool plan = kept(job.final_task());
             for (TaskId t = 0; t < job.top_level_count() && plan; ++t)
-                if (kept(t) && !evaluate(job.precedence(t), kept))
+                if (kept(t) && !evaluate(job.precedence(t), [&](TaskId u) {
+                        return kept(u) && f.end[u] <= f.start[t];
+                    }))
                     plan = false;
             if (plan)
                 out.push_back(w.alternatives(c, j));
@@ -445,19 +451,21 @@ TraceVerdict z3_check_trace(const Job& job, const Scenario& s, const std::vector
                     rule(z3::implies(ran(t) && ran(u), disjoint(t, u)), w.resource_busy(t, u, r));
         }
     // encode_choices: no alternative worked on beside another when the schedule is
-    // a plan without it; the plan without it as x'_u = x_u and u not in E(o,j)
-    std::function<z3::expr(FormulaView, const std::vector<z3::expr>&)> holds =
-        [&](FormulaView g, const std::vector<z3::expr>& in) -> z3::expr {
+    // still one without it, every other task at its own times; the schedule without
+    // it as x'_u = x_u and u not in E(o,j), a ref u of t's formula as (x'_u and
+    // e_u <= s_t)
+    std::function<z3::expr(FormulaView, const std::vector<z3::expr>&, TaskId)> holds =
+        [&](FormulaView g, const std::vector<z3::expr>& in, TaskId t) -> z3::expr {
         switch (g.kind()) {
         case FormulaView::Kind::truth:
             return c.bool_val(true);
         case FormulaView::Kind::ref:
-            return in[g.task()];
+            return in[g.task()] && en[g.task()] <= st[t];
         case FormulaView::Kind::all:
         case FormulaView::Kind::any: {
             z3::expr_vector ops(c);
             for (FormulaView op : g)
-                ops.push_back(holds(op, in));
+                ops.push_back(holds(op, in, t));
             return g.kind() == FormulaView::Kind::all ? z3::mk_and(ops) : z3::mk_or(ops);
         }
         }
@@ -480,7 +488,7 @@ TraceVerdict z3_check_trace(const Job& job, const Scenario& s, const std::vector
             z3::expr_vector plan(c), others(c);
             plan.push_back(kept[job.final_task()]);
             for (TaskId t = 0; t < n; ++t)
-                plan.push_back(z3::implies(kept[t], holds(job.precedence(t), kept)));
+                plan.push_back(z3::implies(kept[t], holds(job.precedence(t), kept, t)));
             for (std::size_t i = 0; i < p.tasks.size(); ++i)
                 if (i != j)
                     others.push_back(used[i]);

@@ -145,8 +145,8 @@ std::optional<std::string> blocked(const State& s) {
     if (finished(s))
         return std::nullopt;
     const auto& g = detail::graph_of(s);
-    std::vector<bool> ach = achievable_tasks(s);
     if (!final_achievable(s)) {
+        std::vector<bool> ach = achievable_tasks(s); // O(n): only to say why
         Blockers b{s, ach, std::vector<bool>(g.nodes.size(), false), {}, {}, {}};
         std::string what;
         for (NodeId goal : g.goals)

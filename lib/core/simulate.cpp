@@ -1,5 +1,6 @@
 // The discrete-event simulator behind `hrcplan simulate`.
 #include <hrcplan/detail/graph.hpp>
+#include <hrcplan/run.hpp>
 #include <hrcplan/simulate.hpp>
 
 #include <algorithm>
@@ -44,28 +45,31 @@ class Simulator {
         full_ = true;
         std::vector<Decision> decisions = decisions_of(state_);
         for (std::size_t events = 0; events < script_.max_events; ++events) {
-            Scheduled sched = schedule(state_);
-            state_ = std::move(sched.state);
-            take(sched.effects.discard_candidates);
-            for (const Assignment& a : sched.assignments)
-                if (a.task < needed_.size())
-                    needed_[a.task] = 0; // running: never needed
-            const auto& abandoned = sched.effects.abandoned;
-            std::size_t next_abandoned = 0;
-            for (std::size_t k = 0; k < sched.assignments.size(); ++k) {
-                const Assignment& a = sched.assignments[k];
+            Step move = schedule_move(state_);
+            state_ = std::move(move.state);
+            for (const Effect& e : move.effects) {
                 const Job& job = state_.job();
-                NodeId x = a.task;
-                double d = job.duration(origin(state_, x));
-                running_.push_back({x, a.actor, now_, now_ + d});
-                record("start", std::string(node_name(state_, x)), job.actor(a.actor).name,
-                       std::string(job.description(origin(state_, x))));
-                while (next_abandoned < abandoned.size() &&
-                       abandoned[next_abandoned].after_starts <= k + 1)
-                    abandon(abandoned[next_abandoned++]);
+                switch (e.kind) {
+                case EffectKind::discarded:
+                    take({e.task});
+                    break;
+                case EffectKind::started: {
+                    NodeId x = e.task;
+                    if (x < needed_.size())
+                        needed_[x] = 0; // running: never needed
+                    double d = job.duration(origin(state_, x));
+                    running_.push_back({x, e.actor, now_, now_ + d});
+                    record("start", std::string(node_name(state_, x)), job.actor(e.actor).name,
+                           std::string(job.description(origin(state_, x))));
+                    break;
+                }
+                case EffectKind::abandoned:
+                    abandon(Abandonment{e.task, e.actor, 0});
+                    break;
+                default: // finished and blocked: said below, with the run's times
+                    break;
+                }
             }
-            while (next_abandoned < abandoned.size())
-                abandon(abandoned[next_abandoned++]);
             report_changes(decisions);
             if (finished(state_)) {
                 const auto& g = detail::graph_of(state_);

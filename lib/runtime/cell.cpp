@@ -3,8 +3,6 @@
 #include <hrcplan/runtime/cell.hpp>
 #include <hrcplan/runtime/json.hpp>
 
-#include <hrcplan/detail/graph.hpp>
-
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
@@ -29,36 +27,6 @@ std::string id_note(const EventId* id) {
 }
 
 } // namespace
-
-// what changed between two states, as output lines
-Changes changes(const State& before, const std::vector<NodeId>& observed,
-                const Scheduled& scheduled, bool first) {
-    const State& after = scheduled.state;
-    Changes c;
-    for (NodeId x = static_cast<NodeId>(first ? 0 : before.node_count()); x < after.node_count();
-         ++x)
-        if (x >= after.job().top_level_count())
-            c.recovery.push_back(x);
-    // what the two transitions may have discarded (the core's candidates), in
-    // node order: O(what changed), not O(n), per event
-    std::vector<NodeId> maybe;
-    if (first) {
-        for (NodeId x = 0; x < after.node_count(); ++x)
-            maybe.push_back(x);
-    } else {
-        maybe = observed;
-        const auto& more = scheduled.effects.discard_candidates;
-        maybe.insert(maybe.end(), more.begin(), more.end());
-        std::sort(maybe.begin(), maybe.end());
-        maybe.erase(std::unique(maybe.begin(), maybe.end()), maybe.end());
-    }
-    for (NodeId x : maybe) {
-        bool was = !first && x < before.node_count() && discarded(before, x);
-        if (x < after.node_count() && discarded(after, x) && !was)
-            c.discarded.push_back(x);
-    }
-    return c;
-}
 
 std::string describe(const Output& output) {
     struct V {
@@ -125,55 +93,41 @@ bool Cell::finished() const {
     return cur_ && hrcplan::finished(cur_->state);
 }
 
-std::vector<Output> Cell::report(const State& before, const Observed* observed,
-                                 const Scheduled& after, bool first) const {
+std::vector<Output> Cell::report(const Step& step) const {
     std::vector<Output> out;
-    const State& s = after.state;
-    static const std::vector<NodeId> none;
-    Changes c =
-        changes(before, observed ? observed->effects.discard_candidates : none, after, first);
-    const std::vector<Abandonment>& starts_abandoned = after.effects.abandoned;
-    // a running task of no more use: the cell stops it, its actor is free
-    auto abandoned = [&](const Abandonment& a) {
-        out.push_back(Abandoned{std::string(node_name(s, a.task)), s.job().actor(a.actor).name,
-                                explain(s, a.task)});
-    };
-    if (observed) {
-        if (observed->effects.bound_stopped_recovery)
-            out.push_back(FailureBound{observed->state.options().max_failures,
-                                       "the failure bound " +
-                                           std::to_string(observed->state.options().max_failures) +
-                                           " is reached: no recovery path is inserted any more"});
-        for (const Abandonment& a : observed->effects.abandoned)
-            abandoned(a);
+    const State& s = step.state;
+    for (const Effect& e : step.effects) {
+        switch (e.kind) {
+        case EffectKind::bound_reached: {
+            int bound = s.options().max_failures;
+            out.push_back(FailureBound{bound, "the failure bound " + std::to_string(bound) +
+                                                  " is reached: no recovery path is inserted "
+                                                  "any more"});
+            break;
+        }
+        case EffectKind::abandoned:
+            out.push_back(Abandoned{std::string(node_name(s, e.task)),
+                                    s.job().actor(e.actor).name, explain(s, e.task)});
+            break;
+        case EffectKind::recovered:
+            out.push_back(
+                Recovery{std::string(node_name(s, e.task)), std::string(node_name(s, e.serves))});
+            break;
+        case EffectKind::discarded:
+            out.push_back(Discarded{std::string(node_name(s, e.task)), explain(s, e.task)});
+            break;
+        case EffectKind::started:
+            out.push_back(Start{std::string(node_name(s, e.task)), s.job().actor(e.actor).name,
+                                std::string(s.job().description(origin(s, e.task)))});
+            break;
+        case EffectKind::finished:
+            out.push_back(Finished{std::string(s.job().id(s.job().final_task()))});
+            break;
+        case EffectKind::blocked:
+            out.push_back(Blocked{e.why});
+            break;
+        }
     }
-    for (NodeId x : c.recovery)
-        out.push_back(Recovery{std::string(node_name(s, x)),
-                               std::string(node_name(s, detail::graph_of(s).nodes[x].serves))});
-    auto was_abandoned = [&](NodeId x) {
-        auto is = [x](const Abandonment& a) { return a.task == x; };
-        return std::any_of(starts_abandoned.begin(), starts_abandoned.end(), is) ||
-               (observed && std::any_of(observed->effects.abandoned.begin(),
-                                        observed->effects.abandoned.end(), is));
-    };
-    for (NodeId x : c.discarded)
-        if (!was_abandoned(x)) // said by its Abandoned
-            out.push_back(Discarded{std::string(node_name(s, x)), explain(s, x)});
-    std::size_t next_abandoned = 0;
-    for (std::size_t k = 0; k < after.assignments.size(); ++k) {
-        const auto& a = after.assignments[k];
-        out.push_back(Start{std::string(node_name(s, a.task)), s.job().actor(a.actor).name,
-                            std::string(s.job().description(origin(s, a.task)))});
-        while (next_abandoned < starts_abandoned.size() &&
-               starts_abandoned[next_abandoned].after_starts <= k + 1)
-            abandoned(starts_abandoned[next_abandoned++]);
-    }
-    while (next_abandoned < starts_abandoned.size())
-        abandoned(starts_abandoned[next_abandoned++]);
-    if (hrcplan::finished(s))
-        out.push_back(Finished{std::string(s.job().id(s.job().final_task()))});
-    else if (auto why = blocked(s))
-        out.push_back(Blocked{*why});
     return out;
 }
 
@@ -243,7 +197,7 @@ Expected<Cell> Cell::open(Job job_value, std::string job_sha256, CellOptions opt
         return Error{ErrorKind::journal_io,
                      "cannot write " + journal->path() + ": " + std::strerror(errno)};
     // the state before the first event
-    c.cur_ = schedule(started.value());
+    c.cur_ = hrcplan::opening(started.value());
     if (resumed) {
         const JournalRead& r = journal->contents();
         const std::string& path = journal->path();
@@ -252,13 +206,13 @@ Expected<Cell> Cell::open(Job job_value, std::string job_sha256, CellOptions opt
                 return Error{ErrorKind::journal_damaged,
                              path + ":" + std::to_string(entry.line) +
                                  ": an event after the job was finished: the journal is damaged"};
-            auto next = observe(c.cur_->state, entry.event);
+            auto next = hrcplan::step(c.cur_->state, entry.event);
             if (!next.ok())
                 return Error{ErrorKind::journal_damaged, path + ":" + std::to_string(entry.line) +
                                                              ": the journal does not replay: " +
                                                              hrcplan::describe(entry.event) + ": " +
                                                              next.error().message};
-            Scheduled after = schedule(next.value());
+            Step after = std::move(next).value();
             ++c.accepted_;
             if (observer)
                 observer->on_transition(Transition{c.accepted_,
@@ -291,7 +245,7 @@ Expected<Cell> Cell::open(Job job_value, std::string job_sha256, CellOptions opt
         }
         sc.description = describe(job, c.scenario_);
         c.opening_.push_back(std::move(sc));
-        auto first = c.report(started.value(), nullptr, *c.cur_, true);
+        auto first = c.report(*c.cur_);
         c.opening_.insert(c.opening_.end(), first.begin(), first.end());
     }
     c.journal_ = std::move(journal);
@@ -330,7 +284,7 @@ Applied Cell::apply(const Event& event, std::optional<EventId> id) {
     }
     if (finished())
         return refuse(ErrorKind::finished, "the job is finished: no event applies any more");
-    auto next = observe_effects(cur_->state, event);
+    auto next = hrcplan::step(cur_->state, event);
     if (!next.ok())
         return refuse(ErrorKind::rejected, next.error().message);
     // accepted: on disk before it is acted on
@@ -356,8 +310,8 @@ Applied Cell::apply(const Event& event, std::optional<EventId> id) {
         out.push_back(Accepted{*id});
     }
     ++accepted_;
-    Scheduled after = schedule(next.value().state);
-    auto rest = report(cur_->state, &next.value(), after, false);
+    Step after = std::move(next).value();
+    auto rest = report(after);
     out.insert(out.end(), std::make_move_iterator(rest.begin()),
                std::make_move_iterator(rest.end()));
     if (observer_)

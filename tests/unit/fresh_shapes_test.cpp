@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
+#include <map>
 #include <fstream>
 #include <stdexcept>
 #include <unistd.h>
@@ -86,6 +87,79 @@ TEST(FreshShapes, EveryScheduleIsOneBothReplayCheckersAccept) {
         if (optimal)
             EXPECT_DOUBLE_EQ(r.makespan, 2); // B 0-1, F 1-2
     }
+}
+
+// The third review: for X after A | B, F after X & B, the minimum makespan 4 needs
+// A (0-1) so that X can start at 1, while B runs for F. replay called that two
+// equivalent paths (without A the done set is still a plan, as a set), so the
+// optimum `schedule --optimal` proved was a schedule replay refused. The rule is
+// now about the schedule: without A, X at 1 starts before A | B holds.
+TEST(FreshShapes, AnAlternativeThatLetsADependentStartEarlierIsNotWasted) {
+    Job job = parse_ok("job \"j31\"\nactor H human\nactor R robot\n"
+                       "task A \"a\" by R duration 1\ntask B \"b\" by H duration 3\n"
+                       "task X \"x\" by R after A | B duration 1\n"
+                       "task F \"f\" by H after X & B final\n");
+    const Scenario s = full_scenario(job);
+    verify::ScheduleOptions o;
+    o.optimal = true;
+    auto r = verify::z3_schedule(job, s, o);
+    ASSERT_TRUE(r.feasible);
+    EXPECT_DOUBLE_EQ(r.makespan, 4);
+    auto trace = as_trace(r);
+    EXPECT_TRUE(verify::check_trace(job, s, trace).valid())
+        << rules_of(verify::check_trace(job, s, trace));
+    EXPECT_TRUE(verify::z3_check_trace(job, s, trace).valid())
+        << rules_of(verify::z3_check_trace(job, s, trace));
+    // the same work with X after B instead: A then is for nothing, by both checkers
+    const ActorId h = *job.find_actor("H"), rb = *job.find_actor("R");
+    std::vector<verify::TraceEntry> late{{node(job, "A"), rb, 0, 1, 1},
+                                         {node(job, "B"), h, 0, 3, 2},
+                                         {node(job, "X"), rb, 3, 4, 3},
+                                         {node(job, "F"), h, 4, 5, 4}};
+    for (const auto& v : {verify::check_trace(job, s, late), verify::z3_check_trace(job, s, late)}) {
+        ASSERT_EQ(v.violations.size(), 1u) << rules_of(v);
+        EXPECT_EQ(v.violations[0].rule, verify::Rule::alternatives) << rules_of(v);
+    }
+}
+
+// The third review's j14: X after A | B, F after X & (B | C); the core's own run
+// (A 0-1, X 1-2, B 1-3, F 3-4: A decides X's choice, F's still needs B) and
+// Z3's schedules are accepted by both checkers.
+TEST(FreshShapes, TheCoresRunWhereATaskIsNamedByTwoChoicesIsAccepted) {
+    Job job = parse_ok("job \"j14\"\nactor H human\nactor R robot\n"
+                       "task A \"a\" by R duration 1\ntask B \"b\" by H duration 2\n"
+                       "task C \"c\" by H duration 1\n"
+                       "task X \"x\" by R after A | B duration 1\n"
+                       "task F \"f\" by H after X & (B | C) final\n");
+    const Scenario s = full_scenario(job);
+    for (bool optimal : {false, true}) {
+        verify::ScheduleOptions o;
+        o.optimal = optimal;
+        auto r = verify::z3_schedule(job, s, o);
+        ASSERT_TRUE(r.feasible);
+        auto trace = as_trace(r);
+        EXPECT_TRUE(verify::check_trace(job, s, trace).valid())
+            << rules_of(verify::check_trace(job, s, trace));
+        EXPECT_TRUE(verify::z3_check_trace(job, s, trace).valid())
+            << rules_of(verify::z3_check_trace(job, s, trace));
+        if (optimal)
+            EXPECT_DOUBLE_EQ(r.makespan, 3);
+    }
+    auto sim = simulate(job, s, {});
+    ASSERT_TRUE(sim.ok());
+    std::vector<verify::TraceEntry> run;
+    std::map<std::string, std::pair<double, ActorId>> begun;
+    for (const auto& e : sim.value().events) {
+        if (e.kind == "start")
+            begun[e.task] = {e.time, *job.find_actor(e.actor)};
+        else if (e.kind == "succeeded")
+            run.push_back({*job.find(e.task), begun[e.task].second, begun[e.task].first, e.time,
+                           run.size() + 1});
+    }
+    ASSERT_EQ(run.size(), 4u);
+    EXPECT_TRUE(verify::check_trace(job, s, run).valid()) << rules_of(verify::check_trace(job, s, run));
+    EXPECT_TRUE(verify::z3_check_trace(job, s, run).valid())
+        << rules_of(verify::z3_check_trace(job, s, run));
 }
 
 TEST(FreshShapes, ScheduleOnTheCommandLineListsOnlyTheChosenAlternative) {

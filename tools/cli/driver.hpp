@@ -22,8 +22,6 @@
 namespace hrcplan::cli {
 
 // the codec and the transition's changes, under the names the command line had
-using runtime::Changes;
-using runtime::changes;
 using runtime::parse_event;
 using runtime::to_json;
 

@@ -5,6 +5,7 @@
 #include "cli/pictures.hpp"
 #include "cli/scenario_options.hpp"
 
+#include <hrcplan/run.hpp>
 #include <hrcplan/scheduler.hpp>
 #include <hrcplan/version.hpp>
 
@@ -70,70 +71,58 @@ struct Step {
 std::vector<Step> replay(const Job& job, const verify::Counterexample& c, int max_failures,
                          TraceMarks& marks, std::optional<std::string>& end) {
     std::vector<Step> steps;
-    auto started = start(job, c.scenario, StartOptions{max_failures});
-    if (!started.ok()) {
-        end = started.error().message;
+    auto run = hrcplan::replay(job, c.scenario, c.events, StartOptions{max_failures});
+    if (!run.ok()) {
+        end = run.error().message;
         return steps;
     }
-    auto record = [&](const State& before, const Observed* observed, const Scheduled& after,
-                      bool first, Step step) {
-        const State& s = after.state;
-        static const std::vector<NodeId> none;
-        Changes ch =
-            changes(before, observed ? observed->effects.discard_candidates : none, after, first);
-        const std::vector<Abandonment>& starts_abandoned = after.effects.abandoned;
-        for (NodeId x : ch.recovery) {
-            step.recovery.emplace_back(node_name(s, x));
-            marks.apply("recovery", step.recovery.back());
+    const State* before = &run.value().initial;
+    for (const hrcplan::Step& move : run.value().steps) {
+        const State& s = move.state;
+        Step step{move.event ? describe(*move.event) : "(start)", {}, {}, {}, true, ""};
+        // the event's own marks, in the words of the state it applied to
+        if (move.event) {
+            if (const auto* x = std::get_if<Succeeded>(&*move.event))
+                marks.apply("succeeded", x->task);
+            else if (const auto* f = std::get_if<Failed>(&*move.event))
+                marks.apply("failed", f->task);
+            else if (const auto* l = std::get_if<ActorLost>(&*move.event))
+                // its running task fails restorably
+                if (auto a = job.find_actor(l->actor); a && before->busy_with(*a) != no_node)
+                    marks.apply("failed", std::string(node_name(*before, before->busy_with(*a))));
         }
-        for (NodeId x : ch.discarded) {
-            step.discarded.emplace_back(node_name(s, x));
-            marks.apply("discarded", step.discarded.back());
+        for (const Effect& e : move.effects) {
+            std::string task = e.task == no_node ? std::string() : std::string(node_name(s, e.task));
+            switch (e.kind) {
+            case EffectKind::recovered:
+                step.recovery.push_back(task);
+                marks.apply("recovery", task);
+                break;
+            case EffectKind::discarded:
+                step.discarded.push_back(task);
+                marks.apply("discarded", task);
+                break;
+            case EffectKind::abandoned:
+                step.started.push_back(task + " abandoned by " + s.job().actor(e.actor).name);
+                marks.apply("abandoned", task);
+                break;
+            case EffectKind::started:
+                step.started.push_back(task + " on " + s.job().actor(e.actor).name);
+                marks.apply("start", task);
+                break;
+            default:
+                break;
+            }
         }
-        std::size_t next_abandoned = 0;
-        auto abandon = [&](const Abandonment& a) {
-            step.started.push_back(std::string(node_name(s, a.task)) + " abandoned by " +
-                                   s.job().actor(a.actor).name);
-            marks.apply("abandoned", std::string(node_name(s, a.task)));
-        };
-        if (observed)
-            for (const Abandonment& a : observed->effects.abandoned)
-                abandon(a);
-        for (std::size_t k = 0; k < after.assignments.size(); ++k) {
-            const auto& a = after.assignments[k];
-            step.started.push_back(std::string(node_name(s, a.task)) + " on " +
-                                   s.job().actor(a.actor).name);
-            marks.apply("start", std::string(node_name(s, a.task)));
-            while (next_abandoned < starts_abandoned.size() &&
-                   starts_abandoned[next_abandoned].after_starts <= k + 1)
-                abandon(starts_abandoned[next_abandoned++]);
-        }
-        while (next_abandoned < starts_abandoned.size())
-            abandon(starts_abandoned[next_abandoned++]);
         steps.push_back(std::move(step));
-    };
-    Scheduled cur = schedule(started.value());
-    record(started.value(), nullptr, cur, true, Step{"(start)", {}, {}, {}, true, ""});
-    for (const Event& e : c.events) {
-        auto next = observe_effects(cur.state, e);
-        if (!next.ok()) {
-            steps.push_back(Step{describe(e), {}, {}, {}, false, next.error().message});
-            break;
-        }
-        if (const auto* x = std::get_if<Succeeded>(&e))
-            marks.apply("succeeded", x->task);
-        else if (const auto* f = std::get_if<Failed>(&e))
-            marks.apply("failed", f->task);
-        else if (const auto* l = std::get_if<ActorLost>(&e)) // its running task fails restorably
-            if (auto a = job.find_actor(l->actor); a && cur.state.busy_with(*a) != no_node)
-                marks.apply("failed", std::string(node_name(cur.state, cur.state.busy_with(*a))));
-        Scheduled after = schedule(next.value().state);
-        record(cur.state, &next.value(), after, false, Step{describe(e), {}, {}, {}, true, ""});
-        cur = std::move(after);
+        before = &s;
     }
-    if (finished(cur.state))
+    if (const auto& r = run.value().refused)
+        steps.push_back(Step{describe(r->event), {}, {}, {}, false, r->error.message});
+    const State& last = run.value().last();
+    if (finished(last))
         end = "the final task is done";
-    else if (auto b = blocked(cur.state))
+    else if (auto b = blocked(last))
         end = "blocked: " + *b;
     return steps;
 }

@@ -9,6 +9,7 @@
 
 #include <hrcplan/runtime/journal.hpp>
 #include <hrcplan/runtime/types.hpp>
+#include <hrcplan/run.hpp>
 
 #include <iosfwd>
 #include <map>
@@ -20,17 +21,6 @@
 
 namespace hrcplan::runtime {
 
-/// What a transition (an observed event, then schedule()) brought: the recovery
-/// copies it inserted and the tasks it discarded, in node order. `observed` is
-/// the discard candidates of the event's transition (observe_effects' Effects);
-/// `after`'s own effects hold the starts'; `first`: everything in `after` is new
-/// (the start of a run). O(what changed), not O(n).
-struct Changes {
-    std::vector<NodeId> recovery, discarded;
-};
-[[nodiscard]] Changes changes(const State& before, const std::vector<NodeId>& observed,
-                              const Scheduled& after, bool first);
-
 /// One step of a cell, as an observer sees it. The pointers and the span are
 /// valid during the observer's call only.
 struct Transition {
@@ -41,7 +31,7 @@ struct Transition {
     const Event* event = nullptr;     ///< the event applied; null for the opening
     const EventId* id = nullptr;      ///< its id, if it had one
     const State* before = nullptr;    ///< the state it applied to; null for the opening
-    const Scheduled* after = nullptr; ///< the new state and its starts
+    const Step* after = nullptr;      ///< the core's move: the new state and its effects
     /// what the cell acts on, in order; empty for an event replayed from the
     /// journal (the run that wrote it acted on it)
     std::span<const Output> outputs;
@@ -125,7 +115,8 @@ class Cell {
 
     [[nodiscard]] const Job& job() const noexcept { return job_; }
     [[nodiscard]] const State& state() const noexcept { return cur_->state; }
-    [[nodiscard]] const Scheduled& current() const noexcept { return *cur_; }
+    /// The last move (the opening, or the last event's): its state and effects.
+    [[nodiscard]] const Step& current() const noexcept { return *cur_; }
     [[nodiscard]] const Scenario& scenario() const noexcept { return scenario_; }
     [[nodiscard]] int max_failures() const noexcept { return max_failures_; }
     [[nodiscard]] bool finished() const;
@@ -140,13 +131,13 @@ class Cell {
 
   private:
     Cell(Job job) : job_(std::move(job)) {}
-    std::vector<Output> report(const State& before, const Observed* observed,
-                               const Scheduled& after, bool first) const;
+    // the move's effects as outputs, in the words of the state after it
+    std::vector<Output> report(const Step& step) const;
 
     Job job_;
     Scenario scenario_;
     int max_failures_ = 16;
-    std::optional<Scheduled> cur_;
+    std::optional<Step> cur_;
     std::optional<Journal> journal_;
     bool broken_ = false;          ///< a journal write failed: nothing applies any more
     std::map<EventId, Event> ids_; ///< ids of accepted events -> the event
