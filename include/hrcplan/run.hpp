@@ -45,10 +45,10 @@ enum class EffectKind : std::uint8_t {
 
 struct Effect {
     EffectKind kind{};
-    NodeId task = no_node;   ///< abandoned, recovered, discarded, started
+    NodeId task = no_node;    ///< abandoned, recovered, discarded, started
     ActorId actor = no_actor; ///< abandoned, started
-    NodeId serves = no_node; ///< recovered
-    std::string why;         ///< blocked
+    NodeId serves = no_node;  ///< recovered
+    std::string why;          ///< blocked
     friend bool operator==(const Effect&, const Effect&) = default;
 };
 

@@ -106,8 +106,8 @@ std::vector<Output> Cell::report(const Step& step) const {
             break;
         }
         case EffectKind::abandoned:
-            out.push_back(Abandoned{std::string(node_name(s, e.task)),
-                                    s.job().actor(e.actor).name, explain(s, e.task)});
+            out.push_back(Abandoned{std::string(node_name(s, e.task)), s.job().actor(e.actor).name,
+                                    explain(s, e.task)});
             break;
         case EffectKind::recovered:
             out.push_back(

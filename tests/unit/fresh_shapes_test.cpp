@@ -16,8 +16,8 @@
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
-#include <map>
 #include <fstream>
+#include <map>
 #include <stdexcept>
 #include <unistd.h>
 
@@ -116,7 +116,8 @@ TEST(FreshShapes, AnAlternativeThatLetsADependentStartEarlierIsNotWasted) {
                                          {node(job, "B"), h, 0, 3, 2},
                                          {node(job, "X"), rb, 3, 4, 3},
                                          {node(job, "F"), h, 4, 5, 4}};
-    for (const auto& v : {verify::check_trace(job, s, late), verify::z3_check_trace(job, s, late)}) {
+    for (const auto& v :
+         {verify::check_trace(job, s, late), verify::z3_check_trace(job, s, late)}) {
         ASSERT_EQ(v.violations.size(), 1u) << rules_of(v);
         EXPECT_EQ(v.violations[0].rule, verify::Rule::alternatives) << rules_of(v);
     }
@@ -157,7 +158,8 @@ TEST(FreshShapes, TheCoresRunWhereATaskIsNamedByTwoChoicesIsAccepted) {
                            run.size() + 1});
     }
     ASSERT_EQ(run.size(), 4u);
-    EXPECT_TRUE(verify::check_trace(job, s, run).valid()) << rules_of(verify::check_trace(job, s, run));
+    EXPECT_TRUE(verify::check_trace(job, s, run).valid())
+        << rules_of(verify::check_trace(job, s, run));
     EXPECT_TRUE(verify::z3_check_trace(job, s, run).valid())
         << rules_of(verify::z3_check_trace(job, s, run));
 }

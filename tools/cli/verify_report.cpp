@@ -92,7 +92,8 @@ std::vector<Step> replay(const Job& job, const verify::Counterexample& c, int ma
                     marks.apply("failed", std::string(node_name(*before, before->busy_with(*a))));
         }
         for (const Effect& e : move.effects) {
-            std::string task = e.task == no_node ? std::string() : std::string(node_name(s, e.task));
+            std::string task =
+                e.task == no_node ? std::string() : std::string(node_name(s, e.task));
             switch (e.kind) {
             case EffectKind::recovered:
                 step.recovery.push_back(task);

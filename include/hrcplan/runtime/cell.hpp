@@ -7,9 +7,9 @@
 /// acts on the outputs; <hrcplan/runtime/json.hpp> is the line protocol's codec.
 #pragma once
 
+#include <hrcplan/run.hpp>
 #include <hrcplan/runtime/journal.hpp>
 #include <hrcplan/runtime/types.hpp>
-#include <hrcplan/run.hpp>
 
 #include <iosfwd>
 #include <map>
@@ -28,10 +28,10 @@ struct Transition {
     /// for an event; for the opening (event null, after a resume's replayed
     /// events), the number the journal held (0 for a fresh run).
     std::size_t sequence = 0;
-    const Event* event = nullptr;     ///< the event applied; null for the opening
-    const EventId* id = nullptr;      ///< its id, if it had one
-    const State* before = nullptr;    ///< the state it applied to; null for the opening
-    const Step* after = nullptr;      ///< the core's move: the new state and its effects
+    const Event* event = nullptr;  ///< the event applied; null for the opening
+    const EventId* id = nullptr;   ///< its id, if it had one
+    const State* before = nullptr; ///< the state it applied to; null for the opening
+    const Step* after = nullptr;   ///< the core's move: the new state and its effects
     /// what the cell acts on, in order; empty for an event replayed from the
     /// journal (the run that wrote it acted on it)
     std::span<const Output> outputs;
