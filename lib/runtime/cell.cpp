@@ -234,6 +234,8 @@ Expected<Cell> Cell::open(Job job_value, std::string job_sha256, CellOptions opt
                     Running{std::string(node_name(s, x)), job.actor(s.run(x).actor).name});
         if (c.finished())
             c.opening_.push_back(Finished{std::string(job.id(job.final_task()))});
+        else if (auto why = blocked(s)) // as the run that stopped there said last
+            c.opening_.push_back(Blocked{*why});
     } else {
         if (journal && journal->resumed()) // a resume of a journal with nothing in it
             c.opening_.push_back(Resumed{0});

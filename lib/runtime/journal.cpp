@@ -179,21 +179,28 @@ JournalRead read_journal(const Job& job, std::string_view job_sha256, std::strin
     return r;
 }
 
-namespace {
-
-bool write_all(int fd, std::string_view text) {
+bool write_fully(int fd, std::string_view text) {
     const char* p = text.data();
     std::size_t left = text.size();
     while (left) {
         ssize_t n = ::write(fd, p, left);
         if (n < 0 && errno == EINTR)
             continue;
-        if (n <= 0)
+        if (n <= 0) {
+            if (n == 0)
+                errno = EIO;
             return false;
+        }
         p += n;
         left -= static_cast<std::size_t>(n);
     }
-    return ::fsync(fd) == 0;
+    return true;
+}
+
+namespace {
+
+bool write_all(int fd, std::string_view text) {
+    return write_fully(fd, text) && ::fsync(fd) == 0;
 }
 
 Error io_error(ErrorKind kind, std::string message) {

@@ -19,6 +19,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sys/resource.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <thread>
 #include <unistd.h>
@@ -549,6 +550,183 @@ TEST(Faults, AnSvgBeyondGraphvizsLimitsIsExitTwoNamingTheLimitAndNoTemporaryFile
     EXPECT_EQ(r.err.find("graph.dot"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(svg));
     fs::remove(job);
+}
+
+// ------------------------------------------- round three (issue 25's third campaign)
+
+// `export a.job -o a.job` replaced the job with Promela (exit 0), `schedule a.job
+// --smt2 a.job` with SMT-LIB: an output that is an input is refused, by name or
+// by any other name of the same file, and the input is kept.
+TEST(Faults, AnOutputThatIsTheCommandsInputIsRefusedAndTheInputKept) {
+    const std::string job = temp_path("same.job"), alias = temp_path("alias.job");
+    fs::copy_file(casing, job, fs::copy_options::overwrite_existing);
+    fs::remove(alias);
+    fs::create_symlink(job, alias);
+    const std::string before = slurp(job);
+    for (const std::vector<std::string>& args :
+         {std::vector<std::string>{"export", job, "--format", "promela", "-o", job},
+          std::vector<std::string>{"export", job, "--format", "promela", "-o", alias},
+          std::vector<std::string>{"schedule", job, "--smt2", alias}}) {
+        auto r = cli_run(args);
+        EXPECT_EQ(r.code, 2) << args[0] << ": " << r.out << r.err;
+        EXPECT_NE(r.err.find("it is an input of this command"), std::string::npos) << r.err;
+        EXPECT_EQ(slurp(job), before) << args[0];
+    }
+    // fmt -i is the one command that replaces its input, as it says
+    std::ofstream(job, std::ios::app) << "\n\n";
+    auto r = cli_run({"fmt", "-i", job});
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(slurp(job), before);
+    fs::remove(alias);
+    fs::remove(job);
+}
+
+// As root every file is writable: a 0444 output was replaced (exit 0). A file
+// without any write permission is refused for root too, and kept.
+TEST(Faults, AFileWithoutWritePermissionIsRefusedForRootToo) {
+    const std::string out = temp_path("ro.pml");
+    std::ofstream(out) << "keep\n";
+    fs::permissions(out, fs::perms::owner_read | fs::perms::group_read | fs::perms::others_read);
+    auto r = cli_run({"export", casing, "--format", "promela", "-o", out});
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("Permission denied"), std::string::npos) << r.err;
+    EXPECT_EQ(slurp(out), "keep\n");
+    fs::permissions(out, fs::perms::owner_all);
+    fs::remove(out);
+}
+
+// A dangling link was replaced by a file (the link lost, its target never made);
+// a loop of links was replaced too. The link is followed, its target made; a loop
+// is refused.
+TEST(Faults, ADanglingLinkIsFollowedAndALoopOfLinksRefused) {
+    const std::string link = temp_path("dangling.pml"), target = temp_path("target.pml"),
+                      loop = temp_path("loop.pml");
+    fs::remove(link);
+    fs::remove(target);
+    fs::remove(loop);
+    fs::create_symlink(target, link);
+    auto r = cli_run({"export", casing, "--format", "promela", "-o", link});
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_TRUE(fs::is_symlink(link));
+    EXPECT_TRUE(fs::is_regular_file(target));
+    EXPECT_NE(slurp(target).find("proctype"), std::string::npos);
+    fs::create_symlink(loop, loop);
+    r = cli_run({"export", casing, "--format", "promela", "-o", loop});
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("symbolic links"), std::string::npos) << r.err;
+    EXPECT_TRUE(fs::is_symlink(loop));
+    for (const auto& p : {link, target, loop})
+        fs::remove(p);
+}
+
+// `fmt -i` on a FIFO read it, then waited for ever for a reader; `-o` a FIFO
+// nobody reads waited too. Both are refused at once.
+TEST(Faults, AFifoIsNotRewrittenInPlaceAndOneNobodyReadsIsNotWaitedOn) {
+    const std::string fifo = temp_path("fifo.pml");
+    fs::remove(fifo);
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+    auto r = spawn({binary(), "export", casing, "--format", "promela", "-o", fifo});
+    EXPECT_EQ(r.code(), 2) << r.err;
+    EXPECT_NE(r.err.find("a FIFO that nobody reads"), std::string::npos) << r.err;
+    r = spawn({binary(), "fmt", "-i", fifo});
+    EXPECT_EQ(r.code(), 2) << r.err;
+    EXPECT_NE(r.err.find("not a regular file"), std::string::npos) << r.err;
+    fs::remove(fifo);
+}
+
+// A reader that goes away killed every command with SIGPIPE (exit 141), `run`
+// included, without a word. It is exit 2, said, as for /dev/full.
+TEST(Faults, AReaderThatGoesAwayIsExitTwoNotSigpipe) {
+    const std::string big = temp_path("chain.job");
+    {
+        std::ofstream f(big);
+        f << "job \"chain\"\nactor H human\ntask T0 \"t\" by H\n";
+        for (int i = 1; i <= 3000; ++i)
+            f << "task T" << i << " \"t\" by H after T" << i - 1 << "\n";
+        f << "task F \"f\" by H after T3000 final\n";
+    }
+    std::string events;
+    for (int i = 0; i <= 3000; ++i)
+        events += "{\"event\":\"succeeded\",\"task\":\"T" + std::to_string(i) + "\"}\n";
+    const std::string in = temp_path("events");
+    std::ofstream(in) << events;
+    for (const std::vector<std::string>& args :
+         {std::vector<std::string>{binary(), "fmt", big},
+          std::vector<std::string>{binary(), "simulate", big},
+          std::vector<std::string>{binary(), "run", big}}) {
+        int out[2], err[2];
+        ASSERT_EQ(pipe(out), 0);
+        ASSERT_EQ(pipe(err), 0);
+        pid_t pid = fork();
+        if (pid == 0) {
+            int i = ::open(in.c_str(), O_RDONLY);
+            dup2(i, 0);
+            dup2(out[1], 1);
+            dup2(err[1], 2);
+            close(out[0]);
+            close(err[0]);
+            std::vector<char*> argv;
+            for (const auto& a : args)
+                argv.push_back(const_cast<char*>(a.c_str()));
+            argv.push_back(nullptr);
+            execv(argv[0], argv.data());
+            _exit(127);
+        }
+        close(out[1]);
+        close(err[1]);
+        char one;
+        EXPECT_EQ(::read(out[0], &one, 1), 1);
+        close(out[0]); // the reader goes away after one byte
+        std::string said = read_all(err[0]);
+        int status = 0;
+        waitpid(pid, &status, 0);
+        ASSERT_TRUE(WIFEXITED(status))
+            << args[1] << ": signal " << (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+        EXPECT_EQ(WEXITSTATUS(status), 2) << args[1] << ": " << said;
+        EXPECT_NE(said.find("cannot write standard output"), std::string::npos) << said;
+    }
+    fs::remove(in);
+    fs::remove(big);
+}
+
+// A client id MQTT refuses (a control character, not UTF-8, too long, or a job
+// name too long for the will) failed with exit 1 and no word. Usage errors, said,
+// before any connection (no broker on port 1).
+TEST(Faults, AClientIdMqttRefusesIsAUsageErrorSaidBeforeConnecting) {
+    for (const std::string& id :
+         {std::string("cell\x01"), std::string("cell\xff\xfe"), std::string(65536, 'c')}) {
+        auto r = spawn({binary(), "run", casing, "--mqtt", "127.0.0.1:1", "--connect-timeout", "1",
+                        "--client-id", id});
+        EXPECT_EQ(r.code(), 2) << r.err.substr(0, 300);
+        EXPECT_NE(r.err.find("client id"), std::string::npos) << r.err.substr(0, 300);
+        EXPECT_LT(r.err.size(), 400u);
+    }
+    const std::string job = temp_path("long-name.job");
+    std::ofstream(job) << "job \"" << std::string(66000, 'j')
+                       << "\"\nactor H human\ntask A \"a\" by H final\n";
+    auto r = spawn({binary(), "run", job, "--mqtt", "127.0.0.1:1", "--connect-timeout", "1",
+                    "--topic-prefix", "lp"});
+    EXPECT_EQ(r.code(), 2) << r.err.substr(0, 300);
+    EXPECT_NE(r.err.find("will messages have at most 65535"), std::string::npos)
+        << r.err.substr(0, 300);
+    fs::remove(job);
+}
+
+// A resume of a journal that ended blocked said only `resumed` (exit 1 without
+// the reason). It says `blocked` again, as a finished one says `finished`.
+TEST(Faults, AResumedBlockedRunSaysBlockedAgain) {
+    const std::string journal = temp_path("blocked.journal");
+    fs::remove(journal);
+    auto first = spawn({binary(), "run", casing, "--journal", journal},
+                       "{\"event\":\"succeeded\",\"task\":\"T1\"}\n"
+                       "{\"event\":\"actor_lost\",\"actor\":\"H\"}\n");
+    EXPECT_EQ(first.code(), 1) << first.err;
+    EXPECT_NE(first.out.find("\"event\":\"blocked\""), std::string::npos) << first.out;
+    auto again = spawn({binary(), "run", casing, "--journal", journal, "--resume"});
+    EXPECT_EQ(again.code(), 1) << again.err;
+    EXPECT_NE(again.out.find("\"event\":\"resumed\""), std::string::npos) << again.out;
+    EXPECT_NE(again.out.find("\"event\":\"blocked\""), std::string::npos) << again.out;
+    fs::remove(journal);
 }
 
 } // namespace

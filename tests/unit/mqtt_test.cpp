@@ -459,4 +459,49 @@ TEST(Mqtt, AnEventNestedOneHundredThousandDeepIsAnErrorAndTheBridgeServesOn) {
     EXPECT_EQ(bridge.wait_exit(), 0);
 }
 
+// Two cells of one job under two topic prefixes shared the default client id
+// (hrcplan-JOB): one broker session holding both subscriptions, each bridge
+// taking the other's connection over, and an event of cell 1 applied by cell 2.
+// The default id is the prefix's; each cell takes only its own events.
+TEST(Mqtt, TwoCellsOfOneJobUnderTwoPrefixesKeepTheirEventsApart) {
+    Broker broker;
+    const std::string p1 = "cellA" + std::to_string(broker.port),
+                      p2 = "cellB" + std::to_string(broker.port);
+    Client monitor(broker.port, "monitor-" + std::to_string(broker.port),
+                   {p1 + "/schedule", p2 + "/schedule"});
+    auto args = [&](const std::string& p) {
+        return std::vector<std::string>{binary(),
+                                        "run",
+                                        source_path("models/casing-assembly.job"),
+                                        "--mqtt",
+                                        "127.0.0.1:" + std::to_string(broker.port),
+                                        "--topic-prefix",
+                                        p};
+    };
+    Child one(args(p1));
+    ASSERT_TRUE(monitor.wait_for(p1 + "/schedule",
+                                 [](const auto& j) { return j.value("task", "") == "T1"; }));
+    Child two(args(p2));
+    ASSERT_TRUE(monitor.wait_for(p2 + "/schedule",
+                                 [](const auto& j) { return j.value("task", "") == "T1"; }));
+    monitor.publish(p1 + "/events", R"({"event":"succeeded","task":"T1","id":"one-1"})");
+    ASSERT_TRUE(monitor.wait_for(p1 + "/schedule", [](const auto& j) {
+        return j.value("event", "") == "accepted" && j.value("id", "") == "one-1";
+    })) << "cell 1 did not take its own event";
+    ASSERT_TRUE(monitor.wait_for(p1 + "/schedule",
+                                 [](const auto& j) { return j.value("task", "") == "T2"; }));
+    // cell 2 takes its own event as its first: T1 is still running there
+    monitor.publish(p2 + "/events", R"({"event":"succeeded","task":"T1","id":"two-1"})");
+    ASSERT_TRUE(monitor.wait_for(p2 + "/schedule", [](const auto& j) {
+        return j.value("event", "") == "accepted" && j.value("id", "") == "two-1";
+    })) << "cell 2 did not take its own event (T1 was done there already?)";
+    kill(one.pid, SIGTERM);
+    kill(two.pid, SIGTERM);
+    EXPECT_EQ(one.wait_exit(), 0);
+    EXPECT_EQ(two.wait_exit(), 0);
+    for (Child* c : {&one, &two})
+        for (const auto& line : c->lines())
+            EXPECT_EQ(line.find("took over"), std::string::npos) << line;
+}
+
 } // namespace

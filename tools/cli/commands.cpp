@@ -1,4 +1,5 @@
 #include "cli/commands.hpp"
+#include "cli/output_file.hpp"
 
 #include <hrcplan/version.hpp>
 
@@ -79,6 +80,7 @@ std::optional<std::string> read_file(const std::string& path, std::string& error
         error = std::strerror(errno);
         return std::nullopt;
     }
+    note_input(path); // an output must not replace it
     // read in pieces into a string (not `ostringstream << rdbuf()`, which swallows
     // std::bad_alloc and returns what fitted: out of memory must be exit 3, not a
     // silently truncated file)
@@ -235,6 +237,7 @@ int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
 }
 
 int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+    clear_inputs();
     CLI::App app{"hrcplan: formally checked task scheduling for human-robot collaboration",
                  "hrcplan"};
     app.require_subcommand(1, 1);

@@ -8,6 +8,7 @@
 
 #include <fstream>
 #include <ostream>
+#include <sys/stat.h>
 
 namespace hrcplan::cli {
 
@@ -19,6 +20,13 @@ struct Fmt : Command {
     bool in_place = false;
 
     int run(std::ostream& out, std::ostream& err) override {
+        // before it is read: a FIFO would be read, then waited on for a writer
+        if (struct stat st{};
+            in_place && file != "-" && ::stat(file.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {
+            err << "hrcplan: fmt --in-place: " << file
+                << " is not a regular file, and cannot be rewritten\n";
+            return usage;
+        }
         LoadedJob loaded = load_job(file, err);
         if (!loaded.job)
             return loaded.exit;
@@ -37,7 +45,7 @@ struct Fmt : Command {
         if (in_place) {
             if (canonical != loaded.text) {
                 // never truncated in place: a full disk keeps the old text
-                if (auto why = write_output(file, canonical); !why.empty()) {
+                if (auto why = write_output(file, canonical, true); !why.empty()) {
                     err << "hrcplan: " << why << "\n";
                     return usage;
                 }

@@ -106,9 +106,11 @@ extern "C" void on_message(mosquitto*, void* self, const mosquitto_message* msg)
             j["run"].is_string() && j["run"].get<std::string>() != b->run_id &&
             j["run"].get<std::string>() != b->displaced)
             b->taken_over_by = j["run"].get<std::string>();
-    } else {
+    } else if (b->events_topic == msg->topic) {
         b->inbox.push_back({std::move(payload), msg->retain});
-    }
+    } // else a message for another topic the session holds (another bridge's, under
+      // the same client id): not this cell's event
+
     b->cv.notify_all();
 }
 
@@ -306,8 +308,12 @@ int run_mqtt(const DriverOptions& options, const MqttOptions& mo, std::ostream& 
     while (!prefix.empty() && prefix.back() == '/')
         prefix.pop_back();
     if (prefix.empty() || prefix.find_first_of("+#") != std::string::npos) {
-        err << "hrcplan: --topic-prefix must be a topic without wildcards, not " << mo.prefix
-            << "\n";
+        std::string used = mo.prefix.empty() ? "hrcplan/" + job_name : mo.prefix;
+        if (used.size() > 60)
+            used = used.substr(0, 60) + "...";
+        err << "hrcplan: --topic-prefix must be a topic without wildcards, not "
+            << nlohmann::json(used).dump(-1, ' ', true, nlohmann::json::error_handler_t::replace)
+            << (mo.prefix.empty() ? " (made of the job's name: give --topic-prefix)" : "") << "\n";
         return usage;
     }
     b.events_topic = prefix + "/events";
@@ -342,7 +348,41 @@ int run_mqtt(const DriverOptions& options, const MqttOptions& mo, std::ostream& 
             }
         }
     }
-    const std::string client_id = mo.client_id.empty() ? "hrcplan-" + job_name : mo.client_id;
+    // the default client id is the topic prefix's: two cells of one job under two
+    // prefixes must not share a broker session (each would take the other's
+    // connection over, and the session holds both cells' subscriptions)
+    const std::string client_id = mo.client_id.empty() ? "hrcplan:" + prefix : mo.client_id;
+    {
+        std::string why;
+        if (client_id.empty())
+            why = "is empty";
+        else if (client_id.size() + 60 > 65535) // with the owner probe's "-owner-RUN"
+            why = "has " + std::to_string(client_id.size()) +
+                  " bytes, and MQTT's client ids (with the probe's suffix) have at most 65535";
+        else if (client_id.find('\0') != std::string::npos ||
+                 mosquitto_validate_utf8(client_id.data(), static_cast<int>(client_id.size())) !=
+                     MOSQ_ERR_SUCCESS)
+            why = "is not valid UTF-8 (or holds a control character MQTT refuses)";
+        // the will (`offline`, with the job's name) is a string of MQTT's too
+        const std::size_t will = nlohmann::json{{"status", "offline"}, {"job", job_name}}
+                                     .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)
+                                     .size();
+        if (why.empty() && will > 65535) {
+            err << "hrcplan: the job's name makes a status message of " << will
+                << " bytes, and MQTT's will messages have at most 65535: name the job shorter\n";
+            return usage;
+        }
+        if (!why.empty()) {
+            std::string shown = client_id.size() > 60 ? client_id.substr(0, 60) + "..." : client_id;
+            err << "hrcplan: the MQTT client id "
+                << (mo.client_id.empty() ? "(hrcplan: and the topic prefix) " : "(--client-id) ")
+                << why << ": "
+                << nlohmann::json(shown).dump(-1, ' ', true,
+                                              nlohmann::json::error_handler_t::replace)
+                << "\n";
+            return usage;
+        }
+    }
 
     LibInit lib;
     // one bridge a job: a second one on the same topics would split its events

@@ -1,6 +1,8 @@
 // hrcplan's output files (cli/output_file.hpp): a temporary file, fsync, rename.
 #include "cli/output_file.hpp"
 
+#include <hrcplan/runtime/journal.hpp>
+
 #include <cerrno>
 #include <cstring>
 #include <fcntl.h>
@@ -13,43 +15,73 @@ namespace hrcplan::cli {
 
 namespace {
 
-bool write_all(int fd, std::string_view text) {
-    const char* p = text.data();
-    std::size_t left = text.size();
-    while (left) {
-        ssize_t n = ::write(fd, p, left);
-        if (n < 0 && errno == EINTR)
-            continue;
-        if (n <= 0) {
-            if (n == 0)
-                errno = EIO;
-            return false;
-        }
-        p += n;
-        left -= static_cast<std::size_t>(n);
-    }
-    return true;
-}
-
 std::string failure(const std::string& path, int error) {
     return "cannot write " + path + ": " + std::strerror(error);
 }
 
+// the files the command read, by device and inode
+thread_local std::vector<std::pair<dev_t, ino_t>> inputs;
+
+// Where a write to `path` lands: the last link of a chain of symbolic links,
+// followed even when it dangles (its target is then created). Empty with errno
+// set when the chain is longer than 40 links or a link cannot be read.
+std::string resolve_links(const std::string& path) {
+    namespace fs = std::filesystem;
+    fs::path at = path;
+    for (int hops = 0; hops <= 40; ++hops) {
+        struct stat ls {};
+        if (::lstat(at.c_str(), &ls) != 0 || !S_ISLNK(ls.st_mode))
+            return at.string();
+        std::error_code ec;
+        fs::path to = fs::read_symlink(at, ec);
+        if (ec) {
+            errno = ec.value();
+            return {};
+        }
+        at = to.is_absolute() ? to : at.parent_path() / to;
+    }
+    errno = ELOOP;
+    return {};
+}
+
 } // namespace
 
-std::string write_output(const std::string& path, std::string_view text) {
+void note_input(const std::string& path) {
+    struct stat st {};
+    if (path != "-" && ::stat(path.c_str(), &st) == 0)
+        inputs.emplace_back(st.st_dev, st.st_ino);
+}
+
+void clear_inputs() {
+    inputs.clear();
+}
+
+std::string write_output(const std::string& path, std::string_view text, bool may_replace_input) {
     namespace fs = std::filesystem;
     if (path.empty())
         return "cannot write an empty path";
-    std::string target = path;
+    std::string target = resolve_links(path);
+    if (target.empty())
+        return failure(path, errno);
     struct stat st {};
-    bool exists = ::stat(path.c_str(), &st) == 0;
+    bool exists = ::stat(target.c_str(), &st) == 0;
+    if (exists && !may_replace_input)
+        for (const auto& [dev, ino] : inputs)
+            if (st.st_dev == dev && st.st_ino == ino)
+                return "cannot write " + path +
+                       ": it is an input of this command, which it would destroy; name "
+                       "another file";
     if (exists && !S_ISREG(st.st_mode)) {
-        // a device or a FIFO: nothing to replace, written as it is
-        int fd = ::open(path.c_str(), O_WRONLY | O_CLOEXEC);
+        // a device or a FIFO: nothing to replace, written as it is; a FIFO nobody
+        // reads is refused at once (ENXIO) instead of blocking
+        int fd = ::open(target.c_str(), O_WRONLY | O_CLOEXEC | O_NONBLOCK);
+        if (fd < 0 && errno == ENXIO)
+            return "cannot write " + path + ": a FIFO that nobody reads";
         if (fd < 0)
             return failure(path, errno);
-        bool good = write_all(fd, text);
+        if (int flags = ::fcntl(fd, F_GETFL); flags >= 0)
+            ::fcntl(fd, F_SETFL, flags & ~O_NONBLOCK);
+        bool good = runtime::write_fully(fd, text);
         int error = errno;
         if (::close(fd) != 0 && good) {
             good = false;
@@ -57,14 +89,10 @@ std::string write_output(const std::string& path, std::string_view text) {
         }
         return good ? std::string() : failure(path, error);
     }
-    if (exists && ::access(path.c_str(), W_OK) != 0)
-        return failure(path, errno); // a read-only file stays read-only, as it was
-    std::error_code ec;
-    if (exists && fs::is_symlink(path, ec)) {
-        auto resolved = fs::canonical(path, ec);
-        if (!ec)
-            target = resolved.string();
-    }
+    // a read-only file stays read-only, as it was: for root too, who may write
+    // anything, a file without any write permission is one its owner keeps
+    if (exists && ((st.st_mode & 0222) == 0 || ::access(target.c_str(), W_OK) != 0))
+        return failure(path, EACCES);
     fs::path dir = fs::path(target).parent_path();
     if (dir.empty())
         dir = ".";
@@ -90,7 +118,7 @@ std::string write_output(const std::string& path, std::string_view text) {
     }
     if (::fchmod(fd, mode) != 0)
         return give_up(errno);
-    if (!write_all(fd, text))
+    if (!runtime::write_fully(fd, text))
         return give_up(errno);
     if (::fsync(fd) != 0)
         return give_up(errno);

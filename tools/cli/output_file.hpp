@@ -15,6 +15,19 @@ namespace hrcplan::cli {
 /// exists and is not a regular file (/dev/stdout, /dev/null, a FIFO) is written
 /// directly. Returns an empty string on success, else the message
 /// `cannot write PATH: REASON` (the temporary file removed, never named).
-[[nodiscard]] std::string write_output(const std::string& path, std::string_view text);
+///
+/// Refused, with nothing written: a file this command read as an input (the same
+/// file, by device and inode, whatever the name: `export a.job -o a.job` would
+/// destroy the job), unless `may_replace_input` (fmt -i); a file with no write
+/// permission for anyone (root too: `chmod a-w` means "keep it"); a chain of more
+/// than 40 symbolic links. A FIFO with no reader is refused, not waited on.
+[[nodiscard]] std::string write_output(const std::string& path, std::string_view text,
+                                       bool may_replace_input = false);
+
+/// Remembers a file the command reads (read_file does it), so that write_output
+/// refuses to replace it. No effect for a path that does not name a file.
+void note_input(const std::string& path);
+/// Forgets the inputs (at the start of every command).
+void clear_inputs();
 
 } // namespace hrcplan::cli

@@ -251,6 +251,12 @@ struct Run : Command {
             scanned -= at;
             at = 0;
             flush();
+            if (!o) { // a reader that went away (EPIPE) or a full disk: stop, said
+                err << "hrcplan: run: cannot write standard output: the run stops; "
+                       "every event accepted is in the journal, if there is one (--resume "
+                       "goes on)\n";
+                return usage;
+            }
         }
         if (!in.empty() && !skipping &&
             !driver.feed(in, ++line_no)) { // a last line without its newline
@@ -291,7 +297,7 @@ std::unique_ptr<Command> add_run(CLI::App& app) {
     cmd->app->add_option("--topic-prefix", cmd->mqtt.prefix,
                          "MQTT topics under P (default hrcplan/JOB)");
     cmd->app->add_option("--client-id", cmd->mqtt.client_id,
-                         "MQTT client id (default hrcplan-JOB)");
+                         "MQTT client id (default hrcplan:PREFIX, the topic prefix's)");
     cmd->app
         ->add_option("--connect-timeout", cmd->mqtt.connect_timeout,
                      "seconds to wait for the broker at start (default 30)")

@@ -5,6 +5,7 @@
 #include <exception>
 #include <iostream>
 #include <new>
+#include <signal.h>
 
 // cli::run catches what a command throws; this catches the rest (the argument
 // vector, the streams): exit 3, never 1, which means "a property fails".
@@ -12,6 +13,14 @@ int main(int argc, char** argv) {
     // past `ulimit -f` a write fails with EFBIG, which every output reports
     // (naming its file, exit 2), instead of SIGXFSZ killing hrcplan without a word
     std::signal(SIGXFSZ, SIG_IGN);
+    // a reader that goes away (`hrcplan fmt big.job | head -c 1`) makes a write fail
+    // with EPIPE, reported as for /dev/full (exit 2), instead of SIGPIPE killing
+    // hrcplan (exit 141). A handler, not SIG_IGN: the programs hrcplan runs (spin,
+    // cc, dot) get the default action back at exec, as they expect.
+    struct sigaction on_pipe {};
+    on_pipe.sa_handler = [](int) {};
+    sigemptyset(&on_pipe.sa_mask);
+    ::sigaction(SIGPIPE, &on_pipe, nullptr);
     try {
         std::vector<std::string> args(argv + 1, argv + argc);
         int rc = hrcplan::cli::run(args, std::cout, std::cerr);

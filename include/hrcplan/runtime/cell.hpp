@@ -110,7 +110,7 @@ class Cell {
     [[nodiscard]] Applied apply(const Event& event, std::optional<EventId> id = std::nullopt);
 
     /// What the opening brought: a fresh run's ScenarioChosen and first starts;
-    /// a resumed run's Resumed, its Running tasks, and Finished when it is.
+    /// a resumed run's Resumed, its Running tasks, and Finished or Blocked when it is.
     [[nodiscard]] const std::vector<Output>& opening() const noexcept { return opening_; }
 
     [[nodiscard]] const Job& job() const noexcept { return job_; }

@@ -23,6 +23,11 @@
 
 namespace hrcplan::runtime {
 
+/// write(2) until every byte of `text` is written to `fd`: EINTR is retried, a
+/// write of nothing is EIO. False with errno set otherwise. No fsync: the journal
+/// and hrcplan's output files sync after it.
+[[nodiscard]] bool write_fully(int fd, std::string_view text);
+
 /// The format this hrcplan writes and reads.
 inline constexpr int journal_format = 1;
 
