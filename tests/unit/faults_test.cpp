@@ -463,8 +463,9 @@ TEST(Faults, CheckCountsScenariosPastTwoToTheSixtyFourWithoutWrappingOrSaturatin
 // ---------------------------------------------------- 7. --topic-prefix
 
 TEST(Faults, ATopicPrefixNoBrokerTakesIsAUsageErrorBeforeConnecting) {
-    for (const std::string& prefix : {std::string("cell\xff\xfe"), std::string(70000, 'a'),
-                                      std::string("a/+/b"), std::string("cell\x01")}) {
+    for (const std::string& prefix :
+         {std::string("cell\xff\xfe"), std::string(70000, 'a'), std::string("a/+/b"),
+          std::string("cell\x01"), std::string("$SYS/cell")}) {
         // no broker on port 1: main tried to connect (exit 1), or served nothing for ever
         auto r = spawn({binary(), "run", casing, "--mqtt", "127.0.0.1:1", "--connect-timeout", "1",
                         "--topic-prefix", prefix});
@@ -710,6 +711,38 @@ TEST(Faults, AClientIdMqttRefusesIsAUsageErrorSaidBeforeConnecting) {
     EXPECT_NE(r.err.find("will messages have at most 65535"), std::string::npos)
         << r.err.substr(0, 300);
     fs::remove(job);
+}
+
+// No broker was exit 1, the code of findings: it is an input that cannot be read.
+TEST(Faults, NoBrokerToReachIsExitTwo) {
+    auto r = spawn({binary(), "run", casing, "--mqtt", "127.0.0.1:1", "--connect-timeout", "1"});
+    EXPECT_EQ(r.code(), 2) << r.err;
+    EXPECT_NE(r.err.find("no MQTT broker at 127.0.0.1:1"), std::string::npos) << r.err;
+}
+
+// --max-memory read `0x10`, ` 3` and `16` as a few bytes (every search stopped at
+// once, "incomplete") and an empty value as none; schedule --timeout took `0x10`.
+TEST(Faults, SizesAndTimeoutsAreDecimalAndSizesAtLeastAMegabyte) {
+    for (const std::string& v : {std::string(""), std::string("0x10"), std::string(" 3"),
+                                 std::string("16"), std::string("1.5"), std::string("-2G")}) {
+        auto r = cli_run({"verify", casing, "--engine", "explore", "--max-memory", v});
+        EXPECT_EQ(r.code, 2) << "'" << v << "': " << r.err;
+        EXPECT_NE(r.err.find("--max-memory"), std::string::npos) << r.err;
+    }
+    auto ok = cli_run({"verify", source_path("models/figure-1.job"), "--engine", "explore",
+                       "--max-memory", "512M"});
+    EXPECT_NE(ok.code, 2) << ok.err;
+    for (const std::string& v : {std::string(""), std::string("0x10"), std::string("-1")}) {
+        auto r = cli_run({"schedule", casing, "--timeout", v});
+        EXPECT_EQ(r.code, 2) << "'" << v << "': " << r.err;
+    }
+    // a --work-dir that cannot be a directory is exit 2 before any search
+    const std::string file = temp_path("workdir-file");
+    std::ofstream(file) << "x";
+    auto wd = cli_run({"verify", casing, "--engine", "spin", "--work-dir", file});
+    EXPECT_EQ(wd.code, 2) << wd.out << wd.err;
+    EXPECT_NE(wd.err.find("--work-dir"), std::string::npos) << wd.err;
+    fs::remove(file);
 }
 
 // A resume of a journal that ended blocked said only `resumed` (exit 1 without

@@ -307,11 +307,12 @@ int run_mqtt(const DriverOptions& options, const MqttOptions& mo, std::ostream& 
     prefix = mo.prefix.empty() ? "hrcplan/" + job_name : mo.prefix;
     while (!prefix.empty() && prefix.back() == '/')
         prefix.pop_back();
-    if (prefix.empty() || prefix.find_first_of("+#") != std::string::npos) {
+    if (prefix.empty() || prefix.find_first_of("+#") != std::string::npos || prefix[0] == '$') {
         std::string used = mo.prefix.empty() ? "hrcplan/" + job_name : mo.prefix;
         if (used.size() > 60)
             used = used.substr(0, 60) + "...";
-        err << "hrcplan: --topic-prefix must be a topic without wildcards, not "
+        err << "hrcplan: --topic-prefix must be a topic without wildcards, not beginning "
+               "with $ (brokers keep those), not "
             << nlohmann::json(used).dump(-1, ' ', true, nlohmann::json::error_handler_t::replace)
             << (mo.prefix.empty() ? " (made of the job's name: give --topic-prefix)" : "") << "\n";
         return usage;
@@ -398,7 +399,7 @@ int run_mqtt(const DriverOptions& options, const MqttOptions& mo, std::ostream& 
                                   prefix + "/owner/" + run_id, mo.connect_timeout,
                                   mo.take_over ? &online : nullptr, err);
         if (!owner)
-            return failed;
+            return usage; // no broker: an input that cannot be read
         if (!owner->empty()) {
             if (!mo.take_over) {
                 err << "hrcplan: another bridge (run " << *owner << ") serves " << prefix
@@ -412,11 +413,11 @@ int run_mqtt(const DriverOptions& options, const MqttOptions& mo, std::ostream& 
         }
     }
     if (!options.resume && !wipe_session(mo.host, mo.port, client_id, mo.connect_timeout, err))
-        return failed;
+        return usage; // no broker: an input that cannot be read
     b.mosq = mosquitto_new(client_id.c_str(), /*clean_session=*/false, &b);
     if (!b.mosq) {
         err << "hrcplan: cannot make an MQTT client\n";
-        return failed;
+        return usage; // no broker: an input that cannot be read
     }
     struct Free {
         mosquitto* m;
@@ -439,11 +440,11 @@ int run_mqtt(const DriverOptions& options, const MqttOptions& mo, std::ostream& 
         rc != MOSQ_ERR_SUCCESS && rc != MOSQ_ERR_ERRNO) {
         err << "hrcplan: cannot connect to " << mo.host << ":" << mo.port << ": "
             << mosquitto_strerror(rc) << "\n";
-        return failed;
+        return usage; // no broker: an input that cannot be read
     }
     if (int rc = mosquitto_loop_start(b.mosq); rc != MOSQ_ERR_SUCCESS) {
         err << "hrcplan: cannot start the MQTT loop: " << mosquitto_strerror(rc) << "\n";
-        return failed;
+        return usage; // no broker: an input that cannot be read
     }
     struct Stop {
         mosquitto* m;
@@ -469,7 +470,7 @@ int run_mqtt(const DriverOptions& options, const MqttOptions& mo, std::ostream& 
             if (b.cv.wait_until(lock, deadline) == std::cv_status::timeout && !b.connected) {
                 err << "hrcplan: no MQTT broker at " << mo.host << ":" << mo.port << " within "
                     << mo.connect_timeout << " s\n";
-                return failed;
+                return usage; // no broker: an input that cannot be read
             }
     }
     err << "hrcplan: serving job " << job_name << " on " << mo.host << ":" << mo.port

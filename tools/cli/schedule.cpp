@@ -121,8 +121,10 @@ std::unique_ptr<Command> add_schedule(CLI::App& app) {
     cmd->app->add_flag("--optimal", cmd->optimal, "minimise the makespan");
     cmd->app->add_flag("--json", cmd->json, "write the result as JSON");
     cmd->app->add_option("--smt2", cmd->smt2_path, "write the SMT-LIB text of the query to PATH");
-    cmd->app->add_option("--timeout", cmd->timeout_ms,
-                         "Z3's time limit in milliseconds (default 60000; 0: none)");
+    cmd->app
+        ->add_option("--timeout", cmd->timeout_ms,
+                     "Z3's time limit in milliseconds (default 60000; 0: none)")
+        ->check(whole_in(0, 86400000));
     return cmd;
 }
 

@@ -15,6 +15,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <filesystem>
+
 #if HRCPLAN_HAVE_MPI
 #include "mpi_exchange.hpp"
 #endif
@@ -35,27 +37,36 @@ namespace hrcplan::cli {
 namespace {
 
 // "512M", "4G", "1.5G", "100000000" (bytes)
+// "512M", "2G", "1.5G", "4000000000" (bytes when no unit): digits, a decimal
+// point, one unit, nothing else (no sign, spaces, exponent or hex: `0x10` was read
+// as 16 bytes), and at least 1M, below which every search stops at once
 std::optional<std::size_t> parse_size(const std::string& text) {
-    std::size_t used = 0;
-    double v = 0;
-    try {
-        v = std::stod(text, &used);
-    } catch (const std::exception&) {
+    static const std::regex form(R"(([0-9]{1,13})(\.[0-9]{1,9})?([kKMGT]B?|B)?)");
+    std::smatch m;
+    if (!std::regex_match(text, m, form))
         return std::nullopt;
-    }
-    std::string unit = text.substr(used);
+    double v = std::stod(m[1].str() + m[2].str());
+    const std::string unit = m[3].str();
     double scale = 1;
-    if (unit == "K" || unit == "k" || unit == "KB")
-        scale = 1e3;
-    else if (unit == "M" || unit == "MB")
-        scale = 1e6;
-    else if (unit == "G" || unit == "GB")
-        scale = 1e9;
-    else if (unit == "T" || unit == "TB")
-        scale = 1e12;
-    else if (!unit.empty())
-        return std::nullopt;
-    if (!(v > 0) || v * scale > 1e18)
+    if (!unit.empty())
+        switch (unit[0]) {
+        case 'k':
+        case 'K':
+            scale = 1e3;
+            break;
+        case 'M':
+            scale = 1e6;
+            break;
+        case 'G':
+            scale = 1e9;
+            break;
+        case 'T':
+            scale = 1e12;
+            break;
+        default:
+            break;
+        }
+    if (v * scale < 1e6 || v * scale > 1e18)
         return std::nullopt;
     return static_cast<std::size_t>(v * scale);
 }
@@ -143,6 +154,7 @@ struct Verify : Command {
     bool compact = false, no_reduction = false, no_progress = false, spin_bitstate = false;
     unsigned threads = 0;
     std::string max_memory, max_time;
+    CLI::Option* max_memory_option = nullptr;
     CLI::Option* max_time_option = nullptr; ///< given at all (even as "")
     bool mpi = false;
     verify::Exchange* group = nullptr; ///< --mpi: the processes of this search
@@ -217,11 +229,12 @@ struct Verify : Command {
                 err << "hrcplan: " << *missing << "; or choose --engine explore\n";
                 return usage;
             }
-        if (!max_memory.empty()) {
+        if (max_memory_option && max_memory_option->count() > 0) {
             auto bytes = parse_size(max_memory);
             if (!bytes) {
-                err << "hrcplan: --max-memory " << max_memory
-                    << ": expected a size such as 512M or 4G\n";
+                err << "hrcplan: --max-memory \"" << max_memory.substr(0, 40)
+                    << "\": expected a size of at least 1M, such as 512M or 4G (decimal digits, "
+                       "one unit)\n";
                 return usage;
             }
             o.max_memory = *bytes;
@@ -241,6 +254,17 @@ struct Verify : Command {
         o.symmetry = !no_reduction;
         o.dead_tasks = !no_reduction;
         o.spin_bitstate = spin_bitstate;
+        if (!work_dir.empty()) {
+            // an output like the others: one that cannot be made is a usage error
+            // (exit 2) before any search, not SPIN "not run" and an unknown verdict
+            std::error_code ec;
+            std::filesystem::create_directories(work_dir, ec);
+            if (ec || !std::filesystem::is_directory(work_dir)) {
+                err << "hrcplan: --work-dir " << work_dir << ": cannot make it a directory: "
+                    << (ec ? ec.message() : std::string("it is not a directory")) << "\n";
+                return usage;
+            }
+        }
         o.spin_work_dir = work_dir;
         o.threads = threads;
         o.strict = strict;
@@ -326,7 +350,7 @@ std::unique_ptr<Command> add_verify(CLI::App& app) {
         "rebuild)"
 #endif
     );
-    cmd->app->add_option(
+    cmd->max_memory_option = cmd->app->add_option(
         "--max-memory", cmd->max_memory,
         "explorer: stop with an incomplete verdict past this resident memory, e.g. 2G or 512M "
         "(default: half of the machine's memory, within ulimit -v)");
