@@ -139,7 +139,7 @@ TaskId root_owner(const Job& job, TaskId t) {
 // Whether a recovery block can run to its end in scenario s: every exit (a task of
 // the block that no other task of it names; the served task waits for all of them)
 // achievable by the block's own tasks, each admissible, under their formulas. A `|`
-// inside a block is a choice like any other (SEMANTICS.md 9): an inadmissible
+// inside a block is a choice like any other (docs/semantics.md#9-recovery): an inadmissible
 // alternative does not stop the block while another can run. Formulas name tasks of
 // the block, or nothing outside it that the owner did not need already. A least
 // fixpoint, so that nothing counts as achievable through a cycle.
@@ -224,7 +224,8 @@ std::vector<ScenarioVerdict> scenario_verdicts(const Job& job, bool smt2, unsign
     std::vector<ScenarioVerdict> out;
     if (scenario_space_size(job) > z3_scenario_limit || job.final_task() == no_task)
         return out;
-    // one Boolean encoding, each scenario as assumptions (SEMANTICS.md 15)
+    // one Boolean encoding, each scenario as assumptions
+    // (docs/semantics.md#check-asks-about-plans-not-time-issue-12)
     detail::PlanSat sat(job, timeout_ms);
     for (const Scenario& s : scenario_space(job, z3_scenario_limit)) {
         ScenarioVerdict v;
@@ -247,7 +248,7 @@ std::vector<ScenarioVerdict> scenario_verdicts(const Job& job, bool smt2, unsign
 
 namespace {
 
-// SEMANTICS.md 5: a restore path runs before a retry. Without retries, a
+// docs/semantics.md#9-recovery: a restore path runs before a retry. Without retries, a
 // restorable failure goes to the correct path (or fails the task); only the loss
 // of an optional actor mid-task still restores and retries it.
 void check_unused_restore(const Job& job, Diagnostics& d) {
@@ -275,9 +276,10 @@ void check_unused_restore(const Job& job, Diagnostics& d) {
     }
 }
 
-// A choice of more than 64 alternatives gets no exclusive sets (SEMANTICS.md 3,
-// detail::analyse): the level rule then cannot weigh its alternatives against each
-// other, and it is decided by satisfaction alone. Say so where it is written.
+// A choice of more than 64 alternatives gets no exclusive sets
+// (docs/semantics.md#3-choice-points-cones-exclusive-sets-equivalent-tasks, detail::analyse): the
+// level rule then cannot weigh its alternatives against each other, and it is decided by
+// satisfaction alone. Say so where it is written.
 void check_wide_choices(const Job& job, Diagnostics& d) {
     constexpr std::size_t widest = 64;
     for (TaskId t = 0; t < job.task_count(); ++t) {

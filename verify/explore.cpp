@@ -125,7 +125,7 @@ std::string name(const State& s, NodeId x) {
 
 // failures and losses used so far: the core counts failures; a loss is an
 // optional actor present at the start and absent now; the loss of a busy actor
-// fails its task too, but it is one event (README: the environment)
+// fails its task too, but it is one event (docs/semantics.md#12-the-environment-of-verification)
 int budget_used(const State& s, const Scenario& initial) {
     int lost = 0;
     for (std::size_t a = 0; a < initial.present.size(); ++a)
@@ -211,7 +211,8 @@ std::optional<std::pair<Property, std::string>> check_start(const State& pre, co
                                                          " has (level " + std::to_string(L) + ")");
             }
             // across the team: no ready, higher-level equivalent that another free
-            // human could take now under the paper's rule (SEMANTICS.md 4)
+            // human could take now under the paper's rule
+            // (docs/semantics.md#7-startable-and-the-level-rule)
             for (NodeId e : detail::graph_of(pre).equivalents(t)) {
                 const TaskId eo = origin(pre, e);
                 const int le = job.level(eo);

@@ -1,4 +1,4 @@
-// check's question to Z3 (SEMANTICS.md 15, "check asks about plans, not time"):
+// check's question to Z3 (docs/semantics.md#check-asks-about-plans-not-time-issue-12):
 // does a scenario have a plan? One Boolean encoding of the job for every
 // scenario: x_t (t is in the plan), on_{t,a} (actor a does t), presence and
 // level literals; a scenario is a set of assumptions on the presence and level
@@ -50,7 +50,8 @@ class PlanSat {
 
 /// A plan run as a list schedule, in the plan's (topological) order: each task
 /// starts when the tasks its precedence needs have ended and its actor and its
-/// resources are free. Every plan serialises (SEMANTICS.md 15), so this is a
+/// resources are free. Every plan serialises
+/// (docs/semantics.md#check-asks-about-plans-not-time-issue-12), so this is a
 /// valid timed schedule; sorted by start.
 [[nodiscard]] std::vector<ScheduledTask>
 list_schedule(const Job& job, const std::vector<std::pair<TaskId, ActorId>>& plan);

@@ -1,11 +1,10 @@
-// The Promela export (SEMANTICS.md section 9). The model is a generic scheduler
-// over tables: the job's tasks and every recovery copy a run within the bound can
-// insert (present from the start, activated by failures), formulas in prefix
-// order with two dynamic node kinds (a restore gate: `& last` once the restore
-// path is in; a correction: `t` read as `t | last` once the correct path is in,
-// a choice decided for the correction), and choice points. Each step (an
-// environment move, then the scheduler until nothing starts) is one d_step, so
-// SPIN stores exactly the states the explorer hashes (plus the initial one).
+// The Promela export (docs/semantics.md#16-the-promela-export-in-brief). The model is a generic
+// scheduler over tables: the job's tasks and every recovery copy a run within the bound can insert
+// (present from the start, activated by failures), formulas in prefix order with two dynamic node
+// kinds (a restore gate: `& last` once the restore path is in; a correction: `t` read as `t | last`
+// once the correct path is in, a choice decided for the correction), and choice points. Each step
+// (an environment move, then the scheduler until nothing starts) is one d_step, so SPIN stores
+// exactly the states the explorer hashes (plus the initial one).
 #include <hrcplan/detail/graph.hpp>
 #include <hrcplan/print.hpp>
 #include <hrcplan/verify/spin.hpp>
@@ -143,7 +142,8 @@ struct Builder {
         return at;
     }
 
-    // the copies of a block's exits (SEMANTICS.md 5: the served task waits for every one)
+    // the copies of a block's exits (the served task waits for every one:
+    // docs/semantics.md#9-recovery)
     std::vector<int> exits_of(BlockId b, const std::vector<int>& ids) const {
         std::vector<int> out;
         for (TaskId x : job.block_exits(b))
@@ -288,7 +288,8 @@ std::string export_promela(const Job& job, const PromelaOptions& options) {
     o << "/* hrcplan export --format promela: job \"" << job.name()
       << "\", failure bound K = " << options.max_failures
       << (options.actor_loss ? ", optional actors may be lost" : "") << ".\n"
-      << "   Generated; the scheduler of SEMANTICS.md section 4 over the tables below.\n"
+      << "   Generated; the scheduler of docs/semantics.md#16-the-promela-export-in-brief\n"
+      << "   over the tables below.\n"
       << "   Nodes:";
     for (std::size_t x = 0; x < N; ++x)
         o << (x % 6 == 0 ? "\n    " : " ") << x << "=" << m.nodes[x].name;
@@ -302,7 +303,8 @@ std::string export_promela(const Job& job, const PromelaOptions& options) {
       << space.size() << "\n";
     // the real choice points (C is at least 1: Promela has no empty arrays)
     o << "#define NCH " << m.choices.size() << "\n";
-    // the goals (SEMANTICS.md 5): the final task, or the exits of its correction
+    // the goals (docs/semantics.md#6-derived-sets-achievable-needed-discarded-ready-goals): the
+    // final task, or the exits of its correction
     std::vector<int> final_exits;
     if (job.correct_block(job.final_task()) != no_block)
         final_exits = b.correct_exits(static_cast<int>(job.final_task()));

@@ -123,7 +123,8 @@ inline admissible(node) {
   for (qa : 0 .. A-1) { who_ok(node, qa); found = found || ok }
 }
 
-/* SEMANTICS.md 6: achievable, in topological order */
+/* achievable, in topological order
+   (docs/semantics.md#6-derived-sets-achievable-needed-discarded-ready-goals) */
 inline achievable() {
   for (qt : 0 .. N-1) {
     qx = topo[qt];
@@ -141,8 +142,9 @@ inline values() {
   for (qx : 0 .. N-1) { if :: on_[qx] -> evaluate(froot[qx]) :: else -> skip fi }
 }
 
-/* SEMANTICS.md 4: Needed, dependents first; an undecided choice makes needed its
-   achievable alternatives only (every one when none is) */
+/* Needed (docs/semantics.md#6-derived-sets-achievable-needed-discarded-ready-goals),
+   dependents first; an undecided choice makes needed its achievable alternatives
+   only (every one when none is) */
 inline needed() {
   for (qx : 0 .. N-1) { need[qx] = 0; use[qx] = 0 }
   for (qi : 0 .. F-1) { live[qi] = 0 }
@@ -186,7 +188,8 @@ inline needed() {
   od
 }
 
-/* SEMANTICS.md 3: exclusive sets E(o,qi) and their entries */
+/* exclusive sets E(o,qi) and their entries
+   (docs/semantics.md#3-choice-points-cones-exclusive-sets-equivalent-tasks) */
 inline exclusive() {
   for (qc : 0 .. C-1) {
     for (qx : 0 .. N-1) { lab[qx] = 0; excl[qc * N + qx] = 0; entry[qc * N + qx] = 0 }
@@ -295,9 +298,10 @@ inline paper_rule2(node2, hu2) {
   }
 }
 
-/* the level rule across the team (SEMANTICS.md 4): ok = 0 when a ready, needed,
-   achievable equivalent of a higher level could start now on another free human
-   whom the paper's rule lets take it (busy and held are fresh) */
+/* the level rule across the team (docs/semantics.md#7-startable-and-the-level-rule):
+   ok = 0 when a ready, needed, achievable equivalent of a higher level could start
+   now on another free human whom the paper's rule lets take it (busy and held are
+   fresh) */
 inline team_rule(node, actor) {
   for (qc : 0 .. C-1) {
     if
@@ -447,7 +451,8 @@ inline step() {
      }
      dv = 1; nx = 8
   :: !dv && ph == 3 ->
-     /* SEMANTICS.md 5: restore and retry, correct around, or fail (flost: the actor left) */
+     /* docs/semantics.md#9-recovery: restore and retry, correct around, or fail
+        (flost: the actor left) */
      before = GOAL_ACH;
      covered = !flost && ((frest && has_restore[fnode]) || (!frest && has_correct[fnode]));
      act[fnode] = 0;
@@ -522,7 +527,8 @@ inline step() {
      waive = 0; ph = 9
   :: !dv && ph == 8 -> waive = 0; ph = 9
   :: !dv && ph == 9 ->
-     /* SEMANTICS.md 4: running tasks of no more use are abandoned (derived data is fresh) */
+     /* docs/semantics.md#10-abandoned-tasks: running tasks of no more use are abandoned
+        (derived data is fresh) */
      for (qx : 0 .. N-1) {
        if :: st[qx] == RUNNING && !use[qx] -> printf("ABANDON %d\n", qx); st[qx] = PENDING; act[qx] = 0 :: else -> skip fi
      }
@@ -541,7 +547,8 @@ inline step() {
      :: ended -> assert(fin || !GOAL_ACH); /* I3: no deadlock */ assert(fin) /* I7: resilience */
      :: else -> skip
      fi;
-     /* which running tasks the environment may fail non-restorably (SEMANTICS.md 9):
+     /* which running tasks the environment may fail non-restorably
+        (docs/semantics.md#12-the-environment-of-verification):
         those with a correct path, and those the job can finish without */
      for (qy : 0 .. N-1) {
        ok = 0;

@@ -26,7 +26,7 @@
 
 namespace hrcplan::verify::search {
 
-/// Interchangeable actors (README: symmetry reduction): of one kind, both optional
+/// Interchangeable actors (docs/verification.md#symmetry-reduction): of one kind, both optional
 /// or both not, with the same declared levels, and named by no task (only `any
 /// human`/`any robot` reach them). Classes of two or more, in actor order.
 [[nodiscard]] std::vector<std::vector<ActorId>> interchangeable_actors(const Job& job);

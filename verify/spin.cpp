@@ -1,4 +1,4 @@
-// Driving SPIN (VERIFY-NOTES.md): spin -a, cc pan.c, pan; pan exits 0 even when
+// Driving SPIN (docs/verification.md#spin): spin -a, cc pan.c, pan; pan exits 0 even when
 // it finds errors, so its report is parsed; a trail is replayed with spin -t and
 // its printed events become core events.
 #include <hrcplan/verify/spin.hpp>

@@ -254,7 +254,8 @@ void run_spin(const Job& job, const std::vector<Scenario>& space, const VerifyOp
     if (options.explore && spin.complete) {
         report.engines_compared = true;
         bool disagree = spin.holds != explore_holds;
-        // where both hold, SPIN stores the explorer's states plus two (README), where
+        // where both hold, SPIN stores the explorer's states plus two
+        // (docs/semantics.md#16-the-promela-export-in-brief), where
         // the explorer stored the abstraction's own states: no symmetry, no compaction
         report.states_compared = spin.holds && explore_holds && !report.reduced;
         report.states_agree = !report.states_compared || spin.states == report.explored + 2;

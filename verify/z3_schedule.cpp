@@ -1,7 +1,8 @@
-// The Z3 encoding of SEMANTICS.md section 8. Per task t: x_t (t is in the
+// The Z3 encoding of docs/semantics.md#15-the-z3-encoding-in-brief. Per task t: x_t (t is in the
 // schedule), s_t (its start), e_t = s_t + d_t; per candidate actor a: on_{t,a}.
-// Everything stays in difference logic (VERIFY-NOTES.md): precedence reads a ref u
-// as (x_u and e_u <= s_t), and each actor and resource runs one task at a time.
+// Everything stays in difference logic (docs/cli.md#the-timed-encoding-schedule-and-replay):
+// precedence reads a ref u as (x_u and e_u <= s_t), and each actor and resource runs one
+// task at a time.
 #include <hrcplan/print.hpp>
 #include <hrcplan/scenario.hpp>
 #include <hrcplan/verify/z3_schedule.hpp>
@@ -108,7 +109,8 @@ class Encoding {
     }
 
     // u must end before t starts whenever t runs: u is under `&`s only in φ_t
-    // (transitively). Such pairs need no no-overlap constraint (VERIFY-NOTES.md).
+    // (transitively). Such pairs need no no-overlap constraint
+    // (docs/semantics.md#15-the-z3-encoding-in-brief).
     bool ordered(TaskId t, TaskId u) {
         if (required_.empty()) {
             const std::size_t n = job_.top_level_count();

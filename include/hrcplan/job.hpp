@@ -212,7 +212,7 @@ class Job {
     [[nodiscard]] std::size_t block_count() const noexcept;
     [[nodiscard]] const Block& block(BlockId b) const;
     /// The exits of a recovery block: its tasks that no other task of the block
-    /// names (SEMANTICS.md 5), in block order. The task the block serves waits for
+    /// names (docs/semantics.md#9-recovery), in block order. The task the block serves waits for
     /// every one of them. O(block size + its formulas).
     [[nodiscard]] std::vector<TaskId> block_exits(BlockId b) const;
 

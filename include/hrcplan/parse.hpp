@@ -1,4 +1,5 @@
-// Reading job text (the language of JOB-LANGUAGE.md) with Boost.Spirit X3.
+// Reading job text (the language of docs/language.md; its grammar:
+// docs/language.md#grammar-ebnf) with Boost.Spirit X3.
 #pragma once
 
 #include <hrcplan/diagnostics.hpp>

@@ -1,5 +1,5 @@
 // Scenarios: which actors are present and at what level each human works
-// (SEMANTICS.md section 2), and the declared space of them.
+// (docs/semantics.md#2-scenarios-admissibility-plans), and the declared space of them.
 #pragma once
 
 #include <hrcplan/job.hpp>

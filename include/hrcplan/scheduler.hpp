@@ -1,4 +1,4 @@
-// The online scheduler (SEMANTICS.md sections 3-6) as pure functions of an
+// The online scheduler (docs/semantics.md#8-the-transitions) as pure functions of an
 // immutable State: start, schedule, observe, finished, explain. None of them
 // mutates its argument; an event that does not fit the state is an error value
 // and leaves nothing changed. Same job, scenario and events give the same
@@ -125,11 +125,13 @@ struct Observed {
 
 // ------------------------------------------------------------- derived views
 
-/// SEMANTICS.md 4, derived from the state: per node, needed.
+/// docs/semantics.md#6-derived-sets-achievable-needed-discarded-ready-goals, derived from the
+/// state: per node, needed.
 [[nodiscard]] std::vector<bool> needed_tasks(const State& state);
 /// One task's Needed: O(log n), where needed_tasks is O(n).
 [[nodiscard]] bool is_needed(const State& state, NodeId task);
-/// SEMANTICS.md 6: per node, achievable (choices ignored).
+/// docs/semantics.md#6-derived-sets-achievable-needed-discarded-ready-goals: per node, achievable
+/// (choices ignored).
 [[nodiscard]] std::vector<bool> achievable_tasks(const State& state);
 /// One task's achievability: O(1), where achievable_tasks copies all of them.
 [[nodiscard]] bool is_achievable(const State& state, NodeId task);

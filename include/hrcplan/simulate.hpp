@@ -47,8 +47,8 @@ struct ActorSummary {
 };
 
 /// Hoffman's objective fluency metrics (IEEE THMS 49(3), 2019), as fractions of
-/// the makespan T. See README.md for the exact definitions and the choices for
-/// several humans and robots.
+/// the makespan T. See docs/scheduler.md#simulation-and-fluency for the exact
+/// definitions and the choices for several humans and robots.
 struct Fluency {
     double human_idle = 0;
     double robot_idle = 0;

@@ -43,7 +43,7 @@ struct TaskRun {
     std::uint8_t restores = 0;    ///< restore paths inserted for it
     std::uint8_t corrections = 0; ///< correct paths inserted for it
     std::uint8_t failures = 0;    ///< restorable failures so far
-    std::uint8_t needed = 0;      ///< derived (SEMANTICS.md 4), kept up to date by the transitions
+    std::uint8_t needed = 0;      ///< derived, kept up to date by the transitions
     std::uint8_t abandons = 0;    ///< times it was abandoned while it ran (for explanations)
     ActorId actor = no_actor;     ///< while running
     friend bool operator==(const TaskRun&, const TaskRun&) = default;
@@ -67,7 +67,7 @@ struct StartOptions {
 
 /// A running task that stopped being of use (another alternative finished first,
 /// a choice was decided or re-opened against it): the actor is freed and the task
-/// is pending again, discarded (SEMANTICS.md 4).
+/// is pending again, discarded (docs/semantics.md#10-abandoned-tasks).
 struct Abandonment {
     NodeId task = no_node;
     ActorId actor = no_actor;
@@ -119,8 +119,9 @@ class State {
     StartOptions options_;
     std::uint64_t step_ = 0;
     // Derived data, kept so that the common events cost O(what changes) instead
-    // of O(n); always equal to what SEMANTICS.md derives (the property tests
-    // check it against a reference at every step) and never compared.
+    // of O(n); always equal to what
+    // docs/semantics.md#6-derived-sets-achievable-needed-discarded-ready-goals derives (the
+    // property tests check it against a reference at every step) and never compared.
     std::shared_ptr<const std::vector<bool>> achievable_;
     std::shared_ptr<const std::vector<NodeId>>
         ready_; ///< pending, needed, precedence met; scan order

@@ -1,5 +1,6 @@
 // The adapted graph: choice points, exclusive sets and equivalent tasks
-// (SEMANTICS.md section 3), and the graph surgery of recovery (section 5).
+// (docs/semantics.md#3-choice-points-cones-exclusive-sets-equivalent-tasks), and the graph
+// surgery of recovery (docs/semantics.md#9-recovery).
 #include <hrcplan/detail/graph.hpp>
 #include <hrcplan/detail/job_data.hpp>
 

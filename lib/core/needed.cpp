@@ -1,5 +1,8 @@
-// Derived data of a state (SEMANTICS.md 4): achievability, Needed and the
-// discards it implies, the level rule, and the choices decided by satisfaction.
+// Derived data of a state
+// (docs/semantics.md#6-derived-sets-achievable-needed-discarded-ready-goals): achievability, Needed
+// and the discards it implies, the level rule (docs/semantics.md#7-startable-and-the-level-rule),
+// and the choices decided by satisfaction
+// (docs/semantics.md#4-when-a-choice-is-decided-and-re-opened).
 // Kept incrementally by the transitions; refresh() derives it from scratch.
 #include "transition.hpp"
 
@@ -43,9 +46,10 @@ std::vector<bool> compute_achievable(const State& s) {
 
 namespace {
 
-// Needed (SEMANTICS.md 4), with one decision of ours: an undecided `|` makes
-// needed its achievable alternatives only (every one when none is), so that no
-// work starts on a path the scenario cannot finish while another path can.
+// Needed (docs/semantics.md#6-derived-sets-achievable-needed-discarded-ready-goals), with one
+// decision of ours: an undecided `|` makes needed its achievable alternatives only (every
+// one when none is), so that no work starts on a path the scenario cannot finish while
+// another path can.
 void mark_needed(const State& s, FormulaView f, const std::vector<bool>& ach,
                  std::vector<bool>& need, std::vector<NodeId>& stack) {
     switch (f.kind()) {
@@ -122,8 +126,8 @@ bool resources_free(const State& s, NodeId x) {
     return true;
 }
 
-// The level rule across a team (SEMANTICS.md 4): human a may not start x while
-// a needed, achievable, ready equivalent e of a higher level could start now on
+// The level rule across a team (docs/semantics.md#7-startable-and-the-level-rule): human a may not
+// start x while a needed, achievable, ready equivalent e of a higher level could start now on
 // another free human b that the paper's rule lets take it. With one human this
 // never applies, and the rule is exactly Algorithm 2.
 } // namespace
@@ -290,7 +294,7 @@ void recheck(Transient& t, const std::vector<NodeId>& candidates) {
     t.ready() = std::make_shared<const std::vector<NodeId>>(std::move(ready));
 }
 
-// SEMANTICS.md 4: a running task of no more use is abandoned: its actor and
+// docs/semantics.md#10-abandoned-tasks: a running task of no more use is abandoned: its actor and
 // resources are freed and it is pending (discarded) again. Running tasks
 // propagate no Needed, so nothing else changes. O(actors x dependents).
 void abandon_unused(Transient& t) {
@@ -344,7 +348,8 @@ void release(Transient& t, NodeId x) {
 }
 
 // Choices decided by satisfaction, and re-opened when their alternative can no
-// longer be achieved while another can (SEMANTICS.md 3), until nothing changes.
+// longer be achieved while another can, until nothing changes
+// (docs/semantics.md#4-when-a-choice-is-decided-and-re-opened).
 void normalize(Transient& t) {
     const State& s = t.view();
     const auto& g = graph_of(s);

@@ -1,4 +1,4 @@
-// Recovery (SEMANTICS.md 5): a failed task is restored and retried, corrected
+// Recovery (docs/semantics.md#9-recovery): a failed task is restored and retried, corrected
 // around, or failed; the graph grows by a copy of its recovery block.
 #include "transition.hpp"
 
@@ -24,9 +24,10 @@ void install_graph(Transient& t, detail::Graph g,
 
 } // namespace
 
-// SEMANTICS.md 5: restore and retry, correct around, or fail. A task whose
+// docs/semantics.md#9-recovery: restore and retry, correct around, or fail. A task whose
 // actor was lost (`lost`) is restored and retried even with no retries left:
-// the task did not fail, its actor left (README: decisions).
+// the task did not fail, its actor left (the decision "a busy actor's loss
+// retries its task" there).
 void fail(Transient& t, NodeId x, FailureKind kind, bool lost) {
     const State& s = t.view();
     const Job& job = s.job();

@@ -42,7 +42,8 @@ Result<State> start(const Job& job, const Scenario& scenario, StartOptions optio
 namespace {
 // A start decides a choice for its alternative only when that alternative is
 // achievable, or none is: deciding for a path the scenario cannot finish would be
-// re-opened at once (SEMANTICS.md 3); the choice stays open instead.
+// re-opened at once (docs/semantics.md#4-when-a-choice-is-decided-and-re-opened); the choice stays
+// open instead.
 bool may_decide(const State& s, std::uint32_t c, std::uint32_t i) {
     const auto& g = graph_of(s);
     const auto& cp = g.choices[c];
@@ -89,7 +90,8 @@ void start_task(Transient& t, NodeId x, ActorId actor) {
 } // namespace
 
 // x is done: its dependents may become ready, and choices they own may be
-// satisfied (SEMANTICS.md 3). Achievability does not change.
+// satisfied (docs/semantics.md#4-when-a-choice-is-decided-and-re-opened). Achievability does not
+// change.
 void internal::completed(Transient& t, NodeId x) {
     const State& s = t.view();
     const auto& g = graph_of(s);

@@ -103,13 +103,15 @@ bool holds_on_done(const State& s, FormulaView f);
 /// f holds when the achievable tasks are true: `evaluate(f, achievable)`, the one
 /// way the core asks whether a formula (an alternative) can still be satisfied.
 bool achievable_under(FormulaView f, const std::vector<bool>& ach);
-/// Achievability from scratch (SEMANTICS.md 4): O(n + formula sizes).
+/// Achievability from scratch
+/// (docs/semantics.md#6-derived-sets-achievable-needed-discarded-ready-goals): O(n + formula
+/// sizes).
 std::vector<bool> compute_achievable(const State& s);
 
 /// The operands of the choice at `any` (an `|` formula) that carry Needed
-/// (SEMANTICS.md 4, with our decision): the decided alternative; when undecided,
-/// every achievable alternative, or every alternative when none is. `fn(op)`
-/// returns true to stop early; returns whether it stopped.
+/// (docs/semantics.md#6-derived-sets-achievable-needed-discarded-ready-goals, with our decision):
+/// the decided alternative; when undecided, every achievable alternative, or every alternative when
+/// none is. `fn(op)` returns true to stop early; returns whether it stopped.
 template <class Fn>
 bool for_each_needed_alternative(const State& s, FormulaView any, const std::vector<bool>& ach,
                                  Fn fn) {
@@ -144,7 +146,7 @@ std::optional<std::pair<NodeId, ActorId>> better_suited(const State& s, NodeId x
 void refresh(Transient& t);
 /// Needed only shrinks on a start or a completion: re-check the candidates.
 void recheck(Transient& t, const std::vector<NodeId>& candidates);
-/// Abandons the running tasks of no more use (SEMANTICS.md 4).
+/// Abandons the running tasks of no more use (docs/semantics.md#10-abandoned-tasks).
 void abandon_unused(Transient& t);
 /// The refs of the alternatives of choice c other than i.
 void losers(const State& s, std::uint32_t c, std::int32_t i, std::vector<NodeId>& out);
@@ -156,7 +158,7 @@ void normalize(Transient& t);
 /// x is done: its dependents may become ready, choices they own may be satisfied.
 void completed(Transient& t, NodeId x);
 
-/// A failure of running x (SEMANTICS.md 5): restore and retry, correct around, or
+/// A failure of running x (docs/semantics.md#9-recovery): restore and retry, correct around, or
 /// fail. `lost`: its actor left (restored and retried even with no retries left).
 void fail(Transient& t, NodeId x, FailureKind kind, bool lost = false);
 

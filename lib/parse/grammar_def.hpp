@@ -1,4 +1,5 @@
-// The job language in Spirit X3 (JOB-LANGUAGE.md). Include only from grammar.cpp.
+// The job language in Spirit X3 (docs/language.md#grammar-ebnf). Include only from
+// grammar.cpp.
 //
 // Rules build the JobSpec directly through semantic actions; positions come from
 // each action's matched range. Expectation points (`>`) make every error carry the

@@ -2,7 +2,8 @@
 // the exported Promela model give the same verdict on generated jobs, and, where
 // every property holds, SPIN stores exactly the explorer's states of every
 // scenario plus two (the model's state before its tables are set, and the one
-// before the scenario is chosen): the same abstraction of the state (README).
+// before the scenario is chosen): the same abstraction of the state
+// (docs/verification.md#the-state-abstraction-both-engines-hash).
 #include "generators.hpp"
 
 #include <hrcplan/verify/explore.hpp>

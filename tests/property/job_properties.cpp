@@ -16,8 +16,8 @@ using namespace hrcplan::testing;
 
 namespace {
 
-// SEMANTICS.md 2, straight from the definition: some set P with final in P, every
-// task of P admissible, every precedence satisfied inside P. Exponential.
+// docs/semantics.md#2-scenarios-admissibility-plans, straight from the definition: some set P with
+// final in P, every task of P admissible, every precedence satisfied inside P. Exponential.
 bool brute_force_feasible(const Job& job, const Scenario& s) {
     const std::size_t n = job.top_level_count();
     RC_PRE(n <= 12u);

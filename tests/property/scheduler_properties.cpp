@@ -1,4 +1,4 @@
-// The invariants of SEMANTICS.md section 6 as RapidCheck properties over
+// The invariants of docs/semantics.md#11-invariants-i1-i7 as RapidCheck properties over
 // generated jobs, scenarios and event sequences (any interleaving of completions,
 // failures, actor loss and return, level changes and bad events). Each invariant
 // is its own named property; every start is checked on its exact pre-state

@@ -151,7 +151,7 @@ RC_GTEST_PROP(Z3Encoding, EveryScheduleIsOneBothReplayCheckersAccept, ()) {
 namespace {
 
 // A task is relevant iff some minimal plan holds it: every plan, and for each
-// every proper subset, straight from SEMANTICS.md section 2.
+// every proper subset, straight from docs/semantics.md#2-scenarios-admissibility-plans.
 std::vector<TaskId> brute_force_irrelevant(const Job& job) {
     const std::size_t n = job.top_level_count();
     auto is_plan = [&](std::uint32_t m) {

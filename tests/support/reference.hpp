@@ -1,5 +1,8 @@
 // A reference implementation of Needed, achievability, exclusive sets, equivalent
-// tasks and the level rule, written straight from SEMANTICS.md sections 3, 4 and 6
+// tasks and the level rule, written straight from
+// docs/semantics.md#3-choice-points-cones-exclusive-sets-equivalent-tasks,
+// docs/semantics.md#6-derived-sets-achievable-needed-discarded-ready-goals and
+// docs/semantics.md#7-startable-and-the-level-rule,
 // and slow on purpose (fixpoints over all tasks, full cones). The property tests
 // compare the core with it at every step.
 #pragma once
@@ -19,7 +22,8 @@ inline std::vector<bool> achievable(const State& s);
 
 // Tasks "named under" a formula for Needed: under `&`, under the chosen
 // alternative of a decided `|`, under every achievable alternative of an undecided
-// one (every alternative when none is achievable: the project's decision, README).
+// one (every alternative when none is achievable: the project's decision,
+// docs/semantics.md#6-derived-sets-achievable-needed-discarded-ready-goals).
 inline void named_for_needed(const State& s, FormulaView f, const std::vector<bool>& ach,
                              std::set<NodeId>& out) {
     const Graph& g = hrcplan::detail::graph_of(s);
@@ -48,7 +52,8 @@ inline void named_for_needed(const State& s, FormulaView f, const std::vector<bo
     }
 }
 
-/// The least set closed under the rules of SEMANTICS.md 4, by plain iteration.
+/// The least set closed under the rules of Needed, by plain iteration
+/// (docs/semantics.md#6-derived-sets-achievable-needed-discarded-ready-goals).
 inline std::vector<bool> needed(const State& s) {
     const Graph& g = hrcplan::detail::graph_of(s);
     std::vector<bool> need(g.nodes.size(), false);
@@ -72,7 +77,8 @@ inline std::vector<bool> needed(const State& s) {
     return need;
 }
 
-/// SEMANTICS.md 6, by iteration to a fixpoint (no topological order).
+/// Achievable (docs/semantics.md#6-derived-sets-achievable-needed-discarded-ready-goals), by
+/// iteration to a fixpoint (no topological order).
 inline std::vector<bool> achievable(const State& s) {
     const Graph& g = hrcplan::detail::graph_of(s);
     std::vector<bool> ach(g.nodes.size(), false);

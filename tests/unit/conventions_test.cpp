@@ -1,7 +1,8 @@
 // Issue 14: the command line's conventions. Exit codes, `-` for standard input,
 // unknown words named with a suggestion, diagnostics on stderr at the task's
 // definition, picture outputs that refuse a format they do not write, traces of
-// `hrcplan run` coloured by fate, and the report's provenance.
+// `hrcplan run` coloured by fate, and the report's provenance. Issue 27: comments
+// cite the docs by anchors that exist.
 #include "cli_run.hpp"
 #include "test_util.hpp"
 
@@ -15,8 +16,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cctype>
 #include <filesystem>
+#include <map>
+#include <optional>
 #include <regex>
+#include <set>
 
 using namespace hrcplan;
 using namespace hrcplan::testing;
@@ -554,6 +559,123 @@ TEST(Conventions, TheReportLabelsASinglePointOfFailureWithItsFailureSetsAndHasLe
     EXPECT_NE(html.find(">in a failure set (its numbers)</text>"), std::string::npos);
     EXPECT_NE(html.find(">single point of failure</text>"),
               std::string::npos); // the legend's sample
+}
+
+} // namespace
+
+// ------------------------------------- citations of the docs (issue 27, item 7)
+
+namespace {
+
+// GitHub's anchor of a Markdown heading: lower case; letters, digits, hyphens and
+// underscores kept (bytes of UTF-8 letters too), spaces become hyphens, the rest
+// (punctuation, backticks) is dropped: "## 11. Invariants I1-I7" -> 11-invariants-i1-i7.
+std::string github_slug(const std::string& heading) {
+    std::string slug;
+    for (unsigned char c : heading) {
+        if (std::isalnum(c) || c == '-' || c == '_' || c >= 0x80)
+            slug += static_cast<char>(std::tolower(c));
+        else if (c == ' ')
+            slug += '-';
+    }
+    return slug;
+}
+
+// The anchors of a Markdown page: one per heading outside fenced code, a repeated
+// one numbered as GitHub does (x, x-1, x-2, ...).
+std::set<std::string> anchors_of(const std::string& text) {
+    std::set<std::string> out;
+    std::map<std::string, int> seen;
+    std::istringstream in(text);
+    bool fenced = false;
+    static const std::regex heading(R"(^#{1,6}[ \t]+(.*?)[ \t#]*$)");
+    for (std::string line; std::getline(in, line);) {
+        if (!line.empty() && line.back() == '\r')
+            line.pop_back();
+        if (line.rfind("```", 0) == 0 || line.rfind("~~~", 0) == 0) {
+            fenced = !fenced;
+            continue;
+        }
+        std::smatch m;
+        if (fenced || !std::regex_match(line, m, heading))
+            continue;
+        std::string slug = github_slug(m[1]);
+        int n = seen[slug]++;
+        out.insert(n == 0 ? slug : slug + "-" + std::to_string(n));
+    }
+    return out;
+}
+
+TEST(Conventions, CommentsCiteTheDocsByAnchorsThatExist) {
+    // built from pieces, so that this file does not cite them itself
+    const std::vector<std::string> gone = {std::string("SEMANTICS") + ".md",
+                                           std::string("JOB-LANGUAGE") + ".md"};
+    const std::regex cite(std::string("docs") + R"(/([A-Za-z0-9_.-]+)\.md#([A-Za-z0-9_-]+))");
+    const std::filesystem::path root(HRCPLAN_SOURCE_DIR);
+    // docs/<name>.md -> its anchors, or nothing when there is no such page
+    std::map<std::string, std::optional<std::set<std::string>>> pages;
+    std::vector<std::string> old_files, bad_cites;
+    std::size_t files = 0, anchored = 0;
+    for (const char* dir : {"include", "lib", "verify", "tools", "tests", "models"}) {
+        auto it = std::filesystem::recursive_directory_iterator(root / dir);
+        for (auto end = std::filesystem::recursive_directory_iterator(); it != end; ++it) {
+            const std::string name = it->path().filename().string();
+            if (it->is_directory()) {
+                if (name.rfind("build", 0) == 0 || name == ".git")
+                    it.disable_recursion_pending();
+                continue;
+            }
+            if (!it->is_regular_file())
+                continue;
+            ++files;
+            const std::string rel = std::filesystem::relative(it->path(), root).string();
+            std::istringstream in(slurp(it->path().string()));
+            std::size_t number = 0;
+            for (std::string line; std::getline(in, line);) {
+                const std::string at = rel + ":" + std::to_string(++number);
+                for (const auto& g : gone)
+                    if (line.find(g) != std::string::npos)
+                        old_files.push_back(at + ": " + g);
+                if (line.find("docs/") == std::string::npos)
+                    continue;
+                for (std::sregex_iterator m(line.begin(), line.end(), cite), e; m != e; ++m) {
+                    const std::string page = "docs/" + (*m)[1].str() + ".md";
+                    const std::string anchor = (*m)[2].str();
+                    if (!pages.count(page)) {
+                        const auto path = root / page;
+                        pages[page] = std::filesystem::is_regular_file(path)
+                                          ? std::optional(anchors_of(slurp(path.string())))
+                                          : std::nullopt;
+                    }
+                    ++anchored;
+                    if (!pages[page])
+                        bad_cites.push_back(at + ": " + page + " is not in the repository");
+                    else if (!pages[page]->count(anchor))
+                        bad_cites.push_back(at + ": " + page + " has no heading #" + anchor);
+                }
+            }
+        }
+    }
+    EXPECT_GT(files, 100u) << "the source tree was not found at " << root;
+    EXPECT_GT(anchored, 50u) << "the comments cite the docs by anchors";
+    auto listed = [](const std::vector<std::string>& v) {
+        std::string s;
+        for (const auto& x : v)
+            s += "  " + x + "\n";
+        return s;
+    };
+    EXPECT_TRUE(old_files.empty())
+        << "cite docs/semantics.md or docs/language.md by their anchors, not the original "
+           "contract's files (not in the repository):\n"
+        << listed(old_files);
+    EXPECT_TRUE(bad_cites.empty()) << "citations of the docs that lead nowhere:\n"
+                                   << listed(bad_cites);
+    // the slug is GitHub's
+    EXPECT_EQ(github_slug("11. Invariants I1-I7"), "11-invariants-i1-i7");
+    EXPECT_EQ(github_slug("Several processes, several machines: `--mpi` (Open MPI)"),
+              "several-processes-several-machines---mpi-open-mpi");
+    EXPECT_EQ(anchors_of("# A\n```\n# not a heading\n```\n## A\n").count("not-a-heading"), 0u);
+    EXPECT_EQ(anchors_of("# A\n## A\n"), (std::set<std::string>{"a", "a-1"}));
 }
 
 } // namespace

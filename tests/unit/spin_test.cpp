@@ -49,7 +49,8 @@ TEST(Spin, GoodModelsVerifyCleanAndBothEnginesAgree) {
             EXPECT_TRUE(spin.complete) << file << ": " << spin.note;
             EXPECT_TRUE(spin.holds)
                 << file << (spin.counterexample ? ": " + spin.counterexample->message : "");
-            EXPECT_EQ(spin.states, states + 2) << file; // the same abstraction (README)
+            // the same abstraction (docs/semantics.md#16-the-promela-export-in-brief)
+            EXPECT_EQ(spin.states, states + 2) << file;
         }
 }
 

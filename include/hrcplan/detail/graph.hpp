@@ -54,9 +54,10 @@ struct Graph {
     std::vector<NodeId> equivalents_of_nodes;
     std::unordered_map<std::string, NodeId> by_name; ///< recovery copies (top-level: Job::find)
     NodeId final = no_node;
-    /// What finishes the job: every goal done (SEMANTICS.md 5). At first the final
-    /// task; when a goal fails and its correct path goes around it, the exits of
-    /// that path replace it.
+    /// What finishes the job: every goal done
+    /// (docs/semantics.md#6-derived-sets-achievable-needed-discarded-ready-goals). At first the
+    /// final task; when a goal fails and its correct path goes around it, the exits of that path
+    /// replace it.
     std::vector<NodeId> goals;
 
     friend bool operator==(const Graph&, const Graph&) = default;
@@ -85,9 +86,9 @@ struct Graph {
 /// The graph of a job before any failure. O(n + formula nodes + exclusive regions).
 [[nodiscard]] Graph initial_graph(const Job& job);
 
-/// The team clause of the level rule (SEMANTICS.md 4): a needed, achievable,
-/// ready equivalent of x with a higher level that another free human b could start
-/// now; (e, b), or nothing.
+/// The team clause of the level rule (docs/semantics.md#7-startable-and-the-level-rule): a needed,
+/// achievable, ready equivalent of x with a higher level that another free human b could start now;
+/// (e, b), or nothing.
 [[nodiscard]] std::optional<std::pair<NodeId, ActorId>> better_suited_human(const State& s,
                                                                             NodeId x, ActorId a);
 

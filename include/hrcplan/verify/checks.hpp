@@ -1,7 +1,8 @@
-// Static checks of a job definition (SEMANTICS.md section 7): reachability of
+// Static checks of a job definition (docs/checks.md#errors-and-warnings): reachability of
 // tasks from the final task, feasibility of every scenario of the declared space
 // by an exact fixpoint and, beside it, by Z3 asked whether a plan exists (a
-// Boolean question, SEMANTICS.md 15), and admissibility of recovery paths.
+// Boolean question, docs/semantics.md#check-asks-about-plans-not-time-issue-12), and
+// admissibility of recovery paths (docs/checks.md#recovery-admissibility).
 #pragma once
 
 #include <hrcplan/diagnostics.hpp>
@@ -13,9 +14,9 @@
 
 namespace hrcplan::verify {
 
-/// Tasks achievable in s (SEMANTICS.md 6, choices ignored), indexed by TaskId over
-/// the top-level tasks: admissible and with an achievable precedence. The least
-/// fixpoint, computed in one pass in topological order: O(tasks + formula nodes).
+/// Tasks achievable in s (docs/semantics.md#2-scenarios-admissibility-plans, choices ignored),
+/// indexed by TaskId over the top-level tasks: admissible and with an achievable precedence. The
+/// least fixpoint, computed in one pass in topological order: O(tasks + formula nodes).
 [[nodiscard]] std::vector<bool> achievable_tasks(const Job& job, const Scenario& s);
 
 /// A scenario has a feasible plan iff the final task is achievable in it.
@@ -45,16 +46,17 @@ inline constexpr std::size_t relevance_limit = 2000;
 
 /// Jobs up to this many tasks get the per-scenario feasibility by Z3 as well as
 /// by the fixpoint: a Boolean question about plans, linear in the job
-/// (SEMANTICS.md 15), so the bound is generous.
+/// (docs/semantics.md#check-asks-about-plans-not-time-issue-12), so the bound is generous.
 inline constexpr std::size_t z3_task_limit = 100000;
 
 /// At most this many scenarios are each checked by Z3 as well as by the fixpoint.
 inline constexpr std::size_t z3_scenario_limit = 256;
 
 /// One scenario of the declared space, judged twice: by the fixpoint
-/// (achievable_tasks) and by Z3 asked whether a plan exists (SEMANTICS.md 15: the
-/// Boolean question; no times), which gives a plan, run here as a list schedule
-/// (the witness), or, from a minimised unsat core, the reasons in the job's words.
+/// (achievable_tasks) and by Z3 asked whether a plan exists (the Boolean question; no
+/// times: docs/semantics.md#check-asks-about-plans-not-time-issue-12), which gives a plan, run here
+/// as a list schedule (the witness), or, from a minimised unsat core, the reasons in the job's
+/// words.
 struct ScenarioVerdict {
     Scenario scenario;
     bool fixpoint = false; ///< feasible by the fixpoint

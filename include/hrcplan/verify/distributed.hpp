@@ -1,10 +1,10 @@
-// One explorer search spread over several processes (README: "Verification at
-// scale", the Open MPI mode). The search is the explorer's own, level by level;
-// each state belongs to one process, chosen by the hash of its packed key; each
-// process expands the states it owns and sends every successor it does not own
-// to its owner, with the moves that reach it from the start, so that the owner
-// can rebuild it through the core. Termination is a level with no new state in
-// any process, agreed by a reduction after the level's exchange.
+// One explorer search spread over several processes (the Open MPI mode:
+// docs/verification.md#several-processes-several-machines---mpi-open-mpi). The search is the
+// explorer's own, level by level; each state belongs to one process, chosen by the hash of its
+// packed key; each process expands the states it owns and sends every successor it does not own to
+// its owner, with the moves that reach it from the start, so that the owner can rebuild it through
+// the core. Termination is a level with no new state in any process, agreed by a reduction after
+// the level's exchange.
 //
 // The transport is an Exchange: the Open MPI one is mpi_exchange() (the
 // hrcplan_verify_mpi library, built when Open MPI is found); single_exchange()

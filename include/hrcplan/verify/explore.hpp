@@ -1,9 +1,11 @@
-// The explicit-state explorer of the core itself (SEMANTICS.md sections 6 and 9):
+// The explicit-state explorer of the core itself (docs/semantics.md#11-invariants-i1-i7 and
+// docs/semantics.md#12-the-environment-of-verification):
 // every run of the online scheduler under an environment that, for each running
 // task, chooses success or a failure of a kind the job handles, within a failure
 // bound K, and may take an optional actor away mid-job. States are the core's
-// immutable values, hashed by an abstraction of them (README: "The state
-// abstraction"); the properties I1-I7 are checked on every transition.
+// immutable values, hashed by an abstraction of them
+// (docs/verification.md#the-state-abstraction-both-engines-hash); the properties I1-I7 are checked
+// on every transition.
 #pragma once
 
 #include <hrcplan/job.hpp>
@@ -58,8 +60,9 @@ struct ExploreOptions {
     /// ExploreResult::omission_probability. A violation is searched for again with
     /// the trace, which gives its events: a violated run takes up to twice as long.
     bool compact = false;
-    /// Symmetry reduction between interchangeable actors (README: Reductions). Off:
-    /// the state count is the abstraction's own, which SPIN's must match.
+    /// Symmetry reduction between interchangeable actors
+    /// (docs/verification.md#symmetry-reduction). Off: the state count is the
+    /// abstraction's own, which SPIN's must match.
     bool symmetry = true;
     /// Dead-task reduction (docs/verification.md, "Dead tasks"): tasks that nothing
     /// will read again (not running, not a goal, every task that names them done) are
@@ -128,8 +131,8 @@ struct ExploreResult {
     std::optional<Counterexample> violation; ///< the first found, on a shortest run (BFS)
 };
 
-/// Every run of the core from `s`, breadth first. The environment (SEMANTICS.md 9,
-/// with the decisions docs/semantics.md documents): a running task succeeds; fails
+/// Every run of the core from `s`, breadth first. The environment
+/// (docs/semantics.md#12-the-environment-of-verification): a running task succeeds; fails
 /// restorably when it has retries (the job handles it); fails non-restorably when
 /// handles_non_restorable();
 /// an optional present actor is lost while something runs. Failures and losses
@@ -138,8 +141,8 @@ struct ExploreResult {
 [[nodiscard]] ExploreResult explore(const Job& job, const Scenario& s,
                                     const ExploreOptions& options = {});
 
-/// SEMANTICS.md 9: the job handles a non-restorable failure of running task x
-/// when x declares a correct path, or when the job can still finish without x
+/// docs/semantics.md#12-the-environment-of-verification: the job handles a non-restorable failure
+/// of running task x when x declares a correct path, or when the job can still finish without x
 /// (every goal stays achievable with x failed). Only such failures are the
 /// environment's moves for I7; the others are failure-set findings.
 [[nodiscard]] bool handles_non_restorable(const State& s, NodeId x);
@@ -149,8 +152,8 @@ struct ExploreResult {
 /// every choice's alternative, the actors present and their levels.
 [[nodiscard]] std::string state_key(const State& s);
 
-/// A single point of failure (SEMANTICS.md 9): a task whose non-restorable
-/// failure alone, in the nominal timed run of a scenario, blocks the job.
+/// A single point of failure (docs/semantics.md#13-single-points-of-failure): a task whose
+/// non-restorable failure alone, in the nominal timed run of a scenario, blocks the job.
 struct SinglePoint {
     TaskId task = no_task;
     Scenario scenario;

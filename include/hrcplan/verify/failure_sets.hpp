@@ -1,9 +1,8 @@
-// Minimal failure sets (SEMANTICS.md 9): for a scenario, the minimal multisets of
-// at most K failures, of any kind and on any task, that can block the job:
-// reliability engineering's minimal cut sets. Unlike I7's environment, every
-// failure counts here: a restorable failure past a task's retries, a
-// non-restorable failure of a task the job cannot do without, the loss of an
-// optional actor.
+// Minimal failure sets (docs/semantics.md#14-minimal-failure-sets): for a scenario, the minimal
+// multisets of at most K failures, of any kind and on any task, that can block the job: reliability
+// engineering's minimal cut sets. Unlike I7's environment, every failure counts here: a restorable
+// failure past a task's retries, a non-restorable failure of a task the job cannot do without, the
+// loss of an optional actor.
 #pragma once
 
 #include <hrcplan/job.hpp>

@@ -1,6 +1,7 @@
-// Relevance (SEMANTICS.md section 2): is a task in some minimal plan? Deciding it
-// is NP-hard in general; a greedy certificate settles most tasks (SEMANTICS.md
-// 15), Z3 decides the rest.
+// Relevance (docs/checks.md#relevance): is a task in some minimal plan
+// (docs/semantics.md#2-scenarios-admissibility-plans)? Deciding it
+// is NP-hard in general; a greedy certificate settles most tasks
+// (docs/semantics.md#check-asks-about-plans-not-time-issue-12), Z3 decides the rest.
 #pragma once
 
 #include <hrcplan/job.hpp>

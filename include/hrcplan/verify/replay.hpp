@@ -1,4 +1,4 @@
-// Checking an alternative schedule against a job (SEMANTICS.md section 8): the
+// Checking an alternative schedule against a job (docs/cli.md#hrcplan-replay): the
 // first rule it breaks, with the tasks and times involved. Two independent
 // checkers: a direct one through the core's definitions, and one by Z3 over the
 // trace encoded as fixed facts; they must agree (tests/property/replay_properties).
@@ -20,9 +20,10 @@ struct TraceEntry {
     ActorId actor = 0;
     double start = 0, end = 0;
     std::size_t line = 0; ///< where it came from, for messages (0: unknown)
-    /// Stopped at `end` because it was of no more use (SEMANTICS.md 4): it held
-    /// its actor and resources and needed its precedence to start, but it is not
-    /// done, and it may end before its duration is over.
+    /// Stopped at `end` because it was of no more use
+    /// (docs/semantics.md#10-abandoned-tasks): it held its actor and resources and
+    /// needed its precedence to start, but it is not done, and it may end before its
+    /// duration is over.
     bool abandoned = false;
 };
 
@@ -73,7 +74,8 @@ struct TraceVerdict {
 [[nodiscard]] TraceVerdict z3_check_trace(const Job& job, const Scenario& s,
                                           const std::vector<TraceEntry>& trace, bool smt2 = false);
 
-/// The exclusive sets E(o,i) of every choice point (SEMANTICS.md 3). A schedule
+/// The exclusive sets E(o,i) of every choice point
+/// (docs/semantics.md#3-choice-points-cones-exclusive-sets-equivalent-tasks). A schedule
 /// breaks the `alternatives` rule at o when it works on two of them and is still
 /// a plan without the tasks of one: that work went into an equivalent path for
 /// nothing (I1). The core never does it on jobs whose alternatives share no tasks.

@@ -1,6 +1,6 @@
-// The Promela export of a job and the SPIN runner (SEMANTICS.md section 9): the
-// job as tables, the scheduler of section 4 with the core's tie-breaks, the
-// recovery paths present from the start and activated by failures, and an
+// The Promela export of a job and the SPIN runner
+// (docs/semantics.md#16-the-promela-export-in-brief): the job as tables, the core's scheduler with
+// its tie-breaks, the recovery paths present from the start and activated by failures, and an
 // environment that chooses each running task's outcome within the bound K.
 #pragma once
 

@@ -1,4 +1,5 @@
-// The Z3 encoding of a job's precedence and level rules (SEMANTICS.md section 8):
+// The Z3 encoding of a job's precedence and level rules
+// (docs/semantics.md#15-the-z3-encoding-in-brief):
 // per scenario, a feasible schedule (a witness) or the reasons none exists from
 // the unsat core, and the minimum-makespan nominal schedule. Z3 stays inside
 // hrcplan::verify; this header does not expose it.
