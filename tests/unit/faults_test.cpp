@@ -722,7 +722,7 @@ TEST(Faults, NoBrokerToReachIsExitTwo) {
 
 // --max-memory read `0x10`, ` 3` and `16` as a few bytes (every search stopped at
 // once, "incomplete") and an empty value as none; schedule --timeout took `0x10`.
-TEST(Faults, SizesAndTimeoutsAreDecimalAndSizesAtLeastAMegabyte) {
+TEST(Faults, SizesAndTimeoutsAreDecimalAndSizesHaveAUnit) {
     for (const std::string& v : {std::string(""), std::string("0x10"), std::string(" 3"),
                                  std::string("16"), std::string("1.5"), std::string("-2G")}) {
         auto r = cli_run({"verify", casing, "--engine", "explore", "--max-memory", v});

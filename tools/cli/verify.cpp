@@ -37,11 +37,11 @@ namespace hrcplan::cli {
 namespace {
 
 // "512M", "4G", "1.5G", "100000000" (bytes)
-// "512M", "2G", "1.5G", "4000000000" (bytes when no unit): digits, a decimal
-// point, one unit, nothing else (no sign, spaces, exponent or hex: `0x10` was read
-// as 16 bytes), and at least 1M, below which every search stops at once
+// "512M", "2G", "1.5G", "4000000000B": digits, a decimal point, one unit (B for
+// bytes: a bare `16` meant 16 bytes, and stopped every search at once), nothing
+// else (no sign, spaces, exponent or hex: `0x10` was read as 16 bytes)
 std::optional<std::size_t> parse_size(const std::string& text) {
-    static const std::regex form(R"(([0-9]{1,13})(\.[0-9]{1,9})?([kKMGT]B?|B)?)");
+    static const std::regex form(R"(([0-9]{1,13})(\.[0-9]{1,9})?([kKMGT]B?|B))");
     std::smatch m;
     if (!std::regex_match(text, m, form))
         return std::nullopt;
@@ -66,7 +66,7 @@ std::optional<std::size_t> parse_size(const std::string& text) {
         default:
             break;
         }
-    if (v * scale < 1e6 || v * scale > 1e18)
+    if (v * scale < 1 || v * scale > 1e18)
         return std::nullopt;
     return static_cast<std::size_t>(v * scale);
 }
@@ -233,8 +233,9 @@ struct Verify : Command {
             auto bytes = parse_size(max_memory);
             if (!bytes) {
                 err << "hrcplan: --max-memory \"" << max_memory.substr(0, 40)
-                    << "\": expected a size of at least 1M, such as 512M or 4G (decimal digits, "
-                       "one unit)\n";
+                    << "\": expected a size such as 512M or 4G (decimal digits, then one unit: B, "
+                       "K, "
+                       "M, G or T)\n";
                 return usage;
             }
             o.max_memory = *bytes;
