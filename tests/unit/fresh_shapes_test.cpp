@@ -164,6 +164,42 @@ TEST(FreshShapes, TheCoresRunWhereATaskIsNamedByTwoChoicesIsAccepted) {
         << rules_of(verify::z3_check_trace(job, s, run));
 }
 
+// The fourth review: in D after (A | B) & (B | C) with two operators, A and B start
+// together and B alone does for both choices. The core cannot foresee it at A's
+// start (I1 holds: A was needed then); replay calls the run's A redundant, by both
+// checkers, and Z3's schedules do B alone (docs/cli.md: which runs of the core pass).
+TEST(FreshShapes, ATaskNamedTwiceInOneFormulaMakesTheCoresRunRedundantAndReplaySaysSo) {
+    Job job = parse_ok("job \"x15b\"\nactor H1 human\nactor H2 human\n"
+                       "task A \"a\" by any human\ntask B \"b\" by any human\n"
+                       "task C \"c\" by any human\n"
+                       "task D \"d\" by any human after (A | B) & (B | C) final\n");
+    const Scenario s = full_scenario(job);
+    auto sim = simulate(job, s, {});
+    ASSERT_TRUE(sim.ok());
+    std::vector<verify::TraceEntry> run;
+    std::map<std::string, std::pair<double, ActorId>> begun;
+    for (const auto& e : sim.value().events) {
+        if (e.kind == "start")
+            begun[e.task] = {e.time, *job.find_actor(e.actor)};
+        else if (e.kind == "succeeded")
+            run.push_back({*job.find(e.task), begun[e.task].second, begun[e.task].first, e.time,
+                           run.size() + 1});
+    }
+    ASSERT_EQ(run.size(), 3u); // A, B, D
+    for (const auto& v : {verify::check_trace(job, s, run), verify::z3_check_trace(job, s, run)}) {
+        ASSERT_EQ(v.violations.size(), 1u) << rules_of(v);
+        EXPECT_EQ(v.violations[0].rule, verify::Rule::alternatives) << rules_of(v);
+    }
+    for (bool optimal : {false, true}) {
+        verify::ScheduleOptions o;
+        o.optimal = optimal;
+        auto r = verify::z3_schedule(job, s, o);
+        ASSERT_TRUE(r.feasible);
+        EXPECT_EQ(r.schedule.size(), 2u); // B, D
+        EXPECT_TRUE(verify::check_trace(job, s, as_trace(r)).valid());
+    }
+}
+
 TEST(FreshShapes, ScheduleOnTheCommandLineListsOnlyTheChosenAlternative) {
     std::string path = write_temp("alt.job", "job \"alt\"\nactor H human\nactor R robot\n"
                                              "task A \"a\" by R duration 2\ntask B \"b\" by H\n"
