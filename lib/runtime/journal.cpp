@@ -225,6 +225,18 @@ Expected<Journal> Journal::open(const std::string& path, const Job& job,
     if (::fstat(j.fd_, &st) != 0 || !S_ISREG(st.st_mode))
         return io_error(ErrorKind::journal_io,
                         path + " is not a regular file: a journal must be one");
+    // `--journal /dev/stdout > out.txt`: the outputs would be written between the
+    // journal's lines, and the journal lost at the next resume
+    for (int standard : {0, 1, 2}) {
+        struct stat other {};
+        if (::fstat(standard, &other) == 0 && other.st_dev == st.st_dev &&
+            other.st_ino == st.st_ino)
+            return io_error(ErrorKind::journal_io, path + " is the file of standard " +
+                                                       (standard == 0   ? "input"
+                                                        : standard == 1 ? "output"
+                                                                        : "error") +
+                                                       ": a journal must be a file of its own");
+    }
     if (::flock(j.fd_, LOCK_EX | LOCK_NB) != 0) {
         if (errno == EWOULDBLOCK)
             return io_error(ErrorKind::journal_in_use,

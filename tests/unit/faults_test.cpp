@@ -694,8 +694,8 @@ TEST(Faults, AReaderThatGoesAwayIsExitTwoNotSigpipe) {
 // name too long for the will) failed with exit 1 and no word. Usage errors, said,
 // before any connection (no broker on port 1).
 TEST(Faults, AClientIdMqttRefusesIsAUsageErrorSaidBeforeConnecting) {
-    for (const std::string& id :
-         {std::string("cell\x01"), std::string("cell\xff\xfe"), std::string(65536, 'c')}) {
+    for (const std::string& id : {std::string("cell\x01"), std::string("cell\xff\xfe"),
+                                  std::string(65536, 'c'), std::string()}) {
         auto r = spawn({binary(), "run", casing, "--mqtt", "127.0.0.1:1", "--connect-timeout", "1",
                         "--client-id", id});
         EXPECT_EQ(r.code(), 2) << r.err.substr(0, 300);
@@ -760,6 +760,112 @@ TEST(Faults, AResumedBlockedRunSaysBlockedAgain) {
     EXPECT_NE(again.out.find("\"event\":\"resumed\""), std::string::npos) << again.out;
     EXPECT_NE(again.out.find("\"event\":\"blocked\""), std::string::npos) << again.out;
     fs::remove(journal);
+}
+
+// The re-check of round three. With standard output (or error) closed, the
+// journal took descriptor 1 (or 2) and the run's output lines (or diagnostics)
+// were written into it: the next resume found it damaged.
+TEST(Faults, AClosedStandardOutputOrErrorNeverLandsInTheJournal) {
+    for (int closed : {1, 2}) {
+        const std::string journal = temp_path("closed-" + std::to_string(closed) + ".journal");
+        const std::string in = temp_path("closed-events");
+        fs::remove(journal);
+        std::ofstream(in) << "{\"event\":\"succeeded\",\"task\":\"T1\",\"id\":1}\n"
+                             "{\"event\":\"succeeded\",\"task\":\"T2\",\"id\":2}\n";
+        pid_t pid = fork();
+        if (pid == 0) {
+            int i = ::open(in.c_str(), O_RDONLY);
+            dup2(i, 0);
+            int null = ::open("/dev/null", O_WRONLY);
+            dup2(null, closed == 1 ? 2 : 1);
+            ::close(closed);
+            execl(binary().c_str(), binary().c_str(), "run", casing.c_str(), "--journal",
+                  journal.c_str(), static_cast<char*>(nullptr));
+            _exit(127);
+        }
+        int status = 0;
+        waitpid(pid, &status, 0);
+        ASSERT_TRUE(WIFEXITED(status));
+        // every line of the journal is a journal line, and it resumes
+        std::ifstream f(journal);
+        int lines = 0;
+        for (std::string line; std::getline(f, line); ++lines)
+            EXPECT_NE(line.find("\"crc\""), std::string::npos) << closed << ": " << line;
+        EXPECT_GE(lines, 2) << closed;
+        auto again = spawn({binary(), "run", casing, "--journal", journal, "--resume"});
+        EXPECT_EQ(again.code(), 0) << closed << ": " << again.err;
+        fs::remove(journal);
+        fs::remove(in);
+    }
+}
+
+// `--journal /dev/stdout > out.txt`: the journal's lines and the outputs in one
+// file, the journal lost. Refused.
+TEST(Faults, AJournalThatIsStandardOutputIsRefused) {
+    auto r = spawn({binary(), "run", casing, "--journal", "/dev/stdout"}, "");
+    // standard output is a pipe here: not a regular file
+    EXPECT_EQ(r.code(), 2) << r.err;
+    const std::string out = temp_path("journal-out.txt");
+    pid_t pid = fork();
+    if (pid == 0) {
+        int o = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        dup2(o, 1);
+        int null = ::open("/dev/null", O_RDWR);
+        dup2(null, 0);
+        dup2(null, 2);
+        execl(binary().c_str(), binary().c_str(), "run", casing.c_str(), "--journal", "/dev/stdout",
+              static_cast<char*>(nullptr));
+        _exit(127);
+    }
+    int status = 0;
+    waitpid(pid, &status, 0);
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 2);
+    fs::remove(out);
+}
+
+// `/dev/stdout` into a pipe: its /proc link names no file, and the output was
+// refused (`No such file or directory`). It is written directly.
+TEST(Faults, DevStdoutIntoAPipeIsWrittenDirectly) {
+    auto r = spawn({binary(), "export", casing, "--format", "promela", "-o", "/dev/stdout"});
+    EXPECT_EQ(r.code(), 0) << r.err;
+    EXPECT_NE(r.out.find("proctype"), std::string::npos);
+}
+
+// `export - -o a.job < a.job` replaced the job: a file redirected to standard
+// input is an input too. And `check a.job b.job --smt2 .` wrote a.job's query
+// over b.job before reading it: every FILE named is an input from the start.
+TEST(Faults, InputsOnStandardInputOrNamedLaterAreNeverReplaced) {
+    const std::string job = temp_path("stdin-in.job");
+    fs::copy_file(casing, job, fs::copy_options::overwrite_existing);
+    const std::string before = slurp(job);
+    pid_t pid = fork();
+    if (pid == 0) {
+        int i = ::open(job.c_str(), O_RDONLY);
+        dup2(i, 0);
+        int null = ::open("/dev/null", O_WRONLY);
+        dup2(null, 1);
+        dup2(null, 2);
+        execl(binary().c_str(), binary().c_str(), "export", "-", "--format", "promela", "-o",
+              job.c_str(), static_cast<char*>(nullptr));
+        _exit(127);
+    }
+    int status = 0;
+    waitpid(pid, &status, 0);
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 2);
+    EXPECT_EQ(slurp(job), before);
+    fs::remove(job);
+    const fs::path dir = temp_path("multi");
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    fs::copy_file(casing, dir / "a.job");
+    fs::copy_file(casing, dir / "a.scenario1.smt2"); // a job file, by its name a query
+    auto r = cli_run({"check", (dir / "a.job").string(), (dir / "a.scenario1.smt2").string(),
+                      "--smt2", dir.string()});
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_EQ(slurp((dir / "a.scenario1.smt2").string()), before);
+    fs::remove_all(dir);
 }
 
 } // namespace

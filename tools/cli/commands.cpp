@@ -55,6 +55,8 @@ std::optional<std::string> read_file(const std::string& path, std::string& error
             return std::nullopt;
         }
         standard_input_read = true;
+        if (standard_input == &std::cin)
+            note_input("-"); // the file redirected to it, if it is one
         std::string text;
         char buf[1 << 16];
         while (standard_input->read(buf, sizeof buf) || standard_input->gcount() > 0) {
@@ -283,6 +285,13 @@ int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
     }
     for (auto& cmd : commands)
         if (cmd->app->parsed()) {
+            // every FILE and TRACE named is an input before any is read: `check a.job
+            // b.job --smt2 .` must not replace b.job with a.job's query first
+            for (const CLI::Option* opt : cmd->app->get_options())
+                if (opt->get_positional())
+                    for (const std::string& value : opt->results())
+                        if (value != "-")
+                            note_input(value);
             try {
                 return cmd->run(out, err);
             } catch (const std::bad_alloc&) {

@@ -74,11 +74,12 @@ class Driver {
 struct MqttOptions {
     std::string host = "127.0.0.1";
     int port = 1883;
-    std::string prefix;          ///< default hrcplan/JOB
-    std::string client_id;       ///< default hrcplan-JOB
-    double connect_timeout = 30; ///< seconds to wait for the broker at start
-    bool stay = false;           ///< keep serving after the job is finished
-    bool take_over = false;      ///< start even if another bridge's status says online
+    std::string prefix;           ///< default hrcplan/JOB
+    std::string client_id;        ///< default hrcplan:PREFIX
+    bool client_id_given = false; ///< --client-id was given (an empty one is refused)
+    double connect_timeout = 30;  ///< seconds to wait for the broker at start
+    bool stay = false;            ///< keep serving after the job is finished
+    bool take_over = false;       ///< start even if another bridge's status says online
 };
 int run_mqtt(const DriverOptions& options, const MqttOptions& mqtt, std::ostream& out,
              std::ostream& err);

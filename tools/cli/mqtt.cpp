@@ -355,7 +355,7 @@ int run_mqtt(const DriverOptions& options, const MqttOptions& mo, std::ostream& 
     const std::string client_id = mo.client_id.empty() ? "hrcplan:" + prefix : mo.client_id;
     {
         std::string why;
-        if (client_id.empty())
+        if (client_id.empty() || (mo.client_id_given && mo.client_id.empty()))
             why = "is empty";
         else if (client_id.size() + 60 > 65535) // with the owner probe's "-owner-RUN"
             why = "has " + std::to_string(client_id.size()) +
@@ -374,9 +374,10 @@ int run_mqtt(const DriverOptions& options, const MqttOptions& mo, std::ostream& 
             return usage;
         }
         if (!why.empty()) {
-            std::string shown = client_id.size() > 60 ? client_id.substr(0, 60) + "..." : client_id;
+            const std::string& named = mo.client_id_given ? mo.client_id : client_id;
+            std::string shown = named.size() > 60 ? named.substr(0, 60) + "..." : named;
             err << "hrcplan: the MQTT client id "
-                << (mo.client_id.empty() ? "(hrcplan: and the topic prefix) " : "(--client-id) ")
+                << (mo.client_id_given ? "(--client-id) " : "(hrcplan: and the topic prefix) ")
                 << why << ": "
                 << nlohmann::json(shown).dump(-1, ' ', true,
                                               nlohmann::json::error_handler_t::replace)

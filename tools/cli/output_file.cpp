@@ -48,7 +48,9 @@ std::string resolve_links(const std::string& path) {
 
 void note_input(const std::string& path) {
     struct stat st {};
-    if (path != "-" && ::stat(path.c_str(), &st) == 0)
+    // `-` is standard input: a file redirected to it (`export - -o a.job < a.job`)
+    // is an input like a named one; a pipe's inode names no file, and is harmless
+    if (path == "-" ? ::fstat(0, &st) == 0 : ::stat(path.c_str(), &st) == 0)
         inputs.emplace_back(st.st_dev, st.st_ino);
 }
 
@@ -60,11 +62,17 @@ std::string write_output(const std::string& path, std::string_view text, bool ma
     namespace fs = std::filesystem;
     if (path.empty())
         return "cannot write an empty path";
-    std::string target = resolve_links(path);
+    // what the path names, links followed: a device, a FIFO or a pipe (/dev/stdout
+    // into `| cat`, whose /proc link names no path) is written as it is, where
+    // it is; a regular file is replaced at the end of its chain of links, and a
+    // dangling link makes its target
+    struct stat st {};
+    bool exists = ::stat(path.c_str(), &st) == 0;
+    std::string target = exists && !S_ISREG(st.st_mode) ? path : resolve_links(path);
     if (target.empty())
         return failure(path, errno);
-    struct stat st {};
-    bool exists = ::stat(target.c_str(), &st) == 0;
+    if (target != path)
+        exists = ::stat(target.c_str(), &st) == 0;
     if (exists && !may_replace_input)
         for (const auto& [dev, ino] : inputs)
             if (st.st_dev == dev && st.st_ino == ino)

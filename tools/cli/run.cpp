@@ -296,8 +296,10 @@ std::unique_ptr<Command> add_run(CLI::App& app) {
         "serve through an MQTT broker at HOST:PORT instead of standard input and output");
     cmd->app->add_option("--topic-prefix", cmd->mqtt.prefix,
                          "MQTT topics under P (default hrcplan/JOB)");
-    cmd->app->add_option("--client-id", cmd->mqtt.client_id,
-                         "MQTT client id (default hrcplan:PREFIX, the topic prefix's)");
+    cmd->app
+        ->add_option("--client-id", cmd->mqtt.client_id,
+                     "MQTT client id (default hrcplan:PREFIX, the topic prefix's)")
+        ->each([m = &cmd->mqtt](const std::string&) { m->client_id_given = true; });
     cmd->app
         ->add_option("--connect-timeout", cmd->mqtt.connect_timeout,
                      "seconds to wait for the broker at start (default 30)")

@@ -1,15 +1,30 @@
 #include "cli/commands.hpp"
 
+#include <cerrno>
 #include <csignal>
 #include <cstdio>
 #include <exception>
+#include <fcntl.h>
 #include <iostream>
 #include <new>
 #include <signal.h>
+#include <unistd.h>
 
 // cli::run catches what a command throws; this catches the rest (the argument
 // vector, the streams): exit 3, never 1, which means "a property fails".
 int main(int argc, char** argv) {
+    // A closed standard descriptor would be taken by the next file hrcplan opens
+    // (`run --journal j >&-` wrote its output lines into the journal): each one
+    // closed is opened on /dev/null, read-only, so that a write to it fails as an
+    // unwritable output does (exit 2) and a read ends at once.
+    for (int fd = 0; fd <= 2; ++fd)
+        if (::fcntl(fd, F_GETFD) < 0 && errno == EBADF) {
+            int null = ::open("/dev/null", O_RDONLY);
+            if (null >= 0 && null != fd) {
+                ::dup2(null, fd);
+                ::close(null);
+            }
+        }
     // past `ulimit -f` a write fails with EFBIG, which every output reports
     // (naming its file, exit 2), instead of SIGXFSZ killing hrcplan without a word
     std::signal(SIGXFSZ, SIG_IGN);
