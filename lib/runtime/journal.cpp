@@ -171,6 +171,12 @@ JournalRead read_journal(const Job& job, std::string_view job_sha256, std::strin
         if (tail.size() > 1 && verify_line(tail.substr(0, tail.size() - 1), crc, ignored, why))
             return fail(number + 1,
                         "a stray byte instead of the line's newline: the journal is damaged");
+        // a cut can only leave the start of a line hrcplan wrote, a JSON object's:
+        // anything else (a one-line job file, notes without a newline) is not a
+        // journal, and dropping it would destroy the file
+        if (tail.rfind("{\"", 0) != 0 && tail != "{")
+            return fail(number + 1, "the last line, without its newline, does not begin as a "
+                                    "journal line does: this is not a journal (or it is damaged)");
         r.keep = complete;
         r.torn_line = number + 1;
     }

@@ -344,9 +344,12 @@ TEST(Journal, ASecondRunOnALiveJournalFailsAtOnceWithExitTwo) {
 
 TEST(Journal, AJournalThatCannotBeCutIsAClearErrorWithExitTwo) {
     // /proc/self/cmdline: NUL-separated, no newline at its end, and no file can
-    // be truncated there (root may open it for writing)
+    // be truncated there (root may open it for writing). Its one line does not
+    // begin as a journal line, so it is no journal (exit 1, the code of a damaged
+    // one) before any cut is tried
     InProcess p(casing_options("/proc/self/cmdline", true));
-    EXPECT_EQ(p.rc, 2) << p.err.str();
+    EXPECT_EQ(p.rc, 1) << p.err.str();
+    EXPECT_NE(p.err.str().find("not a journal"), std::string::npos) << p.err.str();
     EXPECT_EQ(p.err.str().find("internal error"), std::string::npos) << p.err.str();
     EXPECT_NE(p.err.str().find("/proc/self/cmdline"), std::string::npos) << p.err.str();
     auto dir = temp_path("journal-dir");

@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cerrno>
+#include <chrono>
 #include <csignal>
 #include <fcntl.h>
 #include <filesystem>
@@ -866,6 +867,82 @@ TEST(Faults, InputsOnStandardInputOrNamedLaterAreNeverReplaced) {
     EXPECT_EQ(r.code, 2) << r.err;
     EXPECT_EQ(slurp((dir / "a.scenario1.smt2").string()), before);
     fs::remove_all(dir);
+}
+
+// The final re-check. `run --journal notes.txt --resume` took a one-line file
+// without a newline (a one-line job, notes) for a journal cut in its first line,
+// and replaced it with a header. A torn line must begin as a journal line does.
+TEST(Faults, AOneLineFileWithoutANewlineIsNotTakenForATornJournal) {
+    const std::string notes = temp_path("notes.txt");
+    std::ofstream(notes) << "precious data, no newline";
+    auto r = spawn({binary(), "run", casing, "--journal", notes, "--resume"});
+    EXPECT_EQ(r.code(), 1) << r.err;
+    EXPECT_NE(r.err.find("not a journal"), std::string::npos) << r.err;
+    EXPECT_EQ(slurp(notes), "precious data, no newline");
+    fs::remove(notes);
+    // a journal cut inside its first line is still one
+    const std::string cut = temp_path("cut.journal");
+    std::ofstream(cut) << "{\"jo";
+    r = spawn({binary(), "run", casing, "--journal", cut, "--resume"});
+    EXPECT_EQ(r.code(), 0) << r.err;
+    fs::remove(cut);
+}
+
+// `export -o J` replaced the journal a running cell held (locked): the events it
+// accepted afterwards went to a file no name reaches. A locked file is refused.
+TEST(Faults, AFileARunHoldsIsNeverReplacedUnderIt) {
+    const std::string journal = temp_path("held.journal");
+    fs::remove(journal);
+    int in[2];
+    ASSERT_EQ(pipe(in), 0);
+    pid_t pid = fork();
+    if (pid == 0) {
+        dup2(in[0], 0);
+        ::close(in[1]);
+        int null = ::open("/dev/null", O_WRONLY);
+        dup2(null, 1);
+        dup2(null, 2);
+        execl(binary().c_str(), binary().c_str(), "run", casing.c_str(), "--journal",
+              journal.c_str(), static_cast<char*>(nullptr));
+        _exit(127);
+    }
+    ::close(in[0]);
+    // the run holds its journal once the header is there
+    for (int i = 0; i < 200 && (!fs::exists(journal) || fs::file_size(journal) == 0); ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    auto r = cli_run({"export", casing, "--format", "dot", "-o", journal});
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("holds it locked"), std::string::npos) << r.err;
+    ::close(in[1]);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    auto again = spawn({binary(), "run", casing, "--journal", journal, "--resume"});
+    EXPECT_EQ(again.code(), 0) << again.err;
+    fs::remove(journal);
+}
+
+// `fmt -i /proc/self/fd/3` of a deleted file, or `-o /dev/stdout >> log`: the
+// /proc link's text named another file (`v.job (deleted)`), or the log was
+// replaced. A /proc link is written through, appended, never renamed over.
+TEST(Faults, AProcLinkIsWrittenThroughItsDescriptorNeverReplacedByName) {
+    const std::string log = temp_path("append.log");
+    std::ofstream(log) << "first line\n";
+    pid_t pid = fork();
+    if (pid == 0) {
+        int fd = ::open(log.c_str(), O_WRONLY | O_APPEND);
+        dup2(fd, 1);
+        execl(binary().c_str(), binary().c_str(), "export", casing.c_str(), "--format", "dot", "-o",
+              "/dev/stdout", static_cast<char*>(nullptr));
+        _exit(127);
+    }
+    int status = 0;
+    waitpid(pid, &status, 0);
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 0);
+    const std::string text = slurp(log);
+    EXPECT_EQ(text.rfind("first line\n", 0), 0u) << text.substr(0, 40);
+    EXPECT_NE(text.find("digraph"), std::string::npos);
+    fs::remove(log);
 }
 
 } // namespace

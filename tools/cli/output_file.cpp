@@ -7,6 +7,7 @@
 #include <cstring>
 #include <fcntl.h>
 #include <filesystem>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 #include <vector>
@@ -32,6 +33,11 @@ std::string resolve_links(const std::string& path) {
         struct stat ls {};
         if (::lstat(at.c_str(), &ls) != 0 || !S_ISLNK(ls.st_mode))
             return at.string();
+        // a /proc link (/dev/stdout -> /proc/self/fd/1) is a descriptor, not a
+        // name: its text may name another file (`f (deleted)`, or a file a shell
+        // opened with >>); it is written through as it is
+        if (at.string().rfind("/proc/", 0) == 0)
+            return "\x01" + path;
         std::error_code ec;
         fs::path to = fs::read_symlink(at, ec);
         if (ec) {
@@ -42,6 +48,22 @@ std::string resolve_links(const std::string& path) {
     }
     errno = ELOOP;
     return {};
+}
+
+// A regular file reached through a /proc link (`-o /dev/stdout > out.txt`,
+// `>> log`): written through the descriptor, appended as the shell opened it,
+// never replaced by a rename (which would also replace a log being appended to).
+std::string write_through(const std::string& path, std::string_view text) {
+    int fd = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
+    if (fd < 0)
+        return failure(path, errno);
+    bool good = runtime::write_fully(fd, text);
+    int error = errno;
+    if (::close(fd) != 0 && good) {
+        good = false;
+        error = errno;
+    }
+    return good ? std::string() : failure(path, error);
 }
 
 } // namespace
@@ -71,6 +93,9 @@ std::string write_output(const std::string& path, std::string_view text, bool ma
     std::string target = exists && !S_ISREG(st.st_mode) ? path : resolve_links(path);
     if (target.empty())
         return failure(path, errno);
+    const bool through_proc = target[0] == '\x01';
+    if (through_proc)
+        target = path;
     if (target != path)
         exists = ::stat(target.c_str(), &st) == 0;
     if (exists && !may_replace_input)
@@ -101,6 +126,23 @@ std::string write_output(const std::string& path, std::string_view text, bool ma
     // anything, a file without any write permission is one its owner keeps
     if (exists && ((st.st_mode & 0222) == 0 || ::access(target.c_str(), W_OK) != 0))
         return failure(path, EACCES);
+    // a file a run holds (its journal is locked) is never replaced under it
+    if (exists) {
+        int probe = ::open(target.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+        if (probe >= 0) {
+            bool held = ::flock(probe, LOCK_EX | LOCK_NB) != 0 && errno == EWOULDBLOCK;
+            ::close(probe);
+            if (held)
+                return "cannot write " + path +
+                       ": another process holds it locked (a running hrcplan's journal?)";
+        }
+    }
+    if (through_proc) {
+        if (may_replace_input)
+            return "cannot write " + path +
+                   ": a /proc link is a descriptor, not the file's name: name the file";
+        return write_through(path, text);
+    }
     fs::path dir = fs::path(target).parent_path();
     if (dir.empty())
         dir = ".";
