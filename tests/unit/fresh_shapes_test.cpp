@@ -33,6 +33,20 @@ std::vector<verify::TraceEntry> as_trace(const verify::ScheduleResult& r) {
     return trace;
 }
 
+// a run of the core as a trace: each task that succeeded, from its start
+std::vector<verify::TraceEntry> done_tasks(const Job& job, const Simulation& sim) {
+    std::vector<verify::TraceEntry> run;
+    std::map<std::string, std::pair<double, ActorId>> begun;
+    for (const auto& e : sim.events) {
+        if (e.kind == "start")
+            begun[e.task] = {e.time, *job.find_actor(e.actor)};
+        else if (e.kind == "succeeded")
+            run.push_back({*job.find(e.task), begun[e.task].second, begun[e.task].first, e.time,
+                           run.size() + 1});
+    }
+    return run;
+}
+
 std::string rules_of(const verify::TraceVerdict& v) {
     std::string out;
     for (const auto& x : v.violations)
@@ -148,15 +162,7 @@ TEST(FreshShapes, TheCoresRunWhereATaskIsNamedByTwoChoicesIsAccepted) {
     }
     auto sim = simulate(job, s, {});
     ASSERT_TRUE(sim.ok());
-    std::vector<verify::TraceEntry> run;
-    std::map<std::string, std::pair<double, ActorId>> begun;
-    for (const auto& e : sim.value().events) {
-        if (e.kind == "start")
-            begun[e.task] = {e.time, *job.find_actor(e.actor)};
-        else if (e.kind == "succeeded")
-            run.push_back({*job.find(e.task), begun[e.task].second, begun[e.task].first, e.time,
-                           run.size() + 1});
-    }
+    std::vector<verify::TraceEntry> run = done_tasks(job, sim.value());
     ASSERT_EQ(run.size(), 4u);
     EXPECT_TRUE(verify::check_trace(job, s, run).valid())
         << rules_of(verify::check_trace(job, s, run));
@@ -176,15 +182,7 @@ TEST(FreshShapes, ATaskNamedTwiceInOneFormulaMakesTheCoresRunRedundantAndReplayS
     const Scenario s = full_scenario(job);
     auto sim = simulate(job, s, {});
     ASSERT_TRUE(sim.ok());
-    std::vector<verify::TraceEntry> run;
-    std::map<std::string, std::pair<double, ActorId>> begun;
-    for (const auto& e : sim.value().events) {
-        if (e.kind == "start")
-            begun[e.task] = {e.time, *job.find_actor(e.actor)};
-        else if (e.kind == "succeeded")
-            run.push_back({*job.find(e.task), begun[e.task].second, begun[e.task].first, e.time,
-                           run.size() + 1});
-    }
+    std::vector<verify::TraceEntry> run = done_tasks(job, sim.value());
     ASSERT_EQ(run.size(), 3u); // A, B, D
     for (const auto& v : {verify::check_trace(job, s, run), verify::z3_check_trace(job, s, run)}) {
         ASSERT_EQ(v.violations.size(), 1u) << rules_of(v);

@@ -50,13 +50,8 @@ std::string resolve_links(const std::string& path) {
     return {};
 }
 
-// A regular file reached through a /proc link (`-o /dev/stdout > out.txt`,
-// `>> log`): written through the descriptor, appended as the shell opened it,
-// never replaced by a rename (which would also replace a log being appended to).
-std::string write_through(const std::string& path, std::string_view text) {
-    int fd = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
-    if (fd < 0)
-        return failure(path, errno);
+// `text` to the open `fd`, which is then closed: the first error, in words.
+std::string write_and_close(const std::string& path, int fd, std::string_view text) {
     bool good = runtime::write_fully(fd, text);
     int error = errno;
     if (::close(fd) != 0 && good) {
@@ -64,6 +59,16 @@ std::string write_through(const std::string& path, std::string_view text) {
         error = errno;
     }
     return good ? std::string() : failure(path, error);
+}
+
+// A regular file reached through a /proc link (`-o /dev/stdout > out.txt`,
+// `>> log`): written through the descriptor, appended as the shell opened it,
+// never replaced by a rename (which would also replace a log being appended to).
+std::string write_through(const std::string& path, std::string_view text) {
+    int fd = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
+    if (fd < 0)
+        return failure(path, errno);
+    return write_and_close(path, fd, text);
 }
 
 } // namespace
@@ -114,13 +119,7 @@ std::string write_output(const std::string& path, std::string_view text, bool ma
             return failure(path, errno);
         if (int flags = ::fcntl(fd, F_GETFL); flags >= 0)
             ::fcntl(fd, F_SETFL, flags & ~O_NONBLOCK);
-        bool good = runtime::write_fully(fd, text);
-        int error = errno;
-        if (::close(fd) != 0 && good) {
-            good = false;
-            error = errno;
-        }
-        return good ? std::string() : failure(path, error);
+        return write_and_close(path, fd, text);
     }
     // a read-only file stays read-only, as it was: for root too, who may write
     // anything, a file without any write permission is one its owner keeps
