@@ -224,6 +224,8 @@ Expected<Journal> Journal::open(const std::string& path, const Job& job,
     j.read_.fresh = true;
     // one descriptor for the life of the run, locked: a second run on the same
     // journal stops at once instead of appending beside this one
+    struct stat before {};
+    const bool existed = ::stat(path.c_str(), &before) == 0;
     j.fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
     if (j.fd_ < 0)
         return io_error(ErrorKind::journal_io, "cannot open " + path + ": " + std::strerror(errno));
@@ -231,6 +233,12 @@ Expected<Journal> Journal::open(const std::string& path, const Job& job,
     if (::fstat(j.fd_, &st) != 0 || !S_ISREG(st.st_mode))
         return io_error(ErrorKind::journal_io,
                         path + " is not a regular file: a journal must be one");
+    // a journal without any write permission is one its owner keeps as it is (root,
+    // who could open it anyway, too), as for every file hrcplan writes
+    if (existed && (st.st_mode & 0222) == 0)
+        return io_error(ErrorKind::journal_io,
+                        "cannot open " + path + ": " + std::strerror(EACCES) +
+                            " (no one may write it: make it writable to go on)");
     // `--journal /dev/stdout > out.txt`: the outputs would be written between the
     // journal's lines, and the journal lost at the next resume
     for (int standard : {0, 1, 2}) {

@@ -945,4 +945,233 @@ TEST(Faults, AProcLinkIsWrittenThroughItsDescriptorNeverReplacedByName) {
     fs::remove(log);
 }
 
+// ------------------------------------------------------ the last items, round four
+
+// The child's standard descriptors set by `setup`, then hrcplan run with `args`:
+// its exit status (as waitpid gives it).
+template <class Setup>
+int spawn_with(const std::vector<std::string>& args, Setup setup) {
+    pid_t pid = fork();
+    if (pid == 0) {
+        setup();
+        std::vector<char*> argv;
+        for (const auto& a : args)
+            argv.push_back(const_cast<char*>(a.c_str()));
+        argv.push_back(nullptr);
+        execv(argv[0], argv.data());
+        _exit(127);
+    }
+    int status = 0;
+    waitpid(pid, &status, 0);
+    return status;
+}
+
+void quiet_stderr() {
+    int null = ::open("/dev/null", O_WRONLY);
+    dup2(null, 2);
+}
+
+// `fmt a.job 1<>a.job` wrote the formatted job over itself from byte 0 (a longer
+// text, or a shorter one with the old tail left), and `check b.job >> b.job`
+// appended its summary to the job. Standard output on an input is refused.
+TEST(Faults, StandardOutputOpenedOnAnInputIsRefusedAndTheInputKept) {
+    const std::string job = temp_path("stdout-in.job");
+    std::ofstream(job) << "job \"x\"   \nactor H human\ntask A \"a\" by H final\n";
+    const std::string before = slurp(job);
+    for (int flags : {O_RDWR, O_WRONLY | O_APPEND}) {
+        for (const char* command : {"fmt", "check"}) {
+            int status = spawn_with({binary(), command, job}, [&] {
+                int fd = ::open(job.c_str(), flags);
+                dup2(fd, 1);
+                quiet_stderr();
+            });
+            ASSERT_TRUE(WIFEXITED(status));
+            EXPECT_EQ(WEXITSTATUS(status), 2) << command << " flags " << flags;
+            EXPECT_EQ(slurp(job), before) << command << " flags " << flags;
+        }
+    }
+    // another file as standard output is fine
+    const std::string other = temp_path("stdout-other.txt");
+    int status = spawn_with({binary(), "fmt", job}, [&] {
+        int fd = ::open(other.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        dup2(fd, 1);
+    });
+    EXPECT_EQ(WEXITSTATUS(status), 0);
+    EXPECT_NE(slurp(other).find("task A"), std::string::npos);
+    fs::remove(job);
+    fs::remove(other);
+}
+
+// `check - < somedir` read a directory as an empty job (exit 1, "no job"): a read
+// error of standard input is one (exit 2, the reason).
+TEST(Faults, AReadErrorOnStandardInputIsExitTwoNotAnEmptyJob) {
+    const std::string err = temp_path("stdin-dir.err");
+    int status = spawn_with({binary(), "check", "-"}, [&] {
+        int dir = ::open("/", O_RDONLY | O_DIRECTORY);
+        dup2(dir, 0);
+        int e = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        dup2(e, 2);
+        int null = ::open("/dev/null", O_WRONLY);
+        dup2(null, 1);
+    });
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 2);
+    EXPECT_NE(slurp(err).find("cannot read <stdin>: Is a directory"), std::string::npos)
+        << slurp(err);
+    fs::remove(err);
+}
+
+// SIGTERM while `fmt -i` wrote its temporary file left `.a.job.hrcplan-XXXXXX`
+// behind. A signal that ends hrcplan then removes it first, and the job is whole.
+TEST(Faults, ASignalDuringAReplacementLeavesNoTemporaryFileAndTheJobWhole) {
+    const fs::path dir = temp_path("signalled");
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    // a job large enough that its temporary file is seen being written
+    std::string text = "job \"big\"\nactor H human\n";
+    const int n = 40000;
+    for (int i = 0; i < n; ++i)
+        text += "task T" + std::to_string(i) + " \"task " + std::to_string(i) +
+                " with a description long enough to make a large file\"   by H" +
+                (i ? " after T" + std::to_string(i - 1) : std::string()) +
+                (i == n - 1 ? " final" : "") + "\n";
+    const std::string job = (dir / "a.job").string();
+    int caught = 0;
+    for (int trial = 0; trial < 8 && caught < 3; ++trial) {
+        std::ofstream(job, std::ios::binary | std::ios::trunc) << text;
+        pid_t pid = fork();
+        if (pid == 0) {
+            quiet_stderr();
+            execl(binary().c_str(), binary().c_str(), "fmt", "-i", job.c_str(),
+                  static_cast<char*>(nullptr));
+            _exit(127);
+        }
+        bool seen = false;
+        int status = 0;
+        while (!seen && waitpid(pid, &status, WNOHANG) == 0) {
+            for (const auto& e : fs::directory_iterator(dir))
+                if (e.path().filename().string().rfind(".a.job.hrcplan-", 0) == 0)
+                    seen = true;
+            if (seen)
+                ::kill(pid, SIGTERM);
+        }
+        if (seen) {
+            waitpid(pid, &status, 0);
+            ++caught;
+        }
+        std::vector<std::string> left;
+        for (const auto& e : fs::directory_iterator(dir))
+            if (e.path().filename() != "a.job")
+                left.push_back(e.path().filename().string());
+        EXPECT_TRUE(left.empty()) << "left behind: " << left.front();
+        // the job is the old text or the formatted one, whole
+        auto r = cli_run({"check", job});
+        EXPECT_EQ(r.code, 0) << r.err.substr(0, 200);
+    }
+    EXPECT_GT(caught, 0) << "no run was signalled while it wrote";
+    fs::remove_all(dir);
+}
+
+// As root, `fmt -i` made the job root's (the temporary file's owner): a job in an
+// operator's directory became one they could no longer edit.
+TEST(Faults, ReplacingAFileKeepsItsOwnerAndGroup) {
+    if (::geteuid() != 0)
+        GTEST_SKIP() << "only root may give a file to another owner";
+    const std::string job = temp_path("owned.job");
+    std::ofstream(job) << "job \"x\"   \nactor H human\ntask A \"a\" by H final\n";
+    ASSERT_EQ(::chown(job.c_str(), 4321, 4322), 0);
+    ASSERT_EQ(::chmod(job.c_str(), 0640), 0);
+    auto r = cli_run({"fmt", "-i", job});
+    EXPECT_EQ(r.code, 0) << r.err;
+    struct stat st {};
+    ASSERT_EQ(::stat(job.c_str(), &st), 0);
+    EXPECT_EQ(st.st_uid, 4321u);
+    EXPECT_EQ(st.st_gid, 4322u);
+    EXPECT_EQ(st.st_mode & 07777, 0640u);
+    fs::remove(job);
+}
+
+// `-o /dev/tty` without a terminal was refused as "a FIFO that nobody reads".
+TEST(Faults, ADeviceThatIsNotThereIsNotCalledAFifo) {
+    const std::string err = temp_path("tty.err");
+    int status =
+        spawn_with({binary(), "export", casing, "--format", "dot", "-o", "/dev/tty"}, [&] {
+            ::setsid(); // no controlling terminal: /dev/tty is ENXIO
+            int e = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+            dup2(e, 2);
+        });
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 2);
+    const std::string said = slurp(err);
+    EXPECT_EQ(said.find("FIFO"), std::string::npos) << said;
+    EXPECT_NE(said.find("cannot write /dev/tty: No such device or address"), std::string::npos)
+        << said;
+    fs::remove(err);
+}
+
+// A 0444 journal was appended to by a root `--resume`; a file nobody may write is
+// kept as it is, for the journal as for every output.
+TEST(Faults, AJournalWithoutWritePermissionIsRefusedForRootToo) {
+    const std::string journal = temp_path("ro.journal");
+    fs::remove(journal);
+    auto r = spawn({binary(), "run", casing, "--journal", journal},
+                   "{\"event\":\"succeeded\",\"task\":\"T1\"}\n");
+    ASSERT_EQ(r.code(), 0) << r.err;
+    ASSERT_EQ(::chmod(journal.c_str(), 0444), 0);
+    const std::string before = slurp(journal);
+    r = spawn({binary(), "run", casing, "--journal", journal, "--resume"},
+              "{\"event\":\"succeeded\",\"task\":\"T2\"}\n");
+    EXPECT_EQ(r.code(), 2) << r.err;
+    EXPECT_NE(r.err.find("no one may write it"), std::string::npos) << r.err;
+    EXPECT_EQ(slurp(journal), before);
+    ::chmod(journal.c_str(), 0644);
+    fs::remove(journal);
+}
+
+// `check --smt2 DIR` with one query file read-only wrote the others and failed on
+// that one: the directory held queries of two versions of the job. None is written.
+TEST(Faults, CheckSmt2WritesEveryQueryOrNone) {
+    const fs::path dir = temp_path("smt2-all");
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    auto r = cli_run({"check", casing, "--smt2", dir.string()});
+    ASSERT_EQ(r.code, 0) << r.err;
+    const fs::path first = dir / "casing-assembly.scenario1.smt2",
+                   second = dir / "casing-assembly.scenario2.smt2";
+    ASSERT_TRUE(fs::exists(first));
+    ASSERT_TRUE(fs::exists(second));
+    std::ofstream(first.string(), std::ios::trunc) << "old\n";
+    std::ofstream(second.string(), std::ios::trunc) << "old\n";
+    ASSERT_EQ(::chmod(second.c_str(), 0444), 0);
+    r = cli_run({"check", casing, "--smt2", dir.string()});
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("no query file written"), std::string::npos) << r.err;
+    EXPECT_EQ(slurp(first.string()), "old\n");
+    EXPECT_EQ(slurp(second.string()), "old\n");
+    ::chmod(second.c_str(), 0644);
+    fs::remove_all(dir);
+}
+
+// `blocked` says what stops the run with the actors present now, not that it is
+// over: the actor joining again unblocks it (docs/cell.md#the-line-protocol).
+TEST(Faults, ABlockedRunGoesOnWhenTheMissingActorJoins) {
+    const std::string job = temp_path("blocked.job");
+    std::ofstream(job) << "job \"b\"\nactor H human\nactor R robot optional\n"
+                          "task A \"a\" by R\ntask B \"b\" by H after A final\n";
+    auto r = spawn({binary(), "run", job},
+                   "{\"event\":\"actor_lost\",\"actor\":\"R\"}\n"
+                   "{\"event\":\"actor_joined\",\"actor\":\"R\"}\n"
+                   "{\"event\":\"succeeded\",\"task\":\"A\"}\n"
+                   "{\"event\":\"succeeded\",\"task\":\"B\"}\n");
+    EXPECT_EQ(r.code(), 0) << r.err;
+    auto blocked = r.out.find("\"event\":\"blocked\"");
+    ASSERT_NE(blocked, std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("\"task\":\"A\"", blocked), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("\"event\":\"finished\"", blocked), std::string::npos) << r.out;
+    // the input ending while it is blocked is exit 1, as the docs say
+    r = spawn({binary(), "run", job}, "{\"event\":\"actor_lost\",\"actor\":\"R\"}\n");
+    EXPECT_EQ(r.code(), 1) << r.out;
+    fs::remove(job);
+}
+
 } // namespace

@@ -149,7 +149,23 @@ struct Check : Command {
         }
         std::string stem =
             f.file == "<stdin>" ? "stdin" : std::filesystem::path(f.file).stem().string();
-        bool written = true;
+        auto query_path = [&](std::size_t i) {
+            return (std::filesystem::path(smt2_dir) /
+                    (stem + ".scenario" + std::to_string(i + 1) + ".smt2"))
+                .string();
+        };
+        // every query file may be written, or none is: one that is read-only (or an
+        // input) does not leave the directory half old, half new
+        bool writable = true;
+        if (!smt2_dir.empty())
+            for (std::size_t i = 0; i < verdicts.size(); ++i)
+                if (auto why = check_output(query_path(i)); !why.empty()) {
+                    err << "hrcplan: " << why << "\n";
+                    writable = false;
+                }
+        if (!writable)
+            err << "hrcplan: check --smt2: no query file written\n";
+        bool written = writable;
         for (std::size_t i = 0; i < verdicts.size(); ++i) {
             const auto& v = verdicts[i];
             out << "  scenario " << describe(job, v.scenario) << ": ";
@@ -168,11 +184,9 @@ struct Check : Command {
                         << job.actor(v.witness[k].second).name << "@" << format_number(v.start[k]);
             }
             out << "\n";
-            if (!smt2_dir.empty()) {
-                auto path = std::filesystem::path(smt2_dir) /
-                            (stem + ".scenario" + std::to_string(i + 1) + ".smt2");
+            if (!smt2_dir.empty() && writable) {
                 if (auto why =
-                        write_output(path.string(), "; " + f.file + ", scenario " +
+                        write_output(query_path(i), "; " + f.file + ", scenario " +
                                                         describe(job, v.scenario) + "\n" + v.smt2);
                     !why.empty()) {
                     err << "hrcplan: " << why << "\n";

@@ -13,6 +13,7 @@
 #include <iostream>
 #include <regex>
 #include <string_view>
+#include <unistd.h>
 
 namespace hrcplan::cli {
 
@@ -59,6 +60,26 @@ std::optional<std::string> read_file(const std::string& path, std::string& error
             note_input("-"); // the file redirected to it, if it is one
         std::string text;
         char buf[1 << 16];
+        if (standard_input == &std::cin) {
+            // the descriptor itself, so that a read error (`check - < dir`: EISDIR,
+            // EIO) is one, not an empty job as the stream would make it
+            for (;;) {
+                ssize_t n = ::read(0, buf, sizeof buf);
+                if (n < 0 && errno == EINTR)
+                    continue;
+                if (n < 0) {
+                    error = std::strerror(errno);
+                    return std::nullopt;
+                }
+                if (n == 0)
+                    return text;
+                text.append(buf, static_cast<std::size_t>(n));
+                if (text.size() > max_input_bytes) {
+                    error = too_large;
+                    return std::nullopt;
+                }
+            }
+        }
         while (standard_input->read(buf, sizeof buf) || standard_input->gcount() > 0) {
             text.append(buf, static_cast<std::size_t>(standard_input->gcount()));
             if (text.size() > max_input_bytes) {
@@ -290,8 +311,14 @@ int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
             for (const CLI::Option* opt : cmd->app->get_options())
                 if (opt->get_positional())
                     for (const std::string& value : opt->results())
-                        if (value != "-")
-                            note_input(value);
+                        note_input(value); // `-`: the file on standard input, if any
+            // standard output opened by the shell on an input (`fmt a.job 1<>a.job`,
+            // `check b.job >> b.job`) would write into the job: refused, nothing run
+            if (&out == &std::cout)
+                if (auto why = standard_output_is_input(); !why.empty()) {
+                    err << "hrcplan: " << why << "\n";
+                    return usage;
+                }
             try {
                 return cmd->run(out, err);
             } catch (const std::bad_alloc&) {

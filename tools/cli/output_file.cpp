@@ -4,12 +4,16 @@
 #include <hrcplan/runtime/journal.hpp>
 
 #include <cerrno>
+#include <csignal>
 #include <cstring>
 #include <fcntl.h>
 #include <filesystem>
+#include <signal.h>
 #include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
+#include <optional>
+#include <pthread.h>
 #include <vector>
 
 namespace hrcplan::cli {
@@ -81,85 +85,196 @@ void note_input(const std::string& path) {
         inputs.emplace_back(st.st_dev, st.st_ino);
 }
 
+std::string standard_output_is_input() {
+    struct stat st {};
+    if (::fstat(1, &st) != 0 || !S_ISREG(st.st_mode))
+        return {};
+    for (const auto& [dev, ino] : inputs)
+        if (st.st_dev == dev && st.st_ino == ino)
+            return "standard output is a file this command reads, which its output would "
+                   "damage; redirect it to another file";
+    return {};
+}
+
 void clear_inputs() {
     inputs.clear();
 }
 
-std::string write_output(const std::string& path, std::string_view text, bool may_replace_input) {
-    namespace fs = std::filesystem;
-    if (path.empty())
-        return "cannot write an empty path";
+namespace {
+
+// How an output is written, once every refusal was checked.
+enum class Way {
+    direct,       ///< a device or a FIFO: opened and written where it is
+    through_proc, ///< a regular file behind a /proc link: appended through it
+    replace,      ///< a regular file, or none yet: a temporary file renamed over it
+};
+
+struct Plan {
+    std::string refusal; ///< why nothing may be written; empty when it may
+    std::string target;  ///< where the text goes (the links followed)
+    bool exists = false;
+    struct stat st {};
+    Way way = Way::replace;
+};
+
+Plan plan_output(const std::string& path, bool may_replace_input) {
+    Plan plan;
+    if (path.empty()) {
+        plan.refusal = "cannot write an empty path";
+        return plan;
+    }
     // what the path names, links followed: a device, a FIFO or a pipe (/dev/stdout
     // into `| cat`, whose /proc link names no path) is written as it is, where
     // it is; a regular file is replaced at the end of its chain of links, and a
     // dangling link makes its target
-    struct stat st {};
-    bool exists = ::stat(path.c_str(), &st) == 0;
-    std::string target = exists && !S_ISREG(st.st_mode) ? path : resolve_links(path);
-    if (target.empty())
-        return failure(path, errno);
+    struct stat& st = plan.st;
+    plan.exists = ::stat(path.c_str(), &st) == 0;
+    std::string target =
+        plan.exists && !S_ISREG(st.st_mode) ? path : resolve_links(path);
+    if (target.empty()) {
+        plan.refusal = failure(path, errno);
+        return plan;
+    }
     const bool through_proc = target[0] == '\x01';
     if (through_proc)
         target = path;
     if (target != path)
-        exists = ::stat(target.c_str(), &st) == 0;
+        plan.exists = ::stat(target.c_str(), &st) == 0;
+    plan.target = target;
+    const bool exists = plan.exists;
     if (exists && !may_replace_input)
         for (const auto& [dev, ino] : inputs)
-            if (st.st_dev == dev && st.st_ino == ino)
-                return "cannot write " + path +
-                       ": it is an input of this command, which it would destroy; name "
-                       "another file";
+            if (st.st_dev == dev && st.st_ino == ino) {
+                plan.refusal = "cannot write " + path +
+                               ": it is an input of this command, which it would destroy; name "
+                               "another file";
+                return plan;
+            }
     if (exists && !S_ISREG(st.st_mode)) {
-        // a device or a FIFO: nothing to replace, written as it is; a FIFO nobody
-        // reads is refused at once (ENXIO) instead of blocking
-        int fd = ::open(target.c_str(), O_WRONLY | O_CLOEXEC | O_NONBLOCK);
-        if (fd < 0 && errno == ENXIO)
-            return "cannot write " + path + ": a FIFO that nobody reads";
-        if (fd < 0)
-            return failure(path, errno);
-        if (int flags = ::fcntl(fd, F_GETFL); flags >= 0)
-            ::fcntl(fd, F_SETFL, flags & ~O_NONBLOCK);
-        return write_and_close(path, fd, text);
+        plan.way = Way::direct;
+        return plan;
     }
     // a read-only file stays read-only, as it was: for root too, who may write
     // anything, a file without any write permission is one its owner keeps
-    if (exists && ((st.st_mode & 0222) == 0 || ::access(target.c_str(), W_OK) != 0))
-        return failure(path, EACCES);
+    if (exists && ((st.st_mode & 0222) == 0 || ::access(target.c_str(), W_OK) != 0)) {
+        plan.refusal = failure(path, EACCES);
+        return plan;
+    }
     // a file a run holds (its journal is locked) is never replaced under it
     if (exists) {
         int probe = ::open(target.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
         if (probe >= 0) {
             bool held = ::flock(probe, LOCK_EX | LOCK_NB) != 0 && errno == EWOULDBLOCK;
             ::close(probe);
-            if (held)
-                return "cannot write " + path +
-                       ": another process holds it locked (a running hrcplan's journal?)";
+            if (held) {
+                plan.refusal =
+                    "cannot write " + path +
+                    ": another process holds it locked (a running hrcplan's journal?)";
+                return plan;
+            }
         }
     }
     if (through_proc) {
         if (may_replace_input)
-            return "cannot write " + path +
-                   ": a /proc link is a descriptor, not the file's name: name the file";
-        return write_through(path, text);
+            plan.refusal = "cannot write " + path +
+                           ": a /proc link is a descriptor, not the file's name: name the file";
+        plan.way = Way::through_proc;
+        return plan;
     }
-    fs::path dir = fs::path(target).parent_path();
-    if (dir.empty())
-        dir = ".";
-    std::string name = fs::path(target).filename().string();
+    plan.way = Way::replace;
+    return plan;
+}
+
+std::filesystem::path directory_of(const std::string& target) {
+    std::filesystem::path dir = std::filesystem::path(target).parent_path();
+    return dir.empty() ? std::filesystem::path(".") : dir;
+}
+
+// The temporary file being written, for the handler below (a plain buffer: only
+// async-signal-safe calls touch it there).
+char pending_temp[4096];
+volatile std::sig_atomic_t temp_pending = 0;
+
+extern "C" void remove_temp_and_die(int signal) {
+    if (temp_pending)
+        ::unlink(pending_temp);
+    ::signal(signal, SIG_DFL);
+    ::raise(signal);
+}
+
+// While a file is replaced, SIGINT, SIGTERM, SIGHUP and SIGQUIT (which end hrcplan
+// by default) remove the temporary file before they end it, whichever thread takes
+// them: the file is old or new, and no temporary file is left behind.
+class TempGuard {
+public:
+    static constexpr int signals[] = {SIGINT, SIGTERM, SIGHUP, SIGQUIT};
+
+    explicit TempGuard(const char* temp) {
+        std::size_t n = std::strlen(temp);
+        if (n >= sizeof pending_temp)
+            return; // no name to remove: the signal still ends hrcplan, as before
+        std::memcpy(pending_temp, temp, n + 1);
+        temp_pending = 1;
+        struct sigaction sa {};
+        sa.sa_handler = remove_temp_and_die;
+        sigemptyset(&sa.sa_mask);
+        for (std::size_t i = 0; i < std::size(signals); ++i) {
+            struct sigaction was {};
+            ::sigaction(signals[i], nullptr, &was);
+            // a signal hrcplan ignores (nohup) stays ignored
+            if (was.sa_handler == SIG_DFL)
+                installed_[i] = ::sigaction(signals[i], &sa, &old_[i]) == 0;
+        }
+    }
+    ~TempGuard() {
+        for (std::size_t i = 0; i < std::size(signals); ++i)
+            if (installed_[i])
+                ::sigaction(signals[i], &old_[i], nullptr);
+        temp_pending = 0;
+    }
+    TempGuard(const TempGuard&) = delete;
+    TempGuard& operator=(const TempGuard&) = delete;
+
+private:
+    struct sigaction old_[std::size(signals)] {};
+    bool installed_[std::size(signals)] {};
+};
+
+std::string replace_file(const std::string& path, const Plan& plan, std::string_view text) {
+    namespace fs = std::filesystem;
+    fs::path dir = directory_of(plan.target);
+    std::string name = fs::path(plan.target).filename().string();
     std::string pattern = (dir / ("." + name + ".hrcplan-XXXXXX")).string();
     std::vector<char> temp(pattern.begin(), pattern.end());
     temp.push_back('\0');
+    // from the temporary file's creation to the rename, a signal removes it (held
+    // in this thread while the two are joined)
+    sigset_t ending, was;
+    sigemptyset(&ending);
+    for (int s : TempGuard::signals)
+        sigaddset(&ending, s);
+    ::pthread_sigmask(SIG_BLOCK, &ending, &was);
     int fd = ::mkstemp(temp.data());
+    int made = errno;
+    std::optional<TempGuard> guard;
+    if (fd >= 0)
+        guard.emplace(temp.data());
+    ::pthread_sigmask(SIG_SETMASK, &was, nullptr);
     if (fd < 0)
-        return failure(path, errno);
+        return failure(path, made);
     auto give_up = [&](int error) {
         ::close(fd);
         ::unlink(temp.data());
         return failure(path, error);
     };
     mode_t mode = 0;
-    if (exists) {
-        mode = st.st_mode & 07777;
+    if (plan.exists) {
+        // the file keeps its owner and group where hrcplan may give them (root
+        // may; anyone may keep a group they belong to), then its permissions (a
+        // change of owner clears the set-id bits)
+        if (::fchown(fd, plan.st.st_uid, plan.st.st_gid) != 0)
+            (void)::fchown(fd, static_cast<uid_t>(-1), plan.st.st_gid);
+        mode = plan.st.st_mode & 07777;
     } else {
         mode_t mask = ::umask(0);
         ::umask(mask);
@@ -176,7 +291,7 @@ std::string write_output(const std::string& path, std::string_view text, bool ma
         ::unlink(temp.data());
         return failure(path, error);
     }
-    if (::rename(temp.data(), target.c_str()) != 0) {
+    if (::rename(temp.data(), plan.target.c_str()) != 0) {
         int error = errno;
         ::unlink(temp.data());
         return failure(path, error);
@@ -187,6 +302,43 @@ std::string write_output(const std::string& path, std::string_view text, bool ma
         ::close(dfd);
     }
     return {};
+}
+
+} // namespace
+
+std::string check_output(const std::string& path, bool may_replace_input) {
+    Plan plan = plan_output(path, may_replace_input);
+    if (!plan.refusal.empty() || plan.way != Way::replace)
+        return plan.refusal;
+    // a new or replaced file needs a directory hrcplan may create files in
+    if (::access(directory_of(plan.target).c_str(), W_OK | X_OK) != 0)
+        return failure(path, errno);
+    return {};
+}
+
+std::string write_output(const std::string& path, std::string_view text, bool may_replace_input) {
+    Plan plan = plan_output(path, may_replace_input);
+    if (!plan.refusal.empty())
+        return plan.refusal;
+    switch (plan.way) {
+    case Way::direct: {
+        // a device or a FIFO: nothing to replace, written as it is; a FIFO nobody
+        // reads is refused at once (ENXIO) instead of blocking
+        int fd = ::open(plan.target.c_str(), O_WRONLY | O_CLOEXEC | O_NONBLOCK);
+        if (fd < 0 && errno == ENXIO && S_ISFIFO(plan.st.st_mode))
+            return "cannot write " + path + ": a FIFO that nobody reads";
+        if (fd < 0)
+            return failure(path, errno);
+        if (int flags = ::fcntl(fd, F_GETFL); flags >= 0)
+            ::fcntl(fd, F_SETFL, flags & ~O_NONBLOCK);
+        return write_and_close(path, fd, text);
+    }
+    case Way::through_proc:
+        return write_through(path, text);
+    case Way::replace:
+        break;
+    }
+    return replace_file(path, plan, text);
 }
 
 } // namespace hrcplan::cli

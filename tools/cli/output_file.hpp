@@ -9,9 +9,12 @@ namespace hrcplan::cli {
 
 /// Writes `text` to `path` so that a failure (a full disk, `ulimit -f`, a
 /// read-only directory) leaves the old file as it was: the text goes to a
-/// temporary file in the same directory, which is fsynced, given the old file's
-/// permissions (or 0666 less the umask), renamed over `path`, and the directory
-/// fsynced. A symbolic link is followed (its target is replaced). A path that
+/// temporary file in the same directory (`.NAME.hrcplan-XXXXXX`), which is
+/// fsynced, given the old file's owner and group (where the user may: root may)
+/// and permissions (or 0666 less the umask), renamed over `path`, and the
+/// directory fsynced. A SIGINT, SIGTERM, SIGHUP or SIGQUIT meanwhile removes
+/// the temporary file before it ends hrcplan: the file is old or new, nothing is
+/// left behind (SIGKILL can leave one; the name above says whose it is). A symbolic link is followed (its target is replaced). A path that
 /// exists and is not a regular file (/dev/stdout, /dev/null, a FIFO) is written
 /// directly. Returns an empty string on success, else the message
 /// `cannot write PATH: REASON` (the temporary file removed, never named).
@@ -24,9 +27,19 @@ namespace hrcplan::cli {
 [[nodiscard]] std::string write_output(const std::string& path, std::string_view text,
                                        bool may_replace_input = false);
 
+/// What write_output(path, ..., may_replace_input) would refuse, without writing:
+/// empty if it may write, else the message. A file to be created or replaced also
+/// needs a directory the user may create files in. For commands that write
+/// several files (check --smt2 DIR): all are checked before any is written.
+[[nodiscard]] std::string check_output(const std::string& path, bool may_replace_input = false);
+
 /// Remembers a file the command reads (read_file does it), so that write_output
 /// refuses to replace it. No effect for a path that does not name a file.
 void note_input(const std::string& path);
+/// Empty, or why standard output (descriptor 1) must not be written: it is a
+/// regular file this command noted as an input (the shell opened it with `1<>`
+/// or `>>`, which do not truncate it).
+[[nodiscard]] std::string standard_output_is_input();
 /// Forgets the inputs (at the start of every command).
 void clear_inputs();
 
