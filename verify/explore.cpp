@@ -623,18 +623,48 @@ ExploreResult explore(const Job& job, const Scenario& s, const ExploreOptions& o
 
 std::vector<SinglePoint> single_points_of_failure(const Job& job,
                                                   const std::vector<Scenario>& scenarios) {
+    bool complete = true;
+    return single_points_of_failure(job, scenarios, std::chrono::steady_clock::time_point::max(),
+                                    complete);
+}
+
+std::vector<SinglePoint> single_points_of_failure(const Job& job,
+                                                  const std::vector<Scenario>& scenarios,
+                                                  std::chrono::steady_clock::time_point deadline,
+                                                  bool& complete) {
+    complete = true;
     std::vector<SinglePoint> out;
     auto space = scenarios.empty() ? scenario_space(job, 4096) : scenarios;
+    // each scenario's nominal run once; a task it never starts cannot fail in it
+    // (the run with its failure scripted is the nominal run, which finishes)
+    std::vector<std::vector<bool>> started(space.size());
+    for (std::size_t i = 0; i < space.size(); ++i) {
+        if (std::chrono::steady_clock::now() >= deadline) {
+            complete = false;
+            return out;
+        }
+        auto nominal = simulate(job, space[i], {});
+        if (!nominal.ok() || !nominal.value().summary.finished)
+            continue; // infeasible scenarios are check's business
+        started[i].assign(job.top_level_count(), false);
+        for (const auto& e : nominal.value().events)
+            if (e.kind == "start")
+                if (auto t = job.find(e.task); t && *t < job.top_level_count())
+                    started[i][*t] = true;
+    }
     for (TaskId t = 0; t < job.top_level_count(); ++t)
-        for (const Scenario& s : space) {
-            auto nominal = simulate(job, s, {});
-            if (!nominal.ok() || !nominal.value().summary.finished)
-                continue; // infeasible scenarios are check's business
+        for (std::size_t i = 0; i < space.size(); ++i) {
+            if (started[i].empty() || !started[i][t])
+                continue;
+            if (std::chrono::steady_clock::now() >= deadline) {
+                complete = false;
+                return out;
+            }
             SimulationScript script;
             script.failures[std::string(job.id(t))] = {FailureKind::non_restorable};
-            auto sim = simulate(job, s, script);
+            auto sim = simulate(job, space[i], script);
             if (sim.ok() && !sim.value().summary.finished) {
-                out.push_back({t, s, sim.value().summary.blocked});
+                out.push_back({t, space[i], sim.value().summary.blocked});
                 break;
             }
         }

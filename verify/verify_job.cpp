@@ -316,7 +316,8 @@ VerifyReport verify_job(const Job& job, const VerifyOptions& options) {
         run_spin(job, space, options, deadline, report);
 
     if (options.failure_sets) {
-        report.single_points = single_points_of_failure(job, space);
+        report.single_points =
+            single_points_of_failure(job, space, deadline, report.single_points_complete);
         report.failure_sets.resize(space.size());
         const unsigned workers =
             options.threads ? options.threads : std::max(1u, std::thread::hardware_concurrency());
@@ -349,10 +350,14 @@ VerifyReport verify_job(const Job& job, const VerifyOptions& options) {
     // --strict asks that no failure set blocks the job: a search for them that stopped
     // early establishes none of that, whatever it found
     const bool strict_undecided =
-        options.strict && options.failure_sets && !report.failure_sets_complete;
+        options.strict && options.failure_sets &&
+        (!report.failure_sets_complete || !report.single_points_complete);
     if (strict_undecided && report.why.empty())
-        report.why = "--strict: the search for minimal failure sets was incomplete, so there may "
-                     "be sets it did not meet";
+        report.why = !report.single_points_complete
+                         ? "--strict: the search for single points of failure stopped at the time "
+                           "bound, so there may be some it did not meet"
+                         : "--strict: the search for minimal failure sets was incomplete, so there "
+                           "may be sets it did not meet";
     report.ok = report.holds && report.complete && report.engines_agree &&
                 !(options.strict && report.has_findings()) && !strict_undecided;
     return report;

@@ -10,7 +10,11 @@
 #include <z3++.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <mutex>
+#include <thread>
 #include <cstdint>
 #include <map>
 #include <sstream>
@@ -21,9 +25,15 @@ namespace {
 
 constexpr double scale = 1000; // durations in thousandths: integers for QF_IDL
 
+using Clock = std::chrono::steady_clock;
+
 class Encoding {
   public:
-    Encoding(const Job& job, const Scenario& s, z3::context& c) : job_(job), s_(s), c_(c) {
+    /// Stops early, out_of_time() true, when the deadline passes while it encodes
+    /// (the actors' and resources' pairs are quadratic: seconds at 1,000 tasks).
+    Encoding(const Job& job, const Scenario& s, z3::context& c,
+             Clock::time_point deadline = Clock::time_point::max())
+        : job_(job), s_(s), c_(c), deadline_(deadline) {
         const std::size_t n = job.top_level_count();
         for (TaskId t = 0; t < n; ++t) {
             std::string id(job.id(t));
@@ -35,9 +45,13 @@ class Encoding {
         encode_precedence();
         encode_admissibility();
         encode_actors();
-        encode_resources();
+        if (!out_of_time_)
+            encode_resources();
         encode_durations();
     }
+
+    /// The deadline passed before the encoding was whole: no query may be asked.
+    bool out_of_time() const { return out_of_time_; }
 
     /// Named assertions: the name says, in the job's words, what rule it is.
     const std::vector<std::pair<z3::expr, std::string>>& assertions() const { return assertions_; }
@@ -141,9 +155,16 @@ class Encoding {
         add(z3::implies(both, end(t) <= start_[u] || end(u) <= start_[t]), what);
     }
 
+    // checked once per task of the quadratic loops: a clock read per row is nothing
+    bool past_deadline() {
+        if (deadline_ != Clock::time_point::max() && Clock::now() >= deadline_)
+            out_of_time_ = true;
+        return out_of_time_;
+    }
+
     void encode_actors() {
         const std::size_t n = job_.top_level_count();
-        for (TaskId t = 0; t < n; ++t)
+        for (TaskId t = 0; t < n && !past_deadline(); ++t)
             for (TaskId u = t + 1; u < n; ++u)
                 for (auto& [a, vt] : on_[t])
                     for (auto& [b, vu] : on_[u])
@@ -154,7 +175,7 @@ class Encoding {
 
     void encode_resources() {
         const std::size_t n = job_.top_level_count();
-        for (TaskId t = 0; t < n; ++t)
+        for (TaskId t = 0; t < n && !past_deadline(); ++t)
             for (TaskId u = t + 1; u < n; ++u)
                 for (ResourceId r : job_.resources(t)) {
                     auto ru = job_.resources(u);
@@ -173,6 +194,8 @@ class Encoding {
     const Job& job_;
     const Scenario& s_;
     z3::context& c_;
+    Clock::time_point deadline_;
+    bool out_of_time_ = false;
     std::vector<z3::expr> x_, start_;
     std::vector<std::int64_t> duration_; // thousandths: up to 1e12, beyond 32 bits
     std::map<TaskId, std::vector<std::pair<ActorId, z3::expr>>> on_;
@@ -245,21 +268,75 @@ template <class Model> ScheduleResult witness(const Job& job, const Encoding& en
 
 } // namespace
 
-ScheduleResult z3_schedule(const Job& job, const Scenario& scenario,
-                           const ScheduleOptions& options) {
+namespace {
+
+ScheduleResult z3_schedule_until(const Job& job, const Scenario& scenario,
+                                 const ScheduleOptions& options, Clock::time_point deadline) {
     z3::context c;
-    Encoding enc(job, scenario, c);
+    // Z3 checks its `timeout` only at some points (seconds late on 1,000 tasks): a
+    // watchdog interrupts the context at the deadline too
+    std::mutex m;
+    std::condition_variable cv;
+    bool done = false;
+    std::thread watchdog;
+    if (deadline != Clock::time_point::max())
+        watchdog = std::thread([&] {
+            std::unique_lock lock(m);
+            if (!cv.wait_until(lock, deadline, [&] { return done; }))
+                c.interrupt();
+        });
+    struct Joined {
+        std::mutex& m;
+        std::condition_variable& cv;
+        bool& done;
+        std::thread& t;
+        ~Joined() {
+            {
+                std::lock_guard lock(m);
+                done = true;
+            }
+            cv.notify_all();
+            if (t.joinable())
+                t.join();
+        }
+    } joined{m, cv, done, watchdog};
+    Encoding enc(job, scenario, c, deadline);
+    if (enc.out_of_time()) {
+        ScheduleResult r;
+        r.timed_out = true;
+        return r;
+    }
     z3::params p(c);
-    if (options.timeout_ms)
-        p.set("timeout", options.timeout_ms);
+    // Z3's own limit: what is left (at least 1 ms; 0 would mean none)
+    auto time_left = [&] {
+        auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now())
+                      .count();
+        return static_cast<unsigned>(std::clamp<long long>(ms, 1, 86400000));
+    };
+    const bool bounded = deadline != Clock::time_point::max();
+    if (bounded)
+        p.set("timeout", time_left());
+    // adding a quarter of a million assertions takes a second too: every 4096th
+    // looks at the clock
+    auto add_all = [&](auto&& add) {
+        const auto& all = enc.assertions();
+        for (std::size_t i = 0; i < all.size(); ++i) {
+            if (bounded && i % 4096 == 0 && Clock::now() >= deadline)
+                return false;
+            add(i, all[i].first, all[i].second);
+        }
+        return true;
+    };
     if (!options.optimal) {
         // First without tracking literals (they cost on large jobs: tests/bench/z3_bench);
         // only an unsat answer is asked again, tracked, for its core.
         z3::solver plain(c);
         plain.set(p);
-        for (const auto& [e, name] : enc.assertions())
-            plain.add(e);
         ScheduleResult r;
+        if (!add_all([&](std::size_t, const z3::expr& e, const std::string&) { plain.add(e); })) {
+            r.timed_out = true;
+            return r;
+        }
         auto first = plain.check();
         if (first == z3::sat)
             r = witness(job, enc, plain.get_model());
@@ -272,13 +349,22 @@ ScheduleResult z3_schedule(const Job& job, const Scenario& scenario,
         z3::solver s(c);
         if (options.minimize_core)
             p.set("core.minimize", true);
+        if (bounded) {
+            if (Clock::now() >= deadline) {
+                r.timed_out = true;
+                return r;
+            }
+            p.set("timeout", time_left());
+        }
         s.set(p);
         std::map<std::string, std::string> reason; // tracking literal -> rule
-        for (std::size_t i = 0; i < enc.assertions().size(); ++i) {
-            const auto& [e, name] = enc.assertions()[i];
-            std::string label = "a" + std::to_string(i);
-            reason[label] = name;
-            s.add(e, label.c_str());
+        if (!add_all([&](std::size_t i, const z3::expr& e, const std::string& name) {
+                std::string label = "a" + std::to_string(i);
+                reason[label] = name;
+                s.add(e, label.c_str());
+            })) {
+            r.timed_out = true;
+            return r;
         }
         switch (s.check()) {
         case z3::sat: // cannot be: the same assertions were unsat
@@ -304,8 +390,11 @@ ScheduleResult z3_schedule(const Job& job, const Scenario& scenario,
     z3::optimize o(c);
     o.set(p);
     z3::expr makespan = c.int_const("makespan");
-    for (const auto& [e, name] : enc.assertions())
-        o.add(e);
+    if (!add_all([&](std::size_t, const z3::expr& e, const std::string&) { o.add(e); })) {
+        ScheduleResult r;
+        r.timed_out = true;
+        return r;
+    }
     for (TaskId t = 0; t < job.top_level_count(); ++t)
         o.add(z3::implies(enc.in_plan(t), enc.end(t) <= makespan));
     o.add(makespan >= 0);
@@ -327,7 +416,7 @@ ScheduleResult z3_schedule(const Job& job, const Scenario& scenario,
         ScheduleOptions plain = options;
         plain.optimal = false;
         plain.smt2 = false;
-        ScheduleResult why = z3_schedule(job, scenario, plain);
+        ScheduleResult why = z3_schedule_until(job, scenario, plain, deadline);
         if (why.feasible && options.upper_bound)
             r.why = {"no schedule ends by " + std::to_string(*options.upper_bound)};
         else
@@ -340,6 +429,18 @@ ScheduleResult z3_schedule(const Job& job, const Scenario& scenario,
         r.smt2 = text.str();
     }
     return r;
+}
+
+} // namespace
+
+ScheduleResult z3_schedule(const Job& job, const Scenario& scenario,
+                           const ScheduleOptions& options) {
+    // the time limit bounds the whole call: the encoding, and every query asked
+    // with what is left of it
+    const Clock::time_point deadline =
+        options.timeout_ms ? Clock::now() + std::chrono::milliseconds(options.timeout_ms)
+                           : Clock::time_point::max();
+    return z3_schedule_until(job, scenario, options, deadline);
 }
 
 } // namespace hrcplan::verify

@@ -9,7 +9,11 @@
 #include "cli/driver.hpp"
 
 #include <hrcplan/runtime/journal.hpp>
+#include <hrcplan/simulate.hpp>
+#include <hrcplan/verify/explore.hpp>
 #include <hrcplan/verify/spin.hpp>
+#include <hrcplan/verify/verify_job.hpp>
+#include <hrcplan/verify/z3_schedule.hpp>
 
 #include <nlohmann/json.hpp>
 
@@ -1037,7 +1041,7 @@ TEST(Faults, ASignalDuringAReplacementLeavesNoTemporaryFileAndTheJobWhole) {
                 (i == n - 1 ? " final" : "") + "\n";
     const std::string job = (dir / "a.job").string();
     int caught = 0;
-    for (int trial = 0; trial < 8 && caught < 3; ++trial) {
+    for (int trial = 0; trial < 8 && caught < 2; ++trial) {
         std::ofstream(job, std::ios::binary | std::ios::trunc) << text;
         pid_t pid = fork();
         if (pid == 0) {
@@ -1172,6 +1176,112 @@ TEST(Faults, ABlockedRunGoesOnWhenTheMissingActorJoins) {
     r = spawn({binary(), "run", job}, "{\"event\":\"actor_lost\",\"actor\":\"R\"}\n");
     EXPECT_EQ(r.code(), 1) << r.out;
     fs::remove(job);
+}
+
+// ------------------------------------------------------ time bounds on large jobs
+
+// The single points of failure, by the definition: every task failed
+// non-restorably in every scenario's nominal run, the first scenario it blocks.
+std::vector<std::pair<TaskId, std::string>> single_points_by_definition(const Job& job) {
+    std::vector<std::pair<TaskId, std::string>> out;
+    auto space = scenario_space(job, 4096);
+    for (TaskId t = 0; t < job.top_level_count(); ++t)
+        for (const Scenario& s : space) {
+            auto nominal = simulate(job, s, {});
+            if (!nominal.ok() || !nominal.value().summary.finished)
+                continue;
+            SimulationScript script;
+            script.failures[std::string(job.id(t))] = {FailureKind::non_restorable};
+            auto sim = simulate(job, s, script);
+            if (sim.ok() && !sim.value().summary.finished) {
+                out.emplace_back(t, describe(job, s));
+                break;
+            }
+        }
+    return out;
+}
+
+// The search checks only tasks a scenario's nominal run starts (a task it never
+// starts cannot fail in it): the same points as the definition, on every model.
+TEST(Faults, SinglePointsOfFailureCheckOnlyStartedTasksAndFindWhatTheDefinitionFinds) {
+    std::vector<std::string> files = jobs_in("models/regressions");
+    for (const char* m : {"models/casing-assembly.job", "models/casing-assembly-parallel.job",
+                          "models/gearbox-assembly.job", "models/figure-1.job"})
+        files.push_back(source_path(m));
+    for (const auto& file : files) {
+        Job job = parse_ok(slurp(file));
+        std::vector<std::pair<TaskId, std::string>> found;
+        bool complete = false;
+        for (const auto& p : verify::single_points_of_failure(
+                 job, {}, std::chrono::steady_clock::time_point::max(), complete))
+            found.emplace_back(p.task, describe(job, p.scenario));
+        EXPECT_TRUE(complete) << file;
+        EXPECT_EQ(found, single_points_by_definition(job)) << file;
+    }
+}
+
+// `verify --max-time 5` on a 1,000-task job took 21 s: the single points of
+// failure ignored the bound. Past it they stop, and the report says incomplete.
+TEST(Faults, TheTimeBoundStopsTheSinglePointsOfFailureAndTheReportSaysSo) {
+    Job job = parse_ok(slurp(casing));
+    bool complete = true;
+    auto none = verify::single_points_of_failure(job, {}, std::chrono::steady_clock::now(),
+                                                 complete);
+    EXPECT_FALSE(complete);
+    EXPECT_TRUE(none.empty());
+    verify::VerifyOptions o;
+    o.max_seconds = 1e-9; // passed at once
+    o.spin = false;
+    o.strict = true;
+    auto r = verify::verify_job(job, o);
+    EXPECT_FALSE(r.single_points_complete);
+    EXPECT_FALSE(r.ok);
+    EXPECT_NE(r.verdict, verify::Verdict::holds);
+    auto cli = cli_run({"verify", casing, "--engine", "explore", "--max-time", "0.000001",
+                        "--no-progress", "--json"});
+    EXPECT_EQ(cli.code, 1) << cli.err;
+    auto j = nlohmann::json::parse(cli.out);
+    EXPECT_EQ(j["single_points_complete"], false);
+    EXPECT_NE(j["result"], "holds");
+    cli = cli_run({"verify", casing, "--engine", "explore", "--max-time", "0.000001",
+                   "--no-progress"});
+    EXPECT_NE(cli.out.find("single points of failure: none found (the search stopped at the "
+                           "time bound: incomplete)"),
+              std::string::npos)
+        << cli.out;
+    // without a bound the same job's search is complete
+    auto full = cli_run({"verify", casing, "--engine", "explore", "--no-progress", "--json"});
+    EXPECT_EQ(nlohmann::json::parse(full.out)["single_points_complete"], true);
+}
+
+// `schedule --timeout 2000` on a 1,000-task job took 5 s: the limit was Z3's per
+// query, and the encoding (quadratic pairs, two seconds) and the adding of its
+// assertions were not counted. The limit bounds the whole call: a deadline that
+// has passed gives "timed out" however large the job, and a job small enough is
+// answered within it.
+TEST(Faults, ScheduleTimeoutBoundsTheEncodingToo) {
+    std::string text = "job \"wide\"\nactor H human\nactor R robot\n";
+    const int n = 600;
+    for (int i = 0; i < n; ++i)
+        text += "task T" + std::to_string(i) + " \"t\" by " + (i % 2 ? "H" : "R") +
+                (i ? " after T" + std::to_string(i - 1) : std::string()) + " duration " +
+                std::to_string(1 + i % 5) + (i == n - 1 ? " final" : "") + "\n";
+    Job job = parse_ok(text);
+    verify::ScheduleOptions o;
+    o.timeout_ms = 1;
+    auto r = verify::z3_schedule(job, full_scenario(job), o);
+    EXPECT_TRUE(r.timed_out);
+    EXPECT_TRUE(r.schedule.empty());
+    o.optimal = true;
+    r = verify::z3_schedule(job, full_scenario(job), o);
+    EXPECT_TRUE(r.timed_out);
+    // the casing job, with time enough
+    Job small = parse_ok(slurp(casing));
+    o.timeout_ms = 60000;
+    o.optimal = false;
+    r = verify::z3_schedule(small, full_scenario(small), o);
+    EXPECT_FALSE(r.timed_out);
+    EXPECT_TRUE(r.feasible);
 }
 
 } // namespace

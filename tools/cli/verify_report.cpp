@@ -421,7 +421,10 @@ std::string verify_html(const Job& job, const verify::VerifyReport& r, const Ver
     }
 
     o << "<h2>Single points of failure</h2>\n";
-    if (r.single_points.empty())
+    if (r.single_points.empty() && !r.single_points_complete)
+        o << "<p id=\"spof\">None found, but the search stopped at the time bound: "
+             "incomplete.</p>\n";
+    else if (r.single_points.empty())
         o << "<p id=\"spof\">None: no task's non-restorable failure alone blocks the job.</p>\n";
     else {
         o << "<p>A non-restorable failure of one of these alone blocks the job"

@@ -212,6 +212,7 @@ nlohmann::json report_json(const Job& job, const verify::VerifyReport& r, const 
         {"engines_agree", r.engines_compared ? nlohmann::json(r.engines_agree) : nlohmann::json()},
         {"scenarios", js},
         {"single_points_of_failure", sp},
+        {"single_points_complete", r.single_points_complete},
         {"failure_sets", fs},
         {"failure_sets_complete", r.failure_sets_complete},
         {"findings", diagnostics_json(r.findings, file)},
@@ -300,7 +301,10 @@ void report_text(std::ostream& out, const Job& job, const verify::VerifyReport& 
             print_replay(out, job, c, r.max_failures);
         }
     if (r.single_points.empty())
-        out << "single points of failure: none\n";
+        out << (r.single_points_complete
+                    ? "single points of failure: none\n"
+                    : "single points of failure: none found (the search stopped at the time "
+                      "bound: incomplete)\n");
     else {
         out << "single points of failure (a non-restorable failure alone blocks the job"
             << (o.strict ? "; errors with --strict" : "; findings, errors with --strict") << "):\n";
@@ -308,6 +312,8 @@ void report_text(std::ostream& out, const Job& job, const verify::VerifyReport& 
             out << "  " << job.id(p.task) << ", scenario " << describe(job, p.scenario) << ": "
                 << p.why << "\n";
     }
+    if (!r.single_points.empty() && !r.single_points_complete)
+        out << "  (the search stopped at the time bound: there may be more)\n";
     print_failure_sets(out, job, r, o.strict);
     if (!r.engines_agree)
         out << "\nTHE ENGINES DISAGREE: one of them is wrong; please report it\n";

@@ -164,6 +164,11 @@ struct SinglePoint {
 /// else the whole declared space.
 [[nodiscard]] std::vector<SinglePoint>
 single_points_of_failure(const Job& job, const std::vector<Scenario>& scenarios = {});
+/// The same, stopped when `deadline` passes: `complete` says whether every task
+/// was checked in every scenario (what was found before is kept).
+[[nodiscard]] std::vector<SinglePoint>
+single_points_of_failure(const Job& job, const std::vector<Scenario>& scenarios,
+                         std::chrono::steady_clock::time_point deadline, bool& complete);
 
 /// A counterexample's events replayed through the core, as a timeline: one line
 /// per event with the tasks the scheduler started after it. Returns the state

@@ -166,6 +166,7 @@ struct VerifyReport {
     Verdict verdict = Verdict::holds;
     std::string why; ///< incomplete: why, in words
     std::vector<SinglePoint> single_points;
+    bool single_points_complete = true; ///< every task checked (false: the time bound stopped it)
     std::vector<FailureSetsResult> failure_sets; ///< per scenario, in the order of `scenarios`
     bool failure_sets_complete = true;
     /// Every counterexample, single point of failure and failure set as a

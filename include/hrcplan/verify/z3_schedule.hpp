@@ -23,7 +23,7 @@ struct ScheduledTask {
 struct ScheduleOptions {
     bool optimal = false;              ///< minimise the makespan (z3::optimize)
     std::optional<double> upper_bound; ///< a known makespan, e.g. the online scheduler's
-    unsigned timeout_ms = 60000;       ///< per query; 0: none
+    unsigned timeout_ms = 60000;       ///< the whole call: encoding and every query; 0: none
     bool smt2 = false;                 ///< also return the SMT-LIB text of the query
     bool minimize_core = true; ///< when infeasible: a minimal unsat core (fewer, sharper reasons)
 };
