@@ -356,7 +356,7 @@ SpinResult spin_verify(const Job& job, const std::vector<Scenario>& scenarios,
     std::ofstream(dir / "model.pml") << model;
     auto fail = [&](std::string note, const Ran& r) {
         result.complete = false;
-        result.note = r.timed_out ? "stopped at the time bound (--max-time): " + note
+        result.note = r.timed_out ? "stopped at " + options.deadline_name + ": " + note
                                   : std::move(note) + ": " + r.out.substr(0, 2000);
         if (temporary)
             fs::remove_all(dir);
@@ -368,7 +368,7 @@ SpinResult spin_verify(const Job& job, const std::vector<Scenario>& scenarios,
     auto t0 = Clock::now();
     if (t0 >= options.deadline) {
         result.complete = false;
-        result.note = "not started: the time bound (--max-time) had passed";
+        result.note = "not started: " + options.deadline_name + " had passed";
         if (temporary)
             fs::remove_all(dir);
         return result;
@@ -420,7 +420,7 @@ SpinResult spin_verify(const Job& job, const std::vector<Scenario>& scenarios,
         Ran p = run(dir.string(), cmd);
         if (p.timed_out) {
             result.complete = false;
-            result.note = "stopped at the time bound (--max-time) in the " + name + " search";
+            result.note = "stopped at " + options.deadline_name + " in the " + name + " search";
             break;
         }
         if (p.out.find("VECTORSZ too small") != std::string::npos)

@@ -10,6 +10,7 @@
 #include <atomic>
 #include <cctype>
 #include <chrono>
+#include <cstdio>
 #include <memory>
 #include <thread>
 
@@ -224,9 +225,39 @@ void run_explorer(const Job& job, const std::vector<Scenario>& space, const Veri
 }
 
 void run_spin(const Job& job, const std::vector<Scenario>& space, const VerifyOptions& options,
-              std::chrono::steady_clock::time_point deadline, VerifyReport& report) {
+              std::chrono::steady_clock::time_point deadline, double explorer_seconds,
+              VerifyReport& report) {
+    using Clock = std::chrono::steady_clock;
     SpinOptions so;
     so.deadline = deadline;
+    // SPIN's budget beside the explorer (docs/verification.md#spins-budget)
+    if (options.explore) {
+        double budget = 0;
+        std::string name;
+        char buf[96];
+        if (options.spin_budget_seconds > 0) {
+            budget = options.spin_budget_seconds;
+            std::snprintf(buf, sizeof buf, "its budget (--spin-budget %gs)", budget);
+            name = buf;
+        } else if (options.spin_budget_factor > 0) {
+            budget = std::max(options.spin_budget_floor,
+                              options.spin_budget_factor * explorer_seconds);
+            std::snprintf(buf, sizeof buf,
+                          "its budget of %.0f s (--spin-budget: %gx the explorer's %.1f s, at "
+                          "least %g s)",
+                          budget, options.spin_budget_factor, explorer_seconds,
+                          options.spin_budget_floor);
+            name = buf;
+        }
+        if (budget > 0) {
+            const auto until = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                                  std::chrono::duration<double>(budget));
+            if (until < so.deadline) {
+                so.deadline = until;
+                so.deadline_name = name;
+            }
+        }
+    }
     so.max_failures = options.max_failures;
     so.actor_loss = options.actor_loss;
     so.work_dir = options.spin_work_dir;
@@ -302,8 +333,11 @@ VerifyReport verify_job(const Job& job, const VerifyOptions& options) {
     eo.max_states = options.max_states;
     eo.deadline = deadline;
     eo.core = options.core;
+    const Clock::time_point explorer_began = Clock::now();
     if (options.explore)
         run_explorer(job, space, options, eo, report);
+    const double explorer_seconds =
+        std::chrono::duration<double>(Clock::now() - explorer_began).count();
     for (const auto& row : report.scenarios)
         for (const auto& e : row.engines) {
             report.holds = report.holds && e.holds;
@@ -313,7 +347,7 @@ VerifyReport verify_job(const Job& job, const VerifyOptions& options) {
             report.omission_probability += e.omission_probability;
         }
     if (options.spin)
-        run_spin(job, space, options, deadline, report);
+        run_spin(job, space, options, deadline, explorer_seconds, report);
 
     if (options.failure_sets) {
         report.single_points =

@@ -8,6 +8,7 @@
 
 #include <hrcplan/verify/explore.hpp>
 #include <hrcplan/verify/spin.hpp>
+#include <hrcplan/verify/verify_job.hpp>
 
 #include <filesystem>
 
@@ -121,6 +122,55 @@ TEST(Spin, ATimeBoundStopsSpinIncomplete) {
     auto none = verify::spin_verify(job, {}, passed);
     EXPECT_FALSE(none.complete);
     EXPECT_NE(none.note.find("time bound"), std::string::npos) << none.note;
+}
+
+// SPIN took 420 s of a 498 s gearbox run beside an explorer that took 1.4 s. Beside
+// the explorer it has a budget (docs/verification.md#spins-budget): stopped there,
+// the explorer decides, and the report says which budget stopped it.
+TEST(Spin, ABudgetStopsSpinBesideTheExplorerWhichDecides) {
+    Job job = parse_ok(slurp(source_path("models/casing-assembly.job")));
+    verify::VerifyOptions o;
+    o.failure_sets = false;
+    o.spin_budget_seconds = 0.001;
+    auto r = verify::verify_job(job, o);
+    ASSERT_TRUE(r.spin);
+    EXPECT_FALSE(r.spin->complete);
+    EXPECT_FALSE(r.spin_decided);
+    EXPECT_EQ(r.verdict, verify::Verdict::holds); // the explorer's complete search
+    EXPECT_NE(r.spin->note.find("its budget (--spin-budget 0.001s)"), std::string::npos)
+        << r.spin->note;
+    // a factor of the explorer's time, with its floor
+    o.spin_budget_seconds = 0;
+    o.spin_budget_factor = 1;
+    o.spin_budget_floor = 0.001;
+    r = verify::verify_job(job, o);
+    EXPECT_FALSE(r.spin_decided);
+    EXPECT_NE(r.spin->note.find("1x the explorer's"), std::string::npos) << r.spin->note;
+    // the default budget leaves the casing job's SPIN run whole: the engines compared
+    r = verify::verify_job(job, verify::VerifyOptions{});
+    EXPECT_TRUE(r.spin_decided);
+    EXPECT_TRUE(r.engines_compared);
+    // SPIN alone has no budget: it is the only engine
+    o.explore = false;
+    r = verify::verify_job(job, o);
+    EXPECT_TRUE(r.spin->complete) << r.spin->note;
+    // the flag's forms
+    for (const char* good : {"50x", "2.5x", "90s", "10m", "none"}) {
+        std::ostringstream out, err;
+        EXPECT_EQ(cli::run({"verify", source_path("models/casing-assembly.job"), "--spin-budget",
+                            good, "--no-progress", "--engine", "explore"},
+                           out, err),
+                  0)
+            << good << ": " << err.str();
+    }
+    for (const char* bad : {"3y", "x", "-5x", "0s", "0x10", ""}) {
+        std::ostringstream out, err;
+        EXPECT_EQ(cli::run({"verify", source_path("models/casing-assembly.job"), "--spin-budget",
+                            bad, "--no-progress", "--engine", "explore"},
+                           out, err),
+                  2)
+            << bad;
+    }
 }
 
 TEST(Spin, ExportsArePlainText) {

@@ -153,7 +153,7 @@ struct Verify : Command {
     std::string work_dir, html;
     bool compact = false, no_reduction = false, no_progress = false, spin_bitstate = false;
     unsigned threads = 0;
-    std::string max_memory, max_time;
+    std::string max_memory, max_time, spin_budget;
     CLI::Option* max_memory_option = nullptr;
     CLI::Option* max_time_option = nullptr; ///< given at all (even as "")
     bool mpi = false;
@@ -248,6 +248,27 @@ struct Verify : Command {
                 return usage;
             }
             o.max_seconds = *seconds;
+        }
+        if (app->count("--spin-budget") > 0) {
+            // "50x": times the explorer's wall time (at least 120 s); "90s", "10m":
+            // fixed; "none": no budget
+            std::optional<double> factor;
+            if (spin_budget == "none") {
+                o.spin_budget_factor = 0;
+                o.spin_budget_seconds = 0;
+            } else if (spin_budget.size() > 1 && spin_budget.back() == 'x' &&
+                       (factor = parse_duration(spin_budget.substr(0, spin_budget.size() - 1))) &&
+                       spin_budget.find_first_not_of("0123456789.x") == std::string::npos) {
+                o.spin_budget_factor = *factor;
+                o.spin_budget_seconds = 0;
+            } else if (auto seconds = parse_duration(spin_budget); seconds && *seconds > 0) {
+                o.spin_budget_seconds = *seconds;
+            } else {
+                err << "hrcplan: --spin-budget " << spin_budget
+                    << ": expected a factor of the explorer's time such as 50x, a duration "
+                       "such as 90s or 10m, or none\n";
+                return usage;
+            }
         }
         o.max_failures = max_failures;
         o.actor_loss = !no_loss;
@@ -360,6 +381,10 @@ std::unique_ptr<Command> add_verify(CLI::App& app) {
                              "stop every search (explorer, SPIN, failure sets) with an incomplete "
                              "verdict once this much time has passed, e.g. 90s, 10m or 2h "
                              "(default: no bound)");
+    cmd->app->add_option(
+        "--spin-budget", cmd->spin_budget,
+        "SPIN beside the explorer stops here, the explorer deciding: Nx the explorer's time "
+        "(at least 120 s), a duration such as 10m, or none (default 50x)");
     cmd->app->add_flag(
         "--no-progress", cmd->no_progress,
         "no progress line on stderr (printed about once a second during long searches)");

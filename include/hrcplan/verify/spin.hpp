@@ -50,6 +50,8 @@ struct SpinOptions {
     /// spin, cc and pan are killed at this moment, and the result is incomplete;
     /// max(): no bound (verify's --max-time).
     std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max();
+    /// What the deadline is, in the notes of a search it stopped.
+    std::string deadline_name = "the time bound (--max-time)";
     /// Fault injection for the verifier's own tests (issue 32): rewrites the
     /// exported model before SPIN reads it. Empty in every real run.
     std::function<void(std::string& model)> rewrite_model;

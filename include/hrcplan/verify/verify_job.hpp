@@ -72,6 +72,14 @@ struct VerifyOptions {
     /// verdict incomplete, once this many seconds have passed since verify_job
     /// began; 0: no bound.
     double max_seconds = 0;
+    /// SPIN beside the explorer gets at most max(spin_budget_floor, spin_budget_factor
+    /// x the explorer's wall time) seconds, from its start (within max_seconds):
+    /// stopped there, the explorer decides and the report says so
+    /// (docs/verification.md#spins-budget). spin_budget_seconds > 0 is a fixed budget
+    /// instead; factor 0 and seconds 0: no budget. SPIN alone has none.
+    double spin_budget_factor = 50;
+    double spin_budget_floor = 120;
+    double spin_budget_seconds = 0;
     /// Also the single points of failure and the minimal failure sets (findings).
     bool failure_sets = true;
     /// Single points of failure and failure sets are errors (VerifyReport::ok and
