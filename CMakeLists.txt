@@ -52,6 +52,7 @@ add_library(hrcplan_core
   lib/core/explain.cpp
   lib/core/simulate.cpp
   lib/core/run.cpp
+  lib/core/codec.cpp
   lib/parse/grammar.cpp
   lib/parse/builder.cpp)
 add_library(hrcplan::core ALIAS hrcplan_core)

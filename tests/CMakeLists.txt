@@ -59,6 +59,7 @@ hrcplan_test(property_tests property
   property/z3_properties.cpp
   property/replay_properties.cpp
   property/step_properties.cpp
+  property/codec_properties.cpp
   property/failure_sets_properties.cpp
   property/reductions_properties.cpp)
 

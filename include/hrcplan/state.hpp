@@ -28,6 +28,7 @@ enum class FailureKind : std::uint8_t { restorable, non_restorable };
 [[nodiscard]] std::string_view to_string(FailureKind k) noexcept;
 
 class State;
+class StateCodec;
 namespace detail {
 struct Graph;
 const Graph& graph_of(const State& s) noexcept;
@@ -105,6 +106,7 @@ class State {
     // the transitions change a copy through a Transient (lib/core/transition.hpp)
     friend class internal::Transient;
     friend struct internal::Derived;
+    friend class StateCodec; // hrcplan/codec.hpp: the exact packed form
     friend const detail::Graph& detail::graph_of(const State& s) noexcept;
     Job job_;
     std::shared_ptr<const detail::Graph> graph_;
