@@ -5,6 +5,7 @@
 #include "plan_sat.hpp"
 
 #include <algorithm>
+#include <chrono>
 
 #include <boost/graph/adjacency_list.hpp>
 #include <boost/graph/breadth_first_search.hpp>
@@ -74,13 +75,13 @@ std::vector<std::string> core_reasons(const std::vector<std::string>& why) {
     return tasks;
 }
 
-void check_scenarios(const Job& job, Diagnostics& d) {
+void check_scenarios(const Job& job, Diagnostics& d, unsigned timeout_ms = 10000) {
     const std::size_t size = scenario_space_size(job);
     std::string final_id(job.id(job.final_task()));
     // Z3 judges every scenario too when the space is small enough; its core gives the reasons
     std::vector<ScenarioVerdict> verdicts;
     if (size <= z3_scenario_limit && job.top_level_count() <= z3_task_limit)
-        verdicts = scenario_verdicts(job);
+        verdicts = scenario_verdicts(job, false, timeout_ms);
     std::size_t timeouts = 0;
     for (const auto& v : verdicts) {
         if (v.timed_out)
@@ -331,6 +332,26 @@ Diagnostics check_job(const Job& job) {
     check_unused_restore(job, d);
     check_wide_choices(job, d);
     return d;
+}
+
+std::size_t static_error_count(const Job& job, std::chrono::steady_clock::time_point deadline) {
+    Diagnostics d;
+    if (job.final_task() == no_task)
+        return d.error_count();
+    // Z3's scenario checks within what is left of the deadline (at most their usual
+    // 10 s; past it the fixpoint decides alone, as when Z3 runs out of time)
+    unsigned timeout_ms = 10000;
+    if (deadline != std::chrono::steady_clock::time_point::max()) {
+        const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+                              deadline - std::chrono::steady_clock::now())
+                              .count();
+        timeout_ms = static_cast<unsigned>(std::clamp<long long>(left, 1, 10000));
+    }
+    check_scenarios(job, d, timeout_ms);
+    check_recovery(job, d);
+    check_unused_restore(job, d);
+    check_wide_choices(job, d);
+    return d.error_count();
 }
 
 } // namespace hrcplan::verify

@@ -1,6 +1,7 @@
 // The explicit-state explorer over the pure core: breadth first over the states
 // schedule() leaves, one environment move per transition, every property checked
 // on the way. Nothing here re-implements the scheduler; it drives the core.
+#include <hrcplan/codec.hpp>
 #include <hrcplan/detail/graph.hpp>
 #include <hrcplan/run.hpp>
 #include <hrcplan/scheduler.hpp>
@@ -249,22 +250,24 @@ std::optional<std::pair<Property, std::string>> check_start(const State& pre, co
     return std::nullopt;
 }
 
-// A state of the frontier and its index in the trace.
+// A state of the frontier, packed (docs/verification.md#the-packed-frontier): where
+// its bytes begin in the level's buffer, and its index in the trace.
 struct Item {
-    std::optional<State>
-        state; ///< released once expanded: one BFS level's states live at a time, about
+    std::size_t at;
     std::uint32_t index;
 };
 
-// A new state found while expanding one level, before it gets its index.
+// A new state found while expanding one level, before it gets its index: packed
+// in its worker's buffer.
 struct Pending {
-    State state;
+    std::size_t at;
     std::uint32_t parent;
     std::uint32_t move;
 };
 
 struct Local {
     std::vector<std::uint32_t> key;
+    std::vector<std::uint8_t> bytes; ///< the new states, packed
     std::vector<Pending> out;
     std::size_t finished = 0;
 };
@@ -446,6 +449,11 @@ ExploreResult search_states(const Job& job, const Scenario& s, const ExploreOpti
         result.violation = Counterexample{bad->first, bad->second, s, {}};
         return result;
     }
+    // the frontier packed: one level's bytes, unpacked by the codec that packed
+    // them; the next level's are packed by the other (its tables then cleared)
+    StateCodec codecs[2];
+    int current = 0;
+    std::vector<std::uint8_t> level_bytes;
     std::vector<Item> frontier;
     {
         std::vector<std::uint32_t> key;
@@ -454,20 +462,25 @@ ExploreResult search_states(const Job& job, const Scenario& s, const ExploreOpti
         if (options.visit)
             options.visit(root);
         trace.push_back({0, 0});
-        frontier.push_back({root, 0});
+        codecs[current].pack(root, level_bytes);
+        frontier.push_back({0, 0});
     }
     std::atomic<std::size_t> transitions{0};
 
     // one state's moves and successors, each new one kept for the next level
     auto expand = [&](const Item& item, std::size_t position,
                       Local& local) -> std::optional<Found> {
-        return search::expand_state(job, s, options, *item.state, item.index, position,
-                                    local.finished, transitions, [&](State&& st, std::uint32_t m) {
+        const State cur = codecs[current].unpack(level_bytes.data() + item.at);
+        StateCodec& next = codecs[1 - current];
+        return search::expand_state(job, s, options, cur, item.index, position, local.finished,
+                                    transitions, [&](State&& st, std::uint32_t m) {
                                         packer.pack(st, local.key);
                                         if (visited.insert(local.key)) {
                                             if (options.visit)
                                                 options.visit(st);
-                                            local.out.push_back({std::move(st), item.index, m});
+                                            const std::size_t at = local.bytes.size();
+                                            next.pack(st, local.bytes);
+                                            local.out.push_back({at, item.index, m});
                                         }
                                     });
     };
@@ -529,8 +542,7 @@ ExploreResult search_states(const Job& job, const Scenario& s, const ExploreOpti
                         break;
                     const std::size_t e = std::min(b + chunk, frontier.size());
                     for (std::size_t p = b; p < e && p < stop_at.load(); ++p)
-                        if (auto f = expand(frontier[p], p, local);
-                            (frontier[p].state.reset(), f)) {
+                        if (auto f = expand(frontier[p], p, local)) {
                             std::lock_guard lock(report_mutex);
                             if (!found || f->before(*found))
                                 found = std::move(f);
@@ -573,16 +585,24 @@ ExploreResult search_states(const Job& job, const Scenario& s, const ExploreOpti
             break;
         }
         frontier.clear();
+        level_bytes.clear();
+        codecs[current].clear(); // the level's graphs and scenarios, no longer named
+        current = 1 - current;
         try {
-            for (Local& local : locals)
+            for (Local& local : locals) {
+                const std::size_t base = level_bytes.size();
+                level_bytes.insert(level_bytes.end(), local.bytes.begin(), local.bytes.end());
                 for (Pending& p : local.out) {
                     std::uint32_t index = 0;
                     if (keep_trace) {
                         index = static_cast<std::uint32_t>(trace.size());
                         trace.push_back({p.parent, p.move});
                     }
-                    frontier.push_back({std::move(p.state), index});
+                    frontier.push_back({base + p.at, index});
                 }
+                local.bytes = {};
+                local.out = {};
+            }
         } catch (const std::bad_alloc&) {
             result.complete = false;
             result.stopped = "memory: an allocation failed";

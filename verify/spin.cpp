@@ -108,8 +108,23 @@ Ran run(const std::string& dir, const std::vector<std::string>& argv,
     posix_spawnattr_init(&attr);
     posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP);
     posix_spawnattr_setpgroup(&attr, 0);
+    // the programs' own temporary files (cc's ccXXXXXX.s) in `dir` too: a search
+    // stopped by a signal or the deadline kills cc, and what it left goes with the
+    // directory instead of staying in /tmp
+    std::vector<std::string> env_text;
+    for (char** e = environ; *e; ++e)
+        if (std::strncmp(*e, "TMPDIR=", 7) != 0)
+            env_text.emplace_back(*e);
+    {
+        std::error_code ec;
+        env_text.push_back("TMPDIR=" + std::filesystem::absolute(dir, ec).string());
+    }
+    std::vector<char*> env;
+    for (auto& e : env_text)
+        env.push_back(e.data());
+    env.push_back(nullptr);
     pid_t pid = 0;
-    int rc = posix_spawnp(&pid, args[0], &actions, &attr, args.data(), environ);
+    int rc = posix_spawnp(&pid, args[0], &actions, &attr, args.data(), env.data());
     posix_spawn_file_actions_destroy(&actions);
     posix_spawnattr_destroy(&attr);
     ::close(fd[1]);

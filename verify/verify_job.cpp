@@ -240,8 +240,8 @@ void run_spin(const Job& job, const std::vector<Scenario>& space, const VerifyOp
             std::snprintf(buf, sizeof buf, "its budget (--spin-budget %gs)", budget);
             name = buf;
         } else if (options.spin_budget_factor > 0) {
-            budget = std::max(options.spin_budget_floor,
-                              options.spin_budget_factor * explorer_seconds);
+            budget =
+                std::max(options.spin_budget_floor, options.spin_budget_factor * explorer_seconds);
             std::snprintf(buf, sizeof buf,
                           "its budget of %.0f s (--spin-budget: %gx the explorer's %.1f s, at "
                           "least %g s)",
@@ -307,7 +307,7 @@ VerifyReport verify_job(const Job& job, const VerifyOptions& options) {
     report.max_failures = options.max_failures;
     report.actor_loss = options.actor_loss;
     // the static checks' errors are reported, and the runs show what they do
-    report.static_errors = check_job(job).error_count();
+    report.static_errors = static_error_count(job, deadline);
     std::vector<Scenario> space =
         options.scenarios.empty() ? scenario_space(job, options.max_scenarios) : options.scenarios;
     if (space.empty()) {
@@ -383,9 +383,8 @@ VerifyReport verify_job(const Job& job, const VerifyOptions& options) {
     }
     // --strict asks that no failure set blocks the job: a search for them that stopped
     // early establishes none of that, whatever it found
-    const bool strict_undecided =
-        options.strict && options.failure_sets &&
-        (!report.failure_sets_complete || !report.single_points_complete);
+    const bool strict_undecided = options.strict && options.failure_sets &&
+                                  (!report.failure_sets_complete || !report.single_points_complete);
     if (strict_undecided && report.why.empty())
         report.why = !report.single_points_complete
                          ? "--strict: the search for single points of failure stopped at the time "

@@ -13,11 +13,11 @@
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
-#include <mutex>
-#include <thread>
 #include <cstdint>
 #include <map>
+#include <mutex>
 #include <sstream>
+#include <thread>
 
 namespace hrcplan::verify {
 
@@ -309,8 +309,8 @@ ScheduleResult z3_schedule_until(const Job& job, const Scenario& scenario,
     z3::params p(c);
     // Z3's own limit: what is left (at least 1 ms; 0 would mean none)
     auto time_left = [&] {
-        auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now())
-                      .count();
+        auto ms =
+            std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()).count();
         return static_cast<unsigned>(std::clamp<long long>(ms, 1, 86400000));
     };
     const bool bounded = deadline != Clock::time_point::max();

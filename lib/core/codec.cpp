@@ -13,6 +13,7 @@
 
 #include "transition.hpp"
 
+#include <atomic>
 #include <mutex>
 #include <unordered_map>
 
@@ -106,7 +107,14 @@ struct StateCodec::Tables {
     Table<detail::Graph> graphs;
     Table<Scenario> scenarios;
     std::optional<State> prototype; // the job and what every state has alike
-    std::uint64_t generation = 0;   // per clear(): the threads' caches know it
+    // the tables' identity, new for each codec and at each clear(): what the
+    // threads' caches compare (an address can be a new codec's, an old graph's
+    // address a new graph's)
+    std::atomic<std::uint64_t> identity{next_identity()};
+    static std::uint64_t next_identity() {
+        static std::atomic<std::uint64_t> counter{1};
+        return counter.fetch_add(1);
+    }
 };
 
 namespace {
@@ -114,8 +122,7 @@ namespace {
 // per thread, the last graph and scenario interned by a codec: most states of a
 // level share them, and then pack() takes no lock
 struct Cache {
-    const void* codec = nullptr;
-    std::uint64_t generation = 0;
+    std::uint64_t identity = 0;
     const void* graph = nullptr;
     std::uint32_t graph_id = 0;
     const void* scenario = nullptr;
@@ -142,7 +149,7 @@ void StateCodec::clear() {
     std::lock_guard lock(t_->mutex);
     t_->graphs = {};
     t_->scenarios = {};
-    ++t_->generation;
+    t_->identity = Tables::next_identity();
 }
 
 std::size_t StateCodec::pack(const State& s, std::vector<std::uint8_t>& out) {
@@ -150,8 +157,8 @@ std::size_t StateCodec::pack(const State& s, std::vector<std::uint8_t>& out) {
     std::uint32_t graph_id = 0, scenario_id = 0;
     {
         Cache& c = cache;
-        const bool same_codec = c.codec == this && c.generation == t_->generation;
-        if (same_codec && c.graph == s.graph_.get() && c.scenario == s.scenario_.get()) {
+        const bool same_tables = c.identity == t_->identity.load(std::memory_order_relaxed);
+        if (same_tables && c.graph == s.graph_.get() && c.scenario == s.scenario_.get()) {
             graph_id = c.graph_id;
             scenario_id = c.scenario_id;
         } else {
@@ -160,7 +167,7 @@ std::size_t StateCodec::pack(const State& s, std::vector<std::uint8_t>& out) {
                 t_->prototype.emplace(s);
             graph_id = t_->graphs.intern(s.graph_);
             scenario_id = t_->scenarios.intern(s.scenario_);
-            c = Cache{this, t_->generation, s.graph_.get(), graph_id, s.scenario_.get(),
+            c = Cache{t_->identity.load(), s.graph_.get(), graph_id, s.scenario_.get(),
                       scenario_id};
         }
     }
@@ -172,8 +179,7 @@ std::size_t StateCodec::pack(const State& s, std::vector<std::uint8_t>& out) {
         const TaskRun& r = s.tasks_[x];
         const bool running = r.status == Status::running;
         const bool plain = r.needed <= 1 && r.restores == 0 && r.corrections == 0 &&
-                           r.failures == 0 && r.abandons == 0 &&
-                           (running || r.actor == no_actor);
+                           r.failures == 0 && r.abandons == 0 && (running || r.actor == no_actor);
         w.put(static_cast<std::uint32_t>(r.status), 2);
         w.put(r.needed == 1 ? 1 : 0, 1);
         w.put(plain ? 0 : 1, 1);

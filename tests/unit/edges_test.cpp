@@ -344,12 +344,12 @@ TEST(Journal, ASecondRunOnALiveJournalFailsAtOnceWithExitTwo) {
 
 TEST(Journal, AJournalThatCannotBeCutIsAClearErrorWithExitTwo) {
     // /proc/self/cmdline: NUL-separated, no newline at its end, and no file can
-    // be truncated there (root may open it for writing). Its one line does not
-    // begin as a journal line, so it is no journal (exit 1, the code of a damaged
-    // one) before any cut is tried
+    // be truncated there (root may open it for writing). It has no write
+    // permission (0444), so it is refused before it is read, as every file nobody
+    // may write (exit 2), and no cut is tried
     InProcess p(casing_options("/proc/self/cmdline", true));
-    EXPECT_EQ(p.rc, 1) << p.err.str();
-    EXPECT_NE(p.err.str().find("not a journal"), std::string::npos) << p.err.str();
+    EXPECT_EQ(p.rc, 2) << p.err.str();
+    EXPECT_NE(p.err.str().find("no one may write it"), std::string::npos) << p.err.str();
     EXPECT_EQ(p.err.str().find("internal error"), std::string::npos) << p.err.str();
     EXPECT_NE(p.err.str().find("/proc/self/cmdline"), std::string::npos) << p.err.str();
     auto dir = temp_path("journal-dir");

@@ -10,6 +10,7 @@
 
 #include <hrcplan/runtime/journal.hpp>
 #include <hrcplan/simulate.hpp>
+#include <hrcplan/verify/checks.hpp>
 #include <hrcplan/verify/explore.hpp>
 #include <hrcplan/verify/spin.hpp>
 #include <hrcplan/verify/verify_job.hpp>
@@ -953,8 +954,7 @@ TEST(Faults, AProcLinkIsWrittenThroughItsDescriptorNeverReplacedByName) {
 
 // The child's standard descriptors set by `setup`, then hrcplan run with `args`:
 // its exit status (as waitpid gives it).
-template <class Setup>
-int spawn_with(const std::vector<std::string>& args, Setup setup) {
+template <class Setup> int spawn_with(const std::vector<std::string>& args, Setup setup) {
     pid_t pid = fork();
     if (pid == 0) {
         setup();
@@ -1098,12 +1098,11 @@ TEST(Faults, ReplacingAFileKeepsItsOwnerAndGroup) {
 // `-o /dev/tty` without a terminal was refused as "a FIFO that nobody reads".
 TEST(Faults, ADeviceThatIsNotThereIsNotCalledAFifo) {
     const std::string err = temp_path("tty.err");
-    int status =
-        spawn_with({binary(), "export", casing, "--format", "dot", "-o", "/dev/tty"}, [&] {
-            ::setsid(); // no controlling terminal: /dev/tty is ENXIO
-            int e = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-            dup2(e, 2);
-        });
+    int status = spawn_with({binary(), "export", casing, "--format", "dot", "-o", "/dev/tty"}, [&] {
+        ::setsid(); // no controlling terminal: /dev/tty is ENXIO
+        int e = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        dup2(e, 2);
+    });
     ASSERT_TRUE(WIFEXITED(status));
     EXPECT_EQ(WEXITSTATUS(status), 2);
     const std::string said = slurp(err);
@@ -1162,11 +1161,10 @@ TEST(Faults, ABlockedRunGoesOnWhenTheMissingActorJoins) {
     const std::string job = temp_path("blocked.job");
     std::ofstream(job) << "job \"b\"\nactor H human\nactor R robot optional\n"
                           "task A \"a\" by R\ntask B \"b\" by H after A final\n";
-    auto r = spawn({binary(), "run", job},
-                   "{\"event\":\"actor_lost\",\"actor\":\"R\"}\n"
-                   "{\"event\":\"actor_joined\",\"actor\":\"R\"}\n"
-                   "{\"event\":\"succeeded\",\"task\":\"A\"}\n"
-                   "{\"event\":\"succeeded\",\"task\":\"B\"}\n");
+    auto r = spawn({binary(), "run", job}, "{\"event\":\"actor_lost\",\"actor\":\"R\"}\n"
+                                           "{\"event\":\"actor_joined\",\"actor\":\"R\"}\n"
+                                           "{\"event\":\"succeeded\",\"task\":\"A\"}\n"
+                                           "{\"event\":\"succeeded\",\"task\":\"B\"}\n");
     EXPECT_EQ(r.code(), 0) << r.err;
     auto blocked = r.out.find("\"event\":\"blocked\"");
     ASSERT_NE(blocked, std::string::npos) << r.out;
@@ -1225,8 +1223,8 @@ TEST(Faults, SinglePointsOfFailureCheckOnlyStartedTasksAndFindWhatTheDefinitionF
 TEST(Faults, TheTimeBoundStopsTheSinglePointsOfFailureAndTheReportSaysSo) {
     Job job = parse_ok(slurp(casing));
     bool complete = true;
-    auto none = verify::single_points_of_failure(job, {}, std::chrono::steady_clock::now(),
-                                                 complete);
+    auto none =
+        verify::single_points_of_failure(job, {}, std::chrono::steady_clock::now(), complete);
     EXPECT_FALSE(complete);
     EXPECT_TRUE(none.empty());
     verify::VerifyOptions o;
@@ -1243,8 +1241,8 @@ TEST(Faults, TheTimeBoundStopsTheSinglePointsOfFailureAndTheReportSaysSo) {
     auto j = nlohmann::json::parse(cli.out);
     EXPECT_EQ(j["single_points_complete"], false);
     EXPECT_NE(j["result"], "holds");
-    cli = cli_run({"verify", casing, "--engine", "explore", "--max-time", "0.000001",
-                   "--no-progress"});
+    cli = cli_run(
+        {"verify", casing, "--engine", "explore", "--max-time", "0.000001", "--no-progress"});
     EXPECT_NE(cli.out.find("single points of failure: none found (the search stopped at the "
                            "time bound: incomplete)"),
               std::string::npos)
@@ -1282,6 +1280,137 @@ TEST(Faults, ScheduleTimeoutBoundsTheEncodingToo) {
     r = verify::z3_schedule(small, full_scenario(small), o);
     EXPECT_FALSE(r.timed_out);
     EXPECT_TRUE(r.feasible);
+}
+
+// ------------------------------------------------------ the fresh hostile re-check
+
+// `check --smt2 DIR` with one query's name taken by a directory or a FIFO nobody
+// reads replaced the queries before it and failed on that one. None is replaced.
+TEST(Faults, CheckSmt2ReplacesNoQueryWhenOneNameIsADirectoryOrAFifo) {
+    const fs::path dir = temp_path("smt2-kinds");
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    ASSERT_EQ(cli_run({"check", casing, "--smt2", dir.string()}).code, 0);
+    const fs::path first = dir / "casing-assembly.scenario1.smt2",
+                   second = dir / "casing-assembly.scenario2.smt2",
+                   third = dir / "casing-assembly.scenario3.smt2";
+    for (const auto& f : {first, third})
+        std::ofstream(f.string(), std::ios::trunc) << "old\n";
+    fs::remove(second);
+    fs::create_directory(second);
+    auto r = cli_run({"check", casing, "--smt2", dir.string()});
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("no query file written"), std::string::npos) << r.err;
+    EXPECT_EQ(slurp(first.string()), "old\n");
+    EXPECT_EQ(slurp(third.string()), "old\n");
+    fs::remove(second);
+    ASSERT_EQ(::mkfifo(second.c_str(), 0600), 0);
+    r = cli_run({"check", casing, "--smt2", dir.string()});
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("a FIFO that nobody reads"), std::string::npos) << r.err;
+    EXPECT_EQ(slurp(first.string()), "old\n");
+    EXPECT_EQ(slurp(third.string()), "old\n");
+    // no temporary file left
+    for (const auto& e : fs::directory_iterator(dir))
+        EXPECT_EQ(e.path().filename().string().find(".hrcplan-"), std::string::npos) << e.path();
+    fs::remove_all(dir);
+}
+
+// `run --journal j --resume 2>> j` refused the journal as standard error, in a
+// message on standard error, which went into the journal and damaged it. The
+// refusal goes to standard output; `check bad.job 2>> bad.job` likewise.
+TEST(Faults, StandardErrorOnTheJournalOrAnInputIsRefusedWithoutWritingThere) {
+    const std::string journal = temp_path("stderr.journal");
+    fs::remove(journal);
+    auto r = spawn({binary(), "run", casing, "--journal", journal},
+                   "{\"event\":\"succeeded\",\"task\":\"T1\"}\n");
+    ASSERT_EQ(r.code(), 0) << r.err;
+    const std::string before = slurp(journal);
+    const std::string out = temp_path("stderr.out");
+    int status = spawn_with({binary(), "run", casing, "--journal", journal, "--resume"}, [&] {
+        int e = ::open(journal.c_str(), O_WRONLY | O_APPEND);
+        dup2(e, 2);
+        int o = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        dup2(o, 1);
+        int null = ::open("/dev/null", O_RDONLY);
+        dup2(null, 0);
+    });
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 2);
+    EXPECT_EQ(slurp(journal), before);
+    EXPECT_NE(slurp(out).find("is the file of standard error"), std::string::npos) << slurp(out);
+    r = spawn({binary(), "run", casing, "--journal", journal, "--resume"});
+    EXPECT_EQ(r.code(), 0) << r.err;
+    const std::string job = temp_path("stderr-in.job");
+    std::ofstream(job) << "job \"x\"\nactor H human\ntask A \"a\" by H after B final\n";
+    const std::string job_before = slurp(job);
+    status = spawn_with({binary(), "check", job}, [&] {
+        int e = ::open(job.c_str(), O_WRONLY | O_APPEND);
+        dup2(e, 2);
+        int o = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        dup2(o, 1);
+    });
+    EXPECT_EQ(WEXITSTATUS(status), 2);
+    EXPECT_EQ(slurp(job), job_before);
+    EXPECT_NE(slurp(out).find("standard error is a file this command reads"), std::string::npos);
+    for (const auto& p : {journal, out, job})
+        fs::remove(p);
+}
+
+// `simulate --gantt ""`, `schedule --smt2 ""`, `replay --smt2 ""`, `export --trace ""`
+// ran as if no path was given (exit 0): a script with an unset $OUT believed it
+// had written a file.
+TEST(Faults, EveryEmptyPathIsAUsageError) {
+    const std::string trace = temp_path("empty.trace");
+    std::ofstream(trace) << "0 1 H T1\n";
+    for (const std::vector<std::string>& args :
+         {std::vector<std::string>{"simulate", casing, "--gantt", ""},
+          std::vector<std::string>{"schedule", casing, "--smt2", ""},
+          std::vector<std::string>{"replay", casing, trace, "--smt2", ""},
+          std::vector<std::string>{"export", casing, "--format", "dot", "--trace", ""}}) {
+        auto r = cli_run(args);
+        EXPECT_EQ(r.code, 2) << args[0] << ": " << r.err;
+    }
+    fs::remove(trace);
+}
+
+// A journal write failure quoted a megabyte id whole on standard error.
+TEST(Faults, AHugeIdIsQuotedByItsFirstBytesInTheJournalFailureMessage) {
+    const std::string journal = temp_path("huge-id.journal");
+    fs::remove(journal);
+    const std::string id(500000, 'a');
+    // the header fits under the limit, the event's line does not
+    auto r = spawn({binary(), "run", casing, "--journal", journal},
+                   "{\"event\":\"succeeded\",\"id\":\"" + id + "\",\"task\":\"T1\"}\n", 4096, true);
+    EXPECT_EQ(r.code(), 2) << r.err.substr(0, 300);
+    EXPECT_LT(r.err.size(), 1000u);
+    EXPECT_NE(r.err.find("(500002 bytes)"), std::string::npos) << r.err.substr(0, 300);
+    fs::remove(journal);
+}
+
+// verify counts the static errors only; the warnings' checks (a Z3 query a task
+// below 2,000 tasks) are not run, and Z3's scenario checks keep to --max-time.
+// The count is check's, on every model.
+TEST(Faults, VerifysStaticErrorCountIsChecksWithoutTheWarningsChecks) {
+    std::vector<std::string> files = jobs_in("models/regressions");
+    for (const auto& f : jobs_in("models/broken"))
+        files.push_back(f);
+    for (const char* m :
+         {"models/casing-assembly.job", "models/gearbox-assembly.job", "models/figure-1.job"})
+        files.push_back(source_path(m));
+    int with_errors = 0;
+    for (const auto& file : files) {
+        auto parsed = parse_job(slurp(file));
+        if (!parsed.job)
+            continue; // a syntax error: check's business, before any verify
+        const Job& job = *parsed.job;
+        const std::size_t expected = verify::check_job(job).error_count();
+        EXPECT_EQ(verify::static_error_count(job, std::chrono::steady_clock::time_point::max()),
+                  expected)
+            << file;
+        with_errors += expected > 0;
+    }
+    EXPECT_GT(with_errors, 0) << "no model with a static error: the test compares nothing";
 }
 
 } // namespace

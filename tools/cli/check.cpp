@@ -154,18 +154,10 @@ struct Check : Command {
                     (stem + ".scenario" + std::to_string(i + 1) + ".smt2"))
                 .string();
         };
-        // every query file may be written, or none is: one that is read-only (or an
-        // input) does not leave the directory half old, half new
-        bool writable = true;
-        if (!smt2_dir.empty())
-            for (std::size_t i = 0; i < verdicts.size(); ++i)
-                if (auto why = check_output(query_path(i)); !why.empty()) {
-                    err << "hrcplan: " << why << "\n";
-                    writable = false;
-                }
-        if (!writable)
-            err << "hrcplan: check --smt2: no query file written\n";
-        bool written = writable;
+        // every query file is written, or none is: one that is read-only, a FIFO
+        // nobody reads, or a full disk does not leave the directory half old, half
+        // new (write_outputs writes every temporary file before it renames any)
+        std::vector<std::pair<std::string, std::string>> queries;
         for (std::size_t i = 0; i < verdicts.size(); ++i) {
             const auto& v = verdicts[i];
             out << "  scenario " << describe(job, v.scenario) << ": ";
@@ -184,17 +176,18 @@ struct Check : Command {
                         << job.actor(v.witness[k].second).name << "@" << format_number(v.start[k]);
             }
             out << "\n";
-            if (!smt2_dir.empty() && writable) {
-                if (auto why =
-                        write_output(query_path(i), "; " + f.file + ", scenario " +
+            if (!smt2_dir.empty())
+                queries.emplace_back(query_path(i), "; " + f.file + ", scenario " +
                                                         describe(job, v.scenario) + "\n" + v.smt2);
-                    !why.empty()) {
-                    err << "hrcplan: " << why << "\n";
-                    written = false;
-                }
-            }
         }
-        return written;
+        if (queries.empty())
+            return true;
+        auto why = write_outputs(queries);
+        for (const auto& w : why)
+            err << "hrcplan: " << w << "\n";
+        if (!why.empty())
+            err << "hrcplan: check --smt2: no query file written\n";
+        return why.empty();
     }
 
     int run(std::ostream& out, std::ostream& err) override {

@@ -315,8 +315,16 @@ int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
             // standard output opened by the shell on an input (`fmt a.job 1<>a.job`,
             // `check b.job >> b.job`) would write into the job: refused, nothing run
             if (&out == &std::cout)
-                if (auto why = standard_output_is_input(); !why.empty()) {
+                if (auto why = standard_stream_is_input(1); !why.empty()) {
                     err << "hrcplan: " << why << "\n";
+                    return usage;
+                }
+            // standard error on an input (`check bad.job 2>> bad.job`): said on
+            // standard output, since a word on standard error would land in the file
+            if (&err == &std::cerr)
+                if (auto why = standard_stream_is_input(2); !why.empty()) {
+                    if (standard_stream_is_input(1).empty())
+                        out << "hrcplan: " << why << "\n";
                     return usage;
                 }
             try {

@@ -180,10 +180,12 @@ std::unique_ptr<Command> add_export(CLI::App& app) {
         ->add_option("--format", cmd->format,
                      "promela (default), dot, svg (through Graphviz) or smt2")
         ->check(CLI::IsMember({"promela", "dot", "svg", "smt2"}));
-    cmd->app->add_option(
-        "--trace", cmd->trace,
-        "dot, svg: colour each task by what happened to it in TRACE (simulate --json, a run's "
-        "output or journal, or replay's START END ACTOR TASK lines)");
+    cmd->app
+        ->add_option(
+            "--trace", cmd->trace,
+            "dot, svg: colour each task by what happened to it in TRACE (simulate --json, a run's "
+            "output or journal, or replay's START END ACTOR TASK lines)")
+        ->check(non_empty_path());
     cmd->app
         ->add_option(
             "--direction", cmd->direction,

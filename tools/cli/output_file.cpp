@@ -8,12 +8,12 @@
 #include <cstring>
 #include <fcntl.h>
 #include <filesystem>
+#include <optional>
+#include <pthread.h>
 #include <signal.h>
 #include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
-#include <optional>
-#include <pthread.h>
 #include <vector>
 
 namespace hrcplan::cli {
@@ -85,14 +85,15 @@ void note_input(const std::string& path) {
         inputs.emplace_back(st.st_dev, st.st_ino);
 }
 
-std::string standard_output_is_input() {
+std::string standard_stream_is_input(int fd) {
     struct stat st {};
-    if (::fstat(1, &st) != 0 || !S_ISREG(st.st_mode))
+    if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode))
         return {};
     for (const auto& [dev, ino] : inputs)
         if (st.st_dev == dev && st.st_ino == ino)
-            return "standard output is a file this command reads, which its output would "
-                   "damage; redirect it to another file";
+            return std::string("standard ") + (fd == 2 ? "error" : "output") +
+                   " is a file this command reads, which its output would damage; redirect it "
+                   "to another file";
     return {};
 }
 
@@ -129,8 +130,7 @@ Plan plan_output(const std::string& path, bool may_replace_input) {
     // dangling link makes its target
     struct stat& st = plan.st;
     plan.exists = ::stat(path.c_str(), &st) == 0;
-    std::string target =
-        plan.exists && !S_ISREG(st.st_mode) ? path : resolve_links(path);
+    std::string target = plan.exists && !S_ISREG(st.st_mode) ? path : resolve_links(path);
     if (target.empty()) {
         plan.refusal = failure(path, errno);
         return plan;
@@ -167,9 +167,8 @@ Plan plan_output(const std::string& path, bool may_replace_input) {
             bool held = ::flock(probe, LOCK_EX | LOCK_NB) != 0 && errno == EWOULDBLOCK;
             ::close(probe);
             if (held) {
-                plan.refusal =
-                    "cannot write " + path +
-                    ": another process holds it locked (a running hrcplan's journal?)";
+                plan.refusal = "cannot write " + path +
+                               ": another process holds it locked (a running hrcplan's journal?)";
                 return plan;
             }
         }
@@ -190,33 +189,31 @@ std::filesystem::path directory_of(const std::string& target) {
     return dir.empty() ? std::filesystem::path(".") : dir;
 }
 
-// The temporary file being written, for the handler below (a plain buffer: only
-// async-signal-safe calls touch it there).
-char pending_temp[4096];
-volatile std::sig_atomic_t temp_pending = 0;
+// The temporary files being written, for the handler below: an array the writer
+// fills before it counts each name in (only async-signal-safe calls touch it there).
+const char* const* pending_names = nullptr;
+volatile std::sig_atomic_t pending_count = 0;
 
-extern "C" void remove_temp_and_die(int signal) {
-    if (temp_pending)
-        ::unlink(pending_temp);
+extern "C" void remove_temps_and_die(int signal) {
+    for (std::sig_atomic_t i = 0; i < pending_count; ++i)
+        ::unlink(pending_names[i]);
     ::signal(signal, SIG_DFL);
     ::raise(signal);
 }
 
-// While a file is replaced, SIGINT, SIGTERM, SIGHUP and SIGQUIT (which end hrcplan
-// by default) remove the temporary file before they end it, whichever thread takes
-// them: the file is old or new, and no temporary file is left behind.
+// While files are replaced, SIGINT, SIGTERM, SIGHUP and SIGQUIT (which end hrcplan
+// by default) remove the temporary files before they end it, whichever thread
+// takes them: each file is old or new, and no temporary file is left behind.
 class TempGuard {
-public:
+  public:
     static constexpr int signals[] = {SIGINT, SIGTERM, SIGHUP, SIGQUIT};
 
-    explicit TempGuard(const char* temp) {
-        std::size_t n = std::strlen(temp);
-        if (n >= sizeof pending_temp)
-            return; // no name to remove: the signal still ends hrcplan, as before
-        std::memcpy(pending_temp, temp, n + 1);
-        temp_pending = 1;
+    /// `names` (as many as will be made) outlives the guard.
+    explicit TempGuard(const char* const* names) {
+        pending_count = 0;
+        pending_names = names;
         struct sigaction sa {};
-        sa.sa_handler = remove_temp_and_die;
+        sa.sa_handler = remove_temps_and_die;
         sigemptyset(&sa.sa_mask);
         for (std::size_t i = 0; i < std::size(signals); ++i) {
             struct sigaction was {};
@@ -226,45 +223,52 @@ public:
                 installed_[i] = ::sigaction(signals[i], &sa, &old_[i]) == 0;
         }
     }
+    /// Makes the next temporary file from its pattern (`names[made]`, filled in
+    /// place) and counts it in, the signals held in this thread meanwhile so that
+    /// none falls between the two. Returns its descriptor, or -1 with errno.
+    int make_next(char* pattern) {
+        sigset_t ending, was;
+        sigemptyset(&ending);
+        for (int s : signals)
+            sigaddset(&ending, s);
+        ::pthread_sigmask(SIG_BLOCK, &ending, &was);
+        int fd = ::mkstemp(pattern);
+        int error = errno;
+        if (fd >= 0)
+            pending_count = pending_count + 1;
+        ::pthread_sigmask(SIG_SETMASK, &was, nullptr);
+        errno = error;
+        return fd;
+    }
     ~TempGuard() {
+        pending_count = 0;
         for (std::size_t i = 0; i < std::size(signals); ++i)
             if (installed_[i])
                 ::sigaction(signals[i], &old_[i], nullptr);
-        temp_pending = 0;
+        pending_names = nullptr;
     }
     TempGuard(const TempGuard&) = delete;
     TempGuard& operator=(const TempGuard&) = delete;
 
-private:
-    struct sigaction old_[std::size(signals)] {};
-    bool installed_[std::size(signals)] {};
+  private:
+    struct sigaction old_[std::size(signals)]{};
+    bool installed_[std::size(signals)]{};
 };
 
-std::string replace_file(const std::string& path, const Plan& plan, std::string_view text) {
+std::vector<char> temp_pattern(const Plan& plan) {
     namespace fs = std::filesystem;
-    fs::path dir = directory_of(plan.target);
     std::string name = fs::path(plan.target).filename().string();
-    std::string pattern = (dir / ("." + name + ".hrcplan-XXXXXX")).string();
+    std::string pattern = (directory_of(plan.target) / ("." + name + ".hrcplan-XXXXXX")).string();
     std::vector<char> temp(pattern.begin(), pattern.end());
     temp.push_back('\0');
-    // from the temporary file's creation to the rename, a signal removes it (held
-    // in this thread while the two are joined)
-    sigset_t ending, was;
-    sigemptyset(&ending);
-    for (int s : TempGuard::signals)
-        sigaddset(&ending, s);
-    ::pthread_sigmask(SIG_BLOCK, &ending, &was);
-    int fd = ::mkstemp(temp.data());
-    int made = errno;
-    std::optional<TempGuard> guard;
-    if (fd >= 0)
-        guard.emplace(temp.data());
-    ::pthread_sigmask(SIG_SETMASK, &was, nullptr);
-    if (fd < 0)
-        return failure(path, made);
+    return temp;
+}
+
+// The text in the open temporary file `fd`, which gets the old file's owner, group
+// and permissions, is fsynced and closed; empty, or the message (fd closed).
+std::string fill_temp(const std::string& path, const Plan& plan, int fd, std::string_view text) {
     auto give_up = [&](int error) {
         ::close(fd);
-        ::unlink(temp.data());
         return failure(path, error);
     };
     mode_t mode = 0;
@@ -286,30 +290,143 @@ std::string replace_file(const std::string& path, const Plan& plan, std::string_
         return give_up(errno);
     if (::fsync(fd) != 0)
         return give_up(errno);
-    if (::close(fd) != 0) {
-        int error = errno;
+    if (::close(fd) != 0)
+        return failure(path, errno);
+    return {};
+}
+
+void sync_directory(const std::filesystem::path& dir) {
+    int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (dfd >= 0) {
+        ::fsync(dfd); // the rename is durable (a directory that cannot be synced is no error)
+        ::close(dfd);
+    }
+}
+
+// A device or FIFO is written where it is: one that cannot be opened for writing
+// now (a FIFO nobody reads: ENXIO, not waited on; a directory) is refused.
+int open_direct(const std::string& path, const Plan& plan, std::string& why) {
+    int fd = ::open(plan.target.c_str(), O_WRONLY | O_CLOEXEC | O_NONBLOCK);
+    if (fd < 0 && errno == ENXIO && S_ISFIFO(plan.st.st_mode))
+        why = "cannot write " + path + ": a FIFO that nobody reads";
+    else if (fd < 0)
+        why = failure(path, errno);
+    else if (int flags = ::fcntl(fd, F_GETFL); flags >= 0)
+        ::fcntl(fd, F_SETFL, flags & ~O_NONBLOCK);
+    return fd;
+}
+
+std::string replace_file(const std::string& path, const Plan& plan, std::string_view text) {
+    std::vector<char> temp = temp_pattern(plan);
+    const char* names[1] = {temp.data()};
+    TempGuard guard(names); // from the temporary file's creation to the rename
+    int fd = guard.make_next(temp.data());
+    if (fd < 0)
+        return failure(path, errno);
+    if (auto why = fill_temp(path, plan, fd, text); !why.empty()) {
         ::unlink(temp.data());
-        return failure(path, error);
+        return why;
     }
     if (::rename(temp.data(), plan.target.c_str()) != 0) {
         int error = errno;
         ::unlink(temp.data());
         return failure(path, error);
     }
-    int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-    if (dfd >= 0) {
-        ::fsync(dfd); // the rename is durable (a directory that cannot be synced is no error)
-        ::close(dfd);
-    }
+    sync_directory(directory_of(plan.target));
     return {};
 }
 
 } // namespace
 
+std::vector<std::string>
+write_outputs(const std::vector<std::pair<std::string, std::string>>& files) {
+    std::vector<std::string> why;
+    std::vector<Plan> plans;
+    for (const auto& [path, text] : files) {
+        plans.push_back(plan_output(path, false));
+        if (!plans.back().refusal.empty())
+            why.push_back(plans.back().refusal);
+    }
+    if (!why.empty())
+        return why;
+    // every file written whole to its temporary file (or, for a device, opened)
+    // before any is renamed: a full disk, a FIFO nobody reads, a directory in the
+    // way leave every file as it was
+    std::vector<std::vector<char>> temps(files.size());
+    std::vector<const char*> names;
+    names.reserve(files.size());
+    std::vector<int> direct(files.size(), -1);
+    for (std::size_t i = 0; i < files.size(); ++i)
+        if (plans[i].way == Way::replace) {
+            temps[i] = temp_pattern(plans[i]);
+            names.push_back(temps[i].data());
+        }
+    TempGuard guard(names.data());
+    std::vector<std::size_t> made;
+    auto undo = [&] {
+        for (std::size_t i : made)
+            ::unlink(temps[i].data());
+        for (int fd : direct)
+            if (fd >= 0)
+                ::close(fd);
+    };
+    for (std::size_t i = 0; i < files.size() && why.empty(); ++i) {
+        const auto& [path, text] = files[i];
+        if (plans[i].way != Way::replace) {
+            std::string refused;
+            if (plans[i].way == Way::direct)
+                direct[i] = open_direct(path, plans[i], refused);
+            else if (::access(path.c_str(), W_OK) != 0)
+                refused = failure(path, errno);
+            if (!refused.empty())
+                why.push_back(refused);
+            continue;
+        }
+        int fd = guard.make_next(temps[i].data());
+        if (fd < 0) {
+            why.push_back(failure(path, errno));
+            break;
+        }
+        made.push_back(i);
+        if (auto bad = fill_temp(path, plans[i], fd, text); !bad.empty())
+            why.push_back(bad);
+    }
+    if (!why.empty()) {
+        undo();
+        return why;
+    }
+    for (std::size_t i = 0; i < files.size(); ++i) {
+        const auto& [path, text] = files[i];
+        if (plans[i].way == Way::replace) {
+            if (::rename(temps[i].data(), plans[i].target.c_str()) != 0) {
+                why.push_back(failure(path, errno));
+                ::unlink(temps[i].data());
+            } else {
+                sync_directory(directory_of(plans[i].target));
+            }
+        } else if (plans[i].way == Way::direct) {
+            if (auto bad = write_and_close(path, direct[i], text); !bad.empty())
+                why.push_back(bad);
+            direct[i] = -1;
+        } else if (auto bad = write_through(path, text); !bad.empty()) {
+            why.push_back(bad);
+        }
+    }
+    return why;
+}
+
 std::string check_output(const std::string& path, bool may_replace_input) {
     Plan plan = plan_output(path, may_replace_input);
-    if (!plan.refusal.empty() || plan.way != Way::replace)
+    if (!plan.refusal.empty())
         return plan.refusal;
+    if (plan.way == Way::direct) {
+        std::string why;
+        if (int fd = open_direct(path, plan, why); fd >= 0)
+            ::close(fd);
+        return why;
+    }
+    if (plan.way != Way::replace)
+        return {};
     // a new or replaced file needs a directory hrcplan may create files in
     if (::access(directory_of(plan.target).c_str(), W_OK | X_OK) != 0)
         return failure(path, errno);
@@ -322,15 +439,10 @@ std::string write_output(const std::string& path, std::string_view text, bool ma
         return plan.refusal;
     switch (plan.way) {
     case Way::direct: {
-        // a device or a FIFO: nothing to replace, written as it is; a FIFO nobody
-        // reads is refused at once (ENXIO) instead of blocking
-        int fd = ::open(plan.target.c_str(), O_WRONLY | O_CLOEXEC | O_NONBLOCK);
-        if (fd < 0 && errno == ENXIO && S_ISFIFO(plan.st.st_mode))
-            return "cannot write " + path + ": a FIFO that nobody reads";
+        std::string why;
+        int fd = open_direct(path, plan, why);
         if (fd < 0)
-            return failure(path, errno);
-        if (int flags = ::fcntl(fd, F_GETFL); flags >= 0)
-            ::fcntl(fd, F_SETFL, flags & ~O_NONBLOCK);
+            return why;
         return write_and_close(path, fd, text);
     }
     case Way::through_proc:

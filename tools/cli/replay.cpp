@@ -378,7 +378,8 @@ std::unique_ptr<Command> add_replay(CLI::App& app) {
                       "actor present)");
     cmd->app->add_flag("--json", cmd->json, "write the verdict as JSON");
     cmd->app->add_flag("--all", cmd->all, "list every broken rule, not only the first");
-    cmd->app->add_option("--smt2", cmd->smt2_path, "write the SMT-LIB text of Z3's query to PATH");
+    cmd->app->add_option("--smt2", cmd->smt2_path, "write the SMT-LIB text of Z3's query to PATH")
+        ->check(non_empty_path());
     return cmd;
 }
 

@@ -23,6 +23,7 @@
 #include <climits>
 #include <iostream>
 #include <ostream>
+#include <sys/stat.h>
 #include <unistd.h>
 
 namespace hrcplan::cli {
@@ -42,6 +43,21 @@ bool Driver::finished() const {
 
 int Driver::open(const DriverOptions& o, std::ostream& err) {
     err_ = &err;
+    // `--journal j 2>> j`: any message on standard error would go into the journal
+    // (the refusal itself damaged it); refused, said on standard output instead
+    if (!o.journal_path.empty()) {
+        struct stat journal {
+        }, standard_error{};
+        if (::stat(o.journal_path.c_str(), &journal) == 0 && ::fstat(2, &standard_error) == 0 &&
+            S_ISREG(journal.st_mode) && journal.st_dev == standard_error.st_dev &&
+            journal.st_ino == standard_error.st_ino) {
+            emit({{"event", "error"},
+                  {"why", o.journal_path +
+                              " is the file of standard error: a journal must be a file of its "
+                              "own (this message is not written there, which would damage it)"}});
+            return usage;
+        }
+    }
     LoadedJob loaded = load_job(o.file, err);
     if (!loaded.job)
         return loaded.exit;
@@ -148,8 +164,19 @@ bool Driver::feed(std::string_view text, std::size_t number) {
         if (err_) {
             // standard error too: the monitor reads standard output, the operator this
             *err_ << "hrcplan: " << applied.error().message << " (the event of line " << number;
-            if (id)
-                *err_ << ", id " << id->text();
+            if (id) {
+                // quoted by its first 60 bytes, as every value in a message (a
+                // megabyte id made a megabyte message); the error line has it whole,
+                // for the monitor to match
+                std::string said = id->text();
+                if (said.size() > 60) {
+                    std::size_t cut = 60;
+                    while (cut > 0 && (static_cast<unsigned char>(said[cut]) & 0xC0) == 0x80)
+                        --cut; // not inside a UTF-8 character
+                    said = said.substr(0, cut) + "... (" + std::to_string(said.size()) + " bytes)";
+                }
+                *err_ << ", id " << said;
+            }
             *err_ << "); stopping\n";
             err_->flush();
         }

@@ -10,6 +10,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <chrono>
+
 #include <fstream>
 #include <ostream>
 
@@ -31,6 +34,9 @@ struct ScheduleCommand : Command {
             return loaded.exit;
         const Job& job = *loaded.job;
         const Scenario& sc = loaded.scenario;
+        // --timeout bounds the whole command: the online run first, then Z3 with
+        // what is left
+        const auto began = std::chrono::steady_clock::now();
         auto online = simulate(job, sc, {});
         std::optional<double> online_makespan;
         if (online.ok() && online.value().summary.finished)
@@ -39,6 +45,13 @@ struct ScheduleCommand : Command {
         options.optimal = optimal;
         options.upper_bound = optimal ? online_makespan : std::nullopt;
         options.timeout_ms = timeout_ms;
+        if (timeout_ms) {
+            const auto spent = std::chrono::duration_cast<std::chrono::milliseconds>(
+                                   std::chrono::steady_clock::now() - began)
+                                   .count();
+            options.timeout_ms = static_cast<unsigned>(
+                std::max<long long>(1, static_cast<long long>(timeout_ms) - spent));
+        }
         options.smt2 = !smt2_path.empty();
         verify::ScheduleResult r = verify::z3_schedule(job, sc, options);
         if (!smt2_path.empty()) {
@@ -120,7 +133,8 @@ std::unique_ptr<Command> add_schedule(CLI::App& app) {
     cmd->scenario.add_to(*cmd->app);
     cmd->app->add_flag("--optimal", cmd->optimal, "minimise the makespan");
     cmd->app->add_flag("--json", cmd->json, "write the result as JSON");
-    cmd->app->add_option("--smt2", cmd->smt2_path, "write the SMT-LIB text of the query to PATH");
+    cmd->app->add_option("--smt2", cmd->smt2_path, "write the SMT-LIB text of the query to PATH")
+        ->check(non_empty_path());
     cmd->app
         ->add_option("--timeout", cmd->timeout_ms,
                      "Z3's time limit in milliseconds (default 60000; 0: none)")

@@ -265,9 +265,10 @@ std::unique_ptr<Command> add_simulate(CLI::App& app) {
                      "the failure bound of the run (default 16)")
         ->check(whole_in(0, INT_MAX));
     cmd->app->add_flag("--json", cmd->json, "one JSON object per event, then a summary line");
-    cmd->app->add_option(
-        "--gantt", cmd->gantt,
-        "also draw the run as a Gantt chart to PATH.svg (SVG only), a lane per actor");
+    cmd->app
+        ->add_option("--gantt", cmd->gantt,
+                     "also draw the run as a Gantt chart to PATH.svg (SVG only), a lane per actor")
+        ->check(non_empty_path());
     return cmd;
 }
 

@@ -9,6 +9,7 @@
 #include <hrcplan/job.hpp>
 #include <hrcplan/scenario.hpp>
 
+#include <chrono>
 #include <string>
 #include <vector>
 
@@ -81,5 +82,10 @@ struct ScenarioVerdict {
 /// enough, and an error if Z3 and the fixpoint ever disagree), recovery paths not admissible where
 /// their task can run (error), and a warning when the scenario space is too large to enumerate.
 [[nodiscard]] Diagnostics check_job(const Job& job);
+/// check_job()'s errors alone, as verify counts them: the warnings' checks
+/// (unreachable, irrelevant: a Z3 query a task) are not run, and Z3's scenario
+/// checks get what is left of `deadline` (verify --max-time).
+[[nodiscard]] std::size_t static_error_count(const Job& job,
+                                             std::chrono::steady_clock::time_point deadline);
 
 } // namespace hrcplan::verify
