@@ -5,6 +5,7 @@
 // atomic reference-count increment per child.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <memory>
@@ -75,6 +76,21 @@ template <class T> class PersistentVector {
         return bytes(root_.get(), depth_, seen);
     }
 
+    /// f(i) for every index i where this vector and `other` may differ, in
+    /// increasing order: the subtrees they share are skipped, so a vector and one
+    /// made from it by k set()s cost O(k log n). Vectors of different sizes are
+    /// compared element by element (f for every index of either past the shorter).
+    template <class F> void for_each_difference(const PersistentVector& other, F&& f) const {
+        if (size_ != other.size_ || depth_ != other.depth_) {
+            const std::size_t n = std::max(size_, other.size_);
+            for (std::size_t i = 0; i < n; ++i)
+                if (i >= size_ || i >= other.size_ || !((*this)[i] == other[i]))
+                    f(i);
+            return;
+        }
+        differences(root_.get(), other.root_.get(), depth_, 0, f);
+    }
+
     friend bool operator==(const PersistentVector& a, const PersistentVector& b) {
         if (a.size_ != b.size_)
             return false;
@@ -115,6 +131,25 @@ template <class T> class PersistentVector {
         std::size_t k = ((i >> leaf_bits) >> ((level - 1) * bits)) & mask;
         inner->kids[k] = set_in(inner->kids[k].get(), level - 1, i, std::move(value));
         return inner;
+    }
+
+    template <class F>
+    void differences(const Node* a, const Node* b, unsigned level, std::size_t first, F& f) const {
+        if (a == b)
+            return;
+        if (level == 0) {
+            const auto& va = static_cast<const Leaf*>(a)->values;
+            const auto& vb = static_cast<const Leaf*>(b)->values;
+            for (std::size_t k = 0; k < leaf_width && first + k < size_; ++k)
+                if (!(va[k] == vb[k]))
+                    f(first + k);
+            return;
+        }
+        const auto& ka = static_cast<const Inner*>(a)->kids;
+        const auto& kb = static_cast<const Inner*>(b)->kids;
+        const std::size_t span = leaf_width << ((level - 1) * bits);
+        for (std::size_t k = 0; k < width && first + k * span < size_; ++k)
+            differences(ka[k].get(), kb[k].get(), level - 1, first + k * span, f);
     }
 
     template <class Set> static std::size_t bytes(const Node* n, unsigned level, Set& seen) {

@@ -88,6 +88,10 @@ class State {
     [[nodiscard]] NodeId busy_with(ActorId a) const { return actor_task_.at(a); }
     [[nodiscard]] NodeId holder(ResourceId r) const { return resource_holder_[r]; }
     [[nodiscard]] const Decision& decision(std::size_t choice) const { return decisions_[choice]; }
+    /// Every choice's decision, by choice point (shared with the states it came from).
+    [[nodiscard]] const PersistentVector<Decision>& decisions() const noexcept {
+        return decisions_;
+    }
     [[nodiscard]] int failures() const noexcept { return failures_; }
     /// Of failures(), those of a task whose actor was lost while it ran: one loss
     /// event, counted once by the explorer's budget of failures and losses.

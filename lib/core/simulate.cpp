@@ -43,7 +43,7 @@ class Simulator {
         // needed from the start is reported (and explained) at time 0
         needed_.assign(state_.node_count(), 1);
         full_ = true;
-        std::vector<Decision> decisions = decisions_of(state_);
+        PersistentVector<Decision> decisions = state_.decisions();
         for (std::size_t events = 0; events < script_.max_events; ++events) {
             Step move = schedule_move(state_);
             state_ = std::move(move.state);
@@ -119,13 +119,6 @@ class Simulator {
     }
 
   private:
-    static std::vector<Decision> decisions_of(const State& s) {
-        std::vector<Decision> out;
-        for (std::size_t c = 0; c < choice_count(s); ++c)
-            out.push_back(s.decision(c));
-        return out;
-    }
-
     void record(std::string kind, std::string task, std::string actor, std::string description) {
         events_.push_back(
             {now_, std::move(kind), std::move(task), std::move(actor), std::move(description)});
@@ -140,15 +133,20 @@ class Simulator {
     // a completion Needed only shrinks, and the core's candidates hold every task
     // it dropped: O(what changed). After a failure or an actor's loss or join
     // (choices re-open, recovery copies appear) everything is looked at again.
-    void report_changes(std::vector<Decision>& decisions) {
-        std::vector<Decision> now_decisions = decisions_of(state_);
-        for (std::size_t c = 0; c < now_decisions.size(); ++c) {
+    void report_changes(PersistentVector<Decision>& decisions) {
+        // the choices whose decision changed, the shared parts of the two vectors
+        // skipped: O(what changed), not O(choices) an event
+        const PersistentVector<Decision>& now_decisions = state_.decisions();
+        now_decisions.for_each_difference(decisions, [&](std::size_t c) {
+            if (c >= now_decisions.size())
+                return;
+            const Decision& now = now_decisions[c];
             Decision before = c < decisions.size() ? decisions[c] : Decision{};
-            if ((now_decisions[c].alternative >= 0 || now_decisions[c].by == DecidedBy::reopened) &&
-                !(now_decisions[c] == before) && now_decisions[c].by != DecidedBy::correction)
+            if ((now.alternative >= 0 || now.by == DecidedBy::reopened) && !(now == before) &&
+                now.by != DecidedBy::correction)
                 record("choice", "", "", describe_choice(state_, c));
-        }
-        decisions = std::move(now_decisions);
+        });
+        decisions = now_decisions;
         if (full_) {
             std::vector<bool> now_need = needed_tasks(state_);
             for (NodeId x : scan_order(state_))

@@ -131,3 +131,40 @@ TEST(Codec, StatesThatShareAGraphShareItsEntryAndClearForgetsThem) {
     codec.pack(failed.value().state, bytes);
     EXPECT_EQ(codec.unpack(bytes.data()), failed.value().state);
 }
+
+// PersistentVector::for_each_difference (simulate's choices, O(what changed)):
+// exactly the indices where the two vectors differ, in increasing order, whether
+// one was made from the other by set()s or they were built apart.
+RC_GTEST_PROP(Persistent, ForEachDifferenceNamesExactlyTheIndicesThatDiffer, ()) {
+    const auto n = *rc::gen::inRange<std::size_t>(0, 3000);
+    std::vector<int> base(n);
+    for (auto& v : base)
+        v = *rc::gen::inRange(0, 4);
+    PersistentVector<int> a(base), b = a;
+    std::vector<int> changed = base;
+    const auto edits = *rc::gen::inRange(0, 40);
+    for (int k = 0; k < edits && n > 0; ++k) {
+        const auto i = *rc::gen::inRange<std::size_t>(0, n);
+        const int v = *rc::gen::inRange(0, 4);
+        b = b.set(i, v);
+        changed[i] = v;
+    }
+    std::vector<std::size_t> expected;
+    for (std::size_t i = 0; i < n; ++i)
+        if (base[i] != changed[i])
+            expected.push_back(i);
+    std::vector<std::size_t> got;
+    b.for_each_difference(a, [&](std::size_t i) { got.push_back(i); });
+    RC_ASSERT(got == expected);
+    // built apart: no sharing, the same answer
+    got.clear();
+    PersistentVector<int>(changed).for_each_difference(a, [&](std::size_t i) { got.push_back(i); });
+    RC_ASSERT(got == expected);
+    // of different sizes: every index past the shorter too
+    std::vector<int> longer = changed;
+    longer.push_back(7);
+    got.clear();
+    PersistentVector<int>(longer).for_each_difference(a, [&](std::size_t i) { got.push_back(i); });
+    expected.push_back(n);
+    RC_ASSERT(got == expected);
+}
