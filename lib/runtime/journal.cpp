@@ -174,7 +174,11 @@ JournalRead read_journal(const Job& job, std::string_view job_sha256, std::strin
         // a cut can only leave the start of a line hrcplan wrote, a JSON object's:
         // anything else (a one-line job file, notes without a newline) is not a
         // journal, and dropping it would destroy the file
-        if (tail.rfind("{\"", 0) != 0 && tail != "{")
+        // after a crash a filesystem can leave the file's new length with zeros
+        // where the unwritten (never acknowledged) line was: zeros after complete
+        // lines are such a tail (a file of zeros alone is no journal)
+        const bool zeros = complete > 0 && tail.find_first_not_of('\0') == std::string_view::npos;
+        if (!zeros && tail.rfind("{\"", 0) != 0 && tail != "{")
             return fail(number + 1, "the last line, without its newline, does not begin as a "
                                     "journal line does: this is not a journal (or it is damaged)");
         r.keep = complete;

@@ -1413,4 +1413,29 @@ TEST(Faults, VerifysStaticErrorCountIsChecksWithoutTheWarningsChecks) {
     EXPECT_GT(with_errors, 0) << "no model with a static error: the test compares nothing";
 }
 
+// After a power loss a filesystem can leave a journal's new length with zeros
+// where the last, never acknowledged, line was: resume refused it as damaged. Zeros
+// after complete lines are a torn tail, dropped; a file of zeros alone is no journal.
+TEST(Faults, ZerosAfterTheLastCompleteLineAreATornTailAndAFileOfZerosIsNoJournal) {
+    const std::string journal = temp_path("zeros.journal");
+    fs::remove(journal);
+    auto r = spawn({binary(), "run", casing, "--journal", journal},
+                   "{\"event\":\"succeeded\",\"task\":\"T1\"}\n");
+    ASSERT_EQ(r.code(), 0) << r.err;
+    const std::string whole = slurp(journal);
+    std::ofstream(journal, std::ios::app | std::ios::binary) << std::string(64, '\0');
+    r = spawn({binary(), "run", casing, "--journal", journal, "--resume"});
+    EXPECT_EQ(r.code(), 0) << r.err;
+    EXPECT_NE(r.err.find("dropped the last line"), std::string::npos) << r.err;
+    EXPECT_NE(r.out.find("\"events\":1"), std::string::npos) << r.out;
+    EXPECT_EQ(slurp(journal), whole);
+    const std::string zeros = temp_path("zeros-only");
+    std::ofstream(zeros, std::ios::binary) << std::string(100, '\0');
+    r = spawn({binary(), "run", casing, "--journal", zeros, "--resume"});
+    EXPECT_EQ(r.code(), 1) << r.err;
+    EXPECT_EQ(fs::file_size(zeros), 100u);
+    fs::remove(journal);
+    fs::remove(zeros);
+}
+
 } // namespace
