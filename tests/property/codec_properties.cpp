@@ -80,11 +80,7 @@ void check_round_trip(StateCodec& codec, const State& s) {
 RC_GTEST_PROP(Codec, AnUnpackedStateIsTheStateForEveryTransitionThatFollows, ()) {
     GeneratedJob g = small_job();
     Scenario sc = gen_scenario(g.job);
-    Outcome out = drive(g.job, sc, Checks{});
-    std::vector<Event> events;
-    for (const Op& op : out.ops)
-        if (!op.schedule)
-            events.push_back(op.event);
+    const std::vector<Event> events = events_of(drive(g.job, sc, Checks{}));
     auto run = replay(g.job, sc, events, StartOptions{6});
     RC_ASSERT(run.ok());
     StateCodec codec;

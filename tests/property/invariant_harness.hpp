@@ -547,6 +547,16 @@ inline Outcome drive(const Job& job, const Scenario& sc, const Checks& c, int ma
     return out;
 }
 
+/// The events of a driven run, in order, without its schedule steps: what
+/// replay() takes to fold the same run.
+inline std::vector<Event> events_of(const Outcome& out) {
+    std::vector<Event> events;
+    for (const Op& op : out.ops)
+        if (!op.schedule)
+            events.push_back(op.event);
+    return events;
+}
+
 // Feasible by construction (the final task keeps a path the poorest scenario can
 // take), with many recovery sections, so that runs get far and recover often.
 // Up to 60 tasks; the reference comparison, quadratic per step, uses up to 25.

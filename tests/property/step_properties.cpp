@@ -30,10 +30,7 @@ RC_GTEST_PROP(StepFold, ReplayIsTheHandFoldAndItsEffectsSayExactlyWhatChanged, (
     GeneratedJob g = small_job();
     Scenario sc = gen_scenario(g.job);
     Outcome out = drive(g.job, sc, Checks{});
-    std::vector<Event> events;
-    for (const Op& op : out.ops)
-        if (!op.schedule)
-            events.push_back(op.event);
+    const std::vector<Event> events = events_of(out);
     auto run = replay(g.job, sc, events, StartOptions{6});
     RC_ASSERT(run.ok());
     const Run& r = run.value();

@@ -100,6 +100,16 @@ std::string read_all(int fd) {
     return text;
 }
 
+// In a forked child: hrcplan (args[0]) with `args`; never returns.
+[[noreturn]] void exec_args(const std::vector<std::string>& args) {
+    std::vector<char*> argv;
+    for (const auto& a : args)
+        argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    _exit(127);
+}
+
 // standard output and error are pipes (a file size limit does not apply to
 // them); the outputs these tests make are far below a pipe's buffer
 Ran spawn(const std::vector<std::string>& args, const std::string& input = "",
@@ -130,12 +140,7 @@ Ran spawn(const std::vector<std::string>& args, const std::string& input = "",
             rlimit r{memory_limit, memory_limit};
             setrlimit(RLIMIT_AS, &r);
         }
-        std::vector<char*> argv;
-        for (const auto& a : args)
-            argv.push_back(const_cast<char*>(a.c_str()));
-        argv.push_back(nullptr);
-        execv(argv[0], argv.data());
-        _exit(127);
+        exec_args(args);
     }
     close(out[1]);
     close(err[1]);
@@ -145,6 +150,17 @@ Ran spawn(const std::vector<std::string>& args, const std::string& input = "",
     waitpid(pid, &r.status, 0);
     fs::remove(in);
     return r;
+}
+
+// A fresh journal of the casing job with one event, T1 succeeded (the run that
+// wrote it exit 0).
+std::string journal_after_t1(const std::string& name) {
+    const std::string journal = temp_path(name);
+    fs::remove(journal);
+    auto r = spawn({binary(), "run", casing, "--journal", journal},
+                   "{\"event\":\"succeeded\",\"task\":\"T1\"}\n");
+    EXPECT_EQ(r.code(), 0) << r.err;
+    return journal;
 }
 
 // ------------------------------------------------------ 1. nesting depth
@@ -958,12 +974,7 @@ template <class Setup> int spawn_with(const std::vector<std::string>& args, Setu
     pid_t pid = fork();
     if (pid == 0) {
         setup();
-        std::vector<char*> argv;
-        for (const auto& a : args)
-            argv.push_back(const_cast<char*>(a.c_str()));
-        argv.push_back(nullptr);
-        execv(argv[0], argv.data());
-        _exit(127);
+        exec_args(args);
     }
     int status = 0;
     waitpid(pid, &status, 0);
@@ -1115,15 +1126,11 @@ TEST(Faults, ADeviceThatIsNotThereIsNotCalledAFifo) {
 // A 0444 journal was appended to by a root `--resume`; a file nobody may write is
 // kept as it is, for the journal as for every output.
 TEST(Faults, AJournalWithoutWritePermissionIsRefusedForRootToo) {
-    const std::string journal = temp_path("ro.journal");
-    fs::remove(journal);
-    auto r = spawn({binary(), "run", casing, "--journal", journal},
-                   "{\"event\":\"succeeded\",\"task\":\"T1\"}\n");
-    ASSERT_EQ(r.code(), 0) << r.err;
+    const std::string journal = journal_after_t1("ro.journal");
     ASSERT_EQ(::chmod(journal.c_str(), 0444), 0);
     const std::string before = slurp(journal);
-    r = spawn({binary(), "run", casing, "--journal", journal, "--resume"},
-              "{\"event\":\"succeeded\",\"task\":\"T2\"}\n");
+    auto r = spawn({binary(), "run", casing, "--journal", journal, "--resume"},
+                   "{\"event\":\"succeeded\",\"task\":\"T2\"}\n");
     EXPECT_EQ(r.code(), 2) << r.err;
     EXPECT_NE(r.err.find("no one may write it"), std::string::npos) << r.err;
     EXPECT_EQ(slurp(journal), before);
@@ -1320,11 +1327,7 @@ TEST(Faults, CheckSmt2ReplacesNoQueryWhenOneNameIsADirectoryOrAFifo) {
 // message on standard error, which went into the journal and damaged it. The
 // refusal goes to standard output; `check bad.job 2>> bad.job` likewise.
 TEST(Faults, StandardErrorOnTheJournalOrAnInputIsRefusedWithoutWritingThere) {
-    const std::string journal = temp_path("stderr.journal");
-    fs::remove(journal);
-    auto r = spawn({binary(), "run", casing, "--journal", journal},
-                   "{\"event\":\"succeeded\",\"task\":\"T1\"}\n");
-    ASSERT_EQ(r.code(), 0) << r.err;
+    const std::string journal = journal_after_t1("stderr.journal");
     const std::string before = slurp(journal);
     const std::string out = temp_path("stderr.out");
     int status = spawn_with({binary(), "run", casing, "--journal", journal, "--resume"}, [&] {
@@ -1339,7 +1342,7 @@ TEST(Faults, StandardErrorOnTheJournalOrAnInputIsRefusedWithoutWritingThere) {
     EXPECT_EQ(WEXITSTATUS(status), 2);
     EXPECT_EQ(slurp(journal), before);
     EXPECT_NE(slurp(out).find("is the file of standard error"), std::string::npos) << slurp(out);
-    r = spawn({binary(), "run", casing, "--journal", journal, "--resume"});
+    auto r = spawn({binary(), "run", casing, "--journal", journal, "--resume"});
     EXPECT_EQ(r.code(), 0) << r.err;
     const std::string job = temp_path("stderr-in.job");
     std::ofstream(job) << "job \"x\"\nactor H human\ntask A \"a\" by H after B final\n";
@@ -1417,14 +1420,10 @@ TEST(Faults, VerifysStaticErrorCountIsChecksWithoutTheWarningsChecks) {
 // where the last, never acknowledged, line was: resume refused it as damaged. Zeros
 // after complete lines are a torn tail, dropped; a file of zeros alone is no journal.
 TEST(Faults, ZerosAfterTheLastCompleteLineAreATornTailAndAFileOfZerosIsNoJournal) {
-    const std::string journal = temp_path("zeros.journal");
-    fs::remove(journal);
-    auto r = spawn({binary(), "run", casing, "--journal", journal},
-                   "{\"event\":\"succeeded\",\"task\":\"T1\"}\n");
-    ASSERT_EQ(r.code(), 0) << r.err;
+    const std::string journal = journal_after_t1("zeros.journal");
     const std::string whole = slurp(journal);
     std::ofstream(journal, std::ios::app | std::ios::binary) << std::string(64, '\0');
-    r = spawn({binary(), "run", casing, "--journal", journal, "--resume"});
+    auto r = spawn({binary(), "run", casing, "--journal", journal, "--resume"});
     EXPECT_EQ(r.code(), 0) << r.err;
     EXPECT_NE(r.err.find("dropped the last line"), std::string::npos) << r.err;
     EXPECT_NE(r.out.find("\"events\":1"), std::string::npos) << r.out;

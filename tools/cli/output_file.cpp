@@ -415,24 +415,6 @@ write_outputs(const std::vector<std::pair<std::string, std::string>>& files) {
     return why;
 }
 
-std::string check_output(const std::string& path, bool may_replace_input) {
-    Plan plan = plan_output(path, may_replace_input);
-    if (!plan.refusal.empty())
-        return plan.refusal;
-    if (plan.way == Way::direct) {
-        std::string why;
-        if (int fd = open_direct(path, plan, why); fd >= 0)
-            ::close(fd);
-        return why;
-    }
-    if (plan.way != Way::replace)
-        return {};
-    // a new or replaced file needs a directory hrcplan may create files in
-    if (::access(directory_of(plan.target).c_str(), W_OK | X_OK) != 0)
-        return failure(path, errno);
-    return {};
-}
-
 std::string write_output(const std::string& path, std::string_view text, bool may_replace_input) {
     Plan plan = plan_output(path, may_replace_input);
     if (!plan.refusal.empty())

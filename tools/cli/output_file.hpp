@@ -29,12 +29,6 @@ namespace hrcplan::cli {
 [[nodiscard]] std::string write_output(const std::string& path, std::string_view text,
                                        bool may_replace_input = false);
 
-/// What write_output(path, ..., may_replace_input) would refuse, without writing:
-/// empty if it may write, else the message. A file to be created or replaced also
-/// needs a directory the user may create files in. For commands that write
-/// several files (check --smt2 DIR): all are checked before any is written.
-[[nodiscard]] std::string check_output(const std::string& path, bool may_replace_input = false);
-
 /// Several files as one: every text written to its temporary file (a device or
 /// FIFO opened) before any file is replaced, so that a refusal, a full disk or a
 /// FIFO nobody reads leaves every file as it was (check --smt2 DIR). Returns the
